@@ -1,0 +1,35 @@
+cmake_minimum_required(VERSION 3.25)
+project(magcal VERSION 0.1.0 LANGUAGES CXX)
+
+# magcal: calibration service for three-axis magnetometers.
+# The module graph is written in target_link_libraries below the subdirectories:
+#   magcal_core  <- magcal_storage
+#   magcal_core  <- magcal_api <- magcal-server (the one place storage meets HTTP)
+#   magcal_wire  (wire schema) <- magcal_api, magcal_clients
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(MAGCAL_WERROR "Treat compiler warnings as errors (CI)" OFF)
+option(MAGCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(MAGCAL_BUILD_TESTS "Build the test suite" ON)
+option(MAGCAL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+include(cmake/MagcalWarnings.cmake)
+include(cmake/MagcalDependencies.cmake)
+
+add_subdirectory(core)
+add_subdirectory(storage)
+add_subdirectory(api)
+add_subdirectory(server)
+add_subdirectory(clients)
+
+if(MAGCAL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

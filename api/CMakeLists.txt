@@ -1,0 +1,2 @@
+# magcal_wire: the JSON wire schema shared with clients.
+# magcal_api: HTTP handlers over the core (no concrete storage here).

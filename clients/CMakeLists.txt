@@ -1,0 +1,1 @@
+# magcal_clients and the magcal command-line tool.

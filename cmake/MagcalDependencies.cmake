@@ -1,0 +1,19 @@
+# Every dependency comes from a Debian 12 package (deploy/install-deps.sh installs them).
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(GEOGRAPHICLIB REQUIRED IMPORTED_TARGET geographiclib)
+# Debian builds cpp-httplib as a shared library; its .pc file carries the
+# CPPHTTPLIB_*_SUPPORT defines, which change class layouts and so must match.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+if(MAGCAL_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(MAGCAL_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()

@@ -1,0 +1,20 @@
+# Compiler warnings and sanitizers, applied to magcal's own targets through
+# the interface target magcal::options (never to third-party code).
+add_library(magcal_options INTERFACE)
+add_library(magcal::options ALIAS magcal_options)
+target_compile_options(magcal_options INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion
+  -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual -Wnull-dereference
+  -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
+if(MAGCAL_WERROR)
+  target_compile_options(magcal_options INTERFACE -Werror)
+endif()
+if(MAGCAL_SANITIZE)
+  target_compile_options(magcal_options INTERFACE
+    -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_link_options(magcal_options INTERFACE -fsanitize=address,undefined)
+endif()
+if(CMAKE_BUILD_TYPE STREQUAL "Debug" OR MAGCAL_SANITIZE)
+  # basalt-headers habit: uninitialised Eigen matrices show up as NaN in checking builds.
+  target_compile_definitions(magcal_options INTERFACE EIGEN_INITIALIZE_MATRICES_BY_NAN)
+endif()

@@ -1,0 +1,52 @@
+#pragma once
+// The sample table of a calibration run (API.md "samples"): one row per
+// sample, each tagged with the segment (sweep or static set) it belongs to.
+
+#include <Eigen/Core>
+#include <optional>
+#include <string_view>
+#include <vector>
+
+namespace magcal {
+
+/// What a segment of the protocol is (API.md `kind`).
+enum class SegmentKind { kRollSweep, kYawSweep, kPitchSweep, kStatic };
+/// Whether a segment may be used to estimate, or only to evaluate (API.md `role`).
+enum class SegmentRole { kFit, kValidate };
+
+std::string_view ToString(SegmentKind kind);
+std::string_view ToString(SegmentRole role);
+std::optional<SegmentKind> ParseSegmentKind(std::string_view text);
+std::optional<SegmentRole> ParseSegmentRole(std::string_view text);
+
+/// One segment: a sweep is one setting of the fixed angles and one or more
+/// full turns of the swept angle; a static segment is a set of fixed attitudes.
+struct Segment {
+  int id = 0;
+  SegmentKind kind = SegmentKind::kStatic;
+  SegmentRole role = SegmentRole::kFit;
+};
+
+/// One sample. Angles are turntable commands/encoder readings in degrees
+/// (MODEL.md §2.1: yaw β about the vertical, pitch α, roll γ about the nose).
+/// `v` is the raw three-axis output in the table's output unit.
+struct Sample {
+  int segment = 0;
+  double yaw_deg = 0.0;
+  double pitch_deg = 0.0;
+  double roll_deg = 0.0;
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+};
+
+/// A whole run. When `attitudes_known` is false the angle columns are absent
+/// (a hand-turned sensor) and only attitude-free estimators apply.
+struct SampleTable {
+  std::vector<Segment> segments;
+  std::vector<Sample> rows;
+  bool attitudes_known = true;
+
+  /// The segment with this id, or nullptr.
+  [[nodiscard]] const Segment* FindSegment(int id) const;
+};
+
+}  // namespace magcal

@@ -1,0 +1,1 @@
+target_sources(magcal_core PRIVATE frames.cc sensor_model.cc)

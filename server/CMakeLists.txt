@@ -1,0 +1,1 @@
+# magcal-server: config, wiring of concrete storage to the HTTP layer.

@@ -1,0 +1,1 @@
+# magcal_storage: the SQLite implementation of core's store interface.

@@ -1,0 +1,7 @@
+# Unit tests of magcal_core, one folder per area (mirroring core/src/).
+add_subdirectory(common)
+add_subdirectory(geomag)
+add_subdirectory(model)
+add_subdirectory(sim)
+add_subdirectory(calib)
+add_subdirectory(estimate)

@@ -1,0 +1,1 @@
+magcal_add_test(core_common_test SOURCES samples_test.cc LIBS magcal::core)
