@@ -5,7 +5,7 @@ add_library(magcal::core ALIAS magcal_core)
 target_include_directories(magcal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(magcal_core
   PUBLIC Eigen3::Eigen
-  PRIVATE magcal::options Ceres::ceres PkgConfig::GEOGRAPHICLIB Threads::Threads)
+  PRIVATE magcal::options Ceres::ceres PkgConfig::GEOGRAPHICLIB OpenSSL::Crypto Threads::Threads)
 
 add_subdirectory(src/common)   # errors, units, sample tables
 add_subdirectory(src/geomag)   # coefficient tables -> GeographicLib models, FieldModel

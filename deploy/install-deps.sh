@@ -8,11 +8,11 @@ set -euo pipefail
 build_pkgs=(
   build-essential cmake pkg-config git ca-certificates
   libeigen3-dev libceres-dev libgeographiclib-dev libcpp-httplib-dev
-  nlohmann-json3-dev libcli11-dev libsqlite3-dev zlib1g-dev
+  nlohmann-json3-dev libcli11-dev libsqlite3-dev zlib1g-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 runtime_pkgs=(
-  libceres3 libgeographiclib23 libcpp-httplib0.11 libsqlite3-0 zlib1g ca-certificates
+  libceres3 libgeographiclib23 libcpp-httplib0.11 libsqlite3-0 zlib1g libssl3 ca-certificates
 )
 
 pkgs=("${build_pkgs[@]}")

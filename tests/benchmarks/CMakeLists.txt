@@ -1,1 +1,8 @@
-# tests of benchmarks
+# Google Benchmark programs; results are recorded in docs/benchmarks.md.
+# magcal_add_benchmark(NAME SOURCES... [LIBS ...])
+function(magcal_add_benchmark name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE magcal::options benchmark::benchmark ${ARG_LIBS})
+endfunction()
+
