@@ -1,0 +1,176 @@
+#pragma once
+// The records the store keeps. Plain values: no SQL, no JSON. The API layer renders
+// the full calibration resource (JSON) and hands it in as opaque text; the store keeps
+// the fields it must query on (serial, status, version, time, parameters) as columns.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "magcal/model/sensor_model.h"
+#include "magcal/store/timestamp.h"
+
+namespace magcal::store {
+
+/// API.md "status": accepted when every quality gate passed, else rejected.
+enum class CalibrationStatus { kAccepted, kRejected };
+/// "accepted" / "rejected".
+std::string_view WireName(CalibrationStatus status);
+std::optional<CalibrationStatus> CalibrationStatusFromWireName(std::string_view name);
+
+/// The site of a calibration (API.md "site").
+struct Site {
+  double latitude_deg = 0.0;   ///< geodetic latitude, degrees north
+  double longitude_deg = 0.0;  ///< longitude, degrees east
+  double altitude_m = 0.0;     ///< height above the WGS84 ellipsoid, metres
+  std::string date;            ///< the field-model date as sent, ISO 8601 ("2020-01-01")
+};
+
+/// The reference field the fit used (API.md "reference_field"), NED frame at the site.
+struct ReferenceFieldRecord {
+  std::string source;            ///< "igrf14", "wmm2025", "measured", ...
+  double north_nT = 0.0;         ///< northward component, nanotesla
+  double east_nT = 0.0;          ///< eastward component, nanotesla
+  double down_nT = 0.0;          ///< downward component, nanotesla
+  double total_nT = 0.0;         ///< F, nanotesla
+  double inclination_deg = 0.0;  ///< I, degrees, positive down
+  double declination_deg = 0.0;  ///< D, degrees, positive east
+};
+
+/// The estimated model V = M·B_body + c (MODEL.md §4.5) and the unit of V.
+struct ParameterSet {
+  std::string unit;   ///< output unit of V: "V", "counts", "nT", "uT", "mG", "gauss"
+  SensorModel model;  ///< matrix in `unit` per nT, offset in `unit`
+};
+
+/// The raw sample body exactly as received. The store may compress it internally;
+/// it always hands back these bytes unchanged.
+struct RawSamples {
+  std::string content_type;      ///< e.g. "text/csv", "application/json"
+  std::string content_encoding;  ///< "" or "identity" for none, else e.g. "gzip" (bytes as sent)
+  std::string bytes;             ///< the body, byte for byte
+};
+
+/// What the store assigns when it writes a calibration; handed to the renderer.
+struct Assigned {
+  std::string id;                       ///< 128-bit random id, 32 lower-case hex digits
+  std::optional<std::int64_t> version;  ///< 1, 2, 3… per serial for accepted ones; none if rejected
+  Timestamp created_at;  ///< commit order: strictly increasing across the whole store
+};
+
+/// A calibration to be written (everything the API computed).
+struct NewCalibration {
+  std::string serial;  ///< [A-Za-z0-9._-]{1,64}
+  CalibrationStatus status = CalibrationStatus::kRejected;
+  std::string station_id;
+  std::string method;  ///< the method actually used: "paper", "linear", "robust", "ellipsoid"
+  Site site;
+  ReferenceFieldRecord reference;
+  ParameterSet parameters;
+  bool quality_passed = false;
+  RawSamples samples;
+};
+
+/// A stored calibration. Immutable once written.
+struct CalibrationRecord {
+  std::string id;
+  std::string serial;
+  CalibrationStatus status = CalibrationStatus::kRejected;
+  std::optional<std::int64_t> version;  ///< parameter-set version; none for rejected ones
+  Timestamp created_at;
+  std::string station_id;
+  std::string method;
+  Site site;
+  ReferenceFieldRecord reference;
+  ParameterSet parameters;
+  bool quality_passed = false;
+  std::string parameter_digest;  ///< "sha256:…" as rendered by the API ("" if it gave none)
+  std::string document;          ///< the full calibration resource as rendered by the API
+};
+
+/// One parameter-set version: what `GET /v1/sensors/{serial}/parameters` serves.
+struct ParameterSetVersion {
+  std::string serial;
+  std::int64_t version = 0;
+  std::string calibration_id;
+  Timestamp created_at;  ///< when this version was stored (= its calibration's created_at)
+  ParameterSet parameters;
+  std::string digest;  ///< "sha256:…", the parameter_digest of the calibration
+};
+
+/// A sensor the store has seen at least one calibration for.
+struct SensorSummary {
+  std::string serial;
+  Timestamp first_seen;                         ///< created_at of its first calibration
+  std::int64_t calibration_count = 0;           ///< accepted and rejected
+  std::optional<std::int64_t> current_version;  ///< none while no calibration was accepted
+};
+
+/// Cursor pagination. `page_token` is opaque: "" for the first page, else a
+/// `next_page_token` from an earlier answer of the same query.
+struct PageRequest {
+  std::string page_token;
+  int page_size = 50;  ///< 1 … kMaxPageSize
+};
+inline constexpr int kMaxPageSize = 1000;
+
+template <typename T>
+struct Page {
+  std::vector<T> items;
+  std::string next_page_token;  ///< "" when this is the last page
+};
+
+/// The answer an idempotent request gave, kept so a repeat gets the same answer.
+/// Unique per (scope, key).
+struct IdempotencyRecord {
+  std::string scope;        ///< what the key is scoped to, e.g. the serial
+  std::string key;          ///< the client's Idempotency-Key header
+  std::string fingerprint;  ///< digest of the request body (a repeat with another body is 422)
+  std::string calibration_id;
+  int answer_status = 0;    ///< HTTP status of the first answer, e.g. 201
+  std::string answer_body;  ///< the first answer's body (the rendered calibration document)
+  Timestamp created_at;
+};
+
+/// Idempotency data of a request that creates a calibration.
+struct NewIdempotency {
+  std::string scope;
+  std::string key;
+  std::string fingerprint;
+  int answer_status = 201;
+};
+
+/// API.md roles.
+enum class Role { kStation, kReader, kAdmin };
+/// "station" / "reader" / "admin".
+std::string_view WireName(Role role);
+std::optional<Role> RoleFromWireName(std::string_view name);
+
+/// An API key as listed (never its plaintext or hash).
+struct ApiKeyInfo {
+  std::string id;  ///< public key id (16 hex digits), also the token's prefix
+  Role role = Role::kReader;
+  std::string label;  ///< free text for operators ("line 2 station")
+  Timestamp created_at;
+  std::optional<Timestamp> revoked_at;
+};
+
+/// Returned once by CreateApiKey: the only time the plaintext token exists.
+struct CreatedApiKey {
+  ApiKeyInfo info;
+  std::string token;  ///< "<id>.<64 hex digits>"; show it to the operator and forget it
+};
+
+/// Readiness of the store (for /readyz).
+struct StoreHealth {
+  bool open = false;      ///< the database answers queries
+  bool migrated = false;  ///< its schema is the one this binary expects
+  int schema_version = 0;
+  int expected_schema_version = 0;
+  std::string detail;  ///< a sentence when not ready, "" otherwise
+  [[nodiscard]] bool ready() const { return open && migrated; }
+};
+
+}  // namespace magcal::store

@@ -1,0 +1,122 @@
+#pragma once
+// The storage interface of magcal. core owns it; storage/ implements it on SQLite
+// (magcal::storage::SqliteStore) and a PostgreSQL backend could implement it later.
+// The HTTP layer talks only to this class.
+//
+// Thread-safety: every method may be called from any number of threads at once.
+// Failures of the database throw StorageError (magcal/store/storage_error.h);
+// bad arguments (a malformed page token, a page size out of range) throw
+// magcal::Error(kInvalidArgument). "Not found" is an empty optional, not an exception.
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "magcal/store/records.h"
+
+namespace magcal::store {
+
+/// What the API renders once the store has assigned id, version and time.
+struct RenderedCalibration {
+  std::string document;          ///< the full calibration resource (API.md), opaque to the store
+  std::string parameter_digest;  ///< "sha256:…" of the canonical parameter JSON ("" if rejected)
+};
+
+/// Called inside the write transaction with the assigned id, version and time.
+/// It must be quick, must not call back into the store (it would deadlock), and
+/// may throw: the transaction is then rolled back and the exception propagates.
+using CalibrationRenderer =
+    std::function<RenderedCalibration(const NewCalibration&, const Assigned&)>;
+
+/// The outcome of AddCalibration.
+struct AddCalibrationResult {
+  /// True when an idempotency record with the same (scope, key) already existed:
+  /// nothing was written and `calibration` is the one the earlier request created.
+  /// Compare `idempotency.fingerprint` with the new body's to tell a repeat from misuse.
+  bool replayed = false;
+  CalibrationRecord calibration;
+  std::optional<IdempotencyRecord> idempotency;  ///< the stored record, if a key was given
+};
+
+class Store {
+ public:
+  virtual ~Store() = default;
+  Store() = default;
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  // ---- calibrations and parameter sets -------------------------------------------------
+
+  /// Writes one calibration, its raw samples and (if given) its idempotency record in ONE
+  /// transaction. The store assigns the id, the time and, for an accepted calibration, the
+  /// next version of its serial (1, 2, 3…, no gaps, no duplicates under concurrency), then
+  /// calls `render` to get the document and digest. The idempotency record's answer body
+  /// is the rendered document. Returns only after the commit is durable.
+  virtual AddCalibrationResult AddCalibration(const NewCalibration& calibration,
+                                              const CalibrationRenderer& render,
+                                              const std::optional<NewIdempotency>& idempotency) = 0;
+
+  /// The calibration with this id.
+  virtual std::optional<CalibrationRecord> FindCalibration(std::string_view id) = 0;
+
+  /// The raw samples of a calibration, byte-identical to what was received.
+  virtual std::optional<RawSamples> FindRawSamples(std::string_view calibration_id) = 0;
+
+  /// A sensor's calibrations (accepted and rejected), newest first.
+  virtual Page<CalibrationRecord> ListCalibrations(std::string_view serial,
+                                                   const PageRequest& page) = 0;
+
+  /// The current parameter set (latest accepted calibration) of a serial.
+  virtual std::optional<ParameterSetVersion> FindCurrentParameters(std::string_view serial) = 0;
+
+  /// One pinned version of a serial's parameter set.
+  virtual std::optional<ParameterSetVersion> FindParameters(std::string_view serial,
+                                                            std::int64_t version) = 0;
+
+  /// The current parameter set of every sensor whose current set was stored at or after
+  /// `updated_since` (inclusive), oldest first. Clients polling for changes should pass
+  /// the largest `created_at` they have received (stored times strictly increase in
+  /// commit order, so nothing committed later can sort before it).
+  virtual Page<ParameterSetVersion> ListCurrentParameters(Timestamp updated_since,
+                                                          const PageRequest& page) = 0;
+
+  /// Summary of a sensor, or nothing if no calibration of it was stored.
+  virtual std::optional<SensorSummary> FindSensor(std::string_view serial) = 0;
+
+  // ---- idempotency ---------------------------------------------------------------------
+
+  /// The idempotency record for (scope, key), if a request with that key was stored.
+  virtual std::optional<IdempotencyRecord> FindIdempotency(std::string_view scope,
+                                                           std::string_view key) = 0;
+
+  // ---- API keys ------------------------------------------------------------------------
+
+  /// Creates a key. The plaintext token is returned here only; the store keeps a salted hash.
+  virtual CreatedApiKey CreateApiKey(Role role, std::string_view label) = 0;
+
+  /// The key's info if `token` is a valid, unrevoked key (constant-time comparison).
+  virtual std::optional<ApiKeyInfo> Authenticate(std::string_view token) = 0;
+
+  /// Revokes a key by id. False if there is no such key or it was already revoked.
+  virtual bool RevokeApiKey(std::string_view key_id) = 0;
+
+  /// All keys, revoked ones included, oldest first.
+  virtual std::vector<ApiKeyInfo> ListApiKeys() = 0;
+
+  /// Number of keys not revoked (the server may run open on loopback only when 0).
+  virtual std::int64_t CountActiveApiKeys() = 0;
+
+  // ---- operations ----------------------------------------------------------------------
+
+  /// Writes a consistent copy of the whole database to a new file `path` while the store
+  /// keeps serving (readers and writers are not blocked). Fails if `path` exists.
+  virtual void Backup(const std::string& path) = 0;
+
+  /// Whether the database is open and migrated (for /readyz). Never throws.
+  virtual StoreHealth Health() noexcept = 0;
+};
+
+}  // namespace magcal::store
