@@ -1,0 +1,11 @@
+# magcal_wire: the wire schema shared by the HTTP layer and the clients: pure
+# data conversion between the API.md formats (JSON, CSV, gzip) and core types.
+# No HTTP here.
+add_library(magcal_wire
+  src/validation.cc
+  src/gzip.cc)
+add_library(magcal::wire ALIAS magcal_wire)
+target_include_directories(magcal_wire PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(magcal_wire
+  PUBLIC magcal::core nlohmann_json::nlohmann_json
+  PRIVATE magcal::options ZLIB::ZLIB)

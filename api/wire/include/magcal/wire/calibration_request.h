@@ -1,0 +1,136 @@
+#pragma once
+// The body of POST /v1/sensors/{serial}/calibrations (API.md "Submitting a
+// calibration"), as JSON or CSV, parsed into one CalibrationRequest.
+//
+// JSON body: exactly API.md. `reference` defaults to {"model": "igrf14"},
+// `turntable.yaw_zero` to "magnetic_north", `method` to "auto", `output_unit`
+// to "V", `site.altitude_m` to 0, a segment's `role` to "fit". Optional
+// extension: `"gates": {"<gate name>": <limit>, ...}` overrides quality-gate
+// limits (positive finite numbers; the names are checked by the estimator).
+// `samples.rows` is parsed with nlohmann's SAX interface straight into the
+// SampleTable (no DOM of the 2.7 M numbers of a full repetition).
+//
+// Columns (JSON `samples.columns`, CSV header row), any order, each at most once:
+//   segment            required, integer segment id (>= 0)
+//   yaw_deg pitch_deg roll_deg   all three or none; none = attitude-free data
+//                      (SampleTable::attitudes_known = false, method must be
+//                      "ellipsoid" or "auto")
+//   vx vy vz           required, raw output in `output_unit`
+//   kind role          CSV only: the segment's kind and role on every row
+//                      (role optional, default fit; must agree within a segment)
+// Any other column name is a 400.
+//
+// CSV body (Content-Type: text/csv): a header row then one row per sample,
+// comma-separated, "\n" or "\r\n" line ends, no quoting needed (a cell may be
+// wrapped in double quotes without embedded commas), blank lines ignored.
+// Numbers are parsed with std::from_chars; "nan", "inf" and the like are 422.
+// Everything the JSON body carries outside `samples` comes from query parameters:
+//   station_id=<text>                 optional
+//   latitude_deg=, longitude_deg=     required (degrees, WGS-84)
+//   altitude_m=                       optional, default 0
+//   date=YYYY-MM-DD | timestamp       required
+//   model=igrf14|igrf13|wmm2025       reference model (default igrf14)
+//   total_nT=, inclination_deg=, declination_deg=
+//                                     measured reference: all three and no model=;
+//                                     or model= plus total_nT= alone
+//   yaw_zero=magnetic_north|geographic_north   default magnetic_north
+//   method=auto|paper|linear|robust|ellipsoid  default auto
+//   output_unit=V|counts|nT|uT|mG|gauss        default V
+//   segments=<id>:<kind>[:<role>](,<id>:<kind>[:<role>])*
+//        e.g. segments=0:roll_sweep:fit,1:yaw_sweep,2:static:validate
+//        (role default fit). Either segments= or a kind column, not both.
+//   gate.<name>=<limit>               optional quality-gate overrides
+// Any other query parameter is ignored (the HTTP layer owns its own ones).
+//
+// Error pointers for CSV cells use the JSON-equivalent "/samples/rows/<data row>/<column>";
+// the message also names the line of the CSV text.
+
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "magcal/common/samples.h"
+
+namespace magcal::wire {
+
+/// Where the sensor stood (API.md `site`).
+struct Site {
+  double latitude_deg = 0.0;   ///< geodetic latitude, degrees, [-90, 90]
+  double longitude_deg = 0.0;  ///< longitude, degrees east, [-180, 360]
+  double altitude_m = 0.0;     ///< height above the WGS-84 ellipsoid, metres
+  std::string date;            ///< ISO 8601 date or UTC timestamp, as sent
+
+  friend bool operator==(const Site&, const Site&) = default;
+};
+
+/// The reference field (API.md `reference`). Exactly one of:
+///  - model only: field from the model at the site;
+///  - model + total_nT: direction from the model, magnitude measured;
+///  - no model, total_nT + inclination_deg + declination_deg: measured field.
+struct ReferenceSpec {
+  std::optional<std::string> model;       ///< "igrf14" | "igrf13" | "wmm2025"
+  std::optional<double> total_nT;         ///< measured total intensity F, nT
+  std::optional<double> inclination_deg;  ///< measured I, degrees, positive down
+  std::optional<double> declination_deg;  ///< measured D, degrees, positive east
+
+  [[nodiscard]] bool measured() const { return !model.has_value(); }
+  friend bool operator==(const ReferenceSpec&, const ReferenceSpec&) = default;
+};
+
+/// Turntable yaw origin (API.md `turntable.yaw_zero`).
+enum class YawZero { kMagneticNorth, kGeographicNorth };
+std::string_view ToString(YawZero yaw_zero);
+std::optional<YawZero> ParseYawZero(std::string_view text);
+
+/// The accepted value sets (API.md).
+bool IsKnownMethod(std::string_view method);     ///< auto paper linear robust ellipsoid
+bool IsKnownOutputUnit(std::string_view unit);   ///< V counts nT uT mG gauss
+bool IsKnownFieldModel(std::string_view model);  ///< igrf14 igrf13 wmm2025
+
+/// One parsed and validated calibration submission.
+struct CalibrationRequest {
+  std::string station_id;  ///< empty when not given
+  Site site;
+  ReferenceSpec reference{std::string("igrf14"), {}, {}, {}};
+  YawZero yaw_zero = YawZero::kMagneticNorth;
+  std::string method = "auto";                   ///< as sent ("auto" is resolved by the estimator)
+  std::string output_unit = "V";                 ///< unit of vx, vy, vz
+  std::map<std::string, double> gate_overrides;  ///< gate name -> limit (extension)
+  magcal::SampleTable table;                     ///< segments and rows; attitudes_known
+};
+
+/// Minimum number of sample rows accepted before the estimators see a request
+/// (the 9 of a general ellipsoid plus one); the physics checks stay in core.
+inline constexpr std::size_t kMinSampleRows = 10;
+
+/// Parses and validates a JSON body. Throws ValidationError listing every
+/// problem found (400 malformed / 422 unusable, see validation.h).
+CalibrationRequest ParseCalibrationJson(std::string_view body);
+
+/// Query parameters of a CSV submission, name -> value (already URL-decoded).
+using QueryParams = std::multimap<std::string, std::string, std::less<>>;
+
+/// Parses and validates a CSV body with its query parameters (see above).
+CalibrationRequest ParseCalibrationCsv(std::string_view body, const QueryParams& query);
+
+/// Parses a `?segments=` value into segments (throws ValidationError, parameter "segments").
+std::vector<magcal::Segment> ParseSegmentsQuery(std::string_view value);
+/// The `?segments=` value of a segment list (inverse of ParseSegmentsQuery).
+std::string FormatSegmentsQuery(const std::vector<magcal::Segment>& segments);
+
+/// The request as an API.md JSON body (doubles printed so they round-trip exactly).
+std::string RenderCalibrationJson(const CalibrationRequest& request);
+/// The sample table as CSV with kind and role columns, so it stands alone:
+/// header "segment,kind,role[,yaw_deg,pitch_deg,roll_deg],vx,vy,vz".
+std::string RenderSamplesCsv(const magcal::SampleTable& table);
+
+/// Content negotiation of GET /v1/calibrations/{id}/samples. The stored body is
+/// returned unchanged when it is already in the wanted format; otherwise it is
+/// parsed (with the stored query for CSV) and re-rendered: JSON -> CSV gives
+/// RenderSamplesCsv, CSV -> JSON gives RenderCalibrationJson of the whole request.
+enum class SamplesFormat { kJson, kCsv };
+std::string ConvertSamples(std::string_view stored_body, SamplesFormat stored_format,
+                           const QueryParams& stored_query, SamplesFormat wanted);
+
+}  // namespace magcal::wire
