@@ -1,0 +1,69 @@
+# syntax=docker/dockerfile:1
+# magcal-server container image: a build stage with the same install script the
+# README uses, and a runtime stage with only the shared libraries the server needs.
+#
+#   podman build --isolation=chroot --network=host --pull=never \
+#     --ignorefile deploy/Dockerfile.dockerignore -f deploy/Dockerfile -t magcal:latest .
+#   docker build -f deploy/Dockerfile -t magcal:latest .   (BuildKit reads Dockerfile.dockerignore)
+#
+# The runtime stage runs as uid 10001, writes only to /var/lib/magcal (a volume:
+# SQLite keeps -wal and -shm files beside the database, so mount a directory, never
+# a single file) and /tmp (mount a tmpfs there with a read-only root filesystem).
+# See docs/operations.md for start, keys, backup and upgrade.
+
+ARG DEBIAN_IMAGE=docker.io/library/debian:bookworm-slim
+
+# ---- build -------------------------------------------------------------------------------
+FROM ${DEBIAN_IMAGE} AS build
+# The install script alone first, so the dependency layer is cached across source edits.
+COPY deploy/install-deps.sh /src/deploy/install-deps.sh
+RUN /src/deploy/install-deps.sh && rm -rf /var/lib/apt/lists/*
+# Only what the server build reads: no build trees, tests or docs from the context.
+COPY CMakeLists.txt /src/
+COPY cmake /src/cmake
+COPY core /src/core
+COPY storage /src/storage
+COPY api /src/api
+COPY server /src/server
+COPY clients /src/clients
+COPY data /src/data
+# Release, the server target only: no tests, no benchmarks.
+RUN cmake -S /src -B /build -DCMAKE_BUILD_TYPE=Release -DMAGCAL_WERROR=OFF \
+      -DMAGCAL_BUILD_TESTS=OFF -DMAGCAL_BUILD_BENCHMARKS=OFF \
+ && cmake --build /build -j"$(nproc)" --target magcal-server \
+ && install -D -m 0755 -s /build/server/magcal-server /out/usr/local/bin/magcal-server \
+ && install -d /out/usr/local/share/magcal/geomag \
+ && install -m 0644 /build/geomag/*.wmm /build/geomag/*.wmm.cof /out/usr/local/share/magcal/geomag/
+COPY deploy/container/magcal-entrypoint /out/usr/local/bin/magcal-entrypoint
+RUN chmod 0755 /out/usr/local/bin/magcal-entrypoint
+
+# ---- runtime -----------------------------------------------------------------------------
+FROM ${DEBIAN_IMAGE} AS runtime
+COPY deploy/install-deps.sh /tmp/install-deps.sh
+# tini is PID 1: it forwards SIGTERM to the server (which then drains and stops)
+# and reaps any zombie, so the server never has to be an init process.
+RUN /tmp/install-deps.sh --runtime \
+ && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends tini \
+ && apt-get clean && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin /tmp/install-deps.sh \
+ && groupadd --system --gid 10001 magcal \
+ && useradd --system --uid 10001 --gid 10001 --home-dir /var/lib/magcal --no-create-home \
+      --shell /usr/sbin/nologin magcal \
+ && install -d -o 10001 -g 10001 -m 0750 /var/lib/magcal
+COPY --from=build /out/ /
+
+ENV MAGCAL_LISTEN=0.0.0.0:8080 \
+    MAGCAL_DB=/var/lib/magcal/magcal.db \
+    MAGCAL_GEOMAG_DIR=/usr/local/share/magcal/geomag \
+    MAGCAL_BOOTSTRAP_KEY_FILE=/var/lib/magcal/bootstrap-admin.key \
+    TMPDIR=/tmp
+
+VOLUME ["/var/lib/magcal"]
+EXPOSE 8080
+# Numeric, so that Kubernetes' runAsNonRoot can verify it without reading /etc/passwd.
+USER 10001:10001
+WORKDIR /var/lib/magcal
+HEALTHCHECK --interval=15s --timeout=5s --start-period=20s --retries=3 \
+  CMD ["/usr/local/bin/magcal-server", "healthcheck"]
+STOPSIGNAL SIGTERM
+ENTRYPOINT ["/usr/bin/tini", "--", "/usr/local/bin/magcal-entrypoint"]
+CMD []

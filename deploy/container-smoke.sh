@@ -1,0 +1,224 @@
+#!/usr/bin/env bash
+# Builds the magcal container image (deploy/Dockerfile) with podman and runs the
+# server inside it with buildah, the way this machine allows (no Docker engine,
+# no registry; `podman run` cannot create cgroups here, `buildah run` with chroot
+# isolation can). Checks, and exits non-zero on the first failure:
+#   - the image builds, and its server finds every shared library it needs;
+#   - the image holds no compiler, assembler or linker;
+#   - the server starts through the image's own ENTRYPOINT as a non-root user,
+#     creates its first admin key on the empty volume, and answers /readyz;
+#   - the image's HEALTHCHECK command succeeds against it;
+#   - API keys work: no key is 401, a station key made with `keys create`
+#     against the live volume can POST a calibration, and GET parameters returns it;
+#   - SIGTERM to PID 1 (tini) stops the server cleanly within 20 s;
+#   - nothing was written outside the volume and /tmp (read-only root friendly).
+# Run as root. Installs podman, buildah and debootstrap if missing. The Debian base
+# image is made once with debootstrap and imported as debian:bookworm-slim (there
+# is no registry here); the tarball is cached in $MAGCAL_SMOKE_CACHE.
+#
+#   deploy/container-smoke.sh          # build and check
+#   MAGCAL_SMOKE_KEEP=1 deploy/...     # keep the container and volume for a look
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source deploy/lib/bookworm-rootfs.sh
+
+cache=${MAGCAL_SMOKE_CACHE:-/var/cache/magcal-smoke}
+image=${MAGCAL_SMOKE_IMAGE:-localhost/magcal:smoke}
+base=docker.io/library/debian:bookworm-slim
+t0=$SECONDS
+ctr=""
+server_pid=""
+run_pid=""
+work=""
+
+log() { echo "== container-smoke [$((SECONDS - t0))s]: $*"; }
+fail() {
+  echo "container-smoke: FAIL: $*" >&2
+  if [[ -n $work && -s $work/server.log ]]; then
+    echo "---- server output (last 40 lines)" >&2
+    tail -n 40 "$work/server.log" >&2
+  fi
+  exit 1
+}
+
+cleanup() {
+  local rc=$?
+  set +e
+  if [[ -n $server_pid ]] && kill -0 "$server_pid" 2>/dev/null; then
+    kill -TERM "$server_pid" 2>/dev/null
+    for _ in $(seq 50); do kill -0 "$server_pid" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "$server_pid" 2>/dev/null
+  fi
+  if [[ -n $run_pid ]]; then
+    kill -TERM "$run_pid" 2>/dev/null
+    wait "$run_pid" 2>/dev/null
+  fi
+  if [[ ${MAGCAL_SMOKE_KEEP:-0} == 1 ]]; then
+    echo "container-smoke: kept container $ctr and work dir $work" >&2
+  else
+    [[ -n $ctr ]] && buildah rm "$ctr" >/dev/null 2>&1
+    [[ -n $work ]] && rm -rf --one-file-system "$work"
+  fi
+  exit "$rc"
+}
+trap cleanup EXIT
+
+[[ $(id -u) -eq 0 ]] || fail "run as root (podman and buildah need it here)"
+
+# ---- tools and base image ----------------------------------------------------------------
+magcal_install_missing podman buildah debootstrap curl iproute2
+if podman image exists "$base"; then
+  log "base image $base present"
+else
+  tarball=$(magcal_bookworm_tarball "$cache")
+  log "importing $tarball as $base"
+  podman import --quiet - "$base" <"$tarball" >/dev/null
+fi
+
+# ---- build ---------------------------------------------------------------------------------
+log "building $image from deploy/Dockerfile"
+build_start=$SECONDS
+# --format docker: the OCI image format has no HEALTHCHECK, podman would drop it.
+if ! podman build --isolation=chroot --network=host --pull=never --format docker \
+    -f deploy/Dockerfile -t "$image" . >"$cache/build.log" 2>&1; then
+  tail -n 40 "$cache/build.log" >&2
+  fail "podman build failed (full log: $cache/build.log)"
+fi
+build_s=$((SECONDS - build_start))
+size=$(podman image inspect --format '{{.Size}}' "$image")
+log "built in ${build_s}s, image size $((size / 1000000)) MB"
+
+work=$(mktemp -d /tmp/magcal-smoke.XXXXXX)
+ctr=$(buildah from --pull=never --name "magcal-smoke-$$" "$image")
+mnt=$(buildah mount "$ctr")
+user=$(podman image inspect --format '{{.Config.User}}' "$image")
+uid=${user%%:*}
+[[ $uid =~ ^[0-9]+$ && $uid -ne 0 ]] || fail "the image's USER is '$user', not a numeric non-root uid"
+
+# ---- static checks of the image ------------------------------------------------------------
+log "checking the image holds no compiler"
+compilers=$(find "$mnt/usr/bin" "$mnt/usr/local/bin" "$mnt/usr/lib" "$mnt/usr/libexec" \
+  \( -name 'gcc*' -o -name 'g++*' -o -name 'cc' -o -name 'c++' -o -name 'cpp' -o -name 'cpp-*' \
+     -o -name 'clang*' -o -name 'cc1*' -o -name 'ld' -o -name 'ld.bfd' -o -name 'ld.gold' \
+     -o -name 'as' -o -name 'x86_64-linux-gnu-*' -o -name 'cmake' -o -name 'make' \) \
+  \( -type f -o -type l \) 2>/dev/null | sed "s|^$mnt||" || true)
+[[ -z $compilers ]] || fail "the image holds build tools: $compilers"
+[[ ! -d $mnt/usr/include/c++ ]] || fail "the image holds C++ headers (/usr/include/c++)"
+
+log "checking the server's shared libraries resolve"
+ldd_out=$(buildah run --isolation chroot "$ctr" -- ldd /usr/local/bin/magcal-server)
+if grep -q 'not found' <<<"$ldd_out"; then
+  fail "missing shared libraries in the runtime image: $(grep 'not found' <<<"$ldd_out" | tr -s ' \t\n' ' ')"
+fi
+
+# ---- start the server through the image's entrypoint --------------------------------------
+volume=$work/volume
+install -d -o "$uid" -g "$uid" -m 0750 "$volume"
+port=""
+for _ in $(seq 50); do
+  p=$((20000 + RANDOM % 40000))
+  if [[ -z $(ss -Hltn "sport = :$p") ]]; then port=$p; break; fi
+done
+[[ -n $port ]] || fail "no free loopback port found"
+# The image's own ENTRYPOINT and CMD, exactly as a container engine would start them.
+mapfile -t entrypoint < <(podman image inspect --format '{{range .Config.Entrypoint}}{{println .}}{{end}}' "$image" | sed '/^$/d')
+mapfile -t command < <(podman image inspect --format '{{range .Config.Cmd}}{{println .}}{{end}}' "$image" | sed '/^$/d')
+[[ ${#entrypoint[@]} -gt 0 ]] || fail "the image has no ENTRYPOINT"
+touch "$work/stamp"
+sleep 1  # so that any file the server writes is strictly newer than the stamp
+log "starting ${entrypoint[*]} ${command[*]} on 127.0.0.1:$port"
+# Loopback only: this machine's tests never listen beyond it. The image's default
+# (0.0.0.0:8080) is what compose and Kubernetes use.
+buildah run --isolation chroot -v "$volume:/var/lib/magcal" \
+  -e MAGCAL_LISTEN="127.0.0.1:$port" -e TINI_SUBREAPER=1 \
+  "$ctr" -- "${entrypoint[@]}" "${command[@]}" >"$work/server.log" 2>&1 &
+run_pid=$!
+
+base_url="http://127.0.0.1:$port"
+ready=""
+for _ in $(seq 300); do
+  kill -0 "$run_pid" 2>/dev/null || fail "the container exited before it was ready"
+  if [[ $(curl -s -o /dev/null -w '%{http_code}' "$base_url/readyz") == 200 ]]; then ready=1; break; fi
+  sleep 0.2
+done
+[[ -n $ready ]] || fail "/readyz did not answer 200 within 60 s"
+log "/readyz answers 200"
+
+# The listening process: magcal-server, not root, a child of tini.
+server_pid=$(ss -Hltnp "sport = :$port" | grep -o 'pid=[0-9]*' | head -n1 | cut -d= -f2)
+[[ -n $server_pid ]] || fail "cannot find the process listening on port $port"
+comm=$(cat "/proc/$server_pid/comm")
+[[ $comm == magcal-server ]] || fail "the listening process is '$comm', not magcal-server"
+read -r _ ruid euid _ < <(grep '^Uid:' "/proc/$server_pid/status")
+[[ $ruid -ne 0 && $euid -ne 0 ]] || fail "magcal-server runs as root (uid $ruid/$euid)"
+[[ $ruid -eq $uid ]] || fail "magcal-server runs as uid $ruid, not the image's $uid"
+parent=$(awk '/^PPid:/ {print $2}' "/proc/$server_pid/status")
+[[ $(cat "/proc/$parent/comm") == tini ]] || fail "magcal-server's parent is $(cat "/proc/$parent/comm"), not tini"
+log "magcal-server (pid $server_pid) runs as uid $ruid under tini (pid $parent)"
+
+log "checking the image's HEALTHCHECK"
+mapfile -t health < <(podman image inspect --format '{{range .Config.Healthcheck.Test}}{{println .}}{{end}}' "$image" | sed '/^$/d')
+[[ ${health[0]:-} == CMD ]] || fail "the image has no exec-form HEALTHCHECK (got '${health[*]:-}')"
+buildah run --isolation chroot -e MAGCAL_LISTEN="127.0.0.1:$port" "$ctr" -- "${health[@]:1}" \
+  || fail "the HEALTHCHECK command '${health[*]:1}' failed against a ready server"
+
+# ---- keys and the calibration round trip --------------------------------------------------
+[[ -s $volume/bootstrap-admin.key ]] || fail "the entrypoint wrote no first admin key to the empty volume"
+[[ $(stat -c %a "$volume/bootstrap-admin.key") == 600 ]] || fail "bootstrap-admin.key is not mode 0600"
+code=$(curl -s -o /dev/null -w '%{http_code}' "$base_url/v1/sensors/SMOKE-1/parameters")
+[[ $code == 401 ]] || fail "a request without a key answered $code, not 401"
+
+log "creating a station key with 'magcal-server keys create' against the live volume"
+station_key=$(buildah run --isolation chroot -v "$volume:/var/lib/magcal" "$ctr" -- \
+  magcal-server keys create --role station --label container-smoke | deploy/lib/key-token.sh) \
+  || fail "magcal-server keys create --role station failed or printed no token"
+
+awk -f deploy/lib/smoke-fixture.awk >"$work/body.json"
+code=$(curl -s -o "$work/post.json" -w '%{http_code}' -X POST \
+  -H "Authorization: Bearer $station_key" -H 'Content-Type: application/json' \
+  --data-binary @"$work/body.json" "$base_url/v1/sensors/SMOKE-1/calibrations")
+[[ $code == 201 ]] || fail "POST calibration answered $code: $(head -c 600 "$work/post.json")"
+grep -q '"status" *: *"accepted"' "$work/post.json" \
+  || fail "the calibration was not accepted: $(head -c 800 "$work/post.json")"
+log "POST /v1/sensors/SMOKE-1/calibrations: 201, accepted"
+
+code=$(curl -s -o "$work/params.json" -w '%{http_code}' -H "Authorization: Bearer $station_key" \
+  "$base_url/v1/sensors/SMOKE-1/parameters")
+[[ $code == 200 ]] || fail "GET parameters answered $code: $(head -c 600 "$work/params.json")"
+grep -q '"serial" *: *"SMOKE-1"' "$work/params.json" || fail "GET parameters names another serial"
+grep -q '"compensation_matrix"' "$work/params.json" || fail "GET parameters has no compensation_matrix"
+# The fitted gain of x (MODEL.md section 11 truth: 4.07525 V/gauss = 4.07525e-05 V/nT).
+m11=$(sed -n 's/.*"matrix" *: *\[ *\[ *\([-0-9.eE+]*\).*/\1/p' "$work/params.json")
+awk -v m="$m11" 'BEGIN { exit !(m > 4.07e-5 && m < 4.08e-5) }' \
+  || fail "GET parameters: matrix[0][0] = '$m11', not the simulated 4.075e-05 V/nT"
+log "GET /v1/sensors/SMOKE-1/parameters: 200, matrix[0][0] = $m11 V/nT"
+
+# ---- stop with SIGTERM to PID 1 -------------------------------------------------------------
+log "sending SIGTERM to tini (pid $parent)"
+kill -TERM "$parent"
+stopped=""
+for _ in $(seq 200); do
+  if ! kill -0 "$server_pid" 2>/dev/null; then stopped=1; break; fi
+  sleep 0.1
+done
+[[ -n $stopped ]] || fail "magcal-server did not stop within 20 s of SIGTERM"
+set +e
+wait "$run_pid"
+rc=$?
+set -e
+run_pid=""
+server_pid=""
+[[ $rc -eq 0 ]] || fail "the container exited with status $rc after SIGTERM, not 0"
+log "stopped cleanly (exit 0)"
+
+# ---- read-only root friendliness -----------------------------------------------------------
+# buildah itself writes /etc/hosts, /etc/resolv.conf and /etc/hostname for each run.
+written=$(find "$mnt" -xdev -newer "$work/stamp" \( -path "$mnt/proc" -o -path "$mnt/sys" \
+  -o -path "$mnt/dev" -o -path "$mnt/run" -o -path "$mnt/tmp" -o -path "$mnt/var/lib/magcal" \) -prune \
+  -o ! -type d -print | sed "s|^$mnt||" | grep -v -x -E '/etc/(hosts|resolv.conf|hostname)' || true)
+[[ -z $written ]] || fail "the server wrote outside /var/lib/magcal and /tmp: $written"
+[[ -s $volume/magcal.db ]] || fail "no database in the volume"
+log "nothing written outside the volume; the volume holds $(ls "$volume" | tr '\n' ' ')"
+
+echo "container-smoke: build ${build_s}s, image $((size / 1000000)) MB, total $((SECONDS - t0))s"
+echo "container-smoke: 1 passed, 0 failed"

@@ -1,0 +1,62 @@
+# Sourced by deploy/container-smoke.sh and deploy/clean-machine-check.sh.
+# A minimal Debian 12 root filesystem made by debootstrap, cached as a tarball
+# outside the repository so that only the first run on a machine pays for it
+# (about a minute and 60 MB of downloads).
+
+MAGCAL_DEBIAN_MIRROR=${MAGCAL_DEBIAN_MIRROR:-http://deb.debian.org/debian}
+
+# magcal_install_missing PKG...: apt-get installs those of PKG that are missing.
+magcal_install_missing() {
+  local p missing=()
+  for p in "$@"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  [[ ${#missing[@]} -eq 0 ]] && return 0
+  echo "== installing ${missing[*]}" >&2
+  DEBIAN_FRONTEND=noninteractive apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
+
+# magcal_bookworm_tarball CACHE_DIR: prints the path of CACHE_DIR/bookworm-minbase.tar,
+# making it first if it is missing. The tree gets the same apt sources as Debian's
+# official bookworm-slim image (main, updates and security), no .deb cache and no
+# package lists, so that it stands in for that image.
+magcal_bookworm_tarball() {
+  local cache=$1
+  local tarball=$cache/bookworm-minbase.tar
+  if [[ -s $tarball ]]; then
+    echo "$tarball"
+    return 0
+  fi
+  magcal_install_missing debootstrap >&2
+  mkdir -p "$cache"
+  local tree
+  tree=$(mktemp -d "$cache/rootfs.XXXXXX")
+  echo "== debootstrap --variant=minbase bookworm (cached in $tarball afterwards)" >&2
+  if ! debootstrap --variant=minbase bookworm "$tree" "$MAGCAL_DEBIAN_MIRROR" >"$cache/debootstrap.log" 2>&1; then
+    tail -n 20 "$cache/debootstrap.log" >&2
+    rm -rf --one-file-system "$tree"
+    echo "debootstrap failed; the log is $cache/debootstrap.log" >&2
+    return 1
+  fi
+  rm -f "$tree/etc/apt/sources.list"
+  cat >"$tree/etc/apt/sources.list.d/debian.sources" <<SOURCES
+Types: deb
+URIs: $MAGCAL_DEBIAN_MIRROR
+Suites: bookworm bookworm-updates
+Components: main
+Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg
+
+Types: deb
+URIs: ${MAGCAL_DEBIAN_MIRROR%/debian}/debian-security
+Suites: bookworm-security
+Components: main
+Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg
+SOURCES
+  rm -f "$tree"/var/cache/apt/archives/*.deb "$tree"/var/cache/apt/*.bin
+  rm -rf "$tree"/var/lib/apt/lists/*
+  tar -C "$tree" -cf "$tarball.tmp" .
+  mv "$tarball.tmp" "$tarball"
+  rm -rf --one-file-system "$tree"
+  echo "$tarball"
+}
