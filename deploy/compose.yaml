@@ -58,6 +58,7 @@ services:
     tmpfs:
       - /tmp:size=512m,mode=1777   # request bodies are buffered here before they reach magcal
     cap_drop: [ALL]
+    cap_add: [CHOWN, SETUID, SETGID]   # the master drops to www-data (nginx.conf)
     security_opt: [no-new-privileges:true]
     healthcheck:
       test: ["CMD", "bash", "-c", "exec 3<>/dev/tcp/127.0.0.1/8080 && printf 'GET /nginx-health HTTP/1.0\\r\\n\\r\\n' >&3 && head -n1 <&3 | grep -q ' 200 '"]

@@ -9,7 +9,6 @@ RUN apt-get update -qq \
 COPY deploy/nginx/nginx.conf /etc/nginx/nginx.conf
 COPY deploy/nginx/magcal-locations.inc /etc/nginx/magcal-locations.inc
 COPY deploy/nginx/magcal.d/ /etc/nginx/magcal.d/
-USER www-data
 EXPOSE 8080 8443
 HEALTHCHECK --interval=15s --timeout=5s --retries=3 CMD ["bash", "-c", \
   "exec 3<>/dev/tcp/127.0.0.1/8080 && printf 'GET /nginx-health HTTP/1.0\\r\\n\\r\\n' >&3 && head -n1 <&3 | grep -q ' 200 '"]

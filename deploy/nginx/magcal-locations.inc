@@ -18,7 +18,7 @@ proxy_intercept_errors off;
 
 # Calibration upload: the big bodies, the slow answers (a robust fit of a full
 # protocol), and the stricter upload rate.
-location ~ ^/v1/sensors/[A-Za-z0-9._-]{1,64}/calibrations$ {
+location ~ "^/v1/sensors/[A-Za-z0-9._-]{1,64}/calibrations$" {
   client_max_body_size 64m;
   # limit_req is inherited only when a level has none of its own: state both.
   limit_req zone=magcal_read burst=40 nodelay;
