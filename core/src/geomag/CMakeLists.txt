@@ -38,3 +38,11 @@ add_dependencies(magcal_core magcal_geomag_models)
 
 include(GNUInstallDirs)
 install(FILES ${_geomag_outputs} DESTINATION ${CMAKE_INSTALL_DATADIR}/magcal/geomag)
+
+target_sources(magcal_core PRIVATE
+  ${CMAKE_CURRENT_SOURCE_DIR}/field_model.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/site_inputs.cc)
+# The build tree's models, the fallback of DefaultGeomagDirectory() (field_model.h).
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/field_model.cc
+  TARGET_DIRECTORY magcal_core PROPERTIES
+  COMPILE_DEFINITIONS "MAGCAL_GEOMAG_BUILD_DIR=\"${MAGCAL_GEOMAG_BUILD_DIR}\"")
