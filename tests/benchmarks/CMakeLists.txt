@@ -6,3 +6,4 @@ function(magcal_add_benchmark name)
   target_link_libraries(${name} PRIVATE magcal::options benchmark::benchmark ${ARG_LIBS})
 endfunction()
 
+magcal_add_benchmark(field_benchmark SOURCES field_benchmark.cc LIBS magcal::core)

@@ -1,6 +1,7 @@
 #include "magcal/geomag/field_model.h"
 
 #include <GeographicLib/MagneticModel.hpp>
+#include <GeographicLib/SphericalEngine.hpp>
 #include <array>
 #include <cmath>
 #include <cstdlib>
@@ -55,6 +56,11 @@ void RequireFinite(double v, std::string_view name) {
 }  // namespace
 
 FieldModel::FieldModel(const std::filesystem::path& directory) {
+  // GeographicLib's process-wide square-root table is enlarged, unsynchronised,
+  // whenever a model of a higher degree than before is constructed
+  // (SphericalEngine::RootTable docs). Size it now for every extant model so
+  // that no later construction resizes it while other threads evaluate.
+  GeographicLib::SphericalEngine::RootTable(2190);
   auto impl = std::make_unique<Impl>();
   impl->directory = directory;
   for (GeomagModelId id : kAllGeomagModels) {

@@ -9,9 +9,14 @@
 //
 // Thread safety: after construction a FieldModel is immutable. Evaluate() and
 // every other const member may be called concurrently from any number of
-// threads without locking (GeographicLib's MagneticModel evaluation is const
-// and keeps its working storage on the caller's stack; tested in
-// tests/core/geomag/field_model_concurrency_test.cc).
+// threads without locking (GeographicLib's MagneticModel evaluation is const,
+// with no mutable state; tested in
+// tests/core/geomag/field_model_concurrency_test.cc). One caveat, from
+// GeographicLib: constructing any spherical-harmonic model may enlarge a
+// process-wide table of square roots. The FieldModel constructor sizes that
+// table once for every published model (degree 2190), so later constructions
+// never resize it under running evaluations; construct the first FieldModel
+// before starting threads.
 
 #include <array>
 #include <filesystem>
