@@ -11,8 +11,11 @@ build_pkgs=(
   nlohmann-json3-dev libcli11-dev libsqlite3-dev zlib1g-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
+# The shared libraries magcal-server links (checked with ldd in the container image by
+# deploy/container-smoke.sh); their own dependencies (glog, BLAS, SuiteSparse, brotli,
+# libstdc++) come with them. No ca-certificates: the server makes no outgoing TLS calls.
 runtime_pkgs=(
-  libceres3 libgeographiclib23 libcpp-httplib0.11 libsqlite3-0 zlib1g libssl3 ca-certificates
+  libceres3 libgeographiclib23 libcpp-httplib0.11 libsqlite3-0 zlib1g libssl3
 )
 
 pkgs=("${build_pkgs[@]}")
