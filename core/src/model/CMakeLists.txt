@@ -1,1 +1,1 @@
-target_sources(magcal_core PRIVATE frames.cc sensor_model.cc)
+target_sources(magcal_core PRIVATE frames.cc sensor_model.cc error_chain.cc)

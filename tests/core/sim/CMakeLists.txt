@@ -1,1 +1,2 @@
 # tests of core/sim
+magcal_add_test(sim_simulator_test SOURCES simulator_test.cc LIBS magcal::core)

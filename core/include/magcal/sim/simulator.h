@@ -1,0 +1,115 @@
+#pragma once
+// Turntable protocol simulator (MODEL.md §10–§11): the paper's four-step
+// protocol, run once or twice (repetition 1 = calibration, role "fit";
+// repetition 2 = evaluation, role "validate"), on a sensor with a known error
+// chain. One generator for tests, benchmarks, the reproduction program and
+// station commissioning.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+
+#include "magcal/common/samples.h"
+#include "magcal/model/error_chain.h"
+#include "magcal/model/frames.h"
+#include "magcal/model/sensor_model.h"
+
+namespace magcal::sim {
+
+/// 1 gauss = 1e5 nT.
+inline constexpr double kNanoteslaPerGauss = 1.0e5;
+
+/// The IGRF-13 field at Chengdu (30.67° N, 104.06° E, 500 m), epoch 2020.0,
+/// MODEL.md §8 table: X = 33972.7, Y = −1350.5, Z = 37939.1 nT (NED).
+ReferenceField ChengduIgrf2020();
+
+/// The paper-like local deviation of MODEL.md §11, ΔB_NED = (+500, −300, −900) nT.
+Eigen::Vector3d PaperLikeDeviationNed_nT();
+
+/// The sensor's physical errors in the units of a datasheet (MODEL.md §11
+/// defaults). Angles are degrees, gains V/gauss.
+struct ErrorProfile {
+  Eigen::Vector3d gain_V_per_gauss{4.0, 3.8, 4.2};     ///< L = S·K per axis
+  Eigen::Vector3d zero_field_V{2.50, 2.48, 2.53};      ///< V90 per axis
+  double mu_deg = 1.0;                                 ///< misalignment μ (§4.1)
+  double nu_deg = -1.5;                                ///< misalignment ν (§4.1)
+  double eta_deg = 0.5;                                ///< non-orthogonality η (§4.2)
+  double epsilon_deg = -0.8;                           ///< non-orthogonality ε (§4.2)
+  double zeta_deg = 0.6;                               ///< non-orthogonality ζ (§4.2)
+  Eigen::Matrix3d soft_iron = DefaultSoftIron();       ///< S of Cr = I + S
+  Eigen::Vector3d hard_iron_nT{300.0, -500.0, 200.0};  ///< h, carrier frame
+
+  /// S = [[.02,.03,−.02],[.03,−.03,.04],[−.02,.04,.01]] (MODEL.md §11).
+  static Eigen::Matrix3d DefaultSoftIron();
+  /// A perfect sensor with these gains and zero-field outputs (no misalignment,
+  /// non-orthogonality or iron): handy for tests.
+  static ErrorProfile Ideal();
+
+  /// The chain in internal units (V/nT, radians).
+  [[nodiscard]] ErrorChain Chain() const;
+  /// The 12-parameter truth M, c (V/nT, V).
+  [[nodiscard]] SensorModel Truth() const;
+  /// Datasheet gains in V/nT (the "nominal" conversion of MODEL.md §9 uses them).
+  [[nodiscard]] Eigen::Vector3d NominalGain_V_per_nT() const {
+    return gain_V_per_gauss / kNanoteslaPerGauss;
+  }
+};
+
+/// How the protocol is run. Validate with IsValid() before simulating.
+struct SimulationOptions {
+  /// The field the sensor actually experiences (NSE, nT).
+  ReferenceField true_field = ChengduIgrf2020();
+  /// The field a calibration should assume (what IGRF says); only carried
+  /// along in the result for convenience, it does not affect the samples.
+  ReferenceField reference_field = ChengduIgrf2020();
+  double noise_V = 1.0e-3;             ///< white noise per sample and axis, rms
+  double angle_error_deg = 0.0;        ///< per-setting turntable angle error σ (fixed angles)
+  double outlier_fraction = 0.0;       ///< fraction of calibration samples that are outliers
+  double outlier_sigma_V = 0.05;       ///< outlier size σ per axis
+  int samples_per_turn = 360;          ///< encoder samples per revolution of a sweep
+  int turns = 5;                       ///< full revolutions per sweep setting
+  bool random_start_phase = true;      ///< sweep start angle uniform in [0°, 360°)
+  std::uint64_t seed = 1;              ///< all randomness derives from this
+  bool calibration_repetition = true;  ///< emit repetition 1 (role fit)
+  bool evaluation_repetition = true;   ///< emit repetition 2 (role validate)
+
+  /// Scenario A (MODEL.md §14.3): IGRF 2020.0 Chengdu field, 1 mV noise,
+  /// exact angles, no outliers.
+  static SimulationOptions ScenarioA();
+  /// Scenario B, paper-like (MODEL.md §11, §14.4): the true field deviates
+  /// from IGRF by ΔB_NED = (+500, −300, −900) nT, 0.1° per-setting angle
+  /// errors, 1 % outliers of 50 mV in the calibration repetition.
+  static SimulationOptions ScenarioB();
+  /// Noise-free, exact angles, scenario A field.
+  static SimulationOptions NoiseFree();
+
+  /// True when usable; otherwise false with a reason in *why (if non-null).
+  [[nodiscard]] bool IsValid(std::string* why) const;
+};
+
+/// The generated data and the truth behind it.
+struct Simulation {
+  SampleTable table;               ///< API.md sample table (angles commanded, V in volts)
+  SensorModel truth;               ///< M (V/nT), c (V)
+  ErrorProfile profile;            ///< the profile simulated
+  ReferenceField true_field;       ///< field actually used to generate the samples
+  ReferenceField reference_field;  ///< field a calibration should assume (IGRF)
+};
+
+/// Segment ids: repetition r (0-based) uses ids r·kSegmentsPerRepetition + k,
+/// k = 0..143 step-1 roll sweeps (α = 0° then α = 20°, β = 0..355° step 5°),
+/// 144..215 step-2 yaw sweeps (γ = 0..355° step 5°), 216, 217 step-3 statics
+/// (β = +45°, −45°), 218, 219 step-4 statics ((α,γ) = (20°,0°), (30°,130°)).
+inline constexpr int kSegmentsPerRepetition = 220;
+
+/// Runs the §10 protocol. Rows record the commanded fixed angles and the
+/// encoder-exact swept angle (in [0°, 360°)); per-setting angle errors only
+/// enter the hidden true attitude. Throws magcal::Error(kInvalidArgument) for
+/// options that fail IsValid().
+Simulation SimulateProtocol(const ErrorProfile& profile, const SimulationOptions& options);
+
+/// The samples the model produces at one true attitude (degrees), noise-free.
+Eigen::Vector3d IdealOutput(const SensorModel& truth, const ReferenceField& field, double yaw_deg,
+                            double pitch_deg, double roll_deg);
+
+}  // namespace magcal::sim

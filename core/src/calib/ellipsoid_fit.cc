@@ -1,0 +1,141 @@
+#include "magcal/calib/ellipsoid_fit.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <cmath>
+#include <string>
+
+#include "magcal/common/error.h"
+
+namespace magcal::calib {
+namespace {
+
+using Vector10d = Eigen::Matrix<double, 10, 1>;
+using Matrix10d = Eigen::Matrix<double, 10, 10>;
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+
+[[noreturn]] void Refuse(const std::string& what) {
+  throw Error(ErrorKind::kUnprocessable, "Ellipsoid fit: " + what);
+}
+
+// The constraint matrix of kJ − I² = vᵀ C1 v for k = 4 (MODEL.md §6(c) step 3).
+Matrix6d ConstraintMatrix() {
+  constexpr double k = 4.0;
+  Matrix6d c = Matrix6d::Zero();
+  c.topLeftCorner<3, 3>().setConstant(k / 2.0 - 1.0);
+  for (int i = 0; i < 3; ++i) c(i, i) = -1.0;
+  for (int i = 3; i < 6; ++i) c(i, i) = -k;
+  return c;
+}
+
+}  // namespace
+
+EllipsoidFit FitEllipsoid(std::span<const Eigen::Vector3d> points) {
+  if (points.size() < 10) {
+    Refuse("needs at least 10 three-axis samples, got " + std::to_string(points.size()) + ".");
+  }
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : points) {
+    if (!p.allFinite()) Refuse("a sample is not a finite number.");
+    mean += p;
+  }
+  const double n = static_cast<double>(points.size());
+  mean /= n;
+  double spread = 0.0;
+  for (const auto& p : points) spread += (p - mean).squaredNorm();
+  const double scale = std::sqrt(spread / n);
+  if (!(scale > 0.0) || scale < 1e-12 * (1.0 + mean.norm())) {
+    Refuse("all samples are (nearly) identical; turn the sensor through several orientations.");
+  }
+
+  // Scatter matrix of the design rows [x², y², z², 2yz, 2xz, 2xy, 2x, 2y, 2z, 1].
+  Matrix10d s = Matrix10d::Zero();
+  for (const auto& p : points) {
+    const Eigen::Vector3d x = (p - mean) / scale;
+    Vector10d d;
+    d << x(0) * x(0), x(1) * x(1), x(2) * x(2), 2 * x(1) * x(2), 2 * x(0) * x(2), 2 * x(0) * x(1),
+        2 * x(0), 2 * x(1), 2 * x(2), 1.0;
+    s.selfadjointView<Eigen::Lower>().rankUpdate(d);
+  }
+  s = s.selfadjointView<Eigen::Lower>();
+  const Matrix6d s11 = s.topLeftCorner<6, 6>();
+  const Eigen::Matrix<double, 6, 4> s12 = s.topRightCorner<6, 4>();
+  const Eigen::Matrix4d s22 = s.bottomRightCorner<4, 4>();
+
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> s22_eig(s22);
+  if (s22_eig.eigenvalues()(0) <= 1e-10 * s22_eig.eigenvalues()(3)) {
+    Refuse(
+        "the samples lie (nearly) in one plane, which fixes no ellipsoid; add orientations "
+        "about a second axis.");
+  }
+  const Eigen::LDLT<Eigen::Matrix4d> s22_solver(s22);
+  const Eigen::Matrix<double, 4, 6> s22_inv_s12t = s22_solver.solve(s12.transpose());
+  Matrix6d reduced = s11 - s12 * s22_inv_s12t;
+  reduced = 0.5 * (reduced + reduced.transpose()).eval();
+
+  const Matrix6d c1 = ConstraintMatrix();
+  const Eigen::EigenSolver<Matrix6d> eig(c1.inverse() * reduced);
+  // The solution is the eigenvector with vᵀC1v > 0 (C1 has exactly one positive
+  // eigenvalue, so in exact arithmetic there is one; with exact data its
+  // eigenvalue is 0, hence the selection by the sign of vᵀC1v, not of λ).
+  int best = -1;
+  double best_lambda = 0.0;
+  Vector6d v1 = Vector6d::Zero();
+  for (int i = 0; i < 6; ++i) {
+    const Vector6d v = eig.eigenvectors().col(i).real();
+    const double g = v.dot(c1 * v);
+    const double lambda = eig.eigenvalues()(i).real();
+    if (!(g > 0.0) || std::abs(eig.eigenvalues()(i).imag()) > 1e-9 * (1.0 + std::abs(lambda))) {
+      continue;
+    }
+    if (best < 0 || lambda > best_lambda) {
+      best = i;
+      best_lambda = lambda;
+      v1 = v / std::sqrt(g);
+    }
+  }
+  if (best < 0) {
+    Refuse(
+        "no quadric satisfies the ellipsoid constraint; the samples do not lie on an "
+        "ellipsoid (check for a saturated axis or a stuck channel).");
+  }
+  const Eigen::Vector4d v2 = -s22_inv_s12t * v1;
+
+  Eigen::Matrix3d q;
+  q << v1(0), v1(5), v1(4), v1(5), v1(1), v1(3), v1(4), v1(3), v1(2);
+  const Eigen::Vector3d u = v2.head<3>();
+  const double d = v2(3);
+  const Eigen::FullPivLU<Eigen::Matrix3d> q_lu(q);
+  if (!q_lu.isInvertible()) Refuse("the fitted quadric has no centre (it is not an ellipsoid).");
+  const Eigen::Vector3d centre_n = -q_lu.solve(u);
+  const double rhs = centre_n.dot(q * centre_n) - d;
+  Eigen::Matrix3d shape_n = q / rhs;
+  shape_n = 0.5 * (shape_n + shape_n.transpose()).eval();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> shape_eig(shape_n);
+  if (!std::isfinite(rhs) || !(shape_eig.eigenvalues()(0) > 0.0)) {
+    Refuse(
+        "the best-fitting quadric is not an ellipsoid (a hyperboloid or cylinder); the "
+        "samples do not cover enough orientations or are dominated by disturbances.");
+  }
+
+  EllipsoidFit fit;
+  fit.normalisation_mean = mean;
+  fit.normalisation_scale = scale;
+  fit.normalised_coefficients << v1, v2;
+  fit.centre = mean + scale * centre_n;
+  fit.shape = shape_n / (scale * scale);
+  const Eigen::Vector3d eigenvalues = shape_eig.eigenvalues() / (scale * scale);
+  for (int i = 0; i < 3; ++i) fit.radii(i) = 1.0 / std::sqrt(eigenvalues(2 - i));
+  double sum_sq = 0.0;
+  for (const auto& p : points) {
+    const Eigen::Vector3d x = p - fit.centre;
+    const double r = std::sqrt(std::max(0.0, x.dot(fit.shape * x))) - 1.0;
+    sum_sq += r * r;
+  }
+  fit.rms_radial_residual = std::sqrt(sum_sq / n);
+  return fit;
+}
+
+}  // namespace magcal::calib

@@ -1,0 +1,75 @@
+#include "magcal/sim/sample_csv.h"
+
+#include <array>
+#include <charconv>
+#include <ostream>
+#include <string>
+
+namespace magcal::sim {
+namespace {
+
+void AppendNumber(std::string& line, double value) {
+  std::array<char, 32> buf{};
+  const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), value);
+  line.append(buf.data(), res.ptr);
+}
+
+void AppendNumber(std::string& line, int value) {
+  std::array<char, 16> buf{};
+  const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), value);
+  line.append(buf.data(), res.ptr);
+}
+
+}  // namespace
+
+void WriteSampleCsv(std::ostream& out, const SampleTable& table, const CsvOptions& options) {
+  out << "segment,yaw_deg,pitch_deg,roll_deg,vx,vy,vz";
+  if (options.kind_and_role_columns) out << ",kind,role";
+  out << '\n';
+  std::string line;
+  const Segment* cached = nullptr;
+  for (const Sample& s : table.rows) {
+    line.clear();
+    AppendNumber(line, s.segment);
+    for (double x : {s.yaw_deg, s.pitch_deg, s.roll_deg, s.v(0), s.v(1), s.v(2)}) {
+      line.push_back(',');
+      AppendNumber(line, x);
+    }
+    if (options.kind_and_role_columns) {
+      if (cached == nullptr || cached->id != s.segment) cached = table.FindSegment(s.segment);
+      line.push_back(',');
+      if (cached != nullptr) {
+        line.append(ToString(cached->kind));
+        line.push_back(',');
+        line.append(ToString(cached->role));
+      } else {
+        line.push_back(',');
+      }
+    }
+    line.push_back('\n');
+    out << line;
+  }
+}
+
+void WriteTruthSummary(std::ostream& out, const Simulation& sim) {
+  const Eigen::IOFormat fmt(8, 0, ", ", "\n", "    [", "]");
+  const StagedParameters staged = StagedParameters::FromModel(sim.truth);
+  out << "truth M (V/gauss):\n" << (sim.truth.matrix * kNanoteslaPerGauss).format(fmt) << '\n';
+  out << "truth c (V): " << sim.truth.offset.transpose().format(fmt) << '\n';
+  out << "truth L_eff (V/gauss): " << (staged.gain * kNanoteslaPerGauss).transpose().format(fmt)
+      << '\n';
+  out << "truth a21 a31 a12 a13: " << staged.unit_rows(1, 0) << ' ' << staged.unit_rows(2, 0) << ' '
+      << staged.unit_rows(0, 1) << ' ' << staged.unit_rows(0, 2) << '\n';
+  for (const auto& [name, field] : {std::pair{"true field", &sim.true_field},
+                                    std::pair{"reference field", &sim.reference_field}}) {
+    out << name << " NSE (nT): " << field->nse_nT.transpose().format(fmt)
+        << "  F = " << field->total_nT() << " nT, I = " << field->inclination_deg()
+        << " deg, D = " << field->declination_deg() << " deg\n";
+  }
+  std::size_t fit = 0, validate = 0;
+  for (const Segment& s : sim.table.segments) (s.role == SegmentRole::kFit ? fit : validate)++;
+  out << "segments: " << sim.table.segments.size() << " (" << fit << " fit, " << validate
+      << " validate), samples: " << sim.table.rows.size() << '\n';
+}
+
+}  // namespace magcal::sim
