@@ -1,0 +1,203 @@
+#include "magcal/calib/sweep_extremes.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <unordered_map>
+
+#include "magcal/common/angles.h"
+#include "magcal/common/error.h"
+
+namespace magcal::calib {
+namespace {
+
+constexpr double kFixedAngleTolerance_deg = 1e-6;
+
+double SweptAngle(const Sample& s, SegmentKind kind) {
+  switch (kind) {
+    case SegmentKind::kRollSweep:
+      return s.roll_deg;
+    case SegmentKind::kYawSweep:
+      return s.yaw_deg;
+    default:
+      return s.pitch_deg;
+  }
+}
+
+std::string SegmentName(const Segment& seg) {
+  return std::string(ToString(seg.kind)) + " segment " + std::to_string(seg.id);
+}
+
+std::string SweptName(SegmentKind kind) {
+  return kind == SegmentKind::kRollSweep  ? "roll"
+         : kind == SegmentKind::kYawSweep ? "yaw"
+                                          : "pitch";
+}
+
+// Wraps degrees to (−180, 180].
+double Wrap180(double deg) {
+  double w = std::remainder(deg, 360.0);
+  if (w <= -180.0) w += 360.0;
+  return w;
+}
+
+// Accumulates one turn for both extreme methods.
+struct TurnAccumulator {
+  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d rhs = Eigen::Matrix3d::Zero();  // column per axis
+  Eigen::Vector3d max_V = Eigen::Vector3d::Constant(-HUGE_VAL);
+  Eigen::Vector3d min_V = Eigen::Vector3d::Constant(HUGE_VAL);
+  std::vector<double> positions_deg;  // swept position within the turn, [0, 360)
+  int count = 0;
+
+  void Reset() {
+    normal.setZero();
+    rhs.setZero();
+    max_V.setConstant(-HUGE_VAL);
+    min_V.setConstant(HUGE_VAL);
+    positions_deg.clear();
+    count = 0;
+  }
+
+  void Add(double position_deg, double angle_rad, const Eigen::Vector3d& v, bool fit) {
+    if (fit) {
+      const Eigen::Vector3d basis(1.0, std::cos(angle_rad), std::sin(angle_rad));
+      normal.noalias() += basis * basis.transpose();
+      rhs.noalias() += basis * v.transpose();
+    }
+    max_V = max_V.cwiseMax(v);
+    min_V = min_V.cwiseMin(v);
+    positions_deg.push_back(position_deg);
+    ++count;
+  }
+
+  // Largest gap between neighbouring positions on the circle (degrees).
+  [[nodiscard]] double MaxGap() {
+    if (!std::is_sorted(positions_deg.begin(), positions_deg.end())) {
+      std::sort(positions_deg.begin(), positions_deg.end());
+    }
+    double gap = 360.0 - positions_deg.back() + positions_deg.front();
+    for (std::size_t k = 1; k < positions_deg.size(); ++k) {
+      gap = std::max(gap, positions_deg[k] - positions_deg[k - 1]);
+    }
+    return gap;
+  }
+};
+
+}  // namespace
+
+std::vector<SweepExtremes> ExtractSweepExtremes(const SampleTable& table, SegmentRole role,
+                                                const SweepExtremesOptions& options) {
+  if (!table.attitudes_known) {
+    throw Error(ErrorKind::kUnprocessable,
+                "Sweep extremes need the encoder angles, and this sample table has none.");
+  }
+  // Rows of each selected sweep segment, in table order.
+  std::unordered_map<int, std::size_t> group_of;
+  std::vector<const Segment*> sweeps;
+  for (const Segment& seg : table.segments) {
+    if (seg.role != role || seg.kind == SegmentKind::kStatic) continue;
+    group_of.emplace(seg.id, sweeps.size());
+    sweeps.push_back(&seg);
+  }
+  std::vector<std::vector<const Sample*>> rows(sweeps.size());
+  for (const Sample& s : table.rows) {
+    const auto it = group_of.find(s.segment);
+    if (it != group_of.end()) rows[it->second].push_back(&s);
+  }
+
+  const bool fit = options.method == ExtremesMethod::kSinusoidFit;
+  std::vector<SweepExtremes> out;
+  out.reserve(sweeps.size());
+  TurnAccumulator turn;
+  for (std::size_t g = 0; g < sweeps.size(); ++g) {
+    const Segment& seg = *sweeps[g];
+    const std::vector<const Sample*>& seg_rows = rows[g];
+    if (seg_rows.empty()) {
+      throw Error(ErrorKind::kUnprocessable, "The " + SegmentName(seg) + " has no samples.");
+    }
+    const Sample& first = *seg_rows.front();
+    SweepExtremes ex;
+    ex.segment = seg.id;
+    ex.kind = seg.kind;
+    ex.yaw_rad = seg.kind == SegmentKind::kYawSweep ? 0.0 : DegToRad(first.yaw_deg);
+    ex.pitch_rad = seg.kind == SegmentKind::kPitchSweep ? 0.0 : DegToRad(first.pitch_deg);
+    ex.roll_rad = seg.kind == SegmentKind::kRollSweep ? 0.0 : DegToRad(first.roll_deg);
+
+    // Direction of the sweep from the unwrapped total travel.
+    double travel = 0.0;
+    for (std::size_t k = 1; k < seg_rows.size(); ++k) {
+      travel +=
+          Wrap180(SweptAngle(*seg_rows[k], seg.kind) - SweptAngle(*seg_rows[k - 1], seg.kind));
+    }
+    const double direction = travel < 0.0 ? -1.0 : 1.0;
+
+    Eigen::Vector3d sum_max = Eigen::Vector3d::Zero(), sum_min = Eigen::Vector3d::Zero();
+    double unwrapped = 0.0;  // direction × travel from the first sample
+    long current_turn = 0;
+    turn.Reset();
+    auto close_turn = [&]() {
+      if (turn.count < options.min_samples_per_turn || turn.MaxGap() > options.max_gap_deg) return;
+      if (fit) {
+        const Eigen::LDLT<Eigen::Matrix3d> ldlt(turn.normal);
+        if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-9)) return;
+        const Eigen::Matrix3d coef = ldlt.solve(turn.rhs);  // rows a0, a1, a2; column per axis
+        const Eigen::Vector3d amplitude = coef.bottomRows<2>().colwise().norm().transpose();
+        sum_max += coef.row(0).transpose() + amplitude;
+        sum_min += coef.row(0).transpose() - amplitude;
+      } else {
+        sum_max += turn.max_V;
+        sum_min += turn.min_V;
+      }
+      ++ex.turns;
+    };
+    for (std::size_t k = 0; k < seg_rows.size(); ++k) {
+      const Sample& s = *seg_rows[k];
+      if (!s.v.allFinite() || !std::isfinite(s.yaw_deg) || !std::isfinite(s.pitch_deg) ||
+          !std::isfinite(s.roll_deg)) {
+        throw Error(ErrorKind::kUnprocessable,
+                    "A sample of the " + SegmentName(seg) + " contains a non-finite number.");
+      }
+      const double fixed_a = seg.kind == SegmentKind::kYawSweep ? s.pitch_deg - first.pitch_deg
+                                                                : s.yaw_deg - first.yaw_deg;
+      const double fixed_b = seg.kind == SegmentKind::kRollSweep ? s.pitch_deg - first.pitch_deg
+                                                                 : s.roll_deg - first.roll_deg;
+      if (std::abs(Wrap180(fixed_a)) > kFixedAngleTolerance_deg ||
+          std::abs(Wrap180(fixed_b)) > kFixedAngleTolerance_deg) {
+        throw Error(ErrorKind::kUnprocessable,
+                    "The " + SegmentName(seg) + " changes an angle other than " +
+                        SweptName(seg.kind) + "; a sweep must hold the other two angles fixed.");
+      }
+      const double angle = SweptAngle(s, seg.kind);
+      if (k > 0) {
+        unwrapped += direction * Wrap180(angle - SweptAngle(*seg_rows[k - 1], seg.kind));
+      }
+      const long n = static_cast<long>(std::floor(unwrapped / 360.0 + 1e-9));
+      if (n != current_turn) {
+        close_turn();
+        turn.Reset();
+        current_turn = n;
+      }
+      const double position = std::clamp(unwrapped - 360.0 * static_cast<double>(n), 0.0, 360.0);
+      turn.Add(position, DegToRad(angle), s.v, fit);
+    }
+    close_turn();
+    if (ex.turns == 0) {
+      throw Error(ErrorKind::kUnprocessable,
+                  "The " + SegmentName(seg) + " does not complete a full turn of " +
+                      SweptName(seg.kind) + " (it covers " +
+                      std::to_string(static_cast<int>(std::abs(travel))) +
+                      "°, or its samples leave gaps over " +
+                      std::to_string(static_cast<int>(options.max_gap_deg)) +
+                      "°); each sweep needs at least one complete revolution with at least " +
+                      std::to_string(options.min_samples_per_turn) + " samples.");
+    }
+    ex.max_V = sum_max / ex.turns;
+    ex.min_V = sum_min / ex.turns;
+    out.push_back(ex);
+  }
+  return out;
+}
+
+}  // namespace magcal::calib
