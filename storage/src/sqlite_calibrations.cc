@@ -1,0 +1,468 @@
+// SqliteStore: calibrations, parameter-set versions, raw samples, idempotency records.
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "magcal/common/digest.h"
+#include "magcal/storage/sqlite_store.h"
+#include "raw_codec.h"
+#include "reader_lease.h"
+#include "sqlite_connection.h"
+
+namespace magcal::storage {
+namespace {
+
+using store::CalibrationRecord;
+using store::ParameterSetVersion;
+
+// Column lists shared by the SELECTs below; the readers index them by position.
+#define MAGCAL_PARAMETER_COLUMNS \
+  "c.unit, c.m11, c.m12, c.m13, c.m21, c.m22, c.m23, c.m31, c.m32, c.m33, c.c1, c.c2, c.c3"
+#define MAGCAL_CALIBRATION_COLUMNS                                                            \
+  "c.id, c.serial, c.status, c.version, c.created_us, c.station_id, c.method, "               \
+  "c.site_latitude_deg, c.site_longitude_deg, c.site_altitude_m, c.site_date, c.ref_source, " \
+  "c.ref_north_nT, c.ref_east_nT, c.ref_down_nT, c.ref_total_nT, c.ref_inclination_deg, "     \
+  "c.ref_declination_deg, c.quality_passed, c.parameter_digest, "                             \
+  "c.document, " MAGCAL_PARAMETER_COLUMNS
+constexpr int kCalibrationColumnCount = 34;
+#define MAGCAL_PARAMETER_SET_COLUMNS \
+  "c.serial, c.version, c.id, c.created_us, c.parameter_digest, " MAGCAL_PARAMETER_COLUMNS
+
+constexpr const char* kSelectCalibrationById =
+    "SELECT " MAGCAL_CALIBRATION_COLUMNS " FROM calibrations c WHERE c.id = ?1";
+constexpr const char* kListCalibrations =
+    "SELECT " MAGCAL_CALIBRATION_COLUMNS
+    ", c.seq FROM calibrations c "
+    "WHERE c.serial = ?1 AND c.seq < ?2 ORDER BY c.seq DESC LIMIT ?3";
+constexpr const char* kSelectCurrent =
+    "SELECT " MAGCAL_PARAMETER_SET_COLUMNS
+    " FROM sensors s JOIN calibrations c ON c.seq = s.current_seq WHERE s.serial = ?1";
+constexpr const char* kSelectVersion =
+    "SELECT " MAGCAL_PARAMETER_SET_COLUMNS
+    " FROM calibrations c WHERE c.serial = ?1 AND c.version = ?2";
+constexpr const char* kListCurrent =
+    "SELECT " MAGCAL_PARAMETER_SET_COLUMNS
+    " FROM sensors s JOIN calibrations c ON c.seq = s.current_seq "
+    "WHERE s.current_version IS NOT NULL AND s.updated_us >= ?1 "
+    "AND (s.updated_us, s.serial) > (?2, ?3) ORDER BY s.updated_us, s.serial LIMIT ?4";
+constexpr const char* kSelectSensor =
+    "SELECT s.serial, s.first_seen_us, s.current_version, "
+    "(SELECT count(*) FROM calibrations c WHERE c.serial = s.serial) "
+    "FROM sensors s WHERE s.serial = ?1";
+constexpr const char* kSelectRaw =
+    "SELECT r.content_type, r.content_encoding, r.codec, r.size_bytes, r.sha256, r.data "
+    "FROM calibrations c JOIN raw_samples r ON r.calibration_seq = c.seq WHERE c.id = ?1";
+constexpr const char* kSelectIdempotency =
+    "SELECT i.scope, i.key, i.fingerprint, c.id, i.answer_status, i.answer_body, i.created_us "
+    "FROM idempotency i JOIN calibrations c ON c.seq = i.calibration_seq "
+    "WHERE i.scope = ?1 AND i.key = ?2";
+
+constexpr const char* kLastCreated =
+    "SELECT created_us FROM calibrations ORDER BY seq DESC LIMIT 1";
+constexpr const char* kMaxVersion = "SELECT max(version) FROM calibrations WHERE serial = ?1";
+constexpr const char* kInsertSensor =
+    "INSERT INTO sensors (serial, first_seen_us) VALUES (?1, ?2) ON CONFLICT (serial) DO NOTHING";
+constexpr const char* kInsertCalibration =
+    "INSERT INTO calibrations (id, serial, status, version, created_us, station_id, method, "
+    "site_latitude_deg, site_longitude_deg, site_altitude_m, site_date, ref_source, "
+    "ref_north_nT, ref_east_nT, ref_down_nT, ref_total_nT, ref_inclination_deg, "
+    "ref_declination_deg, quality_passed, parameter_digest, document, "
+    "unit, m11, m12, m13, m21, m22, m23, m31, m32, m33, c1, c2, c3) VALUES (?1, ?2, ?3, ?4, ?5, "
+    "?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24, "
+    "?25, ?26, ?27, ?28, ?29, ?30, ?31, ?32, ?33, ?34)";
+constexpr const char* kSetCurrent =
+    "UPDATE sensors SET current_version = ?2, current_seq = ?3, updated_us = ?4 "
+    "WHERE serial = ?1";
+constexpr const char* kInsertRaw =
+    "INSERT INTO raw_samples (calibration_seq, content_type, content_encoding, codec, "
+    "size_bytes, sha256, data) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)";
+constexpr const char* kInsertIdempotency =
+    "INSERT INTO idempotency (scope, key, fingerprint, calibration_seq, answer_status, "
+    "answer_body, created_us) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)";
+
+store::ParameterSet ReadParameters(const Statement& st, int col) {
+  store::ParameterSet p;
+  p.unit = st.Text(col);
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) p.model.matrix(r, k) = st.Real(col + 1 + 3 * r + k);
+  }
+  for (int r = 0; r < 3; ++r) p.model.offset(r) = st.Real(col + 10 + r);
+  return p;
+}
+
+CalibrationRecord ReadCalibration(const Statement& st) {
+  CalibrationRecord c;
+  c.id = st.Text(0);
+  c.serial = st.Text(1);
+  c.status = store::CalibrationStatusFromWireName(st.Text(2))
+                 .value_or(store::CalibrationStatus::kRejected);
+  c.version = st.OptionalInt(3);
+  c.created_at = store::FromUnixMicros(st.Int(4));
+  c.station_id = st.Text(5);
+  c.method = st.Text(6);
+  c.site = {st.Real(7), st.Real(8), st.Real(9), st.Text(10)};
+  c.reference = {st.Text(11), st.Real(12), st.Real(13), st.Real(14),
+                 st.Real(15), st.Real(16), st.Real(17)};
+  c.quality_passed = st.Int(18) != 0;
+  c.parameter_digest = st.Text(19);
+  c.document = st.Text(20);
+  c.parameters = ReadParameters(st, 21);
+  return c;
+}
+
+ParameterSetVersion ReadParameterSet(const Statement& st) {
+  ParameterSetVersion p;
+  p.serial = st.Text(0);
+  p.version = st.Int(1);
+  p.calibration_id = st.Text(2);
+  p.created_at = store::FromUnixMicros(st.Int(3));
+  p.digest = st.Text(4);
+  p.parameters = ReadParameters(st, 5);
+  return p;
+}
+
+std::optional<CalibrationRecord> LoadCalibration(Connection& c, std::string_view id) {
+  Statement st = c.Prepare(kSelectCalibrationById);
+  st.BindText(1, id);
+  if (!st.Step()) return std::nullopt;
+  return ReadCalibration(st);
+}
+
+std::optional<store::IdempotencyRecord> LoadIdempotency(Connection& c, std::string_view scope,
+                                                        std::string_view key) {
+  Statement st = c.Prepare(kSelectIdempotency);
+  st.BindText(1, scope).BindText(2, key);
+  if (!st.Step()) return std::nullopt;
+  store::IdempotencyRecord r;
+  r.scope = st.Text(0);
+  r.key = st.Text(1);
+  r.fingerprint = st.Text(2);
+  r.calibration_id = st.Text(3);
+  r.answer_status = static_cast<int>(st.Int(4));
+  r.answer_body = st.Text(5);
+  r.created_at = store::FromUnixMicros(st.Int(6));
+  return r;
+}
+
+void ValidateSerial(std::string_view serial) {
+  const bool ok = !serial.empty() && serial.size() <= 64 &&
+                  std::all_of(serial.begin(), serial.end(), [](char ch) {
+                    return (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') ||
+                           (ch >= '0' && ch <= '9') || ch == '.' || ch == '_' || ch == '-';
+                  });
+  if (!ok) {
+    throw Error(ErrorKind::kInvalidArgument,
+                "the serial number '" + std::string(serial.substr(0, 80)) +
+                    "' is not 1 to 64 characters of A-Z, a-z, 0-9, '.', '_' or '-'");
+  }
+}
+
+// SQLite stores NaN as NULL, which would surface as a confusing NOT NULL failure.
+void RequireFinite(double v, const char* what) {
+  if (!std::isfinite(v)) {
+    throw Error(ErrorKind::kInvalidArgument,
+                std::string("the calibration's ") + what +
+                    " is not a finite number; the store keeps only finite values");
+  }
+}
+
+void ValidateNumbers(const store::NewCalibration& c) {
+  RequireFinite(c.site.latitude_deg, "site latitude");
+  RequireFinite(c.site.longitude_deg, "site longitude");
+  RequireFinite(c.site.altitude_m, "site altitude");
+  const auto& f = c.reference;
+  for (double v :
+       {f.north_nT, f.east_nT, f.down_nT, f.total_nT, f.inclination_deg, f.declination_deg}) {
+    RequireFinite(v, "reference field");
+  }
+  if (!c.parameters.model.matrix.allFinite()) RequireFinite(NAN, "parameter matrix");
+  if (!c.parameters.model.offset.allFinite()) RequireFinite(NAN, "parameter offset");
+}
+
+int ValidatePageSize(int page_size) {
+  if (page_size < 1 || page_size > store::kMaxPageSize) {
+    throw Error(ErrorKind::kInvalidArgument, "page_size must be between 1 and " +
+                                                 std::to_string(store::kMaxPageSize) + ", not " +
+                                                 std::to_string(page_size));
+  }
+  return page_size;
+}
+
+[[noreturn]] void BadToken() {
+  throw Error(ErrorKind::kInvalidArgument,
+              "the page_token is not one this server issued for this listing; "
+              "start again without page_token");
+}
+
+// Parses a non-negative decimal without sign or leading junk.
+std::optional<std::int64_t> ParseInt(std::string_view s) {
+  if (s.empty() || s.size() > 19) return std::nullopt;
+  std::int64_t v = 0;
+  for (char ch : s) {
+    if (ch < '0' || ch > '9') return std::nullopt;
+    v = v * 10 + (ch - '0');
+  }
+  return v;
+}
+
+// Page tokens. "c<seq>" continues a sensor's calibrations below seq; "p<us>.<serial>"
+// continues the bulk listing after (updated_us, serial). Keyset pagination: a page never
+// repeats or skips rows because of writes between the requests.
+std::int64_t DecodeCalibrationToken(const std::string& token) {
+  if (token.empty()) return std::numeric_limits<std::int64_t>::max();
+  if (token[0] != 'c') BadToken();
+  const auto seq = ParseInt(std::string_view(token).substr(1));
+  if (!seq) BadToken();
+  return *seq;
+}
+
+std::pair<std::int64_t, std::string> DecodeParametersToken(const std::string& token) {
+  if (token.empty()) return {std::numeric_limits<std::int64_t>::min(), std::string()};
+  const auto dot = token.find('.');
+  if (token[0] != 'p' || dot == std::string::npos) BadToken();
+  const std::string_view digits = std::string_view(token).substr(1, dot - 1);
+  const bool negative = !digits.empty() && digits[0] == '-';
+  const auto us = ParseInt(negative ? digits.substr(1) : digits);
+  if (!us) BadToken();
+  return {negative ? -*us : *us, token.substr(dot + 1)};
+}
+
+}  // namespace
+
+store::AddCalibrationResult SqliteStore::AddCalibration(
+    const store::NewCalibration& calibration, const store::CalibrationRenderer& render,
+    const std::optional<store::NewIdempotency>& idempotency) {
+  ValidateSerial(calibration.serial);
+  ValidateNumbers(calibration);
+  const bool accepted = calibration.status == store::CalibrationStatus::kAccepted;
+  // The expensive parts (hashing and deflating up to tens of MB) run before the write lock.
+  const EncodedRaw raw = EncodeRaw(calibration.samples.bytes, calibration.samples.content_encoding);
+
+  std::lock_guard<std::mutex> lock(writer_mutex_);
+  Connection& w = *writer_;
+  Transaction tx(w, Transaction::Mode::kImmediate);
+  store::AddCalibrationResult result;
+
+  if (idempotency) {
+    if (auto existing = LoadIdempotency(w, idempotency->scope, idempotency->key)) {
+      auto earlier = LoadCalibration(w, existing->calibration_id);
+      if (!earlier) {
+        throw store::StorageError(ErrorKind::kInternal,
+                                  "idempotency record without its calibration", 0);
+      }
+      tx.Commit();
+      result.replayed = true;
+      result.calibration = std::move(*earlier);
+      result.idempotency = std::move(existing);
+      return result;
+    }
+  }
+
+  // Assign id, time and version. created_at strictly increases in commit order even if the
+  // system clock steps back, so `updated_since` polling never misses a later commit.
+  store::Assigned assigned;
+  assigned.id = RandomHex(16);
+  std::int64_t now_us = store::ToUnixMicros(store::Now());
+  {
+    Statement st = w.Prepare(kLastCreated);
+    if (st.Step()) now_us = std::max(now_us, st.Int(0) + 1);
+  }
+  assigned.created_at = store::FromUnixMicros(now_us);
+  if (accepted) {
+    Statement st = w.Prepare(kMaxVersion);
+    st.BindText(1, calibration.serial);
+    st.Step();
+    assigned.version = (st.IsNull(0) ? 0 : st.Int(0)) + 1;
+  }
+
+  store::RenderedCalibration rendered;
+  if (render) rendered = render(calibration, assigned);
+
+  w.Prepare(kInsertSensor).BindText(1, calibration.serial).Bind(2, now_us).Run();
+  {
+    const auto& c = calibration;
+    Statement st = w.Prepare(kInsertCalibration);
+    st.BindText(1, assigned.id)
+        .BindText(2, c.serial)
+        .BindText(3, store::WireName(c.status))
+        .BindOptional(4, assigned.version)
+        .Bind(5, now_us)
+        .BindText(6, c.station_id)
+        .BindText(7, c.method)
+        .Bind(8, c.site.latitude_deg)
+        .Bind(9, c.site.longitude_deg)
+        .Bind(10, c.site.altitude_m)
+        .BindText(11, c.site.date)
+        .BindText(12, c.reference.source)
+        .Bind(13, c.reference.north_nT)
+        .Bind(14, c.reference.east_nT)
+        .Bind(15, c.reference.down_nT)
+        .Bind(16, c.reference.total_nT)
+        .Bind(17, c.reference.inclination_deg)
+        .Bind(18, c.reference.declination_deg)
+        .Bind(19, std::int64_t{c.quality_passed ? 1 : 0})
+        .BindText(20, rendered.parameter_digest)
+        .BindText(21, rendered.document)
+        .BindText(22, c.parameters.unit);
+    for (int r = 0; r < 3; ++r) {
+      for (int k = 0; k < 3; ++k) st.Bind(23 + 3 * r + k, c.parameters.model.matrix(r, k));
+    }
+    for (int r = 0; r < 3; ++r) st.Bind(32 + r, c.parameters.model.offset(r));
+    st.Run();
+  }
+  const std::int64_t seq = sqlite3_last_insert_rowid(w.handle());
+  if (accepted) {
+    w.Prepare(kSetCurrent)
+        .BindText(1, calibration.serial)
+        .Bind(2, *assigned.version)
+        .Bind(3, seq)
+        .Bind(4, now_us)
+        .Run();
+  }
+  {
+    const auto& s = calibration.samples;
+    Statement st = w.Prepare(kInsertRaw);
+    st.Bind(1, seq)
+        .BindText(2, s.content_type)
+        .BindText(3, s.content_encoding)
+        .BindText(4, raw.deflated ? "zlib" : "identity")
+        .Bind(5, static_cast<std::int64_t>(s.bytes.size()))
+        .BindText(6, raw.sha256_hex)
+        .BindBlob(7,
+                  raw.deflated ? std::string_view(raw.deflated_bytes) : std::string_view(s.bytes))
+        .Run();
+  }
+  if (idempotency) {
+    w.Prepare(kInsertIdempotency)
+        .BindText(1, idempotency->scope)
+        .BindText(2, idempotency->key)
+        .BindText(3, idempotency->fingerprint)
+        .Bind(4, seq)
+        .Bind(5, std::int64_t{idempotency->answer_status})
+        .BindText(6, rendered.document)
+        .Bind(7, now_us)
+        .Run();
+  }
+  tx.Commit();
+
+  CalibrationRecord& r = result.calibration;
+  r.id = assigned.id;
+  r.serial = calibration.serial;
+  r.status = calibration.status;
+  r.version = assigned.version;
+  r.created_at = assigned.created_at;
+  r.station_id = calibration.station_id;
+  r.method = calibration.method;
+  r.site = calibration.site;
+  r.reference = calibration.reference;
+  r.parameters = calibration.parameters;
+  r.quality_passed = calibration.quality_passed;
+  r.parameter_digest = std::move(rendered.parameter_digest);
+  r.document = std::move(rendered.document);
+  if (idempotency) {
+    result.idempotency = store::IdempotencyRecord{
+        idempotency->scope,         idempotency->key, idempotency->fingerprint, r.id,
+        idempotency->answer_status, r.document,       assigned.created_at};
+  }
+  return result;
+}
+
+std::optional<CalibrationRecord> SqliteStore::FindCalibration(std::string_view id) {
+  ReaderLease c(*this);
+  return LoadCalibration(*c, id);
+}
+
+std::optional<store::RawSamples> SqliteStore::FindRawSamples(std::string_view calibration_id) {
+  ReaderLease c(*this);
+  Statement st = c->Prepare(kSelectRaw);
+  st.BindText(1, calibration_id);
+  if (!st.Step()) return std::nullopt;
+  store::RawSamples raw;
+  raw.content_type = st.Text(0);
+  raw.content_encoding = st.Text(1);
+  raw.bytes = DecodeRaw(st.Text(2) == "zlib", st.Blob(5), static_cast<std::size_t>(st.Int(3)),
+                        st.Text(4), calibration_id);
+  return raw;
+}
+
+store::Page<CalibrationRecord> SqliteStore::ListCalibrations(std::string_view serial,
+                                                             const store::PageRequest& page) {
+  const int size = ValidatePageSize(page.page_size);
+  const std::int64_t before = DecodeCalibrationToken(page.page_token);
+  store::Page<CalibrationRecord> out;
+  ReaderLease c(*this);
+  Statement st = c->Prepare(kListCalibrations);
+  st.BindText(1, serial).Bind(2, before).Bind(3, std::int64_t{size} + 1);
+  std::int64_t last_seq = 0;
+  while (st.Step()) {
+    if (static_cast<int>(out.items.size()) == size) {
+      out.next_page_token = "c" + std::to_string(last_seq);
+      break;
+    }
+    out.items.push_back(ReadCalibration(st));
+    last_seq = st.Int(kCalibrationColumnCount);
+  }
+  return out;
+}
+
+std::optional<ParameterSetVersion> SqliteStore::FindCurrentParameters(std::string_view serial) {
+  ReaderLease c(*this);
+  Statement st = c->Prepare(kSelectCurrent);
+  st.BindText(1, serial);
+  if (!st.Step()) return std::nullopt;
+  return ReadParameterSet(st);
+}
+
+std::optional<ParameterSetVersion> SqliteStore::FindParameters(std::string_view serial,
+                                                               std::int64_t version) {
+  ReaderLease c(*this);
+  Statement st = c->Prepare(kSelectVersion);
+  st.BindText(1, serial).Bind(2, version);
+  if (!st.Step()) return std::nullopt;
+  return ReadParameterSet(st);
+}
+
+store::Page<ParameterSetVersion> SqliteStore::ListCurrentParameters(
+    store::Timestamp updated_since, const store::PageRequest& page) {
+  const int size = ValidatePageSize(page.page_size);
+  const auto [after_us, after_serial] = DecodeParametersToken(page.page_token);
+  store::Page<ParameterSetVersion> out;
+  ReaderLease c(*this);
+  Statement st = c->Prepare(kListCurrent);
+  st.Bind(1, store::ToUnixMicros(updated_since))
+      .Bind(2, after_us)
+      .BindText(3, after_serial)
+      .Bind(4, std::int64_t{size} + 1);
+  while (st.Step()) {
+    if (static_cast<int>(out.items.size()) == size) {
+      const auto& last = out.items.back();
+      out.next_page_token =
+          "p" + std::to_string(store::ToUnixMicros(last.created_at)) + "." + last.serial;
+      break;
+    }
+    out.items.push_back(ReadParameterSet(st));
+  }
+  return out;
+}
+
+std::optional<store::SensorSummary> SqliteStore::FindSensor(std::string_view serial) {
+  ReaderLease c(*this);
+  Statement st = c->Prepare(kSelectSensor);
+  st.BindText(1, serial);
+  if (!st.Step()) return std::nullopt;
+  store::SensorSummary s;
+  s.serial = st.Text(0);
+  s.first_seen = store::FromUnixMicros(st.Int(1));
+  s.current_version = st.OptionalInt(2);
+  s.calibration_count = st.Int(3);
+  return s;
+}
+
+std::optional<store::IdempotencyRecord> SqliteStore::FindIdempotency(std::string_view scope,
+                                                                     std::string_view key) {
+  ReaderLease c(*this);
+  return LoadIdempotency(*c, scope, key);
+}
+
+}  // namespace magcal::storage
