@@ -3,7 +3,11 @@
 # No HTTP here.
 add_library(magcal_wire
   src/validation.cc
-  src/gzip.cc)
+  src/gzip.cc
+  src/request_common.cc
+  src/request_json.cc
+  src/request_csv.cc
+  src/resources.cc)
 add_library(magcal::wire ALIAS magcal_wire)
 target_include_directories(magcal_wire PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(magcal_wire

@@ -125,12 +125,19 @@ std::string RenderCalibrationJson(const CalibrationRequest& request);
 /// header "segment,kind,role[,yaw_deg,pitch_deg,roll_deg],vx,vy,vz".
 std::string RenderSamplesCsv(const magcal::SampleTable& table);
 
-/// Content negotiation of GET /v1/calibrations/{id}/samples. The stored body is
-/// returned unchanged when it is already in the wanted format; otherwise it is
-/// parsed (with the stored query for CSV) and re-rendered: JSON -> CSV gives
-/// RenderSamplesCsv, CSV -> JSON gives RenderCalibrationJson of the whole request.
+/// Only the samples as JSON: {"segments":[...],"samples":{"columns":[...],"rows":[...]}}
+/// ("segments" left out when `with_segments` is false: a CSV body whose kinds came
+/// from a ?segments= query the store did not keep).
+std::string RenderSamplesJson(const magcal::SampleTable& table, bool with_segments = true);
+
+/// Content negotiation of GET /v1/calibrations/{id}/samples. `stored_body` is the
+/// stored body after gzip decoding (it passed validation when it was stored). It is
+/// returned unchanged when already in the wanted format; otherwise converted:
+/// JSON -> CSV gives RenderSamplesCsv (with kind and role columns); CSV -> JSON gives
+/// RenderSamplesJson (segments only when the CSV had a kind column). Throws
+/// ValidationError if the stored body does not parse.
 enum class SamplesFormat { kJson, kCsv };
 std::string ConvertSamples(std::string_view stored_body, SamplesFormat stored_format,
-                           const QueryParams& stored_query, SamplesFormat wanted);
+                           SamplesFormat wanted);
 
 }  // namespace magcal::wire

@@ -135,9 +135,9 @@ struct Quality {
 struct CalibrationResource {
   std::string id;
   std::string serial;
-  std::int64_t version = 0;
-  std::string status;      ///< "accepted" | "rejected"
-  std::string created_at;  ///< UTC timestamp "2026-12-13T08:00:00Z"
+  std::optional<std::int64_t> version;  ///< none (JSON null) for a rejected calibration
+  std::string status;                   ///< "accepted" | "rejected"
+  std::string created_at;               ///< UTC timestamp "2026-12-13T08:00:00Z"
   std::string station_id;
   std::string method;  ///< the method actually used (auto resolved)
   ReferenceFieldDoc reference_field;

@@ -1,0 +1,439 @@
+// Format-independent checks of a calibration request, value sets, and the
+// renderers (request JSON, samples CSV) used for content negotiation.
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <unordered_map>
+
+#include "magcal/estimate/calibrate.h"
+#include "magcal/geomag/field_model.h"
+#include "request_internal.h"
+
+namespace magcal::wire {
+
+std::string_view ToString(YawZero yaw_zero) {
+  return yaw_zero == YawZero::kMagneticNorth ? "magnetic_north" : "geographic_north";
+}
+
+std::optional<YawZero> ParseYawZero(std::string_view text) {
+  if (text == "magnetic_north") return YawZero::kMagneticNorth;
+  if (text == "geographic_north") return YawZero::kGeographicNorth;
+  return std::nullopt;
+}
+
+namespace {
+constexpr std::array<std::string_view, 5> kMethods = {"auto", "paper", "linear", "robust",
+                                                      "ellipsoid"};
+constexpr std::array<std::string_view, 6> kUnits = {"V", "counts", "nT", "uT", "mG", "gauss"};
+constexpr std::array<std::string_view, 3> kModels = {"igrf14", "igrf13", "wmm2025"};
+// The gate names of magcal/estimate/calibrate.h (GateLimits).
+constexpr std::array<std::string_view, 9> kGates = {
+    "residual_rms", "conditioning",  "parameter_std",   "coverage",       "outlier_fraction",
+    "gain_bounds",  "offset_bounds", "field_magnitude", "field_direction"};
+
+template <std::size_t N>
+bool In(const std::array<std::string_view, N>& set, std::string_view value) {
+  return std::find(set.begin(), set.end(), value) != set.end();
+}
+template <std::size_t N>
+std::string Join(const std::array<std::string_view, N>& set) {
+  std::string out;
+  for (std::size_t i = 0; i < N; ++i) {
+    if (i > 0) out += i + 1 == N ? " or " : ", ";
+    out += set[i];
+  }
+  return out;
+}
+}  // namespace
+
+bool IsKnownMethod(std::string_view method) { return In(kMethods, method); }
+bool IsKnownOutputUnit(std::string_view unit) { return In(kUnits, unit); }
+bool IsKnownFieldModel(std::string_view model) { return In(kModels, model); }
+
+namespace internal {
+
+ColumnMap MapColumns(const std::vector<std::string>& names, bool allow_kind_role,
+                     const std::string& columns_pointer, ErrorCollector& errors) {
+  ColumnMap map;
+  map.roles.assign(names.size(), Column::kIgnored);
+  std::array<int, 9> seen{};
+  seen.fill(-1);
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const std::string& name = names[i];
+    Column role = Column::kIgnored;
+    if (name == "segment")
+      role = Column::kSegment;
+    else if (name == "yaw_deg")
+      role = Column::kYaw;
+    else if (name == "pitch_deg")
+      role = Column::kPitch;
+    else if (name == "roll_deg")
+      role = Column::kRoll;
+    else if (name == "vx")
+      role = Column::kVx;
+    else if (name == "vy")
+      role = Column::kVy;
+    else if (name == "vz")
+      role = Column::kVz;
+    else if (allow_kind_role && name == "kind")
+      role = Column::kKind;
+    else if (allow_kind_role && name == "role")
+      role = Column::kRole;
+    const std::string pointer = columns_pointer + "/" + std::to_string(i);
+    if (role == Column::kIgnored) {
+      errors.Malformed(pointer, "Unknown column \"" + name +
+                                    "\"; the columns are segment, yaw_deg, pitch_deg, roll_deg, "
+                                    "vx, vy, vz" +
+                                    (allow_kind_role ? ", kind and role." : "."));
+      continue;
+    }
+    auto& first = seen[static_cast<std::size_t>(role)];
+    if (first >= 0) {
+      errors.Malformed(pointer, "Column \"" + name + "\" appears twice (first at index " +
+                                    std::to_string(first) + ").");
+      continue;
+    }
+    first = static_cast<int>(i);
+    map.roles[i] = role;
+  }
+  auto has = [&](Column c) { return seen[static_cast<std::size_t>(c)] >= 0; };
+  for (auto [c, name] : {std::pair{Column::kSegment, "segment"}, std::pair{Column::kVx, "vx"},
+                         std::pair{Column::kVy, "vy"}, std::pair{Column::kVz, "vz"}}) {
+    if (!has(c))
+      errors.Malformed(columns_pointer,
+                       std::string("The required column \"") + name + "\" is missing.");
+  }
+  const int angles = has(Column::kYaw) + has(Column::kPitch) + has(Column::kRoll);
+  if (angles != 0 && angles != 3) {
+    errors.Malformed(columns_pointer,
+                     "Give all three angle columns yaw_deg, pitch_deg and roll_deg, or none of "
+                     "them for attitude-free data.");
+  }
+  map.has_angles = angles == 3;
+  map.has_kind = has(Column::kKind);
+  map.has_role = has(Column::kRole);
+  if (map.has_role && !map.has_kind) {
+    errors.Malformed(columns_pointer, "A role column needs a kind column too.");
+  }
+  map.complete = has(Column::kSegment) && has(Column::kVx) && has(Column::kVy) && has(Column::kVz);
+  return map;
+}
+
+namespace {
+
+void CheckSegments(const CalibrationRequest& request, const CommonLocs& locs,
+                   ErrorCollector& errors) {
+  const auto& table = request.table;
+  auto seg_loc = [&](std::size_t index) {
+    Loc loc = locs.segments;
+    if (locs.segments_are_json) loc.pointer += "/" + std::to_string(index);
+    return loc;
+  };
+  if (table.segments.empty()) {
+    Report(errors, locs.segments, "At least one segment must be declared.", locs.segments_are_json);
+  }
+  std::unordered_map<int, std::size_t> index_of;  // id -> index into segments
+  for (std::size_t i = 0; i < table.segments.size(); ++i) {
+    const auto [it, inserted] = index_of.emplace(table.segments[i].id, i);
+    if (!inserted) {
+      Report(errors, seg_loc(i),
+             "Segment id " + std::to_string(table.segments[i].id) + " is declared twice.", false);
+    }
+  }
+  struct Use {
+    std::size_t rows = 0;
+    std::size_t first_row = 0;
+  };
+  std::vector<std::size_t> rows_per_segment(table.segments.size(), 0);
+  std::unordered_map<int, Use> undeclared;
+  for (std::size_t r = 0; r < table.rows.size(); ++r) {
+    const int id = table.rows[r].segment;
+    const auto it = index_of.find(id);
+    if (it != index_of.end()) {
+      ++rows_per_segment[it->second];
+    } else {
+      auto [u, fresh] = undeclared.emplace(id, Use{0, r});
+      ++u->second.rows;
+    }
+  }
+  std::vector<std::pair<int, Use>> sorted(undeclared.begin(), undeclared.end());
+  std::sort(sorted.begin(), sorted.end(),
+            [](const auto& a, const auto& b) { return a.second.first_row < b.second.first_row; });
+  for (const auto& [id, use] : sorted) {
+    errors.Unusable(CellPointer(use.first_row, 0),
+                    "Segment " + std::to_string(id) + " is used by " + std::to_string(use.rows) +
+                        " rows (first: row " + std::to_string(use.first_row) +
+                        ") but not declared in the segments.");
+  }
+  std::size_t fit_rows = 0;
+  for (std::size_t i = 0; i < table.segments.size(); ++i) {
+    if (rows_per_segment[i] == 0) {
+      Report(errors, seg_loc(i),
+             "Segment " + std::to_string(table.segments[i].id) + " has no sample rows.", false);
+    }
+    if (table.segments[i].role == SegmentRole::kFit) fit_rows += rows_per_segment[i];
+  }
+  if (table.rows.size() < kMinSampleRows) {
+    errors.Unusable("/samples/rows", "Only " + std::to_string(table.rows.size()) +
+                                         " sample rows were sent; at least " +
+                                         std::to_string(kMinSampleRows) + " are needed.");
+  } else if (fit_rows == 0 && !table.segments.empty()) {
+    Report(errors, locs.segments,
+           "No sample rows belong to a segment with role \"fit\"; nothing can be estimated.",
+           false);
+  }
+}
+
+}  // namespace
+
+void CheckRequest(const CalibrationRequest& request, const CommonLocs& locs, bool check_rows,
+                  ErrorCollector& errors) {
+  const Site& site = request.site;
+  if (!(site.latitude_deg >= -90.0 && site.latitude_deg <= 90.0)) {
+    Report(errors, locs.site_latitude, "The latitude must lie in [-90, 90] degrees.", false);
+  }
+  if (!(site.longitude_deg >= -180.0 && site.longitude_deg <= 360.0)) {
+    Report(errors, locs.site_longitude, "The longitude must lie in [-180, 360] degrees.", false);
+  }
+  if (!std::isfinite(site.altitude_m)) {
+    Report(errors, locs.site_altitude, "The altitude must be a finite number of metres.", false);
+  }
+  if (!site.date.empty()) {
+    try {
+      (void)magcal::DecimalYearFromIsoDate(site.date);
+    } catch (const magcal::Error& e) {
+      Report(errors, locs.site_date, e.what(), true);
+    }
+  }
+  const ReferenceSpec& ref = request.reference;
+  if (ref.model && !IsKnownFieldModel(*ref.model)) {
+    Loc loc = locs.reference;
+    if (!loc.pointer.empty())
+      loc.pointer += "/model";
+    else
+      loc.parameter = "model";
+    Report(errors, loc, "Unknown field model \"" + *ref.model + "\"; use " + Join(kModels) + ".",
+           false);
+  }
+  if (ref.model) {
+    if (ref.inclination_deg || ref.declination_deg) {
+      Report(errors, locs.reference,
+             "A model reference takes only total_nT besides the model; inclination and "
+             "declination come from the model.",
+             true);
+    }
+  } else if (!ref.total_nT || !ref.inclination_deg || !ref.declination_deg) {
+    Report(errors, locs.reference,
+           "A measured reference needs total_nT, inclination_deg and declination_deg (or give "
+           "a model).",
+           true);
+  }
+  if (ref.total_nT && !(*ref.total_nT > 0.0 && *ref.total_nT < 1e6)) {
+    Report(errors, locs.reference, "total_nT must be a positive field intensity below 1e6 nT.",
+           false);
+  }
+  if (ref.inclination_deg && !(std::abs(*ref.inclination_deg) <= 90.0)) {
+    Report(errors, locs.reference, "inclination_deg must lie in [-90, 90].", false);
+  }
+  if (ref.declination_deg && !(std::abs(*ref.declination_deg) <= 180.0)) {
+    Report(errors, locs.reference, "declination_deg must lie in [-180, 180].", false);
+  }
+  if (!IsKnownMethod(request.method)) {
+    Report(errors, locs.method,
+           "Unknown method \"" + request.method + "\"; use " + Join(kMethods) + ".", false);
+  } else if (!request.table.attitudes_known && request.method != "auto" &&
+             request.method != "ellipsoid") {
+    Report(errors, locs.method,
+           "Method \"" + request.method +
+               "\" needs the angle columns yaw_deg, pitch_deg and roll_deg; without them only "
+               "\"ellipsoid\" or \"auto\" apply.",
+           false);
+  }
+  if (!IsKnownOutputUnit(request.output_unit)) {
+    Report(errors, locs.output_unit,
+           "Unknown output unit \"" + request.output_unit + "\"; use " + Join(kUnits) + ".", false);
+  }
+  for (const auto& [name, limit] : request.gate_overrides) {
+    Loc loc = locs.gates;
+    if (!loc.pointer.empty())
+      loc.pointer += "/" + EscapePointerToken(name);
+    else
+      loc.parameter = "gate." + name;
+    if (!In(kGates, name)) {
+      Report(errors, loc,
+             "Unknown quality gate \"" + name + "\"; the gates are " + Join(kGates) + ".", false);
+    } else if (!(std::isfinite(limit) && limit > 0.0)) {
+      Report(errors, loc, "A gate limit must be a positive finite number.", false);
+    }
+  }
+  if (check_rows) CheckSegments(request, locs, errors);
+}
+
+bool ParseDouble(std::string_view text, double& value, bool& out_of_range) {
+  out_of_range = false;
+  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+  if (text.empty()) return false;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (end != text.data() + text.size()) return false;
+  if (ec == std::errc::result_out_of_range) {
+    out_of_range = true;
+    return true;
+  }
+  return ec == std::errc();
+}
+
+bool ParseInt(std::string_view text, long long& value) {
+  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+  if (text.empty()) return false;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  return ec == std::errc() && end == text.data() + text.size();
+}
+
+void AppendDouble(std::string& out, double value) {
+  std::array<char, 32> buffer{};
+  // Without a precision std::to_chars gives the shortest text that parses back exactly.
+  const auto [end, ec] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
+  out.append(buffer.data(), static_cast<std::size_t>(end - buffer.data()));
+  (void)ec;
+}
+
+}  // namespace internal
+
+// ------------------------------------------------------------------ renderers
+
+std::string FormatSegmentsQuery(const std::vector<magcal::Segment>& segments) {
+  std::string out;
+  for (const auto& s : segments) {
+    if (!out.empty()) out += ',';
+    out += std::to_string(s.id);
+    out += ':';
+    out += ToString(s.kind);
+    out += ':';
+    out += ToString(s.role);
+  }
+  return out;
+}
+
+std::string RenderSamplesCsv(const magcal::SampleTable& table) {
+  std::unordered_map<int, const Segment*> by_id;
+  for (const auto& s : table.segments) by_id.emplace(s.id, &s);
+  std::string out = table.attitudes_known
+                        ? "segment,kind,role,yaw_deg,pitch_deg,roll_deg,vx,vy,vz\n"
+                        : "segment,kind,role,vx,vy,vz\n";
+  out.reserve(out.size() + table.rows.size() * 72);
+  for (const auto& row : table.rows) {
+    out += std::to_string(row.segment);
+    const auto it = by_id.find(row.segment);
+    out += ',';
+    if (it != by_id.end()) out += ToString(it->second->kind);
+    out += ',';
+    if (it != by_id.end()) out += ToString(it->second->role);
+    if (table.attitudes_known) {
+      for (double a : {row.yaw_deg, row.pitch_deg, row.roll_deg}) {
+        out += ',';
+        internal::AppendDouble(out, a);
+      }
+    }
+    for (int i = 0; i < 3; ++i) {
+      out += ',';
+      internal::AppendDouble(out, row.v(i));
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+namespace {
+void AppendSamplesMember(std::string& out, const magcal::SampleTable& table);
+nlohmann::json SegmentsJson(const std::vector<Segment>& segments);
+}  // namespace
+
+std::string RenderCalibrationJson(const CalibrationRequest& request) {
+  nlohmann::json head = nlohmann::json::object();
+  if (!request.station_id.empty()) head["station_id"] = request.station_id;
+  head["site"] = {{"latitude_deg", request.site.latitude_deg},
+                  {"longitude_deg", request.site.longitude_deg},
+                  {"altitude_m", request.site.altitude_m},
+                  {"date", request.site.date}};
+  nlohmann::json ref = nlohmann::json::object();
+  if (request.reference.model) ref["model"] = *request.reference.model;
+  if (request.reference.total_nT) ref["total_nT"] = *request.reference.total_nT;
+  if (request.reference.inclination_deg)
+    ref["inclination_deg"] = *request.reference.inclination_deg;
+  if (request.reference.declination_deg)
+    ref["declination_deg"] = *request.reference.declination_deg;
+  head["reference"] = ref;
+  head["turntable"] = {{"yaw_zero", std::string(ToString(request.yaw_zero))}};
+  head["method"] = request.method;
+  head["output_unit"] = request.output_unit;
+  if (!request.gate_overrides.empty()) head["gates"] = request.gate_overrides;
+  head["segments"] = SegmentsJson(request.table.segments);
+  std::string out = head.dump();
+  out.pop_back();  // the closing brace; samples are written by hand (390 000 rows, no DOM)
+  out += ',';
+  AppendSamplesMember(out, request.table);
+  out += '}';
+  return out;
+}
+
+namespace {
+void AppendSamplesMember(std::string& out, const magcal::SampleTable& table) {
+  out +=
+      table.attitudes_known
+          ? R"(,"samples":{"columns":["segment","yaw_deg","pitch_deg","roll_deg","vx","vy","vz"],"rows":[)"
+          : R"(,"samples":{"columns":["segment","vx","vy","vz"],"rows":[)";
+  out.reserve(out.size() + table.rows.size() * 64 + 8);
+  bool first = true;
+  for (const auto& row : table.rows) {
+    out += first ? "[" : ",[";
+    first = false;
+    out += std::to_string(row.segment);
+    if (table.attitudes_known) {
+      for (double a : {row.yaw_deg, row.pitch_deg, row.roll_deg}) {
+        out += ',';
+        internal::AppendDouble(out, a);
+      }
+    }
+    for (int i = 0; i < 3; ++i) {
+      out += ',';
+      internal::AppendDouble(out, row.v(i));
+    }
+    out += ']';
+  }
+  out += "]}";
+}
+
+nlohmann::json SegmentsJson(const std::vector<Segment>& segments) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& s : segments) {
+    out.push_back({{"id", s.id},
+                   {"kind", std::string(ToString(s.kind))},
+                   {"role", std::string(ToString(s.role))}});
+  }
+  return out;
+}
+}  // namespace
+
+std::string RenderSamplesJson(const magcal::SampleTable& table, bool with_segments) {
+  std::string out = "{";
+  if (with_segments) out += "\"segments\":" + SegmentsJson(table.segments).dump() + ",";
+  AppendSamplesMember(out, table);
+  out += '}';
+  return out;
+}
+
+std::string ConvertSamples(std::string_view stored_body, SamplesFormat stored_format,
+                           SamplesFormat wanted) {
+  if (stored_format == wanted) return std::string(stored_body);
+  if (stored_format == SamplesFormat::kJson) {
+    return RenderSamplesCsv(ParseCalibrationJson(stored_body).table);
+  }
+  bool has_kind = false;
+  const magcal::SampleTable table = internal::ParseCsvSamplesOnly(stored_body, has_kind);
+  return RenderSamplesJson(table, has_kind);
+}
+
+}  // namespace magcal::wire

@@ -1,0 +1,75 @@
+#pragma once
+// Shared pieces of the JSON and CSV request parsers (not installed).
+
+#include <charconv>
+#include <cstddef>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "magcal/wire/calibration_request.h"
+#include "magcal/wire/validation.h"
+
+namespace magcal::wire::internal {
+
+/// Where a value came from: a JSON pointer or a query parameter.
+struct Loc {
+  std::string pointer;
+  std::string parameter;
+};
+
+inline void Report(ErrorCollector& errors, const Loc& loc, std::string message, bool malformed) {
+  errors.Add({loc.pointer, std::move(message), loc.parameter, malformed});
+}
+
+/// What a sample column holds.
+enum class Column { kSegment, kYaw, kPitch, kRoll, kVx, kVy, kVz, kKind, kRole, kIgnored };
+
+/// Column names -> roles, with the checks of calibration_request.h. `allow_kind_role`
+/// is true for CSV. Errors point at `columns_pointer`/<index>.
+struct ColumnMap {
+  std::vector<Column> roles;
+  bool has_angles = false;
+  bool has_kind = false;
+  bool has_role = false;
+  bool complete = false;  ///< segment and vx, vy, vz present (rows can be stored)
+};
+ColumnMap MapColumns(const std::vector<std::string>& names, bool allow_kind_role,
+                     const std::string& columns_pointer, ErrorCollector& errors);
+
+/// Checks everything of a parsed request that does not depend on the body format:
+/// value sets, ranges, reference shape, segments vs rows. `rows_pointer` is
+/// "/samples/rows"; `segments_loc` where segments were declared.
+struct CommonLocs {
+  Loc site_latitude, site_longitude, site_altitude, site_date;
+  Loc reference, method, output_unit, yaw_zero, gates;
+  Loc segments;  ///< "/segments" or parameter "segments"
+  bool segments_are_json = true;
+};
+/// Also checks segment ids used by rows vs declared: undeclared ids (first row
+/// each), empty segments, duplicate ids, too few rows, no fit rows.
+/// `check_rows` false skips the segment/row checks (when the rows could not be read).
+void CheckRequest(const CalibrationRequest& request, const CommonLocs& locs, bool check_rows,
+                  ErrorCollector& errors);
+
+/// The pointer of a row cell.
+inline std::string CellPointer(std::size_t row, std::size_t column) {
+  return "/samples/rows/" + std::to_string(row) + "/" + std::to_string(column);
+}
+
+/// Parses a whole string as a double with std::from_chars (accepts a leading '+').
+/// Returns false for anything that is not entirely a number; `out_of_range` set
+/// when the number does not fit a double.
+bool ParseDouble(std::string_view text, double& value, bool& out_of_range);
+/// Parses a whole string as a non-negative int.
+bool ParseInt(std::string_view text, long long& value);
+
+/// The sample table of a CSV body without any request checks (content
+/// negotiation of stored bodies). `has_kind` tells whether segments came from a
+/// kind column. Throws ValidationError when the CSV does not parse.
+magcal::SampleTable ParseCsvSamplesOnly(std::string_view body, bool& has_kind);
+
+/// Appends the shortest round-trip text of a finite double.
+void AppendDouble(std::string& out, double value);
+
+}  // namespace magcal::wire::internal
