@@ -18,6 +18,8 @@
 #
 #   deploy/container-smoke.sh          # build and check
 #   MAGCAL_SMOKE_KEEP=1 deploy/...     # keep the container and volume for a look
+#   MAGCAL_SMOKE_SKIP_BUILD=1 MAGCAL_SMOKE_IMAGE=localhost/magcal:dev deploy/...
+#                                      # check an image built before, without rebuilding
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source deploy/lib/bookworm-rootfs.sh
@@ -31,7 +33,9 @@ server_pid=""
 run_pid=""
 work=""
 
+checks=0
 log() { echo "== container-smoke [$((SECONDS - t0))s]: $*"; }
+ok() { checks=$((checks + 1)); log "ok: $*"; }
 fail() {
   echo "container-smoke: FAIL: $*" >&2
   if [[ -n $work && -s $work/server.log ]]; then
@@ -76,13 +80,18 @@ else
 fi
 
 # ---- build ---------------------------------------------------------------------------------
-log "building $image from deploy/Dockerfile"
 build_start=$SECONDS
-# --format docker: the OCI image format has no HEALTHCHECK, podman would drop it.
-if ! podman build --isolation=chroot --network=host --pull=never --format docker \
-    -f deploy/Dockerfile -t "$image" . >"$cache/build.log" 2>&1; then
-  tail -n 40 "$cache/build.log" >&2
-  fail "podman build failed (full log: $cache/build.log)"
+if [[ ${MAGCAL_SMOKE_SKIP_BUILD:-0} == 1 ]]; then
+  log "MAGCAL_SMOKE_SKIP_BUILD=1: checking the existing $image"
+  podman image exists "$image" || fail "no image $image to check"
+else
+  log "building $image from deploy/Dockerfile (log: $cache/build.log)"
+  # --format docker: the OCI image format has no HEALTHCHECK, podman would drop it.
+  if ! podman build --isolation=chroot --network=host --pull=never --format docker \
+      -f deploy/Dockerfile -t "$image" . >"$cache/build.log" 2>&1; then
+    tail -n 40 "$cache/build.log" >&2
+    fail "podman build failed (full log: $cache/build.log)"
+  fi
 fi
 build_s=$((SECONDS - build_start))
 size=$(podman image inspect --format '{{.Size}}' "$image")
@@ -104,12 +113,14 @@ compilers=$(find "$mnt/usr/bin" "$mnt/usr/local/bin" "$mnt/usr/lib" "$mnt/usr/li
   \( -type f -o -type l \) 2>/dev/null | sed "s|^$mnt||" || true)
 [[ -z $compilers ]] || fail "the image holds build tools: $compilers"
 [[ ! -d $mnt/usr/include/c++ ]] || fail "the image holds C++ headers (/usr/include/c++)"
+ok "no compiler, linker, make or C++ headers in the image"
 
 log "checking the server's shared libraries resolve"
 ldd_out=$(buildah run --isolation chroot "$ctr" -- ldd /usr/local/bin/magcal-server)
 if grep -q 'not found' <<<"$ldd_out"; then
   fail "missing shared libraries in the runtime image: $(grep 'not found' <<<"$ldd_out" | tr -s ' \t\n' ' ')"
 fi
+ok "every shared library of magcal-server resolves ($(grep -c '=>' <<<"$ldd_out") libraries)"
 
 # ---- start the server through the image's entrypoint --------------------------------------
 volume=$work/volume
@@ -142,7 +153,7 @@ for _ in $(seq 300); do
   sleep 0.2
 done
 [[ -n $ready ]] || fail "/readyz did not answer 200 within 60 s"
-log "/readyz answers 200"
+ok "/readyz answers 200"
 
 # The listening process: magcal-server, not root, a child of tini.
 server_pid=$(ss -Hltnp "sport = :$port" | grep -o 'pid=[0-9]*' | head -n1 | cut -d= -f2)
@@ -154,24 +165,30 @@ read -r _ ruid euid _ < <(grep '^Uid:' "/proc/$server_pid/status")
 [[ $ruid -eq $uid ]] || fail "magcal-server runs as uid $ruid, not the image's $uid"
 parent=$(awk '/^PPid:/ {print $2}' "/proc/$server_pid/status")
 [[ $(cat "/proc/$parent/comm") == tini ]] || fail "magcal-server's parent is $(cat "/proc/$parent/comm"), not tini"
-log "magcal-server (pid $server_pid) runs as uid $ruid under tini (pid $parent)"
+ok "magcal-server (pid $server_pid) runs as uid $ruid under tini (pid $parent)"
 
 log "checking the image's HEALTHCHECK"
 mapfile -t health < <(podman image inspect --format '{{range .Config.Healthcheck.Test}}{{println .}}{{end}}' "$image" | sed '/^$/d')
 [[ ${health[0]:-} == CMD ]] || fail "the image has no exec-form HEALTHCHECK (got '${health[*]:-}')"
 buildah run --isolation chroot -e MAGCAL_LISTEN="127.0.0.1:$port" "$ctr" -- "${health[@]:1}" \
   || fail "the HEALTHCHECK command '${health[*]:1}' failed against a ready server"
+ok "HEALTHCHECK ${health[*]:1} succeeds"
 
 # ---- keys and the calibration round trip --------------------------------------------------
 [[ -s $volume/bootstrap-admin.key ]] || fail "the entrypoint wrote no first admin key to the empty volume"
 [[ $(stat -c %a "$volume/bootstrap-admin.key") == 600 ]] || fail "bootstrap-admin.key is not mode 0600"
-code=$(curl -s -o /dev/null -w '%{http_code}' "$base_url/v1/sensors/SMOKE-1/parameters")
-[[ $code == 401 ]] || fail "a request without a key answered $code, not 401"
+field_url="$base_url/v1/field?latitude_deg=30.67&longitude_deg=104.06&altitude_m=500&date=2020-01-01"
+code=$(curl -s -o /dev/null -w '%{http_code}' "$field_url")
+[[ $code == 401 ]] || fail "GET /v1/field without a key answered $code, not 401"
 
 log "creating a station key with 'magcal-server keys create' against the live volume"
 station_key=$(buildah run --isolation chroot -v "$volume:/var/lib/magcal" "$ctr" -- \
   magcal-server keys create --role station --label container-smoke | deploy/lib/key-token.sh) \
   || fail "magcal-server keys create --role station failed or printed no token"
+code=$(curl -s -o "$work/field.json" -w '%{http_code}' -H "Authorization: Bearer $station_key" "$field_url")
+[[ $code == 200 ]] || fail "GET /v1/field with the new station key answered $code: $(head -c 400 "$work/field.json")"
+grep -q '"total_nT"' "$work/field.json" || fail "GET /v1/field has no total_nT: $(head -c 400 "$work/field.json")"
+ok "GET /v1/field: 401 without a key, 200 with the station key"
 
 awk -f deploy/lib/smoke-fixture.awk >"$work/body.json"
 code=$(curl -s -o "$work/post.json" -w '%{http_code}' -X POST \
@@ -180,7 +197,7 @@ code=$(curl -s -o "$work/post.json" -w '%{http_code}' -X POST \
 [[ $code == 201 ]] || fail "POST calibration answered $code: $(head -c 600 "$work/post.json")"
 grep -q '"status" *: *"accepted"' "$work/post.json" \
   || fail "the calibration was not accepted: $(head -c 800 "$work/post.json")"
-log "POST /v1/sensors/SMOKE-1/calibrations: 201, accepted"
+ok "POST /v1/sensors/SMOKE-1/calibrations: 201, accepted"
 
 code=$(curl -s -o "$work/params.json" -w '%{http_code}' -H "Authorization: Bearer $station_key" \
   "$base_url/v1/sensors/SMOKE-1/parameters")
@@ -191,7 +208,7 @@ grep -q '"compensation_matrix"' "$work/params.json" || fail "GET parameters has 
 m11=$(sed -n 's/.*"matrix" *: *\[ *\[ *\([-0-9.eE+]*\).*/\1/p' "$work/params.json")
 awk -v m="$m11" 'BEGIN { exit !(m > 4.07e-5 && m < 4.08e-5) }' \
   || fail "GET parameters: matrix[0][0] = '$m11', not the simulated 4.075e-05 V/nT"
-log "GET /v1/sensors/SMOKE-1/parameters: 200, matrix[0][0] = $m11 V/nT"
+ok "GET /v1/sensors/SMOKE-1/parameters: 200, matrix[0][0] = $m11 V/nT"
 
 # ---- stop with SIGTERM to PID 1 -------------------------------------------------------------
 log "sending SIGTERM to tini (pid $parent)"
@@ -209,16 +226,17 @@ set -e
 run_pid=""
 server_pid=""
 [[ $rc -eq 0 ]] || fail "the container exited with status $rc after SIGTERM, not 0"
-log "stopped cleanly (exit 0)"
+ok "stopped cleanly (exit 0)"
 
 # ---- read-only root friendliness -----------------------------------------------------------
 # buildah itself writes /etc/hosts, /etc/resolv.conf and /etc/hostname for each run.
-written=$(find "$mnt" -xdev -newer "$work/stamp" \( -path "$mnt/proc" -o -path "$mnt/sys" \
-  -o -path "$mnt/dev" -o -path "$mnt/run" -o -path "$mnt/tmp" -o -path "$mnt/var/lib/magcal" \) -prune \
-  -o ! -type d -print | sed "s|^$mnt||" | grep -v -x -E '/etc/(hosts|resolv.conf|hostname)' || true)
+written=$(find "$mnt" -xdev \( -path "$mnt/proc" -o -path "$mnt/sys" -o -path "$mnt/dev" \
+  -o -path "$mnt/run" -o -path "$mnt/tmp" -o -path "$mnt/var/lib/magcal" \) -prune \
+  -o -newer "$work/stamp" ! -type d -print | sed "s|^$mnt||" \
+  | grep -v -x -E '/etc/(hosts|resolv.conf|hostname)' || true)
 [[ -z $written ]] || fail "the server wrote outside /var/lib/magcal and /tmp: $written"
 [[ -s $volume/magcal.db ]] || fail "no database in the volume"
-log "nothing written outside the volume; the volume holds $(ls "$volume" | tr '\n' ' ')"
+ok "nothing written outside the volume; the volume holds $(ls "$volume" | tr '\n' ' ')"
 
 echo "container-smoke: build ${build_s}s, image $((size / 1000000)) MB, total $((SECONDS - t0))s"
-echo "container-smoke: 1 passed, 0 failed"
+echo "container-smoke: $checks passed, 0 failed"
