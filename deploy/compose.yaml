@@ -22,7 +22,6 @@ services:
     environment:
       MAGCAL_LISTEN: 0.0.0.0:8080
       MAGCAL_DB: /var/lib/magcal/magcal.db
-      MAGCAL_THREADS: "16"
     volumes:
       # A directory, never a single file: SQLite writes magcal.db-wal and -shm beside it.
       - magcal-data:/var/lib/magcal

@@ -38,7 +38,9 @@ spec:
           env:
             - {name: MAGCAL_LISTEN, value: "0.0.0.0:8080"}
             - {name: MAGCAL_DB, value: /var/lib/magcal/magcal.db}
-            - {name: MAGCAL_THREADS, value: "16"}
+            # After SIGTERM, keep answering (with /readyz at 503) while the endpoint
+            # controller takes the pod out of the Service, then close the listener.
+            - {name: MAGCAL_DRAIN_DELAY_MS, value: "5000"}
             # First start on an empty PVC: the entrypoint writes the first admin key
             # here (mode 0600); move it into a Secret and delete it (docs/operations.md).
             - {name: MAGCAL_BOOTSTRAP_KEY_FILE, value: /var/lib/magcal/bootstrap-admin.key}
