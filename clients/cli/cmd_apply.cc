@@ -1,0 +1,219 @@
+// magcal apply --params FILE: compensate a raw CSV stream, stdin -> stdout.
+//
+// Input: a header row naming at least vx,vy,vz (raw output in the set's unit)
+// and optionally yaw_deg,pitch_deg,roll_deg; other columns pass through.
+// Output: every input column, then bx_nT,by_nT,bz_nT (B_body = matrix⁻¹(V −
+// offset)) and, when yaw_deg and pitch_deg are present, roll_deg_measured
+// (MODEL.md §9, from the compensated Y/Z and the site field).
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <vector>
+
+#include "cli.h"
+#include "magcal/calib/metrics.h"
+#include "magcal/common/angles.h"
+
+namespace magcal::cli {
+namespace {
+
+struct ApplyOptions {
+  std::string params;
+  std::string input = "-";
+  std::string output = "-";
+  std::string field_ned;
+  std::string field_fid;
+  SiteOptions site;
+  std::string yaw_zero = "magnetic_north";
+  bool summary = false;
+};
+
+std::vector<std::string> SplitCsv(const std::string& line) {
+  std::vector<std::string> cells;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t end = line.find(',', start);
+    std::string cell = line.substr(start, end == std::string::npos ? end : end - start);
+    if (cell.size() >= 2 && cell.front() == '"' && cell.back() == '"') {
+      cell = cell.substr(1, cell.size() - 2);
+    }
+    cells.push_back(std::move(cell));
+    if (end == std::string::npos) return cells;
+    start = end + 1;
+  }
+}
+
+wire::ParameterSet LoadParameters(const std::string& path) {
+  const std::string text = ReadInput(path);
+  wire::ParameterSet set;
+  try {
+    set = wire::ParseParameterSet(text);
+  } catch (const std::exception& e) {
+    BadInput(path + " is not a parameter set (the JSON of 'magcal params'): " + e.what());
+  }
+  if (!wire::VerifyParameterDigest(set)) {
+    BadInput(path + " fails its digest (it says " + set.digest + ", its content gives " +
+             wire::ParameterDigest(set) + "): the file was edited or damaged");
+  }
+  return set;
+}
+
+std::optional<ReferenceField> SiteFieldFromFlags(const ApplyOptions& o,
+                                                 const GlobalOptions& global) {
+  const int given =
+      (o.field_ned.empty() ? 0 : 1) + (o.field_fid.empty() ? 0 : 1) + (o.site.given() ? 1 : 0);
+  if (given > 1) BadInput("give the site field once: --field-ned, --field-fid or the site flags");
+  // Explicit fields are used as given: north is where yaw 0 points.
+  if (!o.field_ned.empty()) {
+    const Eigen::Vector3d ned = ParseTriple(o.field_ned, "--field-ned");
+    return ReferenceField::FromNed(ned(0), ned(1), ned(2));
+  }
+  if (!o.field_fid.empty()) {
+    const Eigen::Vector3d fid = ParseTriple(o.field_fid, "--field-fid");
+    if (!(fid(0) > 0.0)) BadInput("--field-fid: the total intensity must be positive");
+    return ReferenceField::FromFid(fid(0), fid(1), fid(2));
+  }
+  if (o.site.given()) {
+    return client::SiteField(global.MakeClient().Field(o.site.Request()),
+                             ParseYawZeroFlag(o.yaw_zero));
+  }
+  return std::nullopt;
+}
+
+double ParseCell(const std::vector<std::string>& cells, int column, const std::string& name,
+                 std::size_t line_number) {
+  const std::string& cell = cells[static_cast<std::size_t>(column)];
+  double value = 0.0;
+  const auto [ptr, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), value);
+  if (cell.empty() || ec != std::errc() || ptr != cell.data() + cell.size() ||
+      !std::isfinite(value)) {
+    BadInput("input line " + std::to_string(line_number) + ": " + name + " \"" + cell +
+             "\" is not a finite number");
+  }
+  return value;
+}
+
+ExitCode Run(const ApplyOptions& o, const GlobalOptions& global) {
+  const wire::ParameterSet set = LoadParameters(o.params);
+  const client::Compensator compensator(set);
+  const std::optional<ReferenceField> site = SiteFieldFromFlags(o, global);
+
+  std::ifstream file;
+  if (o.input != "-") {
+    file.open(o.input);
+    if (!file) BadInput("cannot open " + o.input);
+  }
+  std::istream& in = o.input == "-" ? std::cin : file;
+  std::ofstream out_file;
+  if (o.output != "-") {
+    out_file.open(o.output, std::ios::trunc);
+    if (!out_file) BadInput("cannot write " + o.output);
+  }
+  std::ostream& out = o.output == "-" ? std::cout : out_file;
+
+  std::string line;
+  std::size_t line_number = 0;
+  std::vector<std::string> header;
+  while (header.empty() && std::getline(in, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") != std::string::npos) header = SplitCsv(line);
+  }
+  if (header.empty()) BadInput("the input is empty: expected a CSV header with vx,vy,vz");
+  auto column = [&header](const std::string& name) {
+    for (std::size_t i = 0; i < header.size(); ++i) {
+      if (header[i] == name) return static_cast<int>(i);
+    }
+    return -1;
+  };
+  const int vx = column("vx"), vy = column("vy"), vz = column("vz");
+  if (vx < 0 || vy < 0 || vz < 0) {
+    BadInput("the input header \"" + line + "\" lacks vx, vy or vz");
+  }
+  const int yaw = column("yaw_deg"), pitch = column("pitch_deg"), roll = column("roll_deg");
+  const bool attitude = yaw >= 0 && pitch >= 0;
+  if (attitude && !site) {
+    BadInput(
+        "the input has yaw_deg and pitch_deg, so roll needs the site field: give "
+        "--field-ned, --field-fid or --latitude/--longitude/--date");
+  }
+
+  out << line << ",bx_nT,by_nT,bz_nT" << (attitude ? ",roll_deg_measured" : "") << '\n';
+  calib::ErrorAccumulator field_error, roll_error;
+  std::size_t rows = 0;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    const std::vector<std::string> cells = SplitCsv(line);
+    if (cells.size() != header.size()) {
+      BadInput("input line " + std::to_string(line_number) + " has " +
+               std::to_string(cells.size()) + " columns, the header " +
+               std::to_string(header.size()));
+    }
+    const Eigen::Vector3d v(ParseCell(cells, vx, "vx", line_number),
+                            ParseCell(cells, vy, "vy", line_number),
+                            ParseCell(cells, vz, "vz", line_number));
+    const Eigen::Vector3d b = compensator.FieldBody_nT(v);
+    out << line << ',' << RoundTrip(b(0)) << ',' << RoundTrip(b(1)) << ',' << RoundTrip(b(2));
+    if (site) field_error.Add(b.norm() - site->total_nT());
+    if (attitude) {
+      const double roll_deg =
+          client::Compensator::RollDeg(b, ParseCell(cells, yaw, "yaw_deg", line_number),
+                                       ParseCell(cells, pitch, "pitch_deg", line_number), *site);
+      out << ',' << RoundTrip(roll_deg);
+      if (roll >= 0) {
+        const double true_roll_deg = ParseCell(cells, roll, "roll_deg", line_number);
+        roll_error.Add(RadToDeg(WrapPi(DegToRad(roll_deg) - DegToRad(true_roll_deg))));
+      }
+    }
+    out << '\n';
+    ++rows;
+  }
+  out.flush();
+  if (!out) throw Exit(ExitCode::kBadInput, "cannot write the output");
+
+  if (o.summary) {
+    std::string text = "applied " + set.serial + " version " + std::to_string(set.version) +
+                       " to " + std::to_string(rows) + " rows";
+    if (site) {
+      const calib::ErrorStats f = field_error.Stats();
+      text += "; |B|-F (F = " + Fixed(site->total_nT(), 1) + " nT): rms " + Fixed(f.rms, 3) +
+              " max " + Fixed(f.max_abs, 3) + " nT";
+    }
+    if (roll_error.Stats().count > 0) {
+      const calib::ErrorStats r = roll_error.Stats();
+      text += "; roll error: rms " + Fixed(r.rms, 4) + " max " + Fixed(r.max_abs, 4) + " deg";
+    }
+    std::cerr << "magcal: " << text << '\n';
+  }
+  return ExitCode::kOk;
+}
+
+}  // namespace
+
+Action AddApplyCommand(CLI::App& app, const GlobalOptions& global) {
+  auto o = std::make_shared<ApplyOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "apply",
+      "Compensate a raw CSV stream (stdin -> stdout) with a parameter set: adds "
+      "bx_nT,by_nT,bz_nT and, when yaw_deg,pitch_deg are present, roll_deg_measured");
+  cmd->add_option("--params", o->params, "Parameter set file (JSON from 'magcal params')")
+      ->required();
+  cmd->add_option("-i,--input", o->input, "Input CSV ('-' = stdin)")->capture_default_str();
+  cmd->add_option("-o,--output", o->output, "Output CSV ('-' = stdout)")->capture_default_str();
+  cmd->add_option("--field-ned", o->field_ned,
+                  "Site field N,E,D in nT (north = where yaw 0 points), for roll");
+  cmd->add_option("--field-fid", o->field_fid,
+                  "Site field as total nT, inclination deg, declination deg, for roll");
+  o->site.AddTo(*cmd, /*required=*/false);
+  AddYawZeroOption(*cmd, o->yaw_zero);
+  cmd->add_flag("--summary", o->summary,
+                "Print |B|-F and, with roll_deg, the roll error (rms, max) on stderr");
+  return [o, &global]() { return Run(*o, global); };
+}
+
+}  // namespace magcal::cli

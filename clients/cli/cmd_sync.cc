@@ -1,0 +1,79 @@
+// magcal sync --since T DIR: bulk download of the current parameter sets that
+// changed since T (GET /v1/parameters?updated_since=T), for a production line.
+// Writes DIR/<serial>.json (usable by 'magcal apply'), optionally
+// DIR/<serial>.h, and DIR/index.csv with one row per sensor written.
+
+#include <filesystem>
+#include <map>
+#include <memory>
+
+#include "cli.h"
+#include "formats.h"
+#include "magcal/wire/validation.h"
+
+namespace magcal::cli {
+namespace {
+
+struct SyncOptions {
+  std::string since;
+  std::string dir;
+  bool c_headers = false;
+};
+
+ExitCode Run(const SyncOptions& o, const GlobalOptions& global) {
+  if (!wire::IsIsoDateOrTimestamp(o.since)) {
+    BadInput("--since \"" + o.since +
+             "\" is not a date (YYYY-MM-DD) or UTC timestamp "
+             "(YYYY-MM-DDThh:mm:ssZ)");
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(o.dir, ec);
+  if (ec) BadInput("cannot create " + o.dir + ": " + ec.message());
+
+  const client::Client client = global.MakeClient();
+  // Newest version per serial (a set may appear on two pages if it changed meanwhile).
+  std::map<std::string, wire::ParameterSet> sets;
+  std::string token;
+  int pages = 0;
+  do {
+    const wire::Page<wire::ParameterSet> page = client.ParametersSince(o.since, token);
+    ++pages;
+    for (const wire::ParameterSet& set : page.items) {
+      auto [it, inserted] = sets.emplace(set.serial, set);
+      if (!inserted && set.version > it->second.version) it->second = set;
+    }
+    token = page.next_page_token.value_or("");
+  } while (!token.empty());
+
+  std::string index = ParametersCsvHeader();
+  for (const auto& [serial, set] : sets) {
+    client::CheckSerial(serial);  // it names a file below
+    const std::filesystem::path base = std::filesystem::path(o.dir) / serial;
+    WriteOutput(base.string() + ".json", wire::Dump(wire::ToJson(set)) + "\n");
+    if (o.c_headers) WriteOutput(base.string() + ".h", ParametersCHeader(set));
+    index += ParametersCsvRow(set);
+  }
+  WriteOutput((std::filesystem::path(o.dir) / "index.csv").string(), index);
+  Note(global, "synced " + std::to_string(sets.size()) + " parameter sets updated since " +
+                   o.since + " (" + std::to_string(pages) + (pages == 1 ? " page" : " pages") +
+                   ", every digest verified) into " + o.dir);
+  return ExitCode::kOk;
+}
+
+}  // namespace
+
+Action AddSyncCommand(CLI::App& app, const GlobalOptions& global) {
+  auto o = std::make_shared<SyncOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "sync",
+      "Download every current parameter set updated since a time into a directory "
+      "(<serial>.json, index.csv) for a production line");
+  cmd->add_option("--since", o->since,
+                  "Date or UTC timestamp, e.g. 2026-12-01 or 2026-12-13T08:00:00Z")
+      ->required();
+  cmd->add_option("DIR", o->dir, "Target directory (created if missing)")->required();
+  cmd->add_flag("--c-headers", o->c_headers, "Also write <serial>.h C headers");
+  return [o, &global]() { return Run(*o, global); };
+}
+
+}  // namespace magcal::cli
