@@ -3,11 +3,14 @@
 # filesystem: a debootstrap --variant=minbase bookworm tree (cached, see
 # deploy/lib/bookworm-rootfs.sh), the repository's HEAD copied in with git archive,
 # then, inside `chroot` as root from the repository's top folder:
-#   1. deploy/test.sh   (installs what is missing, builds, runs every test);
-#   2. deploy/start.sh  in the background, in a network namespace of its own (so
-#      that port 8080 is the chroot's, whatever the host runs), then
+#   1. deploy/start.sh  in the background (it installs, builds and listens on
+#      127.0.0.1:8080, so that port must be free on this machine: the chroot shares
+#      the host's network, which the install step needs), then
 #      `magcal-server healthcheck`, GET /readyz and GET /v1/field over bash's
-#      /dev/tcp (minbase has no curl), then SIGTERM and a clean exit.
+#      /dev/tcp (minbase has no curl), then SIGTERM and a clean exit;
+#   2. deploy/test.sh   (installs what is missing, builds, runs every test).
+# start.sh goes first: on the untouched tree it is the one that installs the packages
+# (test.sh then finds them present, as on a machine where both commands are typed).
 # Exits non-zero on any failure. Not part of CI: it downloads and builds everything
 # from scratch (about 20-40 minutes on 2 cores). Run as root.
 #
@@ -79,20 +82,8 @@ in_chroot() {
     PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin "$@"
 }
 
-skip_sanitize=1
-[[ ${MAGCAL_CLEAN_FULL:-0} == 1 ]] && skip_sanitize=0
-log "deploy/test.sh (MAGCAL_TEST_SKIP_SANITIZE=$skip_sanitize) inside the chroot"
-test_start=$SECONDS
-if ! in_chroot MAGCAL_TEST_SKIP_SANITIZE=$skip_sanitize /bin/bash -c 'cd /root/magcal && deploy/test.sh' \
-    >"$cache/clean-test.log" 2>&1; then
-  tail -n 60 "$cache/clean-test.log" >&2
-  fail "deploy/test.sh failed in the clean chroot (full log: $cache/clean-test.log)"
-fi
-test_s=$((SECONDS - test_start))
-grep -E 'tests passed|tests failed' "$cache/clean-test.log" | sed 's/^/   /'
-log "deploy/test.sh passed in ${test_s}s"
-
-# The start check runs inside the chroot, in a fresh network namespace (only lo).
+# The start check runs inside the chroot, on the host's network (apt needs it).
+[[ -z $(ss -Hltn 'sport = :8080') ]] || fail "port 8080 is in use on this machine; deploy/start.sh needs it"
 cat >"$root/root/check-start.sh" <<'INNER'
 #!/bin/bash
 # Runs deploy/start.sh as the README says, waits for it, asks it, stops it.
@@ -132,17 +123,27 @@ rm -f /root/start.pid
 echo "var/magcal.db: $(stat -c %s var/magcal.db) bytes"
 INNER
 chmod +x "$root/root/check-start.sh"
-log "deploy/start.sh inside the chroot (own network namespace), then healthcheck, /readyz, /v1/field"
+log "deploy/start.sh inside the chroot, then healthcheck, /readyz, /v1/field"
 start_start=$SECONDS
-if ! unshare --net /bin/bash -c 'ip link set lo up && exec "$@"' _ \
-    chroot "$root" /usr/bin/env -i HOME=/root TERM=dumb LANG=C.UTF-8 \
-    PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin /root/check-start.sh \
-    >"$cache/clean-start.log" 2>&1; then
+if ! in_chroot /root/check-start.sh >"$cache/clean-start.log" 2>&1; then
   cat "$cache/clean-start.log" >&2
   fail "deploy/start.sh check failed in the clean chroot"
 fi
 sed 's/^/   /' "$cache/clean-start.log"
 start_s=$((SECONDS - start_start))
 log "deploy/start.sh check passed in ${start_s}s"
+skip_sanitize=1
+[[ ${MAGCAL_CLEAN_FULL:-0} == 1 ]] && skip_sanitize=0
+log "deploy/test.sh (MAGCAL_TEST_SKIP_SANITIZE=$skip_sanitize) inside the chroot"
+test_start=$SECONDS
+if ! in_chroot MAGCAL_TEST_SKIP_SANITIZE=$skip_sanitize /bin/bash -c 'cd /root/magcal && deploy/test.sh' \
+    >"$cache/clean-test.log" 2>&1; then
+  tail -n 60 "$cache/clean-test.log" >&2
+  fail "deploy/test.sh failed in the clean chroot (full log: $cache/clean-test.log)"
+fi
+test_s=$((SECONDS - test_start))
+grep -E 'tests passed|tests failed' "$cache/clean-test.log" | sed 's/^/   /'
+log "deploy/test.sh passed in ${test_s}s"
+
 echo "clean-machine-check: test.sh ${test_s}s, start.sh ${start_s}s, total $((SECONDS - t0))s"
 echo "clean-machine-check: 2 passed, 0 failed"
