@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "magcal/store/records.h"
+#include "magcal/store/storage_error.h"
 
 namespace magcal::store {
 
