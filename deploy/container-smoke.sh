@@ -87,7 +87,8 @@ if [[ ${MAGCAL_SMOKE_SKIP_BUILD:-0} == 1 ]]; then
 else
   log "building $image from deploy/Dockerfile (log: $cache/build.log)"
   # --format docker: the OCI image format has no HEALTHCHECK, podman would drop it.
-  if ! podman build --isolation=chroot --network=host --pull=never --format docker \
+  # --jobs 2: the runtime stage's apt-get runs while the build stage compiles.
+  if ! podman build --isolation=chroot --network=host --pull=never --format docker --jobs 2 \
       -f deploy/Dockerfile -t "$image" . >"$cache/build.log" 2>&1; then
     tail -n 40 "$cache/build.log" >&2
     fail "podman build failed (full log: $cache/build.log)"

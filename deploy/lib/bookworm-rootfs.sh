@@ -55,6 +55,10 @@ Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg
 SOURCES
   rm -f "$tree"/var/cache/apt/archives/*.deb "$tree"/var/cache/apt/*.bin
   rm -rf "$tree"/var/lib/apt/lists/*
+  # apt downloads as _apt into lists/partial; recreate it as apt itself would.
+  local apt_uid
+  apt_uid=$(awk -F: '$1 == "_apt" { print $3 }' "$tree/etc/passwd")
+  install -d -m 0700 -o "${apt_uid:-0}" -g 0 "$tree/var/lib/apt/lists/partial"
   tar -C "$tree" -cf "$tarball.tmp" .
   mv "$tarball.tmp" "$tarball"
   rm -rf --one-file-system "$tree"
