@@ -1,6 +1,6 @@
 # Writes a small calibration request (API.md) for deploy/container-smoke.sh:
 # the static attitudes of protocol steps 3 and 4 (MODEL.md section 10, every
-# 15 degrees instead of 5), taken twice: once to fit, once to validate. The
+# 10 degrees instead of 5, 144 attitudes), taken twice: once to fit, once to validate. The
 # sensor is the truth of MODEL.md section 11 (V = M * C(beta,alpha,gamma) * b + c,
 # M in V/gauss), the field the measured one below with the yaw zero on magnetic
 # north (so b = (H, -Z, 0) in NSE), plus 1 mV of deterministic noise.
@@ -37,8 +37,8 @@ BEGIN {
   M[3,1] = -0.15126; M[3,2] = 0.16674; M[3,3] = 4.24283
   c[1] = 2.51178; c[2] = 2.46080; c[3] = 2.53820
   for (segment = 0; segment <= 1; segment++) {
-    for (g = 0; g < 360; g += 15) { emit(segment, 45, 30, g); emit(segment, -45, 30, g) }
-    for (b = 0; b < 360; b += 15) { emit(segment, b, 20, 0); emit(segment, b, 30, 130) }
+    for (g = 0; g < 360; g += 10) { emit(segment, 45, 30, g); emit(segment, -45, 30, g) }
+    for (b = 0; b < 360; b += 10) { emit(segment, b, 20, 0); emit(segment, b, 30, 130) }
   }
   printf "{\"station_id\": \"container-smoke\",\n"
   printf " \"site\": {\"latitude_deg\": 30.67, \"longitude_deg\": 104.06, \"altitude_m\": 500, \"date\": \"2020-01-01\"},\n"
