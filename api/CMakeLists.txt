@@ -1,3 +1,27 @@
 add_subdirectory(wire)
 # magcal_wire: the JSON wire schema shared with clients.
 # magcal_api: HTTP handlers over the core (no concrete storage here).
+
+# The OpenAPI document lives in api/openapi/openapi.json and is compiled into the library.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/openapi/openapi.json MAGCAL_OPENAPI_JSON)
+configure_file(openapi/openapi_document.cc.in ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cc @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS openapi/openapi.json)
+
+add_library(magcal_api
+  src/problem.cc
+  src/metrics.cc
+  src/http_server.cc
+  src/routes.cc
+  src/query.cc
+  src/ops_handlers.cc
+  src/field_handler.cc
+  src/body.cc
+  src/calibration_handlers.cc
+  src/parameter_handlers.cc
+  src/key_handlers.cc
+  ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cc)
+add_library(magcal::api ALIAS magcal_api)
+target_include_directories(magcal_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(magcal_api
+  PUBLIC magcal::core magcal::wire PkgConfig::HTTPLIB
+  PRIVATE magcal::options nlohmann_json::nlohmann_json Threads::Threads)

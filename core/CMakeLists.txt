@@ -14,3 +14,4 @@ add_subdirectory(src/sim)      # turntable protocol simulator
 add_subdirectory(src/calib)    # the paper's staged method, ellipsoid fit, metrics
 add_subdirectory(src/estimate) # linear, robust, attitude-free estimators, quality gates
 add_subdirectory(src/store)    # the storage interface (implemented in storage/)
+add_subdirectory(src/service)  # the submission workflow: reference field -> Calibrate

@@ -1,1 +1,5 @@
 # tests of api
+add_subdirectory(wire)
+magcal_add_test(magcal_api_openapi_routes_test
+  SOURCES openapi_routes_test.cc
+  LIBS magcal::api magcal::wire nlohmann_json::nlohmann_json)

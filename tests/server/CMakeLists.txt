@@ -1,1 +1,9 @@
-# tests of server
+# Black-box tests: the real magcal-server binary on a free loopback port.
+add_library(magcal_server_harness STATIC server_harness.cc)
+target_link_libraries(magcal_server_harness PUBLIC PkgConfig::HTTPLIB Eigen3::Eigen PRIVATE magcal::options)
+target_compile_definitions(magcal_server_harness PUBLIC MAGCAL_SERVER_BINARY="$<TARGET_FILE:magcal-server>")
+add_dependencies(magcal_server_harness magcal-server)
+
+magcal_add_test(magcal_server_smoke_test
+  SOURCES server_smoke_test.cc
+  LIBS magcal_server_harness nlohmann_json::nlohmann_json)

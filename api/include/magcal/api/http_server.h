@@ -1,0 +1,87 @@
+#pragma once
+// The magcal HTTP service (API.md) on cpp-httplib: routes, middleware
+// (request ids, hardening guards, auth, access log, metrics) and the one
+// error mapping (problem.h). It knows the store only through the
+// magcal::store::Store interface; server/ injects the concrete one.
+
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace magcal {
+class FieldModel;
+namespace store {
+class Store;
+}
+}  // namespace magcal
+
+namespace magcal::api {
+
+/// Server settings with their defaults (validate once with IsValid()).
+struct ServerOptions {
+  std::string host = "127.0.0.1";  ///< address to bind; "0.0.0.0" for every interface
+  int port = 8080;                 ///< 0 binds a free port (see HttpServer::Bind)
+  /// Worker threads. cpp-httplib serves a keep-alive connection on one worker until it
+  /// closes, so this is also the number of connections served at once.
+  int threads = 64;
+  std::size_t max_body_bytes = 64u << 20;           ///< cap of Content-Length (413 above)
+  std::size_t max_decompressed_bytes = 256u << 20;  ///< cap of a gzip body once inflated (413)
+  int read_timeout_s = 10;                          ///< per socket read, seconds
+  int write_timeout_s = 10;                         ///< per socket write, seconds
+  int keep_alive_timeout_s = 5;      ///< idle time before a keep-alive connection is closed
+  int keep_alive_max_count = 10000;  ///< requests per connection before it is closed
+  bool open_mode = false;  ///< true: no authentication (only allowed on loopback; server/ decides)
+
+  /// False with a sentence in `why` if a setting is unusable.
+  [[nodiscard]] bool IsValid(std::string* why) const;
+};
+
+/// What the service uses; it owns none of it. Both must outlive the HttpServer.
+struct ServiceDependencies {
+  const FieldModel* field_model = nullptr;  ///< required
+  store::Store* store = nullptr;            ///< required
+  /// Receives one JSON access-log line per request (and error reports), without newline.
+  /// Default: a line on stderr. Called from worker threads; must be thread-safe.
+  std::function<void(std::string_view line)> log;
+};
+
+/// One registered route, as the OpenAPI document must describe it.
+struct RouteInfo {
+  std::string method;  ///< "GET", "POST", …
+  std::string path;    ///< OpenAPI form, e.g. "/v1/sensors/{serial}/calibrations"
+};
+
+class HttpServer {
+ public:
+  HttpServer(ServerOptions options, ServiceDependencies dependencies);
+  ~HttpServer();
+  HttpServer(const HttpServer&) = delete;
+  HttpServer& operator=(const HttpServer&) = delete;
+
+  /// Binds the listening socket; returns the bound port (the free one chosen for port 0).
+  /// Throws magcal::Error(kUnavailable) if the address cannot be bound.
+  int Bind();
+  /// Serves until Stop(); returns after in-flight requests have drained.
+  void Run();
+  /// From now on /readyz answers 503 (load balancers stop sending); requests still served.
+  void BeginDrain();
+  /// Stops accepting connections; Run() returns once the workers finished their requests.
+  /// Safe to call from another thread (e.g. a signal-waiting one).
+  void Stop();
+  /// True while Run() is accepting connections.
+  [[nodiscard]] bool IsRunning() const;
+
+  /// The routes this server registers (method and OpenAPI path), in registration order.
+  [[nodiscard]] static std::vector<RouteInfo> Routes();
+  /// The OpenAPI 3.1 document served at /v1/openapi.json.
+  [[nodiscard]] static const std::string& OpenApiDocument();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace magcal::api

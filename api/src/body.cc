@@ -1,0 +1,55 @@
+#include "body.h"
+
+#include "magcal/api/problem.h"
+#include "magcal/common/error.h"
+#include "magcal/wire/gzip.h"
+
+namespace magcal::api::detail {
+
+std::string MediaType(const httplib::Request& req) {
+  std::string type = req.get_header_value("Content-Type");
+  type = type.substr(0, type.find(';'));
+  while (!type.empty() && (type.back() == ' ' || type.back() == '\t')) type.pop_back();
+  std::size_t start = 0;
+  while (start < type.size() && (type[start] == ' ' || type[start] == '\t')) ++start;
+  type = type.substr(start);
+  for (char& c : type) {
+    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
+  }
+  return type;
+}
+
+std::string ReadBody(Call& call) {
+  const std::size_t cap = call.services.options->max_decompressed_bytes;
+  std::string body;
+  const std::string& length = call.req.get_header_value("Content-Length");
+  // The pre-routing guard has checked Content-Length against max_body_bytes.
+  if (!length.empty()) body.reserve(std::min<std::size_t>(std::stoull(length), cap));
+  bool too_large = false;
+  // cpp-httplib 0.11.4 built with CPPHTTPLIB_ZLIB_SUPPORT (Debian) inflates a
+  // "Content-Encoding: gzip" body before it reaches this receiver and has no limit of its
+  // own on the inflated size; counting here is what stops a gzip bomb, chunk by chunk,
+  // before it is held in memory (tests/server/server_hardening_test.cc checks both).
+  const bool ok = (*call.content)([&](const char* data, std::size_t n) {
+    if (body.size() + n > cap) {
+      too_large = true;
+      return false;
+    }
+    body.append(data, n);
+    return true;
+  });
+  call.body_consumed = ok;
+  if (too_large) {
+    throw HttpError(HttpFailure::kPayloadTooLarge, "The request body inflates to more than " +
+                                                       std::to_string(cap) + " bytes, the limit.");
+  }
+  if (!ok) {
+    throw Error(ErrorKind::kInvalidArgument,
+                "The request body could not be read: it is shorter than its Content-Length, or "
+                "its gzip stream is corrupt.");
+  }
+  call.state.body_bytes = body.size();
+  return body;
+}
+
+}  // namespace magcal::api::detail

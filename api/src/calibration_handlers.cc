@@ -1,0 +1,324 @@
+// POST /v1/sensors/{serial}/calibrations, GET /v1/calibrations/{id},
+// GET /v1/calibrations/{id}/samples, GET /v1/sensors/{serial}/calibrations.
+// Adapters: parse (wire) -> RunCalibration (core/service) -> store -> render (wire).
+
+#include <Eigen/LU>
+
+#include "body.h"
+#include "call.h"
+#include "magcal/api/problem.h"
+#include "magcal/common/digest.h"
+#include "magcal/common/error.h"
+#include "magcal/service/calibration_workflow.h"
+#include "magcal/store/store.h"
+#include "magcal/wire/calibration_request.h"
+#include "magcal/wire/resources.h"
+#include "magcal/wire/validation.h"
+#include "query.h"
+
+namespace magcal::api::detail {
+namespace {
+
+constexpr const char* kJson = "application/json";
+constexpr const char* kCsv = "text/csv";
+
+std::string ValidSerial(Call& call, std::size_t index) {
+  std::string serial = call.PathParam(index);
+  wire::ValidateSerial(serial);
+  call.state.serial = serial;
+  return serial;
+}
+
+/// Idempotency-Key: 1..255 visible ASCII characters.
+std::optional<std::string> IdempotencyKey(const httplib::Request& req) {
+  if (!req.has_header("Idempotency-Key")) return std::nullopt;
+  std::string key = req.get_header_value("Idempotency-Key");
+  bool ok = !key.empty() && key.size() <= 255;
+  for (char c : key) ok = ok && c > 0x20 && c < 0x7f;
+  if (!ok) {
+    throw Error(ErrorKind::kInvalidArgument,
+                "The Idempotency-Key header must be 1 to 255 visible ASCII characters.");
+  }
+  return key;
+}
+
+wire::QueryParams QueryOf(const httplib::Request& req) {
+  wire::QueryParams q;
+  for (const auto& [k, v] : req.params) q.emplace(k, v);
+  return q;
+}
+
+/// What makes two submissions "the same body": media type, the CSV query, the bytes.
+std::string Fingerprint(const std::string& media_type, const httplib::Request& req,
+                        const std::string& body) {
+  std::string text = media_type + "\n";
+  if (media_type == kCsv) {
+    for (const auto& [k, v] : req.params) text += k + "=" + v + "&";
+  }
+  text += "\n";
+  text += body;
+  return "sha256:" + Sha256Hex(text);
+}
+
+service::CalibrationJob JobFrom(wire::CalibrationRequest request) {
+  service::CalibrationJob job;
+  job.table = std::move(request.table);
+  job.site = {request.site.latitude_deg, request.site.longitude_deg, request.site.altitude_m,
+              request.site.date};
+  if (request.reference.model) {
+    job.reference.model = ParseGeomagModelName(*request.reference.model);
+  } else {
+    job.reference.model.reset();
+  }
+  job.reference.total_nT = request.reference.total_nT;
+  job.reference.inclination_deg = request.reference.inclination_deg;
+  job.reference.declination_deg = request.reference.declination_deg;
+  job.yaw_zero = request.yaw_zero == wire::YawZero::kGeographicNorth
+                     ? service::YawZero::kGeographicNorth
+                     : service::YawZero::kMagneticNorth;
+  const auto method = ParseMethod(request.method);
+  if (!method) {
+    throw Error(ErrorKind::kInvalidArgument, "method '" + request.method + "' is unknown",
+                "/method");
+  }
+  job.method = *method;
+  job.limits = service::ApplyGateOverrides(GateLimits{}, request.gate_overrides);
+  return job;
+}
+
+wire::ErrorFigures Figures(const ErrorStats& s) { return {s.rms, s.max}; }
+
+/// The calibration resource of API.md from the outcome and what the store assigned.
+wire::CalibrationResource Resource(const store::NewCalibration& c, const store::Assigned& a,
+                                   const service::CalibrationRun& run, const std::string& unit) {
+  const CalibrationOutcome& o = run.outcome;
+  wire::CalibrationResource r;
+  r.id = a.id;
+  r.serial = c.serial;
+  r.version = a.version.value_or(0);
+  r.status = std::string(store::WireName(c.status));
+  r.created_at = store::FormatTimestamp(a.created_at);
+  r.station_id = c.station_id;
+  r.method = c.method;
+  const auto& ref = run.reference;
+  r.reference_field = {ref.source,   ref.north_nT,        ref.east_nT,        ref.down_nT,
+                       ref.total_nT, ref.inclination_deg, ref.declination_deg};
+  r.parameters.unit = unit;
+  r.parameters.matrix = o.model.matrix;
+  r.parameters.offset = o.model.offset;
+  wire::DeriveStagedTerms(r.parameters);
+  if (o.inclination_deg && o.declination_deg) {
+    r.parameters.estimated_field = wire::EstimatedField{*o.inclination_deg, *o.declination_deg};
+  }
+  wire::Quality& q = r.quality;
+  q.passed = o.quality.passed;
+  for (const Gate& g : o.quality.gates)
+    q.gates.push_back({g.name, g.passed, g.value, g.limit, g.reason});
+  q.reasons = o.quality.reasons;
+  q.field_error_nT = {Figures(o.field_error_before_nT), Figures(o.field_error_after_nT)};
+  if (o.roll_error_before_deg && o.roll_error_after_deg) {
+    q.roll_error_deg =
+        wire::BeforeAfter{Figures(*o.roll_error_before_deg), Figures(*o.roll_error_after_deg)};
+  }
+  q.evaluated_on = o.evaluated_on;
+  if (o.matrix_std && o.offset_std)
+    q.parameter_std = wire::ParameterStd{*o.matrix_std, *o.offset_std};
+  q.samples_used = static_cast<std::int64_t>(o.samples_used);
+  q.outliers_rejected = static_cast<std::int64_t>(o.outliers_rejected);
+  return r;
+}
+
+void SendStoredAnswer(Call& call, int status, const std::string& calibration_id, std::string body) {
+  SendJson(call.res, status, std::move(body));
+  call.res.set_header("Location", "/v1/calibrations/" + calibration_id);
+}
+
+/// A repeat of an idempotent request: the first answer if the body is the same, else 422.
+void Replay(Call& call, const store::IdempotencyRecord& record, const std::string& fingerprint) {
+  if (record.fingerprint != fingerprint) {
+    throw Error(ErrorKind::kUnprocessable,
+                "This Idempotency-Key was used for a different request body; use a new key for a "
+                "new submission.");
+  }
+  SendStoredAnswer(call, record.answer_status, record.calibration_id, record.answer_body);
+  call.res.set_header("Idempotent-Replayed", "true");
+}
+
+}  // namespace
+
+void HandleSubmitCalibration(Call& call) {
+  Services& s = call.services;
+  const std::string serial = ValidSerial(call, 0);
+  const std::string media = MediaType(call.req);
+  if (media != kJson && media != kCsv) {
+    throw HttpError(HttpFailure::kUnsupportedMediaType,
+                    "Content-Type must be application/json or text/csv, got '" +
+                        call.req.get_header_value("Content-Type") + "'.");
+  }
+  const std::optional<std::string> key = IdempotencyKey(call.req);
+  const std::string body = ReadBody(call);
+  const std::string fingerprint = Fingerprint(media, call.req, body);
+  if (key) {
+    auto earlier =
+        TimedStore(s, "find_idempotency", [&] { return s.store->FindIdempotency(serial, *key); });
+    if (earlier) return Replay(call, *earlier, fingerprint);
+  }
+
+  wire::CalibrationRequest request = media == kJson
+                                         ? wire::ParseCalibrationJson(body)
+                                         : wire::ParseCalibrationCsv(body, QueryOf(call.req));
+  const std::string station_id = request.station_id;
+  const std::string unit = request.output_unit;
+  const wire::Site site = request.site;
+  service::CalibrationRun run;
+  if (media == kJson) {
+    run = service::RunCalibration(*s.field_model, JobFrom(std::move(request)));
+  } else {
+    // CSV: site and reference come from query parameters; name them as such.
+    run = WithQueryErrors([&] {
+      return service::RunCalibration(*s.field_model, JobFrom(std::move(request)), "", "");
+    });
+  }
+  const std::string method(ToString(run.outcome.method_used));
+  s.metrics->ObserveSolve(method, run.solve_seconds);
+
+  store::NewCalibration c;
+  c.serial = serial;
+  c.status = run.outcome.quality.passed ? store::CalibrationStatus::kAccepted
+                                        : store::CalibrationStatus::kRejected;
+  c.station_id = station_id;
+  c.method = method;
+  c.site = {site.latitude_deg, site.longitude_deg, site.altitude_m, site.date};
+  const auto& ref = run.reference;
+  c.reference = {ref.source,   ref.north_nT,        ref.east_nT,        ref.down_nT,
+                 ref.total_nT, ref.inclination_deg, ref.declination_deg};
+  c.parameters = {unit, run.outcome.model};
+  c.quality_passed = run.outcome.quality.passed;
+  c.samples = {media, "", body};
+
+  std::optional<store::NewIdempotency> idem;
+  if (key) idem = store::NewIdempotency{serial, *key, fingerprint, 201};
+  const auto render = [&](const store::NewCalibration& nc, const store::Assigned& a) {
+    store::RenderedCalibration out;
+    out.document = wire::Dump(wire::ToJson(Resource(nc, a, run, unit)));
+    if (a.version) {
+      out.parameter_digest = wire::ParameterDigest(
+          wire::MakeParameterSet(nc.serial, *a.version, a.id, store::FormatTimestamp(a.created_at),
+                                 unit, run.outcome.model.matrix, run.outcome.model.offset));
+    }
+    return out;
+  };
+  const store::AddCalibrationResult result =
+      TimedStore(s, "add_calibration", [&] { return s.store->AddCalibration(c, render, idem); });
+  if (result.replayed && result.idempotency) {
+    return Replay(call, *result.idempotency, fingerprint);  // a concurrent twin won the race
+  }
+  s.metrics->ObserveCalibration(method, c.status == store::CalibrationStatus::kAccepted);
+  SendStoredAnswer(call, 201, result.calibration.id, result.calibration.document);
+}
+
+void HandleGetCalibration(Call& call) {
+  Services& s = call.services;
+  const std::string id = call.PathParam(0);
+  auto record = TimedStore(s, "find_calibration", [&] { return s.store->FindCalibration(id); });
+  if (!record) throw Error(ErrorKind::kNotFound, "There is no calibration with id '" + id + "'.");
+  call.state.serial = record->serial;
+  SendJson(call.res, 200, record->document);
+  call.res.set_header("Cache-Control", "private, max-age=31536000, immutable");
+}
+
+namespace {
+
+/// Which of JSON and CSV the client accepts, the stored one preferred on a tie.
+wire::SamplesFormat Negotiate(const std::string& accept, wire::SamplesFormat stored) {
+  if (accept.empty()) return stored;
+  bool json = false;
+  bool csv = false;
+  bool any = false;
+  std::size_t pos = 0;
+  while (pos <= accept.size()) {
+    std::size_t end = accept.find(',', pos);
+    if (end == std::string::npos) end = accept.size();
+    std::string item = accept.substr(pos, end - pos);
+    const std::string params =
+        item.find(';') == std::string::npos ? "" : item.substr(item.find(';'));
+    item = item.substr(0, item.find(';'));
+    std::string t;
+    for (char c : item) {
+      if (c != ' ' && c != '\t') t += static_cast<char>(c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c);
+    }
+    const bool refused = params.find("q=0") != std::string::npos &&
+                         params.find_first_of("123456789", params.find("q=0")) == std::string::npos;
+    if (!refused) {
+      if (t == "application/json" || t == "application/*") json = true;
+      if (t == "text/csv" || t == "text/*") csv = true;
+      if (t == "*/*") any = true;
+    }
+    pos = end + 1;
+  }
+  if (any || (json && csv)) return stored;
+  if (json) return wire::SamplesFormat::kJson;
+  if (csv) return wire::SamplesFormat::kCsv;
+  throw HttpError(
+      HttpFailure::kNotAcceptable,
+      "The samples are available as application/json or text/csv; Accept allows neither.");
+}
+
+}  // namespace
+
+void HandleGetCalibrationSamples(Call& call) {
+  Services& s = call.services;
+  const std::string id = call.PathParam(0);
+  auto raw = TimedStore(s, "find_raw_samples", [&] { return s.store->FindRawSamples(id); });
+  if (!raw) throw Error(ErrorKind::kNotFound, "There is no calibration with id '" + id + "'.");
+  const wire::SamplesFormat stored =
+      raw->content_type == kCsv ? wire::SamplesFormat::kCsv : wire::SamplesFormat::kJson;
+  const wire::SamplesFormat wanted = Negotiate(call.req.get_header_value("Accept"), stored);
+  std::string body =
+      wanted == stored ? std::move(raw->bytes) : wire::ConvertSamples(raw->bytes, stored, wanted);
+  SendJson(call.res, 200, std::move(body), wanted == wire::SamplesFormat::kCsv ? kCsv : kJson);
+  call.res.set_header("Vary", "Accept");
+  call.res.set_header("Cache-Control", "private, max-age=31536000, immutable");
+}
+
+void HandleListCalibrations(Call& call) {
+  Services& s = call.services;
+  const std::string serial = ValidSerial(call, 0);
+  store::PageRequest page;
+  WithQueryErrors([&] {
+    RequireKnownParameters(call.req, {"page_token", "page_size"});
+    if (auto size = Parameter(call.req, "page_size")) {
+      page.page_size =
+          static_cast<int>(ParseIntegerParameter("page_size", *size, 1, store::kMaxPageSize));
+    }
+    page.page_token = Parameter(call.req, "page_token").value_or("");
+    return 0;
+  });
+  auto sensor = TimedStore(s, "find_sensor", [&] { return s.store->FindSensor(serial); });
+  if (!sensor)
+    throw Error(ErrorKind::kNotFound, "No calibration of sensor '" + serial + "' is stored.");
+  const store::Page<store::CalibrationRecord> result = WithQueryErrors([&] {
+    try {
+      return TimedStore(s, "list_calibrations",
+                        [&] { return s.store->ListCalibrations(serial, page); });
+    } catch (const Error& e) {
+      if (e.kind() != ErrorKind::kInvalidArgument) throw;
+      throw Error(ErrorKind::kInvalidArgument, e.what(), "/page_token");
+    }
+  });
+  // The stored documents are already rendered: splice them instead of re-parsing.
+  std::string body = "{\"items\":[";
+  for (std::size_t i = 0; i < result.items.size(); ++i) {
+    if (i > 0) body += ',';
+    body += result.items[i].document;
+  }
+  body += "]";
+  if (!result.next_page_token.empty()) {
+    body += ",\"next_page_token\":" + nlohmann::json(result.next_page_token).dump();
+  }
+  body += "}";
+  SendJson(call.res, 200, std::move(body));
+  call.res.set_header("Cache-Control", "no-cache");
+}
+
+}  // namespace magcal::api::detail

@@ -1,0 +1,114 @@
+#pragma once
+// What a route handler sees: the request, the response, the services, and the
+// per-request state the middleware keeps for the access log. Handlers are
+// small adapters: parse (wire), call a pure function (core), render (wire).
+
+#include <atomic>
+#include <chrono>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "httplib_include.h"
+#include "magcal/api/http_server.h"
+#include "magcal/store/records.h"
+#include "metrics.h"
+
+namespace magcal::api::detail {
+
+/// Who may call a route (API.md "Auth").
+enum class Permission {
+  kPublic,      ///< no key needed (probes, metrics, the OpenAPI document)
+  kRead,        ///< station, reader or admin
+  kSubmit,      ///< station
+  kManageKeys,  ///< admin
+};
+
+/// Per-request state, kept thread-locally by the middleware (cpp-httplib runs
+/// pre-routing, the handler, the response write and the logger of one request
+/// on the same worker thread).
+struct RequestState {
+  const void* request = nullptr;  ///< identity of the httplib::Request this belongs to
+  std::chrono::steady_clock::time_point start;
+  std::string id;
+  std::string route = "unmatched";
+  std::string serial;
+  std::string key_id;
+  std::string internal_error;  ///< text of a 5xx failure, for the log only
+  std::size_t body_bytes = 0;  ///< request body bytes as received (after inflating gzip)
+};
+
+/// The state of `req` (fresh if the thread's state belonged to another request).
+RequestState& StateOf(const httplib::Request& req);
+
+/// Shared by every handler; owned by HttpServer.
+struct Services {
+  const ServerOptions* options = nullptr;
+  const FieldModel* field_model = nullptr;
+  store::Store* store = nullptr;
+  Metrics* metrics = nullptr;
+  std::atomic<bool>* draining = nullptr;
+};
+
+struct Call {
+  const httplib::Request& req;
+  httplib::Response& res;
+  const httplib::ContentReader* content;  ///< set for routes that read a body
+  Services& services;
+  RequestState& state;
+  bool body_consumed = false;
+
+  /// The i-th path parameter ({serial}, {id}, …), in template order.
+  [[nodiscard]] std::string PathParam(std::size_t i) const { return req.matches[i + 1].str(); }
+};
+
+using RouteHandler = void (*)(Call&);
+
+struct Route {
+  const char* method;  ///< "GET", "POST", "DELETE"
+  const char* path;    ///< OpenAPI template
+  Permission permission;
+  RouteHandler handler;
+};
+
+/// Every route, in registration order.
+const std::vector<Route>& RouteTable();
+
+/// Sends `body` (already JSON) with `status`.
+void SendJson(httplib::Response& res, int status, std::string body,
+              std::string_view content_type = "application/json");
+
+/// Times a store call for the database metric.
+template <typename F>
+auto TimedStore(Services& services, std::string_view operation, F&& f) {
+  const auto t0 = std::chrono::steady_clock::now();
+  struct Done {
+    Services& s;
+    std::string_view op;
+    std::chrono::steady_clock::time_point t0;
+    ~Done() {
+      s.metrics->ObserveDatabase(
+          op, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+  } done{services, operation, t0};
+  return f();
+}
+
+// Handlers (one file per resource).
+void HandleLivez(Call& call);
+void HandleReadyz(Call& call);
+void HandleMetrics(Call& call);
+void HandleOpenApi(Call& call);
+void HandleField(Call& call);
+void HandleSubmitCalibration(Call& call);
+void HandleGetCalibration(Call& call);
+void HandleGetCalibrationSamples(Call& call);
+void HandleListCalibrations(Call& call);
+void HandleGetParameters(Call& call);
+void HandleBulkParameters(Call& call);
+void HandleListKeys(Call& call);
+void HandleCreateKey(Call& call);
+void HandleRevokeKey(Call& call);
+
+}  // namespace magcal::api::detail

@@ -1,0 +1,128 @@
+// GET /v1/sensors/{serial}/parameters[?version=N] (strong ETag, 304) and
+// GET /v1/parameters?updated_since=… (bulk download for production stations).
+
+#include <limits>
+
+#include "call.h"
+#include "magcal/common/error.h"
+#include "magcal/store/store.h"
+#include "magcal/wire/resources.h"
+#include "magcal/wire/validation.h"
+#include "query.h"
+
+namespace magcal::api::detail {
+namespace {
+
+wire::ParameterSet Render(const store::ParameterSetVersion& v) {
+  wire::ParameterSet set = wire::MakeParameterSet(
+      v.serial, v.version, v.calibration_id, store::FormatTimestamp(v.created_at),
+      v.parameters.unit, v.parameters.model.matrix, v.parameters.model.offset);
+  // The digest was computed when the set was stored; a mismatch means the stored
+  // parameters changed under us (corruption, or a canonical form that drifted).
+  if (!v.digest.empty() && v.digest != set.digest) {
+    throw Error(ErrorKind::kInternal, "stored parameter digest " + v.digest + " of " + v.serial +
+                                          " v" + std::to_string(v.version) +
+                                          " does not match the recomputed " + set.digest);
+  }
+  return set;
+}
+
+/// RFC 9110 §13.1.2: If-None-Match matches with the weak comparison; "*" matches any.
+bool NoneMatchHits(const std::string& header, const std::string& etag) {
+  if (header.empty()) return false;
+  std::size_t pos = 0;
+  while (pos < header.size()) {
+    std::size_t end = header.find(',', pos);
+    if (end == std::string::npos) end = header.size();
+    std::string tag = header.substr(pos, end - pos);
+    while (!tag.empty() && (tag.front() == ' ' || tag.front() == '\t')) tag.erase(0, 1);
+    while (!tag.empty() && (tag.back() == ' ' || tag.back() == '\t')) tag.pop_back();
+    if (tag == "*") return true;
+    if (tag.rfind("W/", 0) == 0) tag = tag.substr(2);
+    if (tag == etag) return true;
+    pos = end + 1;
+  }
+  return false;
+}
+
+}  // namespace
+
+void HandleGetParameters(Call& call) {
+  Services& s = call.services;
+  const std::string serial = call.PathParam(0);
+  wire::ValidateSerial(serial);
+  call.state.serial = serial;
+  std::optional<std::int64_t> version;
+  WithQueryErrors([&] {
+    RequireKnownParameters(call.req, {"version"});
+    if (auto text = Parameter(call.req, "version")) {
+      version =
+          ParseIntegerParameter("version", *text, 1, std::numeric_limits<std::int64_t>::max());
+    }
+    return 0;
+  });
+  const std::optional<store::ParameterSetVersion> found =
+      version ? TimedStore(s, "find_parameters",
+                           [&] { return s.store->FindParameters(serial, *version); })
+              : TimedStore(s, "find_current_parameters",
+                           [&] { return s.store->FindCurrentParameters(serial); });
+  if (!found) {
+    throw Error(ErrorKind::kNotFound,
+                version ? "Sensor '" + serial + "' has no parameter set version " +
+                              std::to_string(*version) + "."
+                        : "Sensor '" + serial + "' has no accepted parameter set.");
+  }
+  const wire::ParameterSet set = Render(*found);
+  const std::string etag = wire::ParameterETag(set);
+  call.res.set_header("ETag", etag);
+  // A pinned version never changes; the current one may at any time, so revalidate.
+  call.res.set_header("Cache-Control",
+                      version ? "private, max-age=31536000, immutable" : "private, no-cache");
+  if (NoneMatchHits(call.req.get_header_value("If-None-Match"), etag)) {
+    call.res.status = 304;
+    return;
+  }
+  SendJson(call.res, 200, wire::Dump(wire::ToJson(set)));
+}
+
+void HandleBulkParameters(Call& call) {
+  Services& s = call.services;
+  store::PageRequest page;
+  store::Timestamp since = store::FromUnixMicros(0);
+  WithQueryErrors([&] {
+    RequireKnownParameters(call.req, {"updated_since", "page_token", "page_size"});
+    if (auto size = Parameter(call.req, "page_size")) {
+      page.page_size =
+          static_cast<int>(ParseIntegerParameter("page_size", *size, 1, store::kMaxPageSize));
+    }
+    page.page_token = Parameter(call.req, "page_token").value_or("");
+    if (auto text = Parameter(call.req, "updated_since")) {
+      auto t = store::ParseTimestamp(*text);
+      if (!t) {
+        throw Error(ErrorKind::kInvalidArgument,
+                    "Query parameter 'updated_since' must be an ISO 8601 date or UTC timestamp "
+                    "(2026-12-13 or 2026-12-13T08:00:00Z), got '" +
+                        *text + "'.",
+                    "/updated_since");
+      }
+      since = *t;
+    }
+    return 0;
+  });
+  const store::Page<store::ParameterSetVersion> result = WithQueryErrors([&] {
+    try {
+      return TimedStore(s, "list_current_parameters",
+                        [&] { return s.store->ListCurrentParameters(since, page); });
+    } catch (const Error& e) {
+      if (e.kind() != ErrorKind::kInvalidArgument) throw;
+      throw Error(ErrorKind::kInvalidArgument, e.what(), "/page_token");
+    }
+  });
+  wire::Page<wire::ParameterSet> out;
+  for (const auto& v : result.items) out.items.push_back(Render(v));
+  if (!result.next_page_token.empty()) out.next_page_token = result.next_page_token;
+  SendJson(call.res, 200, wire::Dump(wire::ToJson(out)));
+  call.res.set_header("Cache-Control", "private, no-cache");
+}
+
+}  // namespace magcal::api::detail

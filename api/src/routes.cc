@@ -1,0 +1,28 @@
+// The route table: every route the server registers, with who may call it.
+// The OpenAPI document (openapi.cc) must describe exactly these (a test checks).
+
+#include "call.h"
+
+namespace magcal::api::detail {
+
+const std::vector<Route>& RouteTable() {
+  static const std::vector<Route> routes = {
+      {"GET", "/livez", Permission::kPublic, HandleLivez},
+      {"GET", "/readyz", Permission::kPublic, HandleReadyz},
+      {"GET", "/metrics", Permission::kPublic, HandleMetrics},
+      {"GET", "/v1/openapi.json", Permission::kPublic, HandleOpenApi},
+      {"GET", "/v1/field", Permission::kRead, HandleField},
+      {"POST", "/v1/sensors/{serial}/calibrations", Permission::kSubmit, HandleSubmitCalibration},
+      {"GET", "/v1/sensors/{serial}/calibrations", Permission::kRead, HandleListCalibrations},
+      {"GET", "/v1/calibrations/{id}", Permission::kRead, HandleGetCalibration},
+      {"GET", "/v1/calibrations/{id}/samples", Permission::kRead, HandleGetCalibrationSamples},
+      {"GET", "/v1/sensors/{serial}/parameters", Permission::kRead, HandleGetParameters},
+      {"GET", "/v1/parameters", Permission::kRead, HandleBulkParameters},
+      {"GET", "/v1/keys", Permission::kManageKeys, HandleListKeys},
+      {"POST", "/v1/keys", Permission::kManageKeys, HandleCreateKey},
+      {"DELETE", "/v1/keys/{id}", Permission::kManageKeys, HandleRevokeKey},
+  };
+  return routes;
+}
+
+}  // namespace magcal::api::detail

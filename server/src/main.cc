@@ -1,0 +1,161 @@
+// magcal-server: loads the configuration, opens the store and the field model,
+// and wires them into the HTTP service. The one place concrete storage meets HTTP.
+//
+//   magcal-server [--listen HOST:PORT] [--db PATH] [--threads N] [--port-file PATH] ...
+//   magcal-server keys create --role station|reader|admin [--label TEXT] [--db PATH]
+//   magcal-server keys revoke ID | keys list
+//   magcal-server backup PATH
+//   magcal-server healthcheck [--listen HOST:PORT]
+// Every option has an environment twin (MAGCAL_LISTEN, MAGCAL_DB, ...); flags win.
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "listen_address.h"
+#include "magcal/api/http_server.h"
+#include "magcal/common/error.h"
+#include "magcal/geomag/field_model.h"
+#include "magcal/storage/sqlite_store.h"
+#include "magcal/store/timestamp.h"
+#include "server_commands.h"
+
+namespace magcal::server {
+namespace {
+
+void LogJson(nlohmann::ordered_json line) {
+  nlohmann::ordered_json out;
+  out["ts"] = store::FormatTimestamp(store::Now());
+  for (auto& [k, v] : line.items()) out[k] = v;
+  std::cerr << out.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << std::endl;
+}
+
+/// Writes `text` to `path` through a temporary file and a rename, so a reader never sees a
+/// partial file.
+void WriteFileAtomically(const std::filesystem::path& path, const std::string& text) {
+  const std::filesystem::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << text;
+    out.close();
+    if (!out) throw Error(ErrorKind::kUnavailable, "cannot write the port file " + tmp.string());
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+std::unique_ptr<storage::SqliteStore> OpenStore(const std::string& db_path) {
+  if (db_path != ":memory:") {
+    const auto dir = std::filesystem::path(db_path).parent_path();
+    if (!dir.empty()) std::filesystem::create_directories(dir);
+  }
+  storage::SqliteStoreOptions options;
+  options.path = db_path;
+  return storage::SqliteStore::Open(options);
+}
+
+int Serve(const ServeConfig& config, const sigset_t& signals) {
+  const ListenAddress listen = ParseListenAddress(config.listen);
+  api::ServerOptions options = config.http;
+  options.host = listen.host;
+  options.port = listen.port;
+  std::string why;
+  if (!options.IsValid(&why)) throw Error(ErrorKind::kInvalidArgument, why);
+
+  const FieldModel field_model = config.geomag_dir.empty()
+                                     ? FieldModel::LoadDefault()
+                                     : FieldModel(std::filesystem::path(config.geomag_dir));
+  auto store = OpenStore(config.db_path);
+
+  const std::int64_t keys = store->CountActiveApiKeys();
+  if (keys == 0 && !IsLoopback(listen.host)) {
+    throw Error(ErrorKind::kInvalidArgument,
+                "refusing to listen on " + FormatListenAddress(listen) +
+                    " without API keys: a server reachable from other machines must authenticate. "
+                    "Create one with 'magcal-server keys create --role admin --db " +
+                    config.db_path + "', or listen on 127.0.0.1.");
+  }
+  options.open_mode = keys == 0;
+
+  api::HttpServer server(options, {&field_model, store.get(), {}});
+  ListenAddress bound = listen;
+  bound.port = server.Bind();
+  if (!config.port_file.empty())
+    WriteFileAtomically(config.port_file, std::to_string(bound.port) + "\n");
+  LogJson({{"level", "info"},
+           {"msg", "listening"},
+           {"address", FormatListenAddress(bound)},
+           {"port", bound.port},
+           {"db", config.db_path},
+           {"geomag_dir", field_model.directory().string()},
+           {"threads", options.threads},
+           {"auth", options.open_mode ? "open (loopback, no keys)" : "bearer keys"}});
+
+  std::atomic<bool> finished{false};
+  std::thread signal_thread([&] {
+    const timespec tick{0, 100'000'000};
+    while (!finished) {
+      const int sig = sigtimedwait(&signals, nullptr, &tick);
+      if (sig <= 0) continue;
+      LogJson({{"level", "info"},
+               {"msg", "draining"},
+               {"signal", sig == SIGTERM ? "SIGTERM" : "SIGINT"}});
+      server.BeginDrain();
+      std::this_thread::sleep_for(std::chrono::milliseconds(config.drain_delay_ms));
+      // Stop() only acts on a running server; wait for Run() to have started.
+      while (!finished && !server.IsRunning())
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      if (!finished) server.Stop();
+      return;
+    }
+  });
+  server.Run();  // returns after the workers drained
+  finished = true;
+  signal_thread.join();
+  store.reset();  // closes the database
+  LogJson({{"level", "info"}, {"msg", "stopped"}});
+  return 0;
+}
+
+}  // namespace
+}  // namespace magcal::server
+
+int main(int argc, char** argv) {
+  using namespace magcal::server;
+  // Block the stop signals in every thread (threads inherit the mask); one thread waits for them.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  Command command;
+  CLI::App app{"magcal-server: calibration service for three-axis magnetometers"};
+  DefineCommandLine(app, command);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    switch (command.kind) {
+      case Command::Kind::kServe:
+        return Serve(command.serve, signals);
+      default:
+        return RunAdminCommand(command, [](const std::string& path) { return OpenStore(path); });
+    }
+  } catch (const std::exception& e) {
+    LogJson({{"level", "error"}, {"msg", "magcal-server cannot continue"}, {"error", e.what()}});
+    std::cerr << "magcal-server: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,140 @@
+#include "server_commands.h"
+
+#include <iostream>
+
+#include "httplib_client.h"
+#include "listen_address.h"
+#include "magcal/common/error.h"
+#include "magcal/store/timestamp.h"
+
+namespace magcal::server {
+
+void DefineCommandLine(CLI::App& app, Command& command) {
+  ServeConfig& s = command.serve;
+  api::ServerOptions& h = s.http;
+  app.option_defaults()->always_capture_default();
+  app.add_option("--listen", s.listen, "HOST:PORT to listen on; port 0 binds a free port")
+      ->envname("MAGCAL_LISTEN");
+  app.add_option("--db", s.db_path, "SQLite database file (its directory is created)")
+      ->envname("MAGCAL_DB");
+  app.add_option("--threads", h.threads,
+                 "worker threads = connections served at once (a keep-alive connection holds one)")
+      ->envname("MAGCAL_THREADS");
+  app.add_option("--port-file", s.port_file, "write the bound port to this file (atomically)")
+      ->envname("MAGCAL_PORT_FILE");
+  app.add_option("--geomag-dir", s.geomag_dir,
+                 "directory of the generated geomagnetic model files (default: the build's or "
+                 "the installed one)")
+      ->envname("MAGCAL_GEOMAG_DIR");
+  app.add_option("--max-body-bytes", h.max_body_bytes,
+                 "largest accepted Content-Length (413 above)")
+      ->envname("MAGCAL_MAX_BODY_BYTES");
+  app.add_option("--max-decompressed-bytes", h.max_decompressed_bytes,
+                 "largest accepted size of a gzip body once inflated (413 above)")
+      ->envname("MAGCAL_MAX_DECOMPRESSED_BYTES");
+  app.add_option("--read-timeout", h.read_timeout_s, "socket read timeout, seconds")
+      ->envname("MAGCAL_READ_TIMEOUT");
+  app.add_option("--write-timeout", h.write_timeout_s, "socket write timeout, seconds")
+      ->envname("MAGCAL_WRITE_TIMEOUT");
+  app.add_option("--keep-alive-timeout", h.keep_alive_timeout_s,
+                 "idle seconds before a keep-alive connection is closed")
+      ->envname("MAGCAL_KEEP_ALIVE_TIMEOUT");
+  app.add_option("--keep-alive-max", h.keep_alive_max_count, "requests per keep-alive connection")
+      ->envname("MAGCAL_KEEP_ALIVE_MAX");
+  app.add_option("--drain-delay-ms", s.drain_delay_ms,
+                 "after SIGTERM, fail /readyz for this long before closing the listener")
+      ->envname("MAGCAL_DRAIN_DELAY_MS");
+
+  auto* keys = app.add_subcommand("keys", "manage API keys")->require_subcommand(1);
+  auto* create = keys->add_subcommand("create", "create a key and print it once");
+  create->add_option("--role", command.role, "station, reader or admin")
+      ->required()
+      ->check(CLI::IsMember({"station", "reader", "admin"}));
+  create->add_option("--label", command.label, "free text naming the key's holder");
+  create->callback([&command] { command.kind = Command::Kind::kKeysCreate; });
+  auto* revoke = keys->add_subcommand("revoke", "revoke a key by id");
+  revoke->add_option("id", command.key_id, "the key id (the part before the dot)")->required();
+  revoke->callback([&command] { command.kind = Command::Kind::kKeysRevoke; });
+  auto* list = keys->add_subcommand("list", "list keys (never their secrets)");
+  list->callback([&command] { command.kind = Command::Kind::kKeysList; });
+  auto* backup = app.add_subcommand("backup", "write a consistent copy of the database");
+  backup->add_option("path", command.backup_path, "the new file (must not exist)")->required();
+  backup->callback([&command] { command.kind = Command::Kind::kBackup; });
+  auto* health = app.add_subcommand("healthcheck", "exit 0 if the server's /readyz answers 200");
+  health->callback([&command] { command.kind = Command::Kind::kHealthcheck; });
+  // `magcal-server keys create --role station --db x.db`: options of the top level may
+  // follow the subcommand.
+  for (CLI::App* sub : {keys, create, revoke, list, backup, health}) sub->fallthrough();
+}
+
+namespace {
+
+int Healthcheck(const ServeConfig& config) {
+  ListenAddress address = ParseListenAddress(config.listen);
+  if (address.host == "0.0.0.0") address.host = "127.0.0.1";
+  if (address.host == "::") address.host = "::1";
+  httplib::Client client(address.host, address.port);
+  client.set_connection_timeout(2, 0);
+  client.set_read_timeout(3, 0);
+  auto res = client.Get("/readyz");
+  if (!res) {
+    std::cerr << "healthcheck: no answer from " << FormatListenAddress(address) << "\n";
+    return 1;
+  }
+  if (res->status != 200) {
+    std::cerr << "healthcheck: /readyz answered " << res->status << ": " << res->body << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int RunAdminCommand(const Command& command, const StoreOpener& open_store) {
+  switch (command.kind) {
+    case Command::Kind::kServe:
+      return 2;
+    case Command::Kind::kHealthcheck:
+      return Healthcheck(command.serve);
+    case Command::Kind::kKeysCreate: {
+      auto store = open_store(command.serve.db_path);
+      const auto role = store::RoleFromWireName(command.role);
+      if (!role)
+        throw Error(ErrorKind::kInvalidArgument, "--role must be station, reader or admin");
+      const store::CreatedApiKey key = store->CreateApiKey(*role, command.label);
+      std::cerr << "Created " << command.role << " key " << key.info.id
+                << ". It is shown once; store it now (the database keeps only a salted hash).\n";
+      std::cout << key.token << std::endl;
+      return 0;
+    }
+    case Command::Kind::kKeysRevoke: {
+      auto store = open_store(command.serve.db_path);
+      if (!store->RevokeApiKey(command.key_id)) {
+        std::cerr << "keys revoke: no active key with id " << command.key_id << "\n";
+        return 1;
+      }
+      std::cerr << "Revoked key " << command.key_id << ".\n";
+      return 0;
+    }
+    case Command::Kind::kKeysList: {
+      auto store = open_store(command.serve.db_path);
+      for (const store::ApiKeyInfo& k : store->ListApiKeys()) {
+        std::cout << k.id << "\t" << store::WireName(k.role) << "\t"
+                  << store::FormatTimestamp(k.created_at) << "\t"
+                  << (k.revoked_at ? "revoked " + store::FormatTimestamp(*k.revoked_at) : "active")
+                  << "\t" << k.label << "\n";
+      }
+      return 0;
+    }
+    case Command::Kind::kBackup: {
+      auto store = open_store(command.serve.db_path);
+      store->Backup(command.backup_path);
+      std::cerr << "Backup of " << command.serve.db_path << " written to " << command.backup_path
+                << ".\n";
+      return 0;
+    }
+  }
+  return 2;
+}
+
+}  // namespace magcal::server

@@ -1,0 +1,42 @@
+#pragma once
+// The command line of magcal-server (CLI11): the serve options with their
+// environment twins, and the operator subcommands (keys, backup, healthcheck).
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "magcal/api/http_server.h"
+#include "magcal/store/store.h"
+
+namespace magcal::server {
+
+struct ServeConfig {
+  std::string listen = "127.0.0.1:8080";
+  std::string db_path = "var/magcal.db";
+  std::string port_file;
+  std::string geomag_dir;
+  int drain_delay_ms = 0;
+  api::ServerOptions http;
+};
+
+struct Command {
+  enum class Kind { kServe, kKeysCreate, kKeysRevoke, kKeysList, kBackup, kHealthcheck };
+  Kind kind = Kind::kServe;
+  ServeConfig serve;
+  std::string role;         // keys create
+  std::string label;        // keys create
+  std::string key_id;       // keys revoke
+  std::string backup_path;  // backup
+};
+
+/// Registers every option and subcommand; after app.parse(), `command` says what to do.
+void DefineCommandLine(CLI::App& app, Command& command);
+
+using StoreOpener = std::function<std::unique_ptr<store::Store>(const std::string& db_path)>;
+
+/// Runs a non-serve command; returns the process exit status.
+int RunAdminCommand(const Command& command, const StoreOpener& open_store);
+
+}  // namespace magcal::server

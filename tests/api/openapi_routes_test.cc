@@ -1,0 +1,107 @@
+// The OpenAPI document served at /v1/openapi.json describes exactly the routes
+// the server registers, and the one error mapping gives API.md's statuses.
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "magcal/api/http_server.h"
+#include "magcal/api/problem.h"
+#include "magcal/common/error.h"
+#include "magcal/wire/gzip.h"
+#include "magcal/wire/validation.h"
+
+namespace magcal::api {
+namespace {
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+TEST(OpenApiDocument, IsOpenApi31) {
+  const auto doc = nlohmann::json::parse(HttpServer::OpenApiDocument());
+  EXPECT_EQ(doc["openapi"], "3.1.0");
+  EXPECT_TRUE(doc["components"]["schemas"].contains("Problem"));
+}
+
+TEST(OpenApiDocument, DescribesExactlyTheRegisteredRoutes) {
+  const auto doc = nlohmann::json::parse(HttpServer::OpenApiDocument());
+  std::set<std::pair<std::string, std::string>> documented;
+  for (const auto& [path, item] : doc["paths"].items()) {
+    for (const auto& [method, op] : item.items()) documented.insert({path, method});
+  }
+  std::set<std::pair<std::string, std::string>> registered;
+  for (const RouteInfo& r : HttpServer::Routes()) registered.insert({r.path, Lower(r.method)});
+  EXPECT_EQ(documented, registered);
+  EXPECT_GE(registered.size(), 14u);
+}
+
+TEST(OpenApiDocument, EveryReferenceResolves) {
+  const auto doc = nlohmann::json::parse(HttpServer::OpenApiDocument());
+  std::vector<std::string> refs;
+  std::function<void(const nlohmann::json&)> walk = [&](const nlohmann::json& j) {
+    if (j.is_object()) {
+      for (const auto& [k, v] : j.items()) {
+        if (k == "$ref") refs.push_back(v.get<std::string>());
+        walk(v);
+      }
+    } else if (j.is_array()) {
+      for (const auto& v : j) walk(v);
+    }
+  };
+  walk(doc);
+  ASSERT_FALSE(refs.empty());
+  for (const std::string& r : refs) {
+    ASSERT_EQ(r.rfind("#/", 0), 0u) << r;
+    EXPECT_TRUE(doc.contains(nlohmann::json::json_pointer(r.substr(1)))) << r;
+  }
+}
+
+int StatusOf(std::exception_ptr e) {
+  std::string internal;
+  return ProblemFromException(std::move(e), &internal).status();
+}
+
+TEST(ProblemFromException, MapsEveryErrorKindToItsStatus) {
+  auto of = [](ErrorKind k) { return StatusOf(std::make_exception_ptr(Error(k, "x"))); };
+  EXPECT_EQ(of(ErrorKind::kInvalidArgument), 400);
+  EXPECT_EQ(of(ErrorKind::kUnprocessable), 422);
+  EXPECT_EQ(of(ErrorKind::kNotFound), 404);
+  EXPECT_EQ(of(ErrorKind::kConflict), 409);
+  EXPECT_EQ(of(ErrorKind::kUnavailable), 503);
+  EXPECT_EQ(of(ErrorKind::kInternal), 500);
+  EXPECT_EQ(StatusOf(std::make_exception_ptr(HttpError(HttpFailure::kPayloadTooLarge, "x"))), 413);
+  EXPECT_EQ(StatusOf(std::make_exception_ptr(HttpError(HttpFailure::kUnauthorized, "x"))), 401);
+  EXPECT_EQ(StatusOf(std::make_exception_ptr(wire::GzipError("x", true))), 413);
+  EXPECT_EQ(StatusOf(std::make_exception_ptr(wire::GzipError("x", false))), 400);
+}
+
+TEST(ProblemFromException, NeverShowsTheTextOfAnInternalFailure) {
+  std::string internal;
+  const Problem p = ProblemFromException(
+      std::make_exception_ptr(std::runtime_error("secret /etc/path")), &internal);
+  EXPECT_EQ(p.status(), 500);
+  EXPECT_EQ(internal, "secret /etc/path");
+  const std::string body = RenderProblem(p, "/v1/x", "rid-1");
+  EXPECT_EQ(body.find("secret"), std::string::npos);
+  EXPECT_NE(body.find("rid-1"), std::string::npos);
+}
+
+TEST(ProblemFromException, ListsEveryValidationErrorWithItsPointer) {
+  wire::ValidationError e({{"/samples/rows/17/4", "must be a number", "", true},
+                           {"/site/latitude_deg", "out of range", "", false}},
+                          0);
+  std::string internal;
+  const Problem p = ProblemFromException(std::make_exception_ptr(e), &internal);
+  EXPECT_EQ(p.status(), 400);
+  const auto body = nlohmann::json::parse(RenderProblem(p, "/v1/sensors/A/calibrations", "r"));
+  ASSERT_EQ(body["errors"].size(), 2u);
+  EXPECT_EQ(body["errors"][0]["pointer"], "/samples/rows/17/4");
+  EXPECT_EQ(body["instance"], "/v1/sensors/A/calibrations");
+  EXPECT_EQ(body["status"], 400);
+}
+
+}  // namespace
+}  // namespace magcal::api
