@@ -2,8 +2,8 @@
 # magcal-server container image: a build stage with the same install script the
 # README uses, and a runtime stage with only the shared libraries the server needs.
 #
-#   podman build --isolation=chroot --network=host --pull=never \
-#     --ignorefile deploy/Dockerfile.dockerignore -f deploy/Dockerfile -t magcal:latest .
+#   podman build --isolation=chroot --network=host --pull=never --format docker \
+#     -f deploy/Dockerfile -t magcal:latest .     (--format docker keeps the HEALTHCHECK)
 #   docker build -f deploy/Dockerfile -t magcal:latest .   (BuildKit reads Dockerfile.dockerignore)
 #
 # The runtime stage runs as uid 10001, writes only to /var/lib/magcal (a volume:
