@@ -1,0 +1,83 @@
+#pragma once
+// Helpers shared by the storage tests: scratch directories and calibrations whose
+// content is a deterministic function of a seed, so a reader can check that what it
+// got back is whole.
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+
+#include "magcal/common/digest.h"
+#include "magcal/store/store.h"
+
+namespace magcal::storage::testing {
+
+/// A fresh directory under the system temp dir, removed with everything in it.
+class ScratchDir {
+ public:
+  ScratchDir() {
+    path_ = std::filesystem::temp_directory_path() /
+            ("magcal-storage-" + std::to_string(::getpid()) + "-" + RandomHex(6));
+    std::filesystem::create_directories(path_);
+  }
+  ~ScratchDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  [[nodiscard]] std::string File(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  std::filesystem::path path_;
+};
+
+/// A CSV body of `rows` sample rows, different for every seed.
+inline std::string SampleCsv(int seed, int rows) {
+  std::string csv = "segment,yaw_deg,pitch_deg,roll_deg,vx,vy,vz\n";
+  for (int i = 0; i < rows; ++i) {
+    csv += std::to_string(i % 3) + "," + std::to_string((i * 7 + seed) % 360) + ".0,0.0," +
+           std::to_string(i % 360) + ".5," + std::to_string(2.5 + seed * 1e-3) + "," +
+           std::to_string(2.2 - i * 1e-6) + "," + std::to_string(seed) + "\n";
+  }
+  return csv;
+}
+
+/// A calibration whose every field derives from `seed`.
+inline store::NewCalibration MakeCalibration(const std::string& serial, bool accepted, int seed,
+                                             int rows = 20) {
+  store::NewCalibration c;
+  c.serial = serial;
+  c.status = accepted ? store::CalibrationStatus::kAccepted : store::CalibrationStatus::kRejected;
+  c.station_id = "line2-table" + std::to_string(seed % 5);
+  c.method = "robust";
+  c.site = {30.67, 104.06, 500.0, "2020-01-01"};
+  c.reference = {"igrf14", 33968.3, -1348.9, 37938.9, 50941.4, 48.138, -2.274};
+  c.parameters.unit = "V";
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) c.parameters.model.matrix(r, k) = seed + 0.1 * r + 0.01 * k;
+    c.parameters.model.offset(r) = -seed - 0.5 * r;
+  }
+  c.quality_passed = accepted;
+  c.samples = {"text/csv", "", SampleCsv(seed, rows)};
+  return c;
+}
+
+/// The document a test renderer writes: it names everything assigned, so a reader can
+/// check that document, columns and assignment belong together.
+inline std::string ExpectedDocument(const store::NewCalibration& c, const store::Assigned& a) {
+  return "{\"id\":\"" + a.id + "\",\"serial\":\"" + c.serial +
+         "\",\"version\":" + (a.version ? std::to_string(*a.version) : std::string("null")) +
+         ",\"created_us\":" + std::to_string(store::ToUnixMicros(a.created_at)) +
+         ",\"m11\":" + std::to_string(c.parameters.model.matrix(0, 0)) + "}";
+}
+
+inline store::RenderedCalibration Render(const store::NewCalibration& c, const store::Assigned& a) {
+  store::RenderedCalibration r;
+  r.document = ExpectedDocument(c, a);
+  if (a.version) r.parameter_digest = "sha256:" + Sha256Hex(c.serial + std::to_string(*a.version));
+  return r;
+}
+
+}  // namespace magcal::storage::testing
