@@ -195,12 +195,12 @@ std::filesystem::path DefaultGeomagDirectory() {
     installed = exe.parent_path().parent_path() / "share" / "magcal" / "geomag";
     if (std::filesystem::exists(installed / "igrf14.wmm", ec)) return installed;
   }
-  throw Error(ErrorKind::kUnavailable,
-              "no geomagnetic model directory found: MAGCAL_GEOMAG_DIR is unset, the build "
-              "directory \"" +
-                  built.string() + "\" and the install directory \"" + installed.string() +
-                  "\" hold no igrf14.wmm. Set MAGCAL_GEOMAG_DIR to the directory of the "
-                  "generated models.");
+  std::string tried = "MAGCAL_GEOMAG_DIR is unset";
+  if (!built.empty()) tried += ", the build directory \"" + built.string() + "\"";
+  tried += " and the install directory \"" + installed.string() + "\" hold no igrf14.wmm";
+  throw Error(ErrorKind::kUnavailable, "no geomagnetic model directory found: " + tried +
+                                           ". Set MAGCAL_GEOMAG_DIR to the directory of the "
+                                           "generated models.");
 }
 
 }  // namespace magcal
