@@ -41,6 +41,8 @@ struct RequestState {
 
 /// The state of `req` (fresh if the thread's state belonged to another request).
 RequestState& StateOf(const httplib::Request& req);
+/// Ends the state of the thread's current request (called after its log line).
+void EndState();
 
 /// Shared by every handler; owned by HttpServer.
 struct Services {

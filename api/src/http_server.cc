@@ -43,15 +43,23 @@ bool ServerOptions::IsValid(std::string* why) const {
 
 namespace detail {
 
+namespace {
+thread_local RequestState tls_state;
+}  // namespace
+
 RequestState& StateOf(const httplib::Request& req) {
-  thread_local RequestState state;
-  if (state.request != &req) {
-    state = RequestState{};
-    state.request = &req;
-    state.start = std::chrono::steady_clock::now();
+  // cpp-httplib reuses the same stack slot for consecutive requests of a keep-alive
+  // connection, so the address alone does not tell requests apart: the logger, which
+  // runs last for every request, also ends the state (EndState).
+  if (tls_state.request != &req) {
+    tls_state = RequestState{};
+    tls_state.request = &req;
+    tls_state.start = std::chrono::steady_clock::now();
   }
-  return state;
+  return tls_state;
 }
+
+void EndState() { tls_state.request = nullptr; }
 
 void SendJson(httplib::Response& res, int status, std::string body, std::string_view content_type) {
   res.status = status;
@@ -272,6 +280,7 @@ struct HttpServer::Impl {
     line += ",\"remote\":" + JsonString(req.remote_addr);
     if (!state.internal_error.empty()) line += ",\"error\":" + JsonString(state.internal_error);
     line += "}";
+    detail::EndState();
     deps.log(line);
   }
 
@@ -287,6 +296,7 @@ struct HttpServer::Impl {
     server.set_payload_max_length(options.max_body_bytes);
 
     server.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+      detail::EndState();  // the first hook of a routed request: start afresh
       RequestState& state = StateOf(req);
       state.id = RequestIdFor(req);
       try {

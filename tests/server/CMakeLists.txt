@@ -7,3 +7,7 @@ add_dependencies(magcal_server_harness magcal-server)
 magcal_add_test(magcal_server_smoke_test
   SOURCES server_smoke_test.cc
   LIBS magcal_server_harness nlohmann_json::nlohmann_json)
+
+magcal_add_test(magcal_server_calibration_test
+  SOURCES server_calibration_test.cc
+  LIBS magcal_server_harness magcal::wire magcal::core nlohmann_json::nlohmann_json)

@@ -1,0 +1,171 @@
+#include "magcal/wire/resources.h"
+
+#include <gtest/gtest.h>
+
+#include "magcal/wire/validation.h"
+
+namespace magcal::wire {
+namespace {
+
+ParameterSet Sample() {
+  Matrix3 m;
+  m << 5.0e-5, 1.2e-7, -3.3e-7, 6.3e-7, 4.9e-5, 2.0e-8, -1.78e-6, 1.1e-7, 5.1e-5;
+  return MakeParameterSet("MAG-0001", 4, "0123456789abcdef0123456789abcdef", "2026-12-13T08:00:00Z",
+                          "V", m, Vector3(2.5013, 2.4987, 2.5101));
+}
+
+TEST(ParameterSet, CompensationMatrixIsTheInverse) {
+  const ParameterSet s = Sample();
+  EXPECT_TRUE((s.compensation_matrix * s.matrix).isApprox(Matrix3::Identity(), 1e-12));
+}
+
+TEST(ParameterSet, CanonicalJsonIsExactlyTheDocumentedForm) {
+  ParameterSet s;
+  s.serial = "S1";
+  s.version = 2;
+  s.unit = "V";
+  s.matrix = Matrix3::Identity() * 0.5;
+  s.offset = Vector3(1.0, -0.000125, 1e-5);
+  EXPECT_EQ(CanonicalParameterJson(s),
+            R"({"matrix":[[0.5,0.0,0.0],[0.0,0.5,0.0],[0.0,0.0,0.5]],"offset":[1.0,-0.000125,1e-05],)"
+            R"("serial":"S1","unit":"V","version":2})");
+}
+
+TEST(ParameterSet, DigestIsStableAndVerifies) {
+  const ParameterSet s = Sample();
+  EXPECT_EQ(s.digest, ParameterDigest(Sample()));
+  EXPECT_EQ(s.digest.rfind("sha256:", 0), 0U);
+  EXPECT_EQ(s.digest.size(), 7U + 64U);
+  EXPECT_TRUE(VerifyParameterDigest(s));
+  EXPECT_EQ(ParameterETag(s), "\"" + s.digest + "\"");
+  ParameterSet tampered = s;
+  tampered.matrix(1, 1) = std::nextafter(tampered.matrix(1, 1), 1.0);
+  EXPECT_FALSE(VerifyParameterDigest(tampered));
+  ParameterSet other_version = s;
+  other_version.version = 5;
+  EXPECT_FALSE(VerifyParameterDigest(other_version));
+}
+
+TEST(ParameterSet, RoundTripsThroughJsonExactlyAndStillVerifies) {
+  const ParameterSet s = Sample();
+  const ParameterSet back = ParseParameterSet(Dump(ToJson(s)));
+  EXPECT_EQ(back, s);
+  EXPECT_TRUE(VerifyParameterDigest(back));
+}
+
+TEST(ParameterSet, SingularMatrixIsRefused) {
+  EXPECT_THROW((void)MakeParameterSet("S", 1, "id", "t", "V", Matrix3::Zero(), Vector3::Zero()),
+               magcal::Error);
+}
+
+CalibrationResource SampleResource() {
+  CalibrationResource r;
+  r.id = "abc";
+  r.serial = "MAG-0001";
+  r.version = 4;
+  r.status = "rejected";
+  r.created_at = "2026-12-13T08:00:00Z";
+  r.station_id = "line2-table1";
+  r.method = "robust";
+  r.reference_field = {"igrf14", 33968.3, -1348.9, 37938.9, 50941.4, 48.138, -2.274};
+  r.parameters.unit = "V";
+  r.parameters.matrix = Sample().matrix;
+  r.parameters.offset = Sample().offset;
+  DeriveStagedTerms(r.parameters);
+  r.parameters.estimated_field = EstimatedField{48.1, -2.2};
+  r.quality.passed = false;
+  r.quality.gates = {{"residual_rms", true, 1.1, 2.0, ""},
+                     {"coverage", false, 0.1, 0.3, "Only 10% of the sphere was covered."}};
+  r.quality.reasons = {"Only 10% of the sphere was covered."};
+  r.quality.field_error_nT = {{4000.5, 5000.25}, {1000.0, 1200.0}};
+  r.quality.roll_error_deg = BeforeAfter{{6.0, 7.0}, {2.0, 2.5}};
+  r.quality.evaluated_on = "validate";
+  r.quality.parameter_std = ParameterStd{Matrix3::Constant(1e-9), Vector3::Constant(1e-4)};
+  r.quality.samples_used = 390000;
+  r.quality.outliers_rejected = 12;
+  return r;
+}
+
+TEST(CalibrationResource, RoundTripsThroughJsonExactly) {
+  const CalibrationResource r = SampleResource();
+  EXPECT_EQ(ParseCalibrationResource(Dump(ToJson(r))), r);
+  CalibrationResource no_optional = r;
+  no_optional.version.reset();
+  no_optional.parameters.estimated_field.reset();
+  no_optional.quality.roll_error_deg.reset();
+  no_optional.quality.parameter_std.reset();
+  const nlohmann::json j = ToJson(no_optional);
+  EXPECT_TRUE(j.at("version").is_null());
+  EXPECT_FALSE(j.at("quality").contains("roll_error_deg"));
+  EXPECT_EQ(ParseCalibrationResource(j.dump()), no_optional);
+}
+
+TEST(CalibrationResource, StagedTermsComeFromTheMatrixRows) {
+  const CalibrationResource r = SampleResource();
+  EXPECT_DOUBLE_EQ(r.parameters.sensitivity(0), r.parameters.matrix.row(0).norm());
+  EXPECT_DOUBLE_EQ(r.parameters.misalignment.a21,
+                   r.parameters.matrix(1, 0) / r.parameters.matrix.row(1).norm());
+  EXPECT_DOUBLE_EQ(r.parameters.misalignment.a12,
+                   r.parameters.matrix(0, 1) / r.parameters.matrix.row(0).norm());
+}
+
+TEST(CalibrationResource, ParserNamesTheMissingMember) {
+  nlohmann::json j = ToJson(SampleResource());
+  j["quality"]["gates"][1].erase("limit");
+  try {
+    (void)ParseCalibrationResource(j.dump());
+    FAIL();
+  } catch (const ValidationError& e) {
+    EXPECT_EQ(e.errors().at(0).pointer, "/quality/gates/1/limit");
+  }
+  EXPECT_THROW((void)ParseCalibrationResource("{"), ValidationError);
+}
+
+TEST(FieldAnswer, UsesTheApiKeyNamesAndRoundTrips) {
+  FieldAnswer a{"igrf14", "2020-01-01", 2020.0, 30.67, 104.06, 500, 33968.3, -1348.9, 37938.9,
+                33995.1, 50941.4, 48.138, -2.274, {10.5, -3.25, 20.125}};
+  const nlohmann::json j = ToJson(a);
+  for (const char* key : {"model", "date", "decimal_year", "latitude_deg", "longitude_deg",
+                          "altitude_m", "north_nT", "east_nT", "down_nT", "horizontal_nT",
+                          "total_nT", "inclination_deg", "declination_deg"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j.at("secular_variation").at("down_nT_per_year"), 20.125);
+  EXPECT_EQ(ParseFieldAnswer(Dump(j)), a);
+}
+
+TEST(Problem, RendersRfc9457WithPointersAndParameters) {
+  Problem p;
+  p.type = "https://magcal.example/problems/invalid-samples";
+  p.title = "Unprocessable calibration request";
+  p.status = 422;
+  p.detail = "2 problems";
+  p.instance = "/v1/sensors/S/calibrations";
+  AppendErrors(p, {{"/samples/rows/17/4", "A cell must be a number.", {}, true},
+                   {{}, "Must be a number.", "latitude_deg", true}},
+               3);
+  const nlohmann::json j = ToJson(p);
+  EXPECT_EQ(j.at("errors").at(0).at("pointer"), "/samples/rows/17/4");
+  EXPECT_EQ(j.at("errors").at(1).at("parameter"), "latitude_deg");
+  EXPECT_EQ(j.at("errors_omitted"), 3);
+  EXPECT_EQ(ParseProblem(j.dump()), p);
+}
+
+TEST(Pages, CarryTheNextPageTokenOnlyWhenThereIsOne) {
+  Page<ParameterSet> page{{Sample(), Sample()}, "tok"};
+  EXPECT_EQ(ParseParameterPage(Dump(ToJson(page))), page);
+  page.next_page_token.reset();
+  const nlohmann::json j = ToJson(page);
+  EXPECT_FALSE(j.contains("next_page_token"));
+  EXPECT_EQ(ParseParameterPage(j.dump()), page);
+  Page<CalibrationResource> calibrations{{SampleResource()}, std::nullopt};
+  EXPECT_EQ(ParseCalibrationPage(Dump(ToJson(calibrations))), calibrations);
+}
+
+TEST(Dump, RefusesNonFiniteNumbers) {
+  EXPECT_THROW((void)Dump(nlohmann::json{{"x", std::nan("")}}), magcal::Error);
+  EXPECT_EQ(Dump(nlohmann::json{{"x", 0.1}}), R"({"x":0.1})");
+}
+
+}  // namespace
+}  // namespace magcal::wire

@@ -1,0 +1,471 @@
+// Issue 6 acceptance against the real binary: the station flow end to end,
+// idempotent retry, pagination, ETag/304, raw samples, auth, hardening and a
+// catalogue of bad requests that leave the server healthy and the database unchanged.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+#include <nlohmann/json.hpp>
+
+#include "magcal/sim/simulator.h"
+#include "magcal/wire/calibration_request.h"
+#include "magcal/wire/gzip.h"
+#include "server_harness.h"
+
+namespace magcal::testing {
+namespace {
+
+using nlohmann::json;
+
+/// A reduced paper protocol (36 samples per turn, one turn) with both repetitions.
+sim::Simulation Reduced(std::uint64_t seed) {
+  sim::SimulationOptions o = sim::SimulationOptions::ScenarioA();
+  o.samples_per_turn = 36;
+  o.turns = 1;
+  o.seed = seed;
+  return sim::SimulateProtocol(sim::ErrorProfile{}, o);
+}
+
+std::string Body(const sim::Simulation& s, const std::string& method = "robust") {
+  wire::CalibrationRequest r;
+  r.station_id = "line2-table1";
+  r.site = {30.67, 104.06, 500.0, "2020-01-01"};
+  r.reference.model = "igrf13";
+  r.method = method;
+  r.output_unit = "V";
+  r.table = s.table;
+  return wire::RenderCalibrationJson(r);
+}
+
+class Calibrations : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    server_ = new ServerProcess();
+    sim_ = new sim::Simulation(Reduced(7));
+    body_ = new std::string(Body(*sim_));
+  }
+  static void TearDownTestSuite() {
+    delete server_;
+    delete sim_;
+    delete body_;
+  }
+  static httplib::Result Post(const std::string& serial, const std::string& body,
+                              httplib::Headers h = {}, const char* type = "application/json") {
+    return server_->Client()->Post(("/v1/sensors/" + serial + "/calibrations").c_str(), h, body,
+                                   type);
+  }
+  static ServerProcess* server_;
+  static sim::Simulation* sim_;
+  static std::string* body_;
+};
+ServerProcess* Calibrations::server_ = nullptr;
+sim::Simulation* Calibrations::sim_ = nullptr;
+std::string* Calibrations::body_ = nullptr;
+
+TEST_F(Calibrations, StationFlowEndToEnd) {
+  auto res = Post("SN-FLOW-1", *body_);
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 201) << res->body;
+  const json cal = json::parse(res->body);
+  EXPECT_EQ(res->get_header_value("Location"), "/v1/calibrations/" + cal["id"].get<std::string>());
+  EXPECT_EQ(cal["status"], "accepted") << cal["quality"].dump();
+  EXPECT_EQ(cal["serial"], "SN-FLOW-1");
+  EXPECT_EQ(cal["version"], 1);
+  EXPECT_EQ(cal["quality"]["evaluated_on"], "validate");
+
+  auto p = server_->Client()->Get("/v1/sensors/SN-FLOW-1/parameters");
+  ASSERT_TRUE(p);
+  ASSERT_EQ(p->status, 200) << p->body;
+  const json params = json::parse(p->body);
+  EXPECT_EQ(p->get_header_value("ETag"), "\"" + params["digest"].get<std::string>() + "\"");
+  EXPECT_EQ(params["calibration_id"], cal["id"]);
+
+  // Compensate the validation repetition with the downloaded parameters.
+  Eigen::Matrix3d m;
+  Eigen::Vector3d c;
+  for (int i = 0; i < 3; ++i) {
+    c(i) = params["offset"][static_cast<std::size_t>(i)].get<double>();
+    for (int j = 0; j < 3; ++j) {
+      m(i, j) =
+          params["matrix"][static_cast<std::size_t>(i)][static_cast<std::size_t>(j)].get<double>();
+    }
+  }
+  const double f_ref = cal["reference_field"]["total_nT"].get<double>();
+  double sum2 = 0.0;
+  double max_abs = 0.0;
+  std::size_t n = 0;
+  for (const Sample& row : sim_->table.rows) {
+    const Segment* seg = sim_->table.FindSegment(row.segment);
+    if (seg == nullptr || seg->role != SegmentRole::kValidate) continue;
+    const Eigen::Vector3d b = m.partialPivLu().solve(row.v - c);
+    const double e = b.norm() - f_ref;
+    sum2 += e * e;
+    max_abs = std::max(max_abs, std::abs(e));
+    ++n;
+  }
+  ASSERT_GT(n, 0u);
+  const double rms = std::sqrt(sum2 / static_cast<double>(n));
+  EXPECT_NEAR(rms, cal["quality"]["field_error_nT"]["after"]["rms"].get<double>(), 1e-6 * f_ref);
+  EXPECT_NEAR(max_abs, cal["quality"]["field_error_nT"]["after"]["max"].get<double>(),
+              1e-6 * f_ref);
+
+  // The strong ETag answers 304.
+  auto nm = server_->Client()->Get("/v1/sensors/SN-FLOW-1/parameters",
+                                   {{"If-None-Match", p->get_header_value("ETag")}});
+  ASSERT_TRUE(nm);
+  EXPECT_EQ(nm->status, 304);
+  EXPECT_TRUE(nm->body.empty());
+  EXPECT_FALSE(p->get_header_value("Cache-Control").empty());
+
+  // The calibration and its raw samples read back; the samples byte for byte.
+  auto g = server_->Client()->Get(("/v1/calibrations/" + cal["id"].get<std::string>()).c_str());
+  ASSERT_TRUE(g);
+  EXPECT_EQ(g->status, 200);
+  EXPECT_EQ(json::parse(g->body), cal);
+  auto raw = server_->Client()->Get(
+      ("/v1/calibrations/" + cal["id"].get<std::string>() + "/samples").c_str());
+  ASSERT_TRUE(raw);
+  EXPECT_EQ(raw->status, 200);
+  EXPECT_EQ(raw->body, *body_);
+  auto csv = server_->Client()->Get(
+      ("/v1/calibrations/" + cal["id"].get<std::string>() + "/samples").c_str(),
+      {{"Accept", "text/csv"}});
+  ASSERT_TRUE(csv);
+  EXPECT_EQ(csv->status, 200);
+  EXPECT_EQ(csv->get_header_value("Content-Type"), "text/csv");
+  auto none = server_->Client()->Get(
+      ("/v1/calibrations/" + cal["id"].get<std::string>() + "/samples").c_str(),
+      {{"Accept", "image/png"}});
+  ASSERT_TRUE(none);
+  EXPECT_EQ(none->status, 406);
+}
+
+TEST_F(Calibrations, IdempotentRetryGivesTheFirstAnswerAndOneRecord) {
+  const std::string body = Body(*sim_, "linear");
+  auto first = Post("SN-IDEM-1", body, {{"Idempotency-Key", "run-1"}});
+  ASSERT_TRUE(first);
+  ASSERT_EQ(first->status, 201) << first->body;
+  auto again = Post("SN-IDEM-1", body, {{"Idempotency-Key", "run-1"}});
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->status, 201);
+  EXPECT_EQ(again->body, first->body);
+  auto list = server_->Client()->Get("/v1/sensors/SN-IDEM-1/calibrations");
+  ASSERT_TRUE(list);
+  EXPECT_EQ(json::parse(list->body)["items"].size(), 1u);
+  auto other = Post("SN-IDEM-1", Body(Reduced(8), "linear"), {{"Idempotency-Key", "run-1"}});
+  ASSERT_TRUE(other);
+  EXPECT_EQ(other->status, 422) << other->body;
+}
+
+TEST_F(Calibrations, ListPaginatesNewestFirstAcrossPages) {
+  const std::string body = Body(*sim_, "linear");
+  std::vector<std::string> ids;
+  for (int i = 0; i < 3; ++i) {
+    auto r = Post("SN-PAGE-1", body);
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 201) << r->body;
+    ids.push_back(json::parse(r->body)["id"]);
+  }
+  std::vector<std::string> seen;
+  std::string token;
+  for (int page = 0; page < 5; ++page) {
+    std::string path = "/v1/sensors/SN-PAGE-1/calibrations?page_size=2";
+    if (!token.empty()) path += "&page_token=" + httplib::detail::encode_query_param(token);
+    auto r = server_->Client()->Get(path.c_str());
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << r->body;
+    const json j = json::parse(r->body);
+    for (const auto& item : j["items"]) seen.push_back(item["id"]);
+    if (!j.contains("next_page_token")) break;
+    token = j["next_page_token"];
+  }
+  EXPECT_EQ(seen, (std::vector<std::string>{ids[2], ids[1], ids[0]}));
+  auto bad = server_->Client()->Get("/v1/sensors/SN-PAGE-1/calibrations?page_token=garbage");
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->status, 400);
+  auto bulk = server_->Client()->Get("/v1/parameters?updated_since=2000-01-01&page_size=1000");
+  ASSERT_TRUE(bulk);
+  ASSERT_EQ(bulk->status, 200) << bulk->body;
+  bool found = false;
+  for (const auto& item : json::parse(bulk->body)["items"])
+    found = found || item["serial"] == "SN-PAGE-1";
+  EXPECT_TRUE(found);
+  auto pinned = server_->Client()->Get("/v1/sensors/SN-PAGE-1/parameters?version=2");
+  ASSERT_TRUE(pinned);
+  EXPECT_EQ(pinned->status, 200);
+  EXPECT_EQ(json::parse(pinned->body)["version"], 2);
+}
+
+TEST_F(Calibrations, CsvAndGzipBodiesAreAccepted) {
+  wire::CalibrationRequest r;
+  r.table = sim_->table;
+  const std::string csv = wire::RenderSamplesCsv(r.table);
+  auto res = server_->Client()->Post(
+      "/v1/sensors/SN-CSV-1/"
+      "calibrations?latitude_deg=30.67&longitude_deg=104.06&altitude_m=500&date=2020-01-01&model="
+      "igrf13&method=linear",
+      csv, "text/csv");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 201) << res->body;
+  const std::string gz = wire::GzipCompress(Body(*sim_, "linear"));
+  auto zres = Post("SN-GZ-1", gz, {{"Content-Encoding", "gzip"}});
+  ASSERT_TRUE(zres);
+  EXPECT_EQ(zres->status, 201) << zres->body;
+}
+
+struct BadRequest {
+  std::string name;
+  std::string serial;
+  std::string content_type;
+  std::string body;
+  httplib::Headers headers;
+};
+
+std::string Mutate(const std::string& body, const std::string& from, const std::string& to) {
+  std::string out = body;
+  const auto pos = out.find(from);
+  if (pos != std::string::npos) out.replace(pos, from.size(), to);
+  return out;
+}
+
+TEST_F(Calibrations, CatalogueOfBadRequestsIsAnswered4xxAndChangesNothing) {
+  const std::string good = Body(*sim_, "linear");
+  const std::string small =
+      R"({"site":{"latitude_deg":30.67,"longitude_deg":104.06,"altitude_m":500,"date":"2020-01-01"},)"
+      R"("segments":[{"id":0,"kind":"roll_sweep","role":"fit"}],)"
+      R"("samples":{"columns":["segment","yaw_deg","pitch_deg","roll_deg","vx","vy","vz"],"rows":[[0,0,0,0,2.5,2.2,2.6]]}})";
+  std::vector<BadRequest> cases = {
+      {"truncated JSON", "SN-BAD", "application/json", good.substr(0, good.size() / 2), {}},
+      {"empty body", "SN-BAD", "application/json", "", {}},
+      {"not JSON", "SN-BAD", "application/json", "hello", {}},
+      {"JSON array", "SN-BAD", "application/json", "[]", {}},
+      {"JSON null", "SN-BAD", "application/json", "null", {}},
+      {"too few samples", "SN-BAD", "application/json", small, {}},
+      {"latitude as string",
+       "SN-BAD",
+       "application/json",
+       Mutate(small, "\"latitude_deg\":30.67", "\"latitude_deg\":\"30.67\""),
+       {}},
+      {"latitude out of range",
+       "SN-BAD",
+       "application/json",
+       Mutate(good, "\"latitude_deg\":30.67", "\"latitude_deg\":95"),
+       {}},
+      {"date out of range",
+       "SN-BAD",
+       "application/json",
+       Mutate(good, "2020-01-01", "2035-01-01"),
+       {}},
+      {"date malformed",
+       "SN-BAD",
+       "application/json",
+       Mutate(good, "2020-01-01", "01/01/2020"),
+       {}},
+      {"unknown model", "SN-BAD", "application/json", Mutate(good, "\"igrf13\"", "\"igrf99\""), {}},
+      {"unknown method", "SN-BAD", "application/json", Mutate(good, "\"linear\"", "\"magic\""), {}},
+      {"unknown unit",
+       "SN-BAD",
+       "application/json",
+       Mutate(good, "\"output_unit\":\"V\"", "\"output_unit\":\"furlong\""),
+       {}},
+      {"unknown kind",
+       "SN-BAD",
+       "application/json",
+       Mutate(good, "\"roll_sweep\"", "\"barrel_roll\""),
+       {}},
+      {"unknown role", "SN-BAD", "application/json", Mutate(good, "\"fit\"", "\"maybe\""), {}},
+      {"empty segments",
+       "SN-BAD",
+       "application/json",
+       Mutate(small, "[{\"id\":0,\"kind\":\"roll_sweep\",\"role\":\"fit\"}]", "[]"),
+       {}},
+      {"NaN sample", "SN-BAD", "application/json", Mutate(small, "2.5,2.2", "NaN,2.2"), {}},
+      {"Infinity sample",
+       "SN-BAD",
+       "application/json",
+       Mutate(small, "2.5,2.2", "Infinity,2.2"),
+       {}},
+      {"huge number", "SN-BAD", "application/json", Mutate(small, "2.5,2.2", "1e999,2.2"), {}},
+      {"angle as string",
+       "SN-BAD",
+       "application/json",
+       Mutate(small, "[0,0,0,0,", "[0,\"0\",0,0,"),
+       {}},
+      {"row too short",
+       "SN-BAD",
+       "application/json",
+       Mutate(small, "[0,0,0,0,2.5,2.2,2.6]", "[0,0,0]"),
+       {}},
+      {"unknown column", "SN-BAD", "application/json", Mutate(small, "\"vz\"", "\"vq\""), {}},
+      {"row of unknown segment",
+       "SN-BAD",
+       "application/json",
+       Mutate(small, "[0,0,0,0,", "[9,0,0,0,"),
+       {}},
+      {"segment id as string",
+       "SN-BAD",
+       "application/json",
+       Mutate(small, "\"id\":0", "\"id\":\"zero\""),
+       {}},
+      {"site missing", "SN-BAD", "application/json", Mutate(small, "\"site\"", "\"sight\""), {}},
+      {"samples not an object",
+       "SN-BAD",
+       "application/json",
+       Mutate(small, "\"samples\":{", "\"samples\":[{"),
+       {}},
+      {"measured reference incomplete",
+       "SN-BAD",
+       "application/json",
+       Mutate(good, "{\"model\":\"igrf13\"}", "{\"total_nT\":50000}"),
+       {}},
+      {"negative total",
+       "SN-BAD",
+       "application/json",
+       Mutate(good, "{\"model\":\"igrf13\"}", "{\"model\":\"igrf13\",\"total_nT\":-5}"),
+       {}},
+      {"invalid serial characters", "SN%20BAD", "application/json", good, {}},
+      {"serial too long", std::string(65, 'A'), "application/json", good, {}},
+      {"wrong content type", "SN-BAD", "text/plain", good, {}},
+      {"xml content type", "SN-BAD", "application/xml", "<a/>", {}},
+      {"brotli encoding", "SN-BAD", "application/json", good, {{"Content-Encoding", "br"}}},
+      {"deflate encoding", "SN-BAD", "application/json", good, {{"Content-Encoding", "deflate"}}},
+      {"gzip header on plain body",
+       "SN-BAD",
+       "application/json",
+       good,
+       {{"Content-Encoding", "gzip"}}},
+      {"corrupt gzip",
+       "SN-BAD",
+       "application/json",
+       wire::GzipCompress(good).substr(0, 200),
+       {{"Content-Encoding", "gzip"}}},
+      {"bad idempotency key",
+       "SN-BAD",
+       "application/json",
+       good,
+       {{"Idempotency-Key", std::string(300, 'k')}}},
+      {"CSV without site", "SN-BAD", "text/csv", "segment,kind,vx,vy,vz\n0,static,1,2,3\n", {}},
+      {"CSV with text number",
+       "SN-BAD",
+       "text/csv",
+       "segment,kind,yaw_deg,pitch_deg,roll_deg,vx,vy,vz\n0,static,0,0,0,one,2,3\n",
+       {}},
+      {"CSV header only", "SN-BAD", "text/csv", "segment,kind,vx,vy,vz\n", {}},
+      {"unknown gate",
+       "SN-BAD",
+       "application/json",
+       Mutate(good, "\"method\":", "\"gates\":{\"vibes\":1},\"method\":"),
+       {}},
+      {"station_id as number",
+       "SN-BAD",
+       "application/json",
+       Mutate(good, "\"station_id\":\"line2-table1\"", "\"station_id\":42"),
+       {}},
+  };
+  ASSERT_GE(cases.size(), 40u);
+  for (const BadRequest& c : cases) {
+    auto client = server_->Client();
+    auto res = client->Post(("/v1/sensors/" + c.serial + "/calibrations").c_str(), c.headers,
+                            c.body, c.content_type.c_str());
+    ASSERT_TRUE(res) << c.name;
+    EXPECT_GE(res->status, 400) << c.name << ": " << res->body;
+    EXPECT_LT(res->status, 500) << c.name << ": " << res->body;
+    const json p = json::parse(res->body, nullptr, false);
+    ASSERT_FALSE(p.is_discarded()) << c.name << ": " << res->body;
+    EXPECT_FALSE(p.value("detail", "").empty()) << c.name;
+  }
+  auto ready = server_->Client()->Get("/readyz");
+  ASSERT_TRUE(ready);
+  EXPECT_EQ(ready->status, 200);
+  auto list = server_->Client()->Get("/v1/sensors/SN-BAD/calibrations");
+  ASSERT_TRUE(list);
+  EXPECT_EQ(list->status, 404) << "nothing of SN-BAD may have been stored: " << list->body;
+}
+
+TEST_F(Calibrations, HardeningRefusesHugeChunkedAndBombBodies) {
+  const int port = server_->port();
+  const std::string huge = RawExchange(
+      port,
+      "POST /v1/sensors/SN-H/calibrations HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+      "Content-Length: 2000000000\r\n\r\n{\"site\":");
+  EXPECT_NE(huge.find("HTTP/1.1 413"), std::string::npos) << huge;
+  const std::string chunked = RawExchange(
+      port,
+      "POST /v1/sensors/SN-H/calibrations HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+      "Transfer-Encoding: chunked\r\n\r\n5\r\nhello\r\n0\r\n\r\n");
+  EXPECT_NE(chunked.find("HTTP/1.1 411"), std::string::npos) << chunked;
+  // A gzip bomb: 300 MB of zeros in well under a megabyte, over the 256 MiB inflate cap.
+  const std::string bomb = wire::GzipCompress(std::string(300u << 20, '0'), 9);
+  ASSERT_LT(bomb.size(), 1u << 20);
+  auto res = Post("SN-H", bomb, {{"Content-Encoding", "gzip"}});
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 413) << res->body;
+  auto ready = server_->Client()->Get("/readyz");
+  ASSERT_TRUE(ready);
+  EXPECT_EQ(ready->status, 200);
+}
+
+TEST(ServerAuth, RolesMatrix) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("magcal-auth-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string db = (dir / "magcal.db").string();
+  auto make = [&](const char* role) {
+    const CommandResult r = RunServerCommand({"keys", "create", "--role", role, "--db", db});
+    EXPECT_EQ(r.exit_status, 0) << r.err;
+    std::string token = r.out;
+    while (!token.empty() && (token.back() == '\n' || token.back() == '\r')) token.pop_back();
+    return token;
+  };
+  const std::string station = make("station");
+  const std::string reader = make("reader");
+  const std::string admin = make("admin");
+  ServerProcess::Options o;
+  o.directory = dir;
+  ServerProcess server(o);
+  struct RouteCase {
+    const char* method;
+    const char* path;
+    int station, reader, admin;  // expected status per role (401 without key for all)
+  };
+  // POST bodies are tiny and invalid: a role allowed in gets past auth to a 4xx of the body.
+  const RouteCase routes[] = {
+      {"GET", "/v1/field?latitude_deg=30&longitude_deg=104&date=2020-01-01", 200, 200, 200},
+      {"GET", "/v1/sensors/NOPE/calibrations", 404, 404, 404},
+      {"POST", "/v1/sensors/NOPE/calibrations", 400, 403, 403},
+      {"GET", "/v1/calibrations/0123", 404, 404, 404},
+      {"GET", "/v1/calibrations/0123/samples", 404, 404, 404},
+      {"GET", "/v1/sensors/NOPE/parameters", 404, 404, 404},
+      {"GET", "/v1/parameters", 200, 200, 200},
+      {"GET", "/v1/keys", 403, 403, 200},
+      {"POST", "/v1/keys", 403, 403, 400},
+      {"DELETE", "/v1/keys/0000", 403, 403, 404},
+  };
+  auto call = [&](const RouteCase& rc, const std::string& token) {
+    auto client = server.Client();
+    httplib::Headers h;
+    if (!token.empty()) h.emplace("Authorization", "Bearer " + token);
+    httplib::Result r = std::string(rc.method) == "GET" ? client->Get(rc.path, h)
+                        : std::string(rc.method) == "POST"
+                            ? client->Post(rc.path, h, "{}", "application/json")
+                            : client->Delete(rc.path, h);
+    return r ? r->status : -1;
+  };
+  for (const RouteCase& rc : routes) {
+    EXPECT_EQ(call(rc, ""), 401) << rc.method << " " << rc.path;
+    EXPECT_EQ(call(rc, "bogus.token"), 401) << rc.method << " " << rc.path;
+    EXPECT_EQ(call(rc, station), rc.station) << "station " << rc.method << " " << rc.path;
+    EXPECT_EQ(call(rc, reader), rc.reader) << "reader " << rc.method << " " << rc.path;
+    EXPECT_EQ(call(rc, admin), rc.admin) << "admin " << rc.method << " " << rc.path;
+  }
+  for (const char* open : {"/livez", "/readyz", "/metrics", "/v1/openapi.json"}) {
+    auto r = server.Client()->Get(open);
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 200) << open;
+  }
+  EXPECT_EQ(server.Terminate(), 0);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace magcal::testing
