@@ -135,6 +135,11 @@ EllipsoidFit FitEllipsoid(std::span<const Eigen::Vector3d> points) {
     sum_sq += r * r;
   }
   fit.rms_radial_residual = std::sqrt(sum_sq / n);
+  if (!(fit.rms_radial_residual <= kMaxRadialResidual)) {
+    Refuse("the samples do not lie on an ellipsoid (rms radial residual " +
+           std::to_string(static_cast<int>(100.0 * fit.rms_radial_residual)) +
+           " %); check for a saturated axis, a stuck channel or a moving magnetic disturbance.");
+  }
   return fit;
 }
 

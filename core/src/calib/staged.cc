@@ -253,6 +253,7 @@ StagedResult SolveStaged(const SampleTable& table, const ReferenceField& referen
                                 ? result.ellipsoid_centre_V
                                 : result.intercept_offset_V;
   const Eigen::Vector3d gain(b.gain, a.gain(0), a.gain(1));
+  result.sweep_gain_V_per_nT = gain;
 
   // Stage (d): the attitude experiment. For axis i with known cross term on
   // body component j, solve (V_i − c_i)/L_i − a_ij B_j = a_ik B_k + a_il B_l.

@@ -29,7 +29,7 @@ ErrorProfile ErrorProfile::Ideal() {
 
 ErrorChain ErrorProfile::Chain() const {
   ErrorChain chain;
-  chain.gain_V_per_nT = NominalGain_V_per_nT();
+  chain.gain_V_per_nT = gain_V_per_gauss / kNanoteslaPerGauss;
   chain.zero_field_V = zero_field_V;
   chain.misalignment = MisalignmentMatrix(DegToRad(mu_deg), DegToRad(nu_deg));
   chain.non_orthogonality =

@@ -32,10 +32,15 @@ struct EllipsoidFit {
   double normalisation_scale = 1.0;
 };
 
+/// Largest accepted rms relative radial residual (10 %): sensor noise is ~1e-3.
+inline constexpr double kMaxRadialResidual = 0.1;
+
 /// Fits an ellipsoid to at least 10 points. Throws
 /// magcal::Error(kUnprocessable) with a sentence naming the problem when the
-/// points are too few, not finite, (nearly) coplanar, or when the best quadric
-/// is not an ellipsoid.
+/// points are too few, not finite, (nearly) coplanar, when the best quadric
+/// is not an ellipsoid, or when the points are not near one: the constraint
+/// always yields an ellipsoid, so points on another surface are caught by an
+/// rms radial residual above kMaxRadialResidual.
 EllipsoidFit FitEllipsoid(std::span<const Eigen::Vector3d> points);
 
 }  // namespace magcal::calib

@@ -43,6 +43,11 @@ struct StagedResult {
   /// The intercept of D_k = q0 + q·BA_k for y and z, fitted as a diagnostic
   /// only (MODEL.md §6(a)); ≈ 0 when the model holds (V).
   Eigen::Vector2d difference_intercept_V = Eigen::Vector2d::Zero();
+  /// L̂ straight from the sweeps, (b) for x and (a) for y, z, before stage (d)
+  /// and the row renormalisation re-scale it (V/nT). This is where the
+  /// max/min extremes bias shows (≈ +0.05 % at 1 mV, MODEL.md §14.3); (d)
+  /// absorbs most of it into |a_i| because the static samples are unbiased.
+  Eigen::Vector3d sweep_gain_V_per_nT = Eigen::Vector3d::Zero();
   /// a13 from the yaw sweeps (b), a by-product; (d) gives the one used.
   double a13_from_yaw_sweeps = 0.0;
   /// rms residuals of the regressions S_k = p0 + p1·Bx0_k (y, z) and of the

@@ -23,9 +23,9 @@ struct SensorModel {
 /// unit rows u_i = m_i / L_i. `L` is the *effective* gain (includes soft-iron
 /// scaling), in output units per nT.
 struct StagedParameters {
-  Eigen::Vector3d gain = Eigen::Vector3d::Ones();       ///< L_i = |m_i|
+  Eigen::Vector3d gain = Eigen::Vector3d::Ones();           ///< L_i = |m_i|
   Eigen::Matrix3d unit_rows = Eigen::Matrix3d::Identity();  ///< U = [a_ij], unit rows
-  Eigen::Vector3d offset = Eigen::Vector3d::Zero();     ///< c
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();         ///< c
 
   /// Splits M into row norms and unit rows.
   static StagedParameters FromModel(const SensorModel& model);

@@ -38,6 +38,9 @@ struct ErrorProfile {
   double zeta_deg = 0.6;                               ///< non-orthogonality ζ (§4.2)
   Eigen::Matrix3d soft_iron = DefaultSoftIron();       ///< S of Cr = I + S
   Eigen::Vector3d hard_iron_nT{300.0, -500.0, 200.0};  ///< h, carrier frame
+  /// The one datasheet sensitivity the "nominal" conversion assumes on every
+  /// axis (the per-axis gains above are the real spread around it).
+  double datasheet_gain_V_per_gauss = 4.0;
 
   /// S = [[.02,.03,−.02],[.03,−.03,.04],[−.02,.04,.01]] (MODEL.md §11).
   static Eigen::Matrix3d DefaultSoftIron();
@@ -49,9 +52,10 @@ struct ErrorProfile {
   [[nodiscard]] ErrorChain Chain() const;
   /// The 12-parameter truth M, c (V/nT, V).
   [[nodiscard]] SensorModel Truth() const;
-  /// Datasheet gains in V/nT (the "nominal" conversion of MODEL.md §9 uses them).
+  /// The datasheet gain on every axis, V/nT: the L_nom of the "nominal"
+  /// conversion of MODEL.md §9 (with it, §14.3's 5627 nT / 14.9° are reproduced).
   [[nodiscard]] Eigen::Vector3d NominalGain_V_per_nT() const {
-    return gain_V_per_gauss / kNanoteslaPerGauss;
+    return Eigen::Vector3d::Constant(datasheet_gain_V_per_gauss / kNanoteslaPerGauss);
   }
 };
 
