@@ -397,7 +397,10 @@ store::Page<CalibrationRecord> SqliteStore::ListCalibrations(std::string_view se
   std::int64_t last_seq = 0;
   while (st.Step()) {
     if (static_cast<int>(out.items.size()) == size) {
-      out.next_page_token = "c" + std::to_string(last_seq);
+      // Appended, not "c" + ...: GCC 12 at -O3 warns falsely (-Wrestrict, GCC bug 105329)
+      // on operator+ of a literal and a temporary string.
+      out.next_page_token = 'c';
+      out.next_page_token += std::to_string(last_seq);
       break;
     }
     out.items.push_back(ReadCalibration(st));
@@ -437,8 +440,10 @@ store::Page<ParameterSetVersion> SqliteStore::ListCurrentParameters(
   while (st.Step()) {
     if (static_cast<int>(out.items.size()) == size) {
       const auto& last = out.items.back();
-      out.next_page_token =
-          "p" + std::to_string(store::ToUnixMicros(last.created_at)) + "." + last.serial;
+      out.next_page_token = 'p';  // appended, see ListCalibrations
+      out.next_page_token += std::to_string(store::ToUnixMicros(last.created_at));
+      out.next_page_token += '.';
+      out.next_page_token += last.serial;
       break;
     }
     out.items.push_back(ReadParameterSet(st));
