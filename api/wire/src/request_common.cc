@@ -429,7 +429,7 @@ std::string ConvertSamples(std::string_view stored_body, SamplesFormat stored_fo
                            SamplesFormat wanted) {
   if (stored_format == wanted) return std::string(stored_body);
   if (stored_format == SamplesFormat::kJson) {
-    return RenderSamplesCsv(ParseCalibrationJson(stored_body).table);
+    return RenderSamplesCsv(internal::ParseJsonSamplesOnly(stored_body));
   }
   bool has_kind = false;
   const magcal::SampleTable table = internal::ParseCsvSamplesOnly(stored_body, has_kind);

@@ -69,6 +69,9 @@ bool ParseInt(std::string_view text, long long& value);
 /// kind column. Throws ValidationError when the CSV does not parse.
 magcal::SampleTable ParseCsvSamplesOnly(std::string_view body, bool& has_kind);
 
+/// The sample table (and segments, if any) of a JSON body without any request checks.
+magcal::SampleTable ParseJsonSamplesOnly(std::string_view body);
+
 /// Appends the shortest round-trip text of a finite double.
 void AppendDouble(std::string& out, double value);
 

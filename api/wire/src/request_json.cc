@@ -549,7 +549,8 @@ void ReadHead(const json& root, CalibrationRequest& request, ErrorCollector& err
 
 }  // namespace
 
-CalibrationRequest ParseCalibrationJson(std::string_view body) {
+namespace {
+CalibrationRequest ParseJson(std::string_view body, bool samples_only) {
   CalibrationRequest request;
   ErrorCollector errors;
   RequestSax sax(request.table, errors, body.size());
@@ -560,7 +561,12 @@ CalibrationRequest ParseCalibrationJson(std::string_view body) {
   }
   sax.Finish();
   const json& root = sax.root();
-  ReadHead(root, request, errors);
+  if (samples_only) {
+    Reader read(errors);
+    if (root.is_object() && root.contains("segments")) ReadSegments(root, read, request, errors);
+  } else {
+    ReadHead(root, request, errors);
+  }
   bool rows_ok = false;
   if (root.is_object()) {
     const auto samples = root.find("samples");
@@ -595,9 +601,18 @@ CalibrationRequest ParseCalibrationJson(std::string_view body) {
   locs.gates.pointer = "/gates";
   locs.segments.pointer = "/segments";
   locs.segments_are_json = true;
-  if (root.is_object()) internal::CheckRequest(request, locs, rows_ok, errors);
+  if (root.is_object() && !samples_only) internal::CheckRequest(request, locs, rows_ok, errors);
   errors.ThrowIfAny();
   return request;
 }
+}  // namespace
+
+CalibrationRequest ParseCalibrationJson(std::string_view body) { return ParseJson(body, false); }
+
+namespace internal {
+magcal::SampleTable ParseJsonSamplesOnly(std::string_view body) {
+  return ParseJson(body, true).table;
+}
+}  // namespace internal
 
 }  // namespace magcal::wire
