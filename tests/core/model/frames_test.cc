@@ -141,7 +141,8 @@ TEST(Frames, BridgeToAerospaceConventionHoldsWithTTransposeOnTheLeft) {
 
 TEST(Frames, ReferenceFieldReportsSection8Angles) {
   EXPECT_NEAR(Chengdu().total_nT(), 50944.5, 0.05);
-  EXPECT_NEAR(Chengdu().horizontal_nT(), 33999.6, 0.05);
+  // MODEL.md §8 rounds each column to 0.1 nT: hypot(33972.7, 1350.5) = 33999.53, table 33999.6.
+  EXPECT_NEAR(Chengdu().horizontal_nT(), 33999.6, 0.1);
   EXPECT_NEAR(Chengdu().inclination_deg(), 48.135, 5e-4);
   EXPECT_NEAR(Chengdu().declination_deg(), -2.276, 5e-4);
   const ReferenceField g = ReferenceField::FromFid(50944.5, 48.135, -2.276);
