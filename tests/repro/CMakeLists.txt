@@ -1,0 +1,7 @@
+# The reproduction program behind docs/paper-reproduction.md (also a CSV
+# generator for the simulated protocol: --csv FILE).
+add_executable(magcal_paper_repro paper_repro.cc)
+target_link_libraries(magcal_paper_repro PRIVATE magcal::options magcal::core)
+# Smoke test: a reduced-size run must succeed (the full run takes a few seconds).
+add_test(NAME PaperReproRunsOnAReducedProtocol
+         COMMAND magcal_paper_repro --samples-per-turn 24)

@@ -1,0 +1,173 @@
+// Reproduces the figures of MODEL.md §14.3–§14.4 (and so the paper's Fig. 7
+// regime) with the simulator and the staged method, and prints the tables of
+// docs/paper-reproduction.md.
+//
+//   magcal_paper_repro [--seed N] [--samples-per-turn N]
+//                      [--csv FILE [--scenario A|B] [--kind-role]]
+//
+// With --csv the program only writes the simulated sample table of the chosen
+// scenario (API.md columns) to FILE and the truth summary to stdout.
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <string>
+
+#include "magcal/calib/metrics.h"
+#include "magcal/calib/staged.h"
+#include "magcal/common/error.h"
+#include "magcal/sim/sample_csv.h"
+#include "magcal/sim/simulator.h"
+
+namespace {
+
+using magcal::SensorModel;
+using magcal::StagedParameters;
+using magcal::calib::Evaluate;
+using magcal::calib::Evaluation;
+using magcal::calib::EvaluationSelection;
+
+struct Args {
+  std::uint64_t seed = 1;
+  int samples_per_turn = 360;
+  std::string csv;
+  char scenario = 'A';
+  bool kind_role = false;
+};
+
+[[noreturn]] void Usage() {
+  std::cerr << "usage: magcal_paper_repro [--seed N] [--samples-per-turn N] "
+               "[--csv FILE [--scenario A|B] [--kind-role]]\n";
+  std::exit(2);
+}
+
+Args Parse(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) Usage();
+      return argv[++i];
+    };
+    if (k == "--seed") {
+      a.seed = std::stoull(value());
+    } else if (k == "--samples-per-turn") {
+      a.samples_per_turn = std::stoi(value());
+    } else if (k == "--csv") {
+      a.csv = value();
+    } else if (k == "--scenario") {
+      const std::string s = value();
+      if (s != "A" && s != "B") Usage();
+      a.scenario = s[0];
+    } else if (k == "--kind-role") {
+      a.kind_role = true;
+    } else {
+      Usage();
+    }
+  }
+  return a;
+}
+
+magcal::sim::SimulationOptions Options(char scenario, const Args& a) {
+  auto o = scenario == 'A' ? magcal::sim::SimulationOptions::ScenarioA()
+                           : magcal::sim::SimulationOptions::ScenarioB();
+  o.seed = a.seed;
+  o.samples_per_turn = a.samples_per_turn;
+  return o;
+}
+
+void Row(const char* name, const Evaluation& e) {
+  std::printf("| %-38s | %8.0f | %7.0f | %7.2f | %6.2f |\n", name, e.field_nT.max_abs,
+              e.field_nT.rms, e.roll_deg.max_abs, e.roll_deg.rms);
+}
+
+void Table(const char* title, const magcal::sim::Simulation& s,
+           const magcal::calib::StagedResult& sine, const magcal::calib::StagedResult& maxmin,
+           const magcal::calib::GeneralisedSweepResult& gen, const EvaluationSelection& sel) {
+  const auto& ref = s.reference_field;
+  const auto& table = s.table;
+  std::printf("\n%s\n\n", title);
+  std::printf("| %-38s | max|dF| | rms dF  | max roll | rms roll |\n", "model");
+  std::printf("|%s|---------:|--------:|--------:|-------:|\n", std::string(40, '-').c_str());
+  Row("before, nominal (V-2.5 V)/L_datasheet",
+      Evaluate(table, magcal::calib::NominalConversion(s.profile.NominalGain_V_per_nT()), ref,
+               sel));
+  Row("before, per-axis (V-c)/L (staged c, L)",
+      Evaluate(table, magcal::calib::PerAxisConversion(sine.model), ref, sel));
+  Row("after, staged, sinusoid extremes", Evaluate(table, sine.model, ref, sel));
+  Row("after, staged, max/min extremes (paper)", Evaluate(table, maxmin.model, ref, sel));
+  Row("after, generalised sweeps (sinusoid)", Evaluate(table, gen.model, ref, sel));
+  Row("after, true model (noise floor)", Evaluate(table, s.truth, ref, sel));
+}
+
+double RelErr(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return (a - b).norm() / b.norm();
+}
+
+void Scenario(char scenario, const Args& a) {
+  const auto s = magcal::sim::SimulateProtocol(magcal::sim::ErrorProfile{}, Options(scenario, a));
+  std::printf("\n## Scenario %c%s (seed %llu, %d samples/turn, %zu samples)\n\n", scenario,
+              scenario == 'A' ? ": IGRF 2020.0 field, 1 mV noise"
+                              : ": paper-like (local field deviation, 0.1 deg angle errors, "
+                                "1 % outliers of 50 mV)",
+              static_cast<unsigned long long>(a.seed), a.samples_per_turn, s.table.rows.size());
+  magcal::sim::WriteTruthSummary(std::cout, s);
+
+  magcal::calib::StagedOptions paper;
+  paper.extremes.method = magcal::calib::ExtremesMethod::kMaxMin;
+  const auto sine = magcal::calib::SolveStaged(s.table, s.reference_field);
+  const auto maxmin = magcal::calib::SolveStaged(s.table, s.reference_field, paper);
+  const auto gen = magcal::calib::SolveGeneralisedSweeps(s.table, s.reference_field);
+
+  const StagedParameters truth = StagedParameters::FromModel(s.truth);
+  std::printf("\nParameter recovery (relative error of M; L_est/L_true - 1 per axis):\n\n");
+  for (const auto& [name, model] :
+       {std::pair{"staged, sinusoid", &sine.model}, std::pair{"staged, max/min", &maxmin.model},
+        std::pair{"generalised sweeps", &gen.model}}) {
+    const StagedParameters p = StagedParameters::FromModel(*model);
+    const Eigen::Vector3d bias = p.gain.cwiseQuotient(truth.gain) - Eigen::Vector3d::Ones();
+    std::printf("- %-20s  |dM|/|M| = %.2e   L bias x,y,z = %+.3f %%, %+.3f %%, %+.3f %%\n", name,
+                RelErr(model->matrix, s.truth.matrix), 100 * bias(0), 100 * bias(1), 100 * bias(2));
+  }
+  const Eigen::Vector3d ce = sine.ellipsoid_centre_V - s.truth.offset;
+  const Eigen::Vector3d ie = sine.intercept_offset_V - s.truth.offset;
+  std::printf(
+      "- ellipsoid centre error (mV): %+.4f %+.4f %+.4f; sweep-intercept error (mV): "
+      "%+.4f %+.4f %+.4f\n",
+      1e3 * ce(0), 1e3 * ce(1), 1e3 * ce(2), 1e3 * ie(0), 1e3 * ie(1), 1e3 * ie(2));
+  std::printf("- D-fit intercept diagnostic q0 (mV): y %+.4f, z %+.4f\n",
+              1e3 * sine.difference_intercept_V(0), 1e3 * sine.difference_intercept_V(1));
+
+  Table("Held-out static points (repetition 2, steps 3-4, 288 samples) — the set of MODEL.md §14:",
+        s, sine, maxmin, gen, {magcal::SegmentRole::kValidate, magcal::SegmentKind::kStatic});
+  Table("All held-out samples (repetition 2, every kind):", s, sine, maxmin, gen,
+        {magcal::SegmentRole::kValidate, std::nullopt});
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Args a = Parse(argc, argv);
+  try {
+    if (!a.csv.empty()) {
+      const auto s =
+          magcal::sim::SimulateProtocol(magcal::sim::ErrorProfile{}, Options(a.scenario, a));
+      std::ofstream out(a.csv);
+      if (!out) {
+        std::cerr << "cannot write " << a.csv << "\n";
+        return 1;
+      }
+      magcal::sim::WriteSampleCsv(out, s.table, {.kind_and_role_columns = a.kind_role});
+      magcal::sim::WriteTruthSummary(std::cout, s);
+      return out.good() ? 0 : 1;
+    }
+    std::printf("# magcal paper reproduction (MODEL.md §14.3, §14.4)\n");
+    Scenario('A', a);
+    Scenario('B', a);
+  } catch (const magcal::Error& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
