@@ -1,1 +1,11 @@
-# sources of core/estimate are listed here: target_sources(magcal_core PRIVATE ...)
+# sources of core/estimate: linear, robust and attitude-free estimators, quality gates
+target_sources(magcal_core PRIVATE
+  coverage.cc
+  ellipsoid.cc
+  fit_data.cc
+  identifiability.cc
+  calibrate.cc
+  linear.cc
+  quality_gates.cc
+  robust.cc
+  sweep_summary.cc)

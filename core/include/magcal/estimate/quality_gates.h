@@ -1,0 +1,44 @@
+#pragma once
+// The quality gates of a calibration (docs/estimators.md lists them with
+// their defaults). Each gate has a name, a value, a limit and a sentence an
+// operator can act on; a failed gate makes the calibration "rejected", it is
+// never an exception.
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <optional>
+
+#include "magcal/estimate/calibrate.h"
+
+namespace magcal {
+
+/// What the gates look at, gathered by Calibrate from the estimator's result.
+struct GateInputs {
+  /// rms of the fit residuals over the noise estimate (dimensionless).
+  double residual_ratio = 1.0;
+  double noise_estimate = 0.0;  ///< output units
+  bool noise_from_sweeps = false;
+  /// The estimated model.
+  SensorModel model;
+  /// max relative std of M and c (see GateLimits); nullopt = covariance rank
+  /// deficient; `parameter_std_evaluated` false = the method gives none.
+  bool parameter_std_evaluated = false;
+  std::optional<double> relative_parameter_std;
+  double sphere_coverage = 0.0;
+  bool attitudes_known = true;
+  int roll_sweeps = 0, yaw_sweeps = 0, pitch_sweeps = 0;
+  std::size_t static_samples = 0;
+  std::size_t samples = 0;   ///< fit samples
+  std::size_t outliers = 0;  ///< of those
+  std::optional<Eigen::Vector3d> nominal_gain;
+  Eigen::Vector3d nominal_zero = Eigen::Vector3d::Zero();
+  double reference_total_nT = 0.0;
+  bool total_from_scalar = false;
+  /// Angle between estimated and reference field direction (robust only), degrees.
+  std::optional<double> field_direction_deviation_deg;
+};
+
+/// Evaluates every applicable gate against `limits`.
+QualityReport EvaluateGates(const GateInputs& in, const GateLimits& limits);
+
+}  // namespace magcal

@@ -1,0 +1,240 @@
+#include "magcal/estimate/quality_gates.h"
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <string>
+
+namespace magcal {
+namespace {
+
+constexpr const char* kAxisNames[3] = {"X", "Y", "Z"};
+
+/// printf-style formatting into a std::string (sentences only); the format
+/// attribute lets the compiler check every call's arguments.
+__attribute__((format(printf, 1, 2))) std::string Format(const char* fmt, ...) {
+  char buf[768];
+  va_list args;
+  va_start(args, fmt);
+  std::vsnprintf(buf, sizeof buf, fmt, args);
+  va_end(args);
+  return buf;
+}
+
+Gate Make(const char* name, bool passed, double value, double limit, std::string reason) {
+  return Gate{name, passed, value, limit, std::move(reason)};
+}
+
+Gate ResidualGate(const GateInputs& in, const GateLimits& l) {
+  const bool ok = in.residual_ratio <= l.max_residual_ratio;
+  const char* source = in.noise_from_sweeps ? "the model-free sweep harmonics"
+                                            : "the spread of the fit residuals themselves";
+  if (ok) {
+    return Make("residual_rms", true, in.residual_ratio, l.max_residual_ratio,
+                Format("The fit residuals are %.2f times the noise estimate of %.3g output units "
+                       "(from %s), within the limit of %.2f.",
+                       in.residual_ratio, in.noise_estimate, source, l.max_residual_ratio));
+  }
+  return Make(
+      "residual_rms", false, in.residual_ratio, l.max_residual_ratio,
+      Format("The fit residuals are %.2f times the noise estimate of %.3g output units (limit "
+             "%.2f): the sensor model does not explain the data. Look for a magnetised object or "
+             "steel near the turntable (interference makes the field differ from the reference "
+             "and vary over the table), turntable angles that differ from the recorded ones, or "
+             "an output that drifts during the run; then repeat the run.",
+             in.residual_ratio, in.noise_estimate, l.max_residual_ratio));
+}
+
+Gate ConditioningGate(const GateInputs& in, const GateLimits& l) {
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(in.model.matrix);
+  const auto& s = svd.singularValues();
+  const double rcond = s(0) > 0.0 ? s(2) / s(0) : 0.0;
+  Eigen::Index weakest = 0;
+  in.model.matrix.rowwise().norm().minCoeff(&weakest);
+  if (rcond >= l.min_reciprocal_condition) {
+    return Make("conditioning", true, rcond, l.min_reciprocal_condition,
+                Format("The calibrated matrix is well conditioned (reciprocal condition %.3f, "
+                       "limit %.3f).",
+                       rcond, l.min_reciprocal_condition));
+  }
+  return Make("conditioning", false, rcond, l.min_reciprocal_condition,
+              Format("The calibrated matrix is nearly singular (reciprocal condition %.2g, limit "
+                     "%.3f): the %s axis barely responds to the field. Check that channel for a "
+                     "stuck, saturated or disconnected output before recalibrating.",
+                     rcond, l.min_reciprocal_condition, kAxisNames[weakest]));
+}
+
+Gate ParameterStdGate(const GateInputs& in, const GateLimits& l) {
+  if (!in.relative_parameter_std) {
+    return Make("parameter_std", false, 1.0, l.max_relative_parameter_std,
+                "The parameter covariance is rank deficient: some combination of the 12 "
+                "parameters is not determined by these data. Record the full protocol (roll "
+                "sweeps at several yaws and two pitches, yaw sweeps at several rolls, and the "
+                "static attitudes).");
+  }
+  const double v = *in.relative_parameter_std;
+  if (v <= l.max_relative_parameter_std) {
+    return Make("parameter_std", true, v, l.max_relative_parameter_std,
+                Format("The largest relative parameter standard deviation is %.2g, within the "
+                       "limit of %.2g.",
+                       v, l.max_relative_parameter_std));
+  }
+  return Make("parameter_std", false, v, l.max_relative_parameter_std,
+              Format("The parameters are poorly determined (largest relative standard deviation "
+                     "%.2g, limit %.2g): the data do not constrain the fit. Record more of the "
+                     "protocol (more sweeps and static attitudes) or reduce the noise.",
+                     v, l.max_relative_parameter_std));
+}
+
+Gate CoverageGate(const GateInputs& in, const GateLimits& l) {
+  const double v = in.sphere_coverage;
+  const std::string what =
+      in.attitudes_known
+          ? Format("%d roll sweeps, %d yaw sweeps, %d pitch sweeps and %zu static samples",
+                   in.roll_sweeps, in.yaw_sweeps, in.pitch_sweeps, in.static_samples)
+          : std::string("samples without attitudes");
+  if (v >= l.min_sphere_coverage) {
+    return Make("coverage", true, v, l.min_sphere_coverage,
+                Format("The fit data (%s) turn the field through %.0f %% of the sphere, limit "
+                       "%.0f %%.",
+                       what.c_str(), 100.0 * v, 100.0 * l.min_sphere_coverage));
+  }
+  const char* todo = in.attitudes_known
+                         ? "Record the missing parts of the protocol: roll sweeps at every yaw "
+                           "setting and both pitches, and yaw sweeps at every roll setting."
+                         : "Turn the sensor through all orientations (every face up and down, and "
+                           "around each axis) while recording.";
+  return Make("coverage", false, v, l.min_sphere_coverage,
+              Format("The fit data (%s) turn the field through only %.0f %% of the sphere (limit "
+                     "%.0f %%), too little to separate all parameters. %s",
+                     what.c_str(), 100.0 * v, 100.0 * l.min_sphere_coverage, todo));
+}
+
+Gate OutlierGate(const GateInputs& in, const GateLimits& l) {
+  const double v =
+      in.samples > 0 ? static_cast<double>(in.outliers) / static_cast<double>(in.samples) : 0.0;
+  if (v <= l.max_outlier_fraction) {
+    return Make("outlier_fraction", true, v, l.max_outlier_fraction,
+                Format("%zu of %zu fit samples (%.2f %%) were rejected as outliers, limit %.1f %%.",
+                       in.outliers, in.samples, 100.0 * v, 100.0 * l.max_outlier_fraction));
+  }
+  return Make(
+      "outlier_fraction", false, v, l.max_outlier_fraction,
+      Format("%.1f %% of the fit samples are outliers (%zu of %zu, limit %.1f %%): look for "
+             "electrical spikes, a loose connector, vibration, or magnetic objects moving "
+             "near the turntable during the run, and repeat it.",
+             100.0 * v, in.outliers, in.samples, 100.0 * l.max_outlier_fraction));
+}
+
+Gate GainGate(const GateInputs& in, const GateLimits& l) {
+  const Eigen::Vector3d gain = in.model.matrix.rowwise().norm();
+  double v = 0.0;
+  Eigen::Index axis = 0;
+  if (in.nominal_gain) {
+    const Eigen::Vector3d dev = (gain.cwiseQuotient(*in.nominal_gain).array() - 1.0).abs();
+    v = dev.maxCoeff(&axis);
+  } else {
+    Eigen::Index lo = 0;
+    const double min = gain.minCoeff(&lo);
+    v = min > 0.0 ? gain.maxCoeff() / min - 1.0 : 1e9;
+    axis = lo;
+  }
+  const char* against = in.nominal_gain ? "its datasheet gain" : "the other axes";
+  if (v <= l.max_gain_deviation) {
+    return Make("gain_bounds", true, v, l.max_gain_deviation,
+                Format("Every axis gain is within %.0f %% of %s (largest deviation %.1f %%).",
+                       100.0 * l.max_gain_deviation, against, 100.0 * v));
+  }
+  return Make("gain_bounds", false, v, l.max_gain_deviation,
+              Format("The %s axis gain deviates %.0f %% from %s (limit %.0f %%): check that "
+                     "channel's supply and amplifier gain setting, a stuck or saturated output, "
+                     "and that the declared output unit is right.",
+                     kAxisNames[axis], 100.0 * v, against, 100.0 * l.max_gain_deviation));
+}
+
+Gate OffsetGate(const GateInputs& in, const GateLimits& l) {
+  const Eigen::Vector3d gain = in.model.matrix.rowwise().norm();
+  Eigen::Vector3d equiv;
+  for (int i = 0; i < 3; ++i) {
+    equiv(i) = gain(i) > 0.0 ? std::abs(in.model.offset(i) - in.nominal_zero(i)) / gain(i) : 1e12;
+  }
+  Eigen::Index axis = 0;
+  const double v = equiv.maxCoeff(&axis);
+  if (v <= l.max_offset_nT) {
+    return Make("offset_bounds", true, v, l.max_offset_nT,
+                Format("The largest offset is equivalent to %.0f nT, within the limit of %.0f nT.",
+                       v, l.max_offset_nT));
+  }
+  return Make("offset_bounds", false, v, l.max_offset_nT,
+              Format("The %s axis offset is equivalent to %.0f nT (limit %.0f nT): a magnetised "
+                     "part on or near the sensor (hard iron), or a zero-field output far from the "
+                     "declared one; the sensor may saturate. Demagnetise or move the part, and "
+                     "check the declared zero-field output.",
+                     kAxisNames[axis], v, l.max_offset_nT));
+}
+
+Gate FieldMagnitudeGate(const GateInputs& in, const GateLimits& l) {
+  const Eigen::Vector3d gain = in.model.matrix.rowwise().norm();
+  const double ratio = gain.cwiseQuotient(*in.nominal_gain).mean();
+  const double measured = in.reference_total_nT * ratio;
+  const double v = std::abs(measured - in.reference_total_nT);
+  const char* ref =
+      in.total_from_scalar ? "the scalar-magnetometer value" : "the field model's value";
+  if (v <= l.max_field_magnitude_deviation_nT) {
+    return Make("field_magnitude", true, v, l.max_field_magnitude_deviation_nT,
+                Format("Judged from the fitted against the datasheet gains, the field at the "
+                       "turntable is about %.0f nT, %.0f nT from %s (limit %.0f nT).",
+                       measured, v, ref, l.max_field_magnitude_deviation_nT));
+  }
+  return Make("field_magnitude", false, v, l.max_field_magnitude_deviation_nT,
+              Format("Judged from the fitted against the datasheet gains, the field at the "
+                     "turntable is about %.0f nT against %.0f nT from %s (difference %.0f nT, "
+                     "limit %.0f nT): magnetic interference near the turntable (steel, magnets, "
+                     "current-carrying cables), a wrong reference, or gains far from the "
+                     "datasheet. Survey the site with a scalar magnetometer and submit its "
+                     "value as the reference total field.",
+                     measured, in.reference_total_nT, ref, v, l.max_field_magnitude_deviation_nT));
+}
+
+Gate FieldDirectionGate(const GateInputs& in, const GateLimits& l) {
+  const double v = *in.field_direction_deviation_deg;
+  if (v <= l.max_field_direction_deviation_deg) {
+    return Make("field_direction", true, v, l.max_field_direction_deviation_deg,
+                Format("The field direction estimated from the data is %.2f° from the "
+                       "reference, within the limit of %.2f°.",
+                       v, l.max_field_direction_deviation_deg));
+  }
+  return Make("field_direction", false, v, l.max_field_direction_deviation_deg,
+              Format("The field direction estimated from the data is %.2f° from the reference "
+                     "(limit %.2f°): a magnetised object or steel near the turntable distorts "
+                     "the field there, or the reference (site, date, turntable yaw zero) is "
+                     "wrong. Remove the interference or measure the local field and submit it "
+                     "as the reference.",
+                     v, l.max_field_direction_deviation_deg));
+}
+
+}  // namespace
+
+QualityReport EvaluateGates(const GateInputs& in, const GateLimits& limits) {
+  QualityReport report;
+  report.gates.push_back(ResidualGate(in, limits));
+  report.gates.push_back(ConditioningGate(in, limits));
+  if (in.parameter_std_evaluated) report.gates.push_back(ParameterStdGate(in, limits));
+  report.gates.push_back(CoverageGate(in, limits));
+  report.gates.push_back(OutlierGate(in, limits));
+  report.gates.push_back(GainGate(in, limits));
+  report.gates.push_back(OffsetGate(in, limits));
+  if (in.nominal_gain) report.gates.push_back(FieldMagnitudeGate(in, limits));
+  if (in.field_direction_deviation_deg) report.gates.push_back(FieldDirectionGate(in, limits));
+  for (const Gate& g : report.gates) {
+    if (!g.passed) {
+      report.passed = false;
+      report.reasons.push_back(g.reason);
+    }
+  }
+  return report;
+}
+
+}  // namespace magcal

@@ -1,0 +1,317 @@
+#include "magcal/estimate/robust.h"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <set>
+
+#include "magcal/common/angles.h"
+#include "magcal/common/error.h"
+#include "magcal/estimate/fit_data.h"
+#include "robust_residuals.h"
+
+namespace magcal {
+namespace {
+
+using detail::SampleResidual;
+using detail::SweepResidual;
+
+struct Params {
+  double m[9];
+  double c[3];
+  double id[2];
+  double a0[1];
+};
+
+Params ParamsFrom(const SensorModel& model, double f, double incl, double decl, double a0) {
+  Params p{};
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) p.m[3 * i + j] = model.matrix(i, j) * f;
+    p.c[i] = model.offset(i);
+  }
+  p.id[0] = incl;
+  p.id[1] = decl;
+  p.a0[0] = a0;
+  return p;
+}
+
+SensorModel ModelFrom(const Params& p, double f) {
+  SensorModel model;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) model.matrix(i, j) = p.m[3 * i + j] / f;
+    model.offset(i) = p.c[i];
+  }
+  return model;
+}
+
+SampleResidual MakeSample(const Sample& s, double inv_sigma) {
+  return {DegToRad(s.yaw_deg), DegToRad(s.pitch_deg), DegToRad(s.roll_deg), s.v, inv_sigma};
+}
+
+SweepResidual MakeSweep(const SweepSummary& w, double inv_sigma) {
+  return {w.kind,
+          DegToRad(w.yaw_deg),
+          DegToRad(w.pitch_deg),
+          DegToRad(w.roll_deg),
+          w.coefficients,
+          w.sqrt_gram,
+          inv_sigma};
+}
+
+/// Incl./decl. (radians) of a NSE field.
+void DirectionOf(const Eigen::Vector3d& b, double* incl, double* decl) {
+  const Eigen::Vector3d ned = NseToNed<double>(b);
+  *incl = std::atan2(ned(2), std::hypot(ned(0), ned(1)));
+  *decl = std::atan2(ned(1), ned(0));
+}
+
+ceres::LossFunction* MakeLoss(const RobustOptions& o) {
+  switch (o.loss) {
+    case RobustLoss::kHuber:
+      return new ceres::HuberLoss(o.loss_scale);
+    case RobustLoss::kCauchy:
+      return new ceres::CauchyLoss(o.loss_scale);
+    case RobustLoss::kNone:
+      break;
+  }
+  return nullptr;
+}
+
+/// One Ceres solve over the summaries and the per-sample rows in `rows`.
+struct Solve {
+  Params p;
+  std::vector<double> sample_residual_max;  // per row of `rows`, |r|_∞ in σ
+  double chi2 = 0.0;
+  std::size_t m = 0;
+  bool converged = false;
+  std::string report;
+  std::optional<Eigen::Matrix<double, 14, 14>> covariance;  // m, c, id (unscaled)
+};
+
+Solve RunSolve(const SampleTable& table, const std::vector<SweepSummary>& sweeps,
+               const std::vector<std::size_t>& rows, Params start, double sigma,
+               const RobustOptions& o) {
+  Solve out;
+  out.p = start;
+  const double inv_sigma = 1.0 / sigma;
+  ceres::Problem::Options po;
+  po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  problem.AddParameterBlock(out.p.m, 9);
+  problem.AddParameterBlock(out.p.c, 3);
+  problem.AddParameterBlock(out.p.id, 2);
+  problem.AddParameterBlock(out.p.a0, 1);
+  if (!o.estimate_pitch_zero) problem.SetParameterBlockConstant(out.p.a0);
+  for (const SweepSummary& w : sweeps) {
+    // No loss here: the summary has already rejected its outliers, and a
+    // 9-vector's squared norm is ~9 for a perfectly good sweep.
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SweepResidual, 9, 9, 3, 2, 1>(
+                                 new SweepResidual(MakeSweep(w, inv_sigma))),
+                             nullptr, out.p.m, out.p.c, out.p.id, out.p.a0);
+  }
+  // One loss shared by the sample blocks; the problem deletes it once.
+  ceres::LossFunction* loss = rows.empty() ? nullptr : MakeLoss(o);
+  for (const std::size_t i : rows) {
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SampleResidual, 3, 9, 3, 2, 1>(
+                                 new SampleResidual(MakeSample(table.rows[i], inv_sigma))),
+                             loss, out.p.m, out.p.c, out.p.id, out.p.a0);
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = o.max_iterations;
+  so.function_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-12;
+  so.gradient_tolerance = 1e-14;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  out.converged = summary.termination_type == ceres::CONVERGENCE;
+  out.report = summary.BriefReport();
+
+  // Plain χ² (no loss) and the per-sample maxima, for outliers and scaling.
+  std::vector<double> residuals;
+  ceres::Problem::EvaluateOptions eo;
+  eo.apply_loss_function = false;
+  problem.Evaluate(eo, nullptr, &residuals, nullptr, nullptr);
+  out.m = residuals.size();
+  for (const double r : residuals) out.chi2 += r * r;
+  const std::size_t first = 9 * sweeps.size();
+  out.sample_residual_max.resize(rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const double* r = &residuals[first + 3 * k];
+    out.sample_residual_max[k] = std::max({std::abs(r[0]), std::abs(r[1]), std::abs(r[2])});
+  }
+
+  if (o.compute_covariance) {
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::DENSE_SVD;
+    co.num_threads = 1;
+    ceres::Covariance cov(co);
+    const std::vector<const double*> blocks = {out.p.m, out.p.c, out.p.id};
+    if (cov.Compute(blocks, &problem)) {
+      Eigen::Matrix<double, 14, 14, Eigen::RowMajor> c;
+      if (cov.GetCovarianceMatrix(blocks, c.data())) out.covariance = c;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+bool RobustOptions::IsValid(std::string* why) const {
+  auto fail = [&](const char* text) {
+    if (why != nullptr) *why = text;
+    return false;
+  };
+  if (!(loss_scale > 0.0) || !std::isfinite(loss_scale)) return fail("loss_scale must be > 0");
+  if (!(outlier_threshold > 1.0) || !std::isfinite(outlier_threshold)) {
+    return fail("outlier_threshold must be > 1 noise sigma");
+  }
+  if (max_iterations < 1) return fail("max_iterations must be at least 1");
+  return true;
+}
+
+RobustFit FitRobust(const SampleTable& table, std::span<const std::size_t> rows,
+                    const ReferenceField& reference, const SensorModel& initial,
+                    const RobustOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw Error(ErrorKind::kInvalidArgument, "robust options: " + why);
+  const std::size_t parameters = options.estimate_pitch_zero ? 15 : 14;
+  if (3 * rows.size() < parameters + 1) {
+    throw Error(ErrorKind::kUnprocessable,
+                "the robust fit needs at least 6 fit samples with known attitudes, got " +
+                    std::to_string(rows.size()));
+  }
+  const double f = reference.total_nT();
+  RobustFit fit;
+  fit.outliers = 0;
+
+  SweepSummaries summaries;
+  if (options.use_sweep_summaries) {
+    SweepSummaryOptions so;
+    so.outlier_threshold = options.outlier_threshold;
+    summaries = SummariseSweeps(table, rows, so);
+  } else {
+    summaries.other_rows.assign(rows.begin(), rows.end());
+  }
+  std::vector<std::size_t> sample_rows = summaries.other_rows;
+
+  double incl = 0.0, decl = 0.0;
+  DirectionOf(reference.nse_nT, &incl, &decl);
+  Params start = ParamsFrom(initial, f, incl, decl, 0.0);
+
+  // σ: from the model-free sweep harmonics when there are any, else from the
+  // residuals of the initial model (re-estimated after the first solve).
+  double sigma = summaries.noise_sigma;
+  fit.noise_from_sweeps = sigma > 0.0;
+  if (!fit.noise_from_sweeps) {
+    std::vector<double> r;
+    BodyFieldEvaluator body(reference.nse_nT);
+    for (const std::size_t i : sample_rows) {
+      const Eigen::Vector3d e = table.rows[i].v - initial.Predict(body(table.rows[i]));
+      r.insert(r.end(), {e(0), e(1), e(2)});
+    }
+    sigma = RobustSigma(r);
+  }
+  if (!(sigma > 0.0)) sigma = 1e-12 * std::max(1.0, initial.offset.cwiseAbs().maxCoeff());
+
+  Solve s = RunSolve(table, summaries.sweeps, sample_rows, start, sigma, options);
+  if (!fit.noise_from_sweeps && !sample_rows.empty()) {
+    std::vector<double> r(s.sample_residual_max.size());
+    // Re-estimate σ from the per-axis residuals of the refined model.
+    const SensorModel refined = ModelFrom(s.p, f);
+    BodyFieldEvaluator body(FieldNseFromFid(f, s.p.id[0], s.p.id[1]));
+    r.clear();
+    for (const std::size_t i : sample_rows) {
+      const Eigen::Vector3d e =
+          table.rows[i].v - refined.Predict(body(table.rows[i], RadToDeg(s.p.a0[0])));
+      r.insert(r.end(), {e(0), e(1), e(2)});
+    }
+    const double n = static_cast<double>(r.size());
+    const double new_sigma =
+        RobustSigma(r) * std::sqrt(n / std::max(1.0, n - static_cast<double>(parameters)));
+    if (new_sigma > 0.0) {
+      for (double& x : s.sample_residual_max) x *= sigma / new_sigma;
+      sigma = new_sigma;
+    }
+  }
+  // Reject per-sample outliers and solve again from the first solution.
+  std::vector<std::size_t> kept;
+  for (std::size_t k = 0; k < sample_rows.size(); ++k) {
+    if (s.sample_residual_max[k] <= options.outlier_threshold) kept.push_back(sample_rows[k]);
+  }
+  const std::size_t sample_outliers = sample_rows.size() - kept.size();
+  if (sample_outliers > 0 || !fit.noise_from_sweeps) {
+    s = RunSolve(table, summaries.sweeps, kept, s.p, sigma, options);
+  }
+
+  fit.model = ModelFrom(s.p, f);
+  fit.inclination_rad = s.p.id[0];
+  fit.declination_rad = WrapPi(s.p.id[1]);
+  fit.pitch_zero_rad = s.p.a0[0];
+  fit.field.nse_nT = FieldNseFromFid(f, fit.inclination_rad, fit.declination_rad);
+  fit.noise_sigma = sigma;
+  fit.residuals = s.m;
+  const double dof = static_cast<double>(s.m) - static_cast<double>(parameters);
+  const double reduced = dof > 0.0 ? s.chi2 / dof : 0.0;
+  fit.residual_ratio = std::sqrt(reduced);
+  const double dof_all = static_cast<double>(summaries.harmonic_dof) + dof;
+  fit.sample_residual_ratio =
+      dof_all > 0.0
+          ? std::sqrt((summaries.harmonic_residual_ss / (sigma * sigma) + s.chi2) / dof_all)
+          : 0.0;
+  std::size_t summarised = 0;
+  for (const SweepSummary& w : summaries.sweeps) summarised += w.samples;
+  fit.samples_used = summarised + kept.size();
+  fit.outliers = summaries.rejected_rows.size() + sample_outliers;
+  fit.converged = s.converged;
+  fit.solver_report = s.report;
+  fit.summaries = std::move(summaries);
+  if (s.covariance && dof > 0.0) {
+    const Eigen::Matrix<double, 14, 14> cov = *s.covariance * reduced;
+    Eigen::Matrix3d ms;
+    Eigen::Vector3d cs;
+    for (int i = 0; i < 9; ++i) ms(i / 3, i % 3) = std::sqrt(std::max(0.0, cov(i, i))) / f;
+    for (int i = 0; i < 3; ++i) cs(i) = std::sqrt(std::max(0.0, cov(9 + i, 9 + i)));
+    fit.matrix_std = ms;
+    fit.offset_std = cs;
+    fit.inclination_std_rad = std::sqrt(std::max(0.0, cov(12, 12)));
+    fit.declination_std_rad = std::sqrt(std::max(0.0, cov(13, 13)));
+  }
+  return fit;
+}
+
+double ResidualRatio(const SampleTable& table, const SweepSummaries& summaries,
+                     const SensorModel& model, const Eigen::Vector3d& b_nse_nT, double sigma,
+                     double outlier_threshold, std::size_t* outliers) {
+  const double f = b_nse_nT.norm();
+  double incl = 0.0, decl = 0.0;
+  DirectionOf(b_nse_nT, &incl, &decl);
+  const Params p = ParamsFrom(model, f, incl, decl, 0.0);
+  const double inv_sigma = 1.0 / sigma;
+  double chi2 = 0.0;
+  std::size_t m = 0, rejected = 0;
+  for (const SweepSummary& w : summaries.sweeps) {
+    double r[9];
+    MakeSweep(w, inv_sigma)(p.m, p.c, p.id, p.a0, r);
+    for (const double x : r) chi2 += x * x;
+    m += 9;
+  }
+  for (const std::size_t i : summaries.other_rows) {
+    double r[3];
+    MakeSample(table.rows[i], inv_sigma)(p.m, p.c, p.id, p.a0, r);
+    if (std::max({std::abs(r[0]), std::abs(r[1]), std::abs(r[2])}) > outlier_threshold) {
+      ++rejected;
+      continue;
+    }
+    chi2 += r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+    m += 3;
+  }
+  if (outliers != nullptr) *outliers = rejected + summaries.rejected_rows.size();
+  return m > 12 ? std::sqrt(chi2 / static_cast<double>(m - 12)) : 0.0;
+}
+
+}  // namespace magcal

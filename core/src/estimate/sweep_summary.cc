@@ -1,0 +1,212 @@
+#include "magcal/estimate/sweep_summary.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
+#include "magcal/estimate/fit_data.h"
+
+namespace magcal {
+namespace {
+
+/// Above this many values the MAD is taken on an even stride of them: the
+/// median of 200 000 residuals is already known to ±0.3 %.
+constexpr std::size_t kMaxMadValues = 200000;
+
+double SweptAngleDeg(SegmentKind kind, const Sample& s) {
+  switch (kind) {
+    case SegmentKind::kRollSweep:
+      return s.roll_deg;
+    case SegmentKind::kYawSweep:
+      return s.yaw_deg;
+    case SegmentKind::kPitchSweep:
+      return s.pitch_deg;
+    case SegmentKind::kStatic:
+      break;
+  }
+  return 0.0;
+}
+
+/// True when the two fixed angles of the sweep are the same in every row.
+bool FixedAnglesConstant(SegmentKind kind, const Sample& a, const Sample& b) {
+  const bool yaw_same = kind == SegmentKind::kYawSweep || a.yaw_deg == b.yaw_deg;
+  const bool pitch_same = kind == SegmentKind::kPitchSweep || a.pitch_deg == b.pitch_deg;
+  const bool roll_same = kind == SegmentKind::kRollSweep || a.roll_deg == b.roll_deg;
+  return yaw_same && pitch_same && roll_same;
+}
+
+struct Work {
+  SweepSummary summary;
+  std::vector<std::size_t> rows;
+  std::vector<Eigen::Vector2d> cs;        // (cos t, sin t) per row
+  std::vector<Eigen::Vector3d> residual;  // V − harmonic, per row
+  std::vector<char> inlier;
+};
+
+/// Fits the harmonic to the inlier rows and refreshes the residuals of all
+/// rows; false when G is singular.
+bool FitHarmonic(const SampleTable& table, Work& w) {
+  Eigen::Matrix3d gram = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d rhs = Eigen::Matrix3d::Zero();               // Σ h (V − V_ref)ᵀ
+  const Eigen::Vector3d v_ref = table.rows[w.rows.front()].v;  // shift: fewer cancelled digits
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < w.rows.size(); ++k) {
+    if (w.inlier[k] == 0) continue;
+    const Eigen::Vector3d h(1.0, w.cs[k](0), w.cs[k](1));
+    gram.noalias() += h * h.transpose();
+    rhs.noalias() += h * (table.rows[w.rows[k]].v - v_ref).transpose();
+    ++n;
+  }
+  if (n < 4) return false;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(gram, Eigen::EigenvaluesOnly);
+  if (!(eig.eigenvalues()(0) > 1e-6 * static_cast<double>(n))) return false;
+  const Eigen::LLT<Eigen::Matrix3d> llt(gram);
+  w.summary.coefficients = llt.solve(rhs).transpose();
+  w.summary.coefficients.col(0) += v_ref;
+  w.summary.sqrt_gram = llt.matrixU();
+  w.summary.samples = n;
+  w.residual.resize(w.rows.size());
+  for (std::size_t k = 0; k < w.rows.size(); ++k) {
+    const Eigen::Vector3d h(1.0, w.cs[k](0), w.cs[k](1));
+    w.residual[k] = table.rows[w.rows[k]].v - w.summary.coefficients * h;
+  }
+  return true;
+}
+
+}  // namespace
+
+double RobustSigma(std::vector<double>& values) {
+  if (values.empty()) return 0.0;
+  std::vector<double> picked;
+  std::vector<double>* v = &values;
+  if (values.size() > kMaxMadValues) {
+    const std::size_t stride = values.size() / kMaxMadValues + 1;
+    for (std::size_t i = 0; i < values.size(); i += stride) picked.push_back(values[i]);
+    v = &picked;
+  }
+  for (double& x : *v) x = std::abs(x);
+  const auto mid = v->begin() + static_cast<std::ptrdiff_t>(v->size() / 2);
+  std::nth_element(v->begin(), mid, v->end());
+  return 1.4826 * *mid;
+}
+
+SweepSummaries SummariseSweeps(const SampleTable& table, std::span<const std::size_t> rows,
+                               const SweepSummaryOptions& options) {
+  std::unordered_map<int, SegmentKind> kinds;
+  for (const Segment& s : table.segments) kinds[s.id] = s.kind;
+  std::unordered_map<int, std::size_t> index;
+  std::vector<Work> works;
+  SweepSummaries out;
+  int last_id = 0;
+  SegmentKind last_kind = SegmentKind::kStatic;
+  Work* last_work = nullptr;
+  bool have_last = false;
+  for (const std::size_t i : rows) {
+    const Sample& s = table.rows[i];
+    if (!have_last || s.segment != last_id) {  // rows of a segment are normally contiguous
+      last_id = s.segment;
+      last_kind = kinds.at(s.segment);
+      have_last = true;
+      last_work = nullptr;
+      if (last_kind != SegmentKind::kStatic) {
+        auto [it, inserted] = index.try_emplace(s.segment, works.size());
+        if (inserted) {
+          works.emplace_back();
+          works.back().summary.segment = s.segment;
+          works.back().summary.kind = last_kind;
+        }
+        last_work = &works[it->second];
+      }
+    }
+    if (last_work == nullptr) {
+      out.other_rows.push_back(i);
+    } else {
+      last_work->rows.push_back(i);
+    }
+  }
+
+  std::vector<Work*> usable;
+  for (Work& w : works) {
+    const Sample& first = table.rows[w.rows.front()];
+    bool ok = w.rows.size() >= options.min_samples;
+    CachedSinCos trig;
+    w.cs.reserve(w.rows.size());
+    for (const std::size_t i : w.rows) {
+      const Sample& s = table.rows[i];
+      ok = ok && FixedAnglesConstant(w.summary.kind, first, s);
+      trig.Update(SweptAngleDeg(w.summary.kind, s));
+      w.cs.emplace_back(trig.cos(), trig.sin());
+    }
+    w.inlier.assign(w.rows.size(), 1);
+    if (ok) ok = FitHarmonic(table, w);
+    if (!ok) {
+      out.other_rows.insert(out.other_rows.end(), w.rows.begin(), w.rows.end());
+      continue;
+    }
+    w.summary.yaw_deg = w.summary.kind == SegmentKind::kYawSweep ? 0.0 : first.yaw_deg;
+    w.summary.pitch_deg = w.summary.kind == SegmentKind::kPitchSweep ? 0.0 : first.pitch_deg;
+    w.summary.roll_deg = w.summary.kind == SegmentKind::kRollSweep ? 0.0 : first.roll_deg;
+    usable.push_back(&w);
+  }
+
+  // Noise from the harmonic residuals (an even stride of them when there are
+  // many), then one rejection pass and a refit.
+  auto noise = [&]() {
+    std::size_t total = 0, fitted = 0;
+    for (const Work* w : usable) {
+      total += 3 * w->summary.samples;
+      fitted += 9;
+    }
+    const std::size_t stride = total / kMaxMadValues + 1;
+    std::vector<double> r;
+    r.reserve(total / stride + 3);
+    std::size_t counter = 0;
+    double ss = 0.0;
+    for (const Work* w : usable) {
+      for (std::size_t k = 0; k < w->rows.size(); ++k) {
+        if (w->inlier[k] == 0) continue;
+        ss += w->residual[k].squaredNorm();
+        for (int a = 0; a < 3; ++a) {
+          if (counter++ % stride == 0) r.push_back(w->residual[k](a));
+        }
+      }
+    }
+    out.harmonic_residual_ss = ss;
+    out.harmonic_dof = total > fitted ? total - fitted : 0;
+    const double n = static_cast<double>(total);
+    const double dof_ratio =
+        n > static_cast<double>(fitted) ? n / (n - static_cast<double>(fitted)) : 1.0;
+    out.noise_samples = total;
+    return RobustSigma(r) * std::sqrt(dof_ratio);
+  };
+  out.noise_sigma = noise();
+  if (out.noise_sigma > 0.0) {
+    const double limit = options.outlier_threshold * out.noise_sigma;
+    bool any = false;
+    for (Work* w : usable) {
+      std::vector<std::size_t> rejected;
+      for (std::size_t k = 0; k < w->rows.size(); ++k) {
+        if (w->residual[k].cwiseAbs().maxCoeff() > limit) {
+          w->inlier[k] = 0;
+          rejected.push_back(w->rows[k]);
+        }
+      }
+      if (rejected.empty()) continue;
+      if (FitHarmonic(table, *w)) {
+        w->summary.outliers = rejected.size();
+        out.rejected_rows.insert(out.rejected_rows.end(), rejected.begin(), rejected.end());
+        any = true;
+      } else {  // a sweep the rejection would leave singular keeps all its samples
+        std::fill(w->inlier.begin(), w->inlier.end(), 1);
+        FitHarmonic(table, *w);
+      }
+    }
+    if (any) out.noise_sigma = noise();
+  }
+  for (const Work* w : usable) out.sweeps.push_back(w->summary);
+  return out;
+}
+
+}  // namespace magcal
