@@ -37,9 +37,12 @@ cleanup() {
   local rc=$?
   set +e
   if [[ -n $root ]]; then
-    if [[ -s $root/root/start.pid ]]; then
-      kill -KILL "$(cat "$root/root/start.pid")" 2>/dev/null
-    fi
+    # Every process still running inside the chroot (start.sh's build or server),
+    # found by its root directory, never by name.
+    local p
+    for p in /proc/[0-9]*; do
+      [[ $(readlink "$p/root" 2>/dev/null) == "$root" ]] && kill -KILL "${p#/proc/}" 2>/dev/null
+    done
     for m in "$root/dev" "$root/proc"; do
       mountpoint -q "$m" && umount -R -l "$m"
     done
@@ -99,12 +102,13 @@ http_get() {  # PATH: prints the whole HTTP/1.0 answer
   exec 3<&-
 }
 ready=""
-for _ in $(seq 1800); do   # start.sh builds first: allow 30 minutes
+# start.sh builds first: 90 minutes, for a 2-core machine that others share.
+while [ "$SECONDS" -lt "${MAGCAL_CLEAN_START_TIMEOUT:-5400}" ]; do
   kill -0 "$pid" 2>/dev/null || { echo "start.sh exited early:"; tail -n 40 /root/start.log; exit 1; }
   if http_get /readyz 2>/dev/null | head -n 1 | grep -q ' 200 '; then ready=1; break; fi
-  sleep 1
+  sleep 2
 done
-[ -n "$ready" ] || { echo "/readyz never answered 200"; tail -n 40 /root/start.log; exit 1; }
+[ -n "$ready" ] || { echo "/readyz did not answer 200 within ${SECONDS}s"; tail -n 40 /root/start.log; exit 1; }
 echo "start.sh: ready after ${SECONDS}s"
 build/release/server/magcal-server healthcheck || { echo "magcal-server healthcheck failed"; exit 1; }
 echo "magcal-server healthcheck: ok"
