@@ -12,8 +12,11 @@ namespace {
 using testing::ValidCsv;
 
 QueryParams BaseQuery() {
-  return {{"latitude_deg", "30.67"}, {"longitude_deg", "104.06"},   {"altitude_m", "500"},
-          {"date", "2020-01-01"},    {"segments", "0:roll_sweep:fit,1:static:validate"}};
+  return {{"latitude_deg", "30.67"},
+          {"longitude_deg", "104.06"},
+          {"altitude_m", "500"},
+          {"date", "2020-01-01"},
+          {"segments", "0:roll_sweep:fit,1:static:validate"}};
 }
 
 ValidationError Refused(const std::string& body, const QueryParams& query) {
@@ -35,7 +38,8 @@ bool Has(const ValidationError& e, const std::string& pointer, const std::string
 
 std::string Describe(const ValidationError& e) {
   std::string out;
-  for (const auto& fe : e.errors()) out += fe.pointer + " ?" + fe.parameter + ": " + fe.message + "\n";
+  for (const auto& fe : e.errors())
+    out += fe.pointer + " ?" + fe.parameter + ": " + fe.message + "\n";
   return out;
 }
 
@@ -70,7 +74,8 @@ TEST(CsvRequest, ParsesRowsAndQueryParameters) {
 TEST(CsvRequest, TakesSegmentsFromKindAndRoleColumns) {
   std::string body = "vx,vy,vz,segment,kind,role\n";
   for (int i = 0; i < 12; ++i) {
-    body += "1,2,3," + std::to_string(i % 3) + "," + (i % 3 == 2 ? "static,validate" : "yaw_sweep,") + "\n";
+    body += "1,2,3," + std::to_string(i % 3) + "," +
+            (i % 3 == 2 ? "static,validate" : "yaw_sweep,") + "\n";
   }
   QueryParams q = BaseQuery();
   q.erase("segments");
@@ -87,7 +92,8 @@ TEST(CsvRequest, TakesSegmentsFromKindAndRoleColumns) {
 
 TEST(CsvRequest, NanAndInfinityAreUnprocessable) {
   for (const char* bad : {"nan", "inf", "-inf", "NaN", "infinity", "1e400"}) {
-    const std::string body = ReplaceLine(ValidCsv(), 4, std::string("0,0,10.5,0,") + bad + ",2.2,2.6\r");
+    const std::string body =
+        ReplaceLine(ValidCsv(), 4, std::string("0,0,10.5,0,") + bad + ",2.2,2.6\r");
     const ValidationError e = Refused(body, BaseQuery());
     EXPECT_FALSE(e.malformed()) << bad << Describe(e);
     EXPECT_TRUE(Has(e, "/samples/rows/4/4")) << bad << Describe(e);
@@ -114,18 +120,18 @@ TEST_P(CsvCatalogue, IsRefusedWithItsPointerAndStatus) {
 
 INSTANTIATE_TEST_SUITE_P(
     Bad, CsvCatalogue,
-    ::testing::Values(
-        CsvBad{"angle_text", 3, "0,0,north,0,1,2,3", "/samples/rows/3/2", true},
-        CsvBad{"empty_cell", 3, "0,0,,0,1,2,3", "/samples/rows/3/2", true},
-        CsvBad{"short_row", 3, "0,0,0,1,2,3", "/samples/rows/3", true},
-        CsvBad{"long_row", 3, "0,0,0,0,1,2,3,4", "/samples/rows/3", true},
-        CsvBad{"fraction_segment", 3, "0.0,0,0,0,1,2,3", "/samples/rows/3/0", true},
-        CsvBad{"undeclared_segment", 3, "9,0,0,0,1,2,3", "/samples/rows/3/0", false},
-        CsvBad{"trailing_garbage", 3, "0,0,0,0,1,2,3x", "/samples/rows/3/6", true},
-        CsvBad{"unknown_column", -1, "segment,yaw_deg,pitch_deg,roll_deg,vx,vy,vw", "/samples/columns/6",
-               true},
-        CsvBad{"missing_column", -1, "segment,yaw_deg,pitch_deg,roll_deg,vx,vy", "/samples/columns", true}),
-    [](const ::testing::TestParamInfo<CsvBad>& info) { return std::string(info.param.name); });
+    ::testing::Values(CsvBad{"angle_text", 3, "0,0,north,0,1,2,3", "/samples/rows/3/2", true},
+                      CsvBad{"empty_cell", 3, "0,0,,0,1,2,3", "/samples/rows/3/2", true},
+                      CsvBad{"short_row", 3, "0,0,0,1,2,3", "/samples/rows/3", true},
+                      CsvBad{"long_row", 3, "0,0,0,0,1,2,3,4", "/samples/rows/3", true},
+                      CsvBad{"fraction_segment", 3, "0.0,0,0,0,1,2,3", "/samples/rows/3/0", true},
+                      CsvBad{"undeclared_segment", 3, "9,0,0,0,1,2,3", "/samples/rows/3/0", false},
+                      CsvBad{"trailing_garbage", 3, "0,0,0,0,1,2,3x", "/samples/rows/3/6", true},
+                      CsvBad{"unknown_column", -1, "segment,yaw_deg,pitch_deg,roll_deg,vx,vy,vw",
+                             "/samples/columns/6", true},
+                      CsvBad{"missing_column", -1, "segment,yaw_deg,pitch_deg,roll_deg,vx,vy",
+                             "/samples/columns", true}),
+    [](const ::testing::TestParamInfo<CsvBad>& p) { return std::string(p.param.name); });
 
 TEST(CsvRequest, QueryProblemsNameTheParameter) {
   struct Case {
@@ -134,21 +140,19 @@ TEST(CsvRequest, QueryProblemsNameTheParameter) {
     std::string parameter;
     bool malformed;
   };
-  for (const Case& c : {Case{"latitude_deg", "", "latitude_deg", true},
-                        Case{"latitude_deg", "abc", "latitude_deg", true},
-                        Case{"latitude_deg", "-95", "latitude_deg", false},
-                        Case{"date", "", "date", true},
-                        Case{"date", "yesterday", "date", true},
-                        Case{"method", "guess", "method", false},
-                        Case{"output_unit", "tesla", "output_unit", false},
-                        Case{"yaw_zero", "up", "yaw_zero", false},
-                        Case{"model", "igrf1", "model", false},
-                        Case{"segments", "", "segments", true},
-                        Case{"segments", "0:roll_sweep:fit,1", "segments", true},
-                        Case{"segments", "0:spin:fit,1:static:validate", "segments", false},
-                        Case{"segments", "x:static", "segments", true},
-                        Case{"gate.coverage", "many", "gate.coverage", true},
-                        Case{"gate.vibes", "1", "gate.vibes", false}}) {
+  for (const Case& c :
+       {Case{"latitude_deg", "", "latitude_deg", true},
+        Case{"latitude_deg", "abc", "latitude_deg", true},
+        Case{"latitude_deg", "-95", "latitude_deg", false}, Case{"date", "", "date", true},
+        Case{"date", "yesterday", "date", true}, Case{"method", "guess", "method", false},
+        Case{"output_unit", "tesla", "output_unit", false},
+        Case{"yaw_zero", "up", "yaw_zero", false}, Case{"model", "igrf1", "model", false},
+        Case{"segments", "", "segments", true},
+        Case{"segments", "0:roll_sweep:fit,1", "segments", true},
+        Case{"segments", "0:spin:fit,1:static:validate", "segments", false},
+        Case{"segments", "x:static", "segments", true},
+        Case{"gate.coverage", "many", "gate.coverage", true},
+        Case{"gate.vibes", "1", "gate.vibes", false}}) {
     QueryParams q = BaseQuery();
     q.erase(c.name);
     if (!c.value.empty()) q.emplace(c.name, c.value);
@@ -184,10 +188,10 @@ TEST(SampleConversion, JsonToCsvToJsonKeepsEveryValueExactly) {
   const std::string json2 = ConvertSamples(csv, SamplesFormat::kCsv, SamplesFormat::kJson);
   EXPECT_NE(json2.find("\"segments\""), std::string::npos);
   // Back to CSV once more: identical text.
-  EXPECT_EQ(ConvertSamples(json2, SamplesFormat::kJson, SamplesFormat::kCsv).size(), 0U + csv.size());
-  const CalibrationRequest again = ParseCalibrationCsv(csv, {{"latitude_deg", "30.67"},
-                                                             {"longitude_deg", "104.06"},
-                                                             {"date", "2020-01-01"}});
+  EXPECT_EQ(ConvertSamples(json2, SamplesFormat::kJson, SamplesFormat::kCsv).size(),
+            0U + csv.size());
+  const CalibrationRequest again = ParseCalibrationCsv(
+      csv, {{"latitude_deg", "30.67"}, {"longitude_deg", "104.06"}, {"date", "2020-01-01"}});
   ASSERT_EQ(again.table.rows.size(), r.table.rows.size());
   for (std::size_t i = 0; i < r.table.rows.size(); ++i) {
     EXPECT_EQ(again.table.rows[i].v, r.table.rows[i].v);

@@ -83,9 +83,11 @@ TEST(JsonRequest, ReadsRowsThatComeBeforeTheColumns) {
 }
 
 TEST(JsonRequest, ColumnsInAnyOrderMapToTheRightFields) {
-  std::string body = Replace(ValidJson(), R"(["segment", "yaw_deg", "pitch_deg", "roll_deg", "vx", "vy", "vz"])",
-                             R"(["vz", "vy", "vx", "roll_deg", "pitch_deg", "yaw_deg", "segment"])");
-  // Row values are now reversed in meaning; segment ids become the last value (2.695 is not an int).
+  std::string body =
+      Replace(ValidJson(), R"(["segment", "yaw_deg", "pitch_deg", "roll_deg", "vx", "vy", "vz"])",
+              R"(["vz", "vy", "vx", "roll_deg", "pitch_deg", "yaw_deg", "segment"])");
+  // Row values are now reversed in meaning; segment ids become the last value (2.695 is not an
+  // int).
   const ValidationError e = Refused(body);
   EXPECT_TRUE(e.malformed());
   EXPECT_TRUE(HasPointer(e, "/samples/rows/0/6")) << Describe(e);
@@ -95,7 +97,8 @@ TEST(JsonRequest, AttitudeFreeDataNeedsAnAttitudeFreeMethod) {
   std::string body = ValidJson();
   body = Replace(body, R"(["segment", "yaw_deg", "pitch_deg", "roll_deg", "vx", "vy", "vz"])",
                  R"(["segment", "vx", "vy", "vz"])");
-  for (int i = 0; i < 12; ++i) body = Replace(body, ", 0.0, 10.5, " + std::to_string(i * 30) + ".25", "");
+  for (int i = 0; i < 12; ++i)
+    body = Replace(body, ", 0.0, 10.5, " + std::to_string(i * 30) + ".25", "");
   const CalibrationRequest r = ParseCalibrationJson(body);
   EXPECT_FALSE(r.table.attitudes_known);
   const ValidationError e = Refused(Replace(body, R"("method": "auto")", R"("method": "paper")"));
@@ -128,20 +131,26 @@ INSTANTIATE_TEST_SUITE_P(
     Bad, JsonCatalogue,
     ::testing::Values(
         BadCase{"truncated", "]]}}", "]]", "/samples", true},
-        BadCase{"nan_literal", "2.5313, 2.2241, 2.695]]", "NaN, 2.2241, 2.695]]", "/samples/rows/11", true},
+        BadCase{"nan_literal", "2.5313, 2.2241, 2.695]]", "NaN, 2.2241, 2.695]]",
+                "/samples/rows/11", true},
         BadCase{"angle_as_string", kRow3, R"([0, 0.0, "10.5", 90.25, 2.5313, 2.2241, 2.695])",
                 "/samples/rows/3/2", true},
-        BadCase{"null_cell", kRow3, "[0, 0.0, null, 90.25, 2.5313, 2.2241, 2.695]", "/samples/rows/3/2", true},
-        BadCase{"nested_cell", kRow3, "[0, 0.0, [1], 90.25, 2.5313, 2.2241, 2.695]", "/samples/rows/3/2", true},
+        BadCase{"null_cell", kRow3, "[0, 0.0, null, 90.25, 2.5313, 2.2241, 2.695]",
+                "/samples/rows/3/2", true},
+        BadCase{"nested_cell", kRow3, "[0, 0.0, [1], 90.25, 2.5313, 2.2241, 2.695]",
+                "/samples/rows/3/2", true},
         BadCase{"row_object", kRow3, R"({"a": 1})", "/samples/rows/3", true},
         BadCase{"row_scalar", kRow3, "7", "/samples/rows/3", true},
-        BadCase{"short_row", kRow3, "[0, 0.0, 10.5, 90.25, 2.5313, 2.2241]", "/samples/rows/3", true},
-        BadCase{"long_row", kRow3, "[0, 0.0, 10.5, 90.25, 2.5313, 2.2241, 2.695, 1]", "/samples/rows/3", true},
+        BadCase{"short_row", kRow3, "[0, 0.0, 10.5, 90.25, 2.5313, 2.2241]", "/samples/rows/3",
+                true},
+        BadCase{"long_row", kRow3, "[0, 0.0, 10.5, 90.25, 2.5313, 2.2241, 2.695, 1]",
+                "/samples/rows/3", true},
         BadCase{"fractional_segment", kRow3, "[0.5, 0.0, 10.5, 90.25, 2.5313, 2.2241, 2.695]",
                 "/samples/rows/3/0", true},
         BadCase{"negative_segment", kRow3, "[-1, 0.0, 10.5, 90.25, 2.5313, 2.2241, 2.695]",
                 "/samples/rows/3/0", false},
-        BadCase{"huge_number", kRow3, "[0, 0.0, 10.5, 90.25, 1e400, 2.2241, 2.695]", "/samples/rows/3", false},
+        BadCase{"huge_number", kRow3, "[0, 0.0, 10.5, 90.25, 1e400, 2.2241, 2.695]",
+                "/samples/rows/3", false},
         BadCase{"undeclared_segment", kRow3, "[5, 0.0, 10.5, 90.25, 2.5313, 2.2241, 2.695]",
                 "/samples/rows/3/0", false},
         BadCase{"unknown_column", R"("vz"])", R"("vq"])", "/samples/columns/6", true},
@@ -149,60 +158,73 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"missing_column", R"(, "vz"])", "]", "/samples/columns", true},
         BadCase{"partial_angles", R"("yaw_deg", )", "", "/samples/columns", true},
         BadCase{"column_not_string", R"("vz"])", "3]", "/samples/columns/6", true},
-        BadCase{"columns_missing", R"("columns": ["segment", "yaw_deg", "pitch_deg", "roll_deg", "vx", "vy", "vz"],)",
+        BadCase{"columns_missing",
+                R"("columns": ["segment", "yaw_deg", "pitch_deg", "roll_deg", "vx", "vy", "vz"],)",
                 "", "/samples/columns", true},
         BadCase{"rows_not_array", R"("rows": [)", R"("rows": 3, "x": [)", "/samples/rows", true},
-        BadCase{"unknown_kind", "\"kind\": \"roll_sweep\"", "\"kind\": \"spin\"", "/segments/0/kind", false},
-        BadCase{"unknown_role", "\"role\": \"fit\"", "\"role\": \"train\"", "/segments/0/role", false},
+        BadCase{"unknown_kind", "\"kind\": \"roll_sweep\"", "\"kind\": \"spin\"",
+                "/segments/0/kind", false},
+        BadCase{"unknown_role", "\"role\": \"fit\"", "\"role\": \"train\"", "/segments/0/role",
+                false},
         BadCase{"segment_id_string", "\"id\": 0", "\"id\": \"0\"", "/segments/0/id", true},
         BadCase{"segment_id_fraction", "\"id\": 0", "\"id\": 0.5", "/segments/0/id", true},
-        BadCase{"duplicate_segment", R"({"id": 1, "kind": "static")", R"({"id": 0, "kind": "static")",
-                "/segments/1", false},
+        BadCase{"duplicate_segment", R"({"id": 1, "kind": "static")",
+                R"({"id": 0, "kind": "static")", "/segments/1", false},
         BadCase{"empty_segment", kSegments0,
                 std::string(kSegments0) + R"(, {"id": 7, "kind": "yaw_sweep", "role": "fit"})",
                 "/segments/1", false},
-        BadCase{"segments_not_array", "\"segments\": [", "\"segments\": 1, \"x\": [", "/segments", true},
+        BadCase{"segments_not_array", "\"segments\": [", "\"segments\": 1, \"x\": [", "/segments",
+                true},
         BadCase{"unknown_method", R"("method": "auto")", R"("method": "magic")", "/method", false},
         BadCase{"method_number", R"("method": "auto")", R"("method": 3)", "/method", true},
-        BadCase{"unknown_unit", R"("output_unit": "V")", R"("output_unit": "volts")", "/output_unit", false},
-        BadCase{"unknown_model", R"("model": "igrf14")", R"("model": "igrf99")", "/reference/model", false},
-        BadCase{"measured_incomplete", R"({"model": "igrf14"})", R"({"total_nT": 50000})", "/reference", true},
+        BadCase{"unknown_unit", R"("output_unit": "V")", R"("output_unit": "volts")",
+                "/output_unit", false},
+        BadCase{"unknown_model", R"("model": "igrf14")", R"("model": "igrf99")", "/reference/model",
+                false},
+        BadCase{"measured_incomplete", R"({"model": "igrf14"})", R"({"total_nT": 50000})",
+                "/reference", true},
         BadCase{"model_with_inclination", R"({"model": "igrf14"})",
                 R"({"model": "igrf14", "inclination_deg": 40})", "/reference", true},
-        BadCase{"negative_total", R"({"model": "igrf14"})", R"({"model": "igrf14", "total_nT": -5})",
-                "/reference", false},
+        BadCase{"negative_total", R"({"model": "igrf14"})",
+                R"({"model": "igrf14", "total_nT": -5})", "/reference", false},
         BadCase{"latitude_out_of_range", R"("latitude_deg": 30.67)", R"("latitude_deg": 91)",
                 "/site/latitude_deg", false},
         BadCase{"longitude_out_of_range", R"("longitude_deg": 104.06)", R"("longitude_deg": 400)",
                 "/site/longitude_deg", false},
         BadCase{"latitude_string", R"("latitude_deg": 30.67)", R"("latitude_deg": "30.67")",
                 "/site/latitude_deg", true},
-        BadCase{"date_malformed", R"("date": "2020-01-01")", R"("date": "2020/01/01")", "/site/date", true},
-        BadCase{"date_impossible", R"("date": "2020-01-01")", R"("date": "2021-02-29")", "/site/date", true},
+        BadCase{"date_malformed", R"("date": "2020-01-01")", R"("date": "2020/01/01")",
+                "/site/date", true},
+        BadCase{"date_impossible", R"("date": "2020-01-01")", R"("date": "2021-02-29")",
+                "/site/date", true},
         BadCase{"site_missing_date", R"(, "date": "2020-01-01")", "", "/site", true},
-        BadCase{"site_not_object", R"("site": {"latitude_deg": 30.67, "longitude_deg": 104.06, "altitude_m": 500, "date": "2020-01-01"})",
-                R"("site": [])", "/site", true},
+        BadCase{
+            "site_not_object",
+            R"("site": {"latitude_deg": 30.67, "longitude_deg": 104.06, "altitude_m": 500, "date": "2020-01-01"})",
+            R"("site": [])", "/site", true},
         BadCase{"unknown_member", R"("method": "auto")", R"("methd": "auto")", "/methd", true},
-        BadCase{"duplicate_member", R"("method": "auto")", R"("method": "auto", "method": "robust")", "/method", true},
+        BadCase{"duplicate_member", R"("method": "auto")",
+                R"("method": "auto", "method": "robust")", "/method", true},
         BadCase{"yaw_zero_unknown", R"("yaw_zero": "magnetic_north")", R"("yaw_zero": "south")",
                 "/turntable/yaw_zero", false},
-        BadCase{"station_control_char", R"("station_id": "line2-table1")", R"("station_id": "a\u0001b")",
-                "/station_id", false},
+        BadCase{"station_control_char", R"("station_id": "line2-table1")",
+                R"("station_id": "a\u0001b")", "/station_id", false},
         BadCase{"gate_unknown", R"("method": "auto")", R"("method": "auto", "gates": {"vibes": 1})",
                 "/gates/vibes", false},
-        BadCase{"gate_string", R"("method": "auto")", R"("method": "auto", "gates": {"coverage": "x"})",
-                "/gates/coverage", true},
-        BadCase{"gate_negative", R"("method": "auto")", R"("method": "auto", "gates": {"coverage": -1})",
-                "/gates/coverage", false},
+        BadCase{"gate_string", R"("method": "auto")",
+                R"("method": "auto", "gates": {"coverage": "x"})", "/gates/coverage", true},
+        BadCase{"gate_negative", R"("method": "auto")",
+                R"("method": "auto", "gates": {"coverage": -1})", "/gates/coverage", false},
         BadCase{"no_fit_rows", R"("role": "fit"})", R"("role": "validate"})", "/segments", false}),
-    [](const ::testing::TestParamInfo<BadCase>& info) { return std::string(info.param.name); });
+    [](const ::testing::TestParamInfo<BadCase>& p) { return std::string(p.param.name); });
 
 TEST(JsonRequest, TooFewRowsIsUnprocessable) {
   std::string rows = "[0,0,0,0,1,2,3],[0,0,0,0,1,2,3]";
-  const std::string body = R"({"site": {"latitude_deg": 1, "longitude_deg": 2, "date": "2020-01-01"},
+  const std::string body =
+      R"({"site": {"latitude_deg": 1, "longitude_deg": 2, "date": "2020-01-01"},
     "segments": [{"id": 0, "kind": "static"}],
     "samples": {"columns": ["segment", "yaw_deg", "pitch_deg", "roll_deg", "vx", "vy", "vz"], "rows": [)" +
-                           rows + "]}}";
+      rows + "]}}";
   const ValidationError e = Refused(body);
   EXPECT_FALSE(e.malformed());
   EXPECT_TRUE(HasPointer(e, "/samples/rows")) << Describe(e);
@@ -220,10 +242,11 @@ TEST(JsonRequest, ListsEveryProblemUpToTheCapAndCountsTheRest) {
     if (i > 0) rows += ",";
     rows += R"([0, "a", 0, 0, 1, 2, 3])";
   }
-  const std::string body = R"({"site": {"latitude_deg": 1, "longitude_deg": 2, "date": "2020-01-01"},
+  const std::string body =
+      R"({"site": {"latitude_deg": 1, "longitude_deg": 2, "date": "2020-01-01"},
     "segments": [{"id": 0, "kind": "static"}],
     "samples": {"columns": ["segment", "yaw_deg", "pitch_deg", "roll_deg", "vx", "vy", "vz"], "rows": [)" +
-                           rows + "]}}";
+      rows + "]}}";
   const ValidationError e = Refused(body);
   EXPECT_TRUE(e.malformed());
   EXPECT_EQ(e.errors().size(), kMaxListedErrors);

@@ -26,9 +26,10 @@ TEST(ParameterSet, CanonicalJsonIsExactlyTheDocumentedForm) {
   s.unit = "V";
   s.matrix = Matrix3::Identity() * 0.5;
   s.offset = Vector3(1.0, -0.000125, 1e-5);
-  EXPECT_EQ(CanonicalParameterJson(s),
-            R"({"matrix":[[0.5,0.0,0.0],[0.0,0.5,0.0],[0.0,0.0,0.5]],"offset":[1.0,-0.000125,1e-05],)"
-            R"("serial":"S1","unit":"V","version":2})");
+  EXPECT_EQ(
+      CanonicalParameterJson(s),
+      R"({"matrix":[[0.5,0.0,0.0],[0.0,0.5,0.0],[0.0,0.0,0.5]],"offset":[1.0,-0.000125,1e-05],)"
+      R"("serial":"S1","unit":"V","version":2})");
 }
 
 TEST(ParameterSet, DigestIsStableAndVerifies) {
@@ -122,12 +123,12 @@ TEST(CalibrationResource, ParserNamesTheMissingMember) {
 }
 
 TEST(FieldAnswer, UsesTheApiKeyNamesAndRoundTrips) {
-  FieldAnswer a{"igrf14", "2020-01-01", 2020.0, 30.67, 104.06, 500, 33968.3, -1348.9, 37938.9,
-                33995.1, 50941.4, 48.138, -2.274, {10.5, -3.25, 20.125}};
+  FieldAnswer a{"igrf14", "2020-01-01", 2020.0,  30.67,   104.06, 500,    33968.3,
+                -1348.9,  37938.9,      33995.1, 50941.4, 48.138, -2.274, {10.5, -3.25, 20.125}};
   const nlohmann::json j = ToJson(a);
-  for (const char* key : {"model", "date", "decimal_year", "latitude_deg", "longitude_deg",
-                          "altitude_m", "north_nT", "east_nT", "down_nT", "horizontal_nT",
-                          "total_nT", "inclination_deg", "declination_deg"}) {
+  for (const char* key :
+       {"model", "date", "decimal_year", "latitude_deg", "longitude_deg", "altitude_m", "north_nT",
+        "east_nT", "down_nT", "horizontal_nT", "total_nT", "inclination_deg", "declination_deg"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   EXPECT_EQ(j.at("secular_variation").at("down_nT_per_year"), 20.125);
@@ -141,8 +142,9 @@ TEST(Problem, RendersRfc9457WithPointersAndParameters) {
   p.status = 422;
   p.detail = "2 problems";
   p.instance = "/v1/sensors/S/calibrations";
-  AppendErrors(p, {{"/samples/rows/17/4", "A cell must be a number.", {}, true},
-                   {{}, "Must be a number.", "latitude_deg", true}},
+  AppendErrors(p,
+               {{"/samples/rows/17/4", "A cell must be a number.", {}, true},
+                {{}, "Must be a number.", "latitude_deg", true}},
                3);
   const nlohmann::json j = ToJson(p);
   EXPECT_EQ(j.at("errors").at(0).at("pointer"), "/samples/rows/17/4");
