@@ -383,8 +383,8 @@ namespace {
 void AppendSamplesMember(std::string& out, const magcal::SampleTable& table) {
   out +=
       table.attitudes_known
-          ? R"(,"samples":{"columns":["segment","yaw_deg","pitch_deg","roll_deg","vx","vy","vz"],"rows":[)"
-          : R"(,"samples":{"columns":["segment","vx","vy","vz"],"rows":[)";
+          ? R"("samples":{"columns":["segment","yaw_deg","pitch_deg","roll_deg","vx","vy","vz"],"rows":[)"
+          : R"("samples":{"columns":["segment","vx","vy","vz"],"rows":[)";
   out.reserve(out.size() + table.rows.size() * 64 + 8);
   bool first = true;
   for (const auto& row : table.rows) {
