@@ -1,5 +1,6 @@
 #include "magcal/estimate/calibrate.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <string>

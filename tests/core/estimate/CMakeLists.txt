@@ -1,2 +1,4 @@
 # tests of core/estimate
 magcal_add_test(estimate_estimators_test SOURCES estimators_test.cc LIBS magcal::core)
+magcal_add_test(estimate_acceptance_test SOURCES acceptance_test.cc LIBS magcal::core)
+magcal_add_test(estimate_gates_test SOURCES gates_test.cc LIBS magcal::core)

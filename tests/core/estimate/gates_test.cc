@@ -1,0 +1,194 @@
+// Calibrate() and its quality gates: each gate tripped by simulated data,
+// with its sentence checked; unusable input is an Error, a failed gate is not.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "magcal/common/error.h"
+#include "magcal/estimate/calibrate.h"
+#include "test_support.h"
+
+namespace magcal {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::Reduced;
+using testing::Simulate;
+
+CalibrationInput InputFrom(const sim::Simulation& s, Method m) {
+  CalibrationInput in;
+  in.table = s.table;
+  in.reference = s.reference_field;
+  in.method = m;
+  in.nominal_zero = Eigen::Vector3d::Constant(2.5);
+  return in;
+}
+
+const Gate& Find(const CalibrationOutcome& o, const std::string& name) {
+  for (const Gate& g : o.quality.gates) {
+    if (g.name == name) return g;
+  }
+  ADD_FAILURE() << "no gate " << name;
+  static const Gate none;
+  return none;
+}
+
+TEST(Methods, WireNamesRoundTripAndAutoPicksByAttitudes) {
+  for (Method m :
+       {Method::kPaper, Method::kLinear, Method::kRobust, Method::kEllipsoid, Method::kAuto}) {
+    EXPECT_EQ(ParseMethod(ToString(m)), m);
+  }
+  EXPECT_FALSE(ParseMethod("staged").has_value());
+  EXPECT_EQ(ResolveMethod(Method::kAuto, true), Method::kRobust);
+  EXPECT_EQ(ResolveMethod(Method::kAuto, false), Method::kEllipsoid);
+  EXPECT_EQ(ResolveMethod(Method::kLinear, false), Method::kLinear);
+}
+
+TEST(Calibrate, EveryMethodPassesEveryGateOnScenarioA) {
+  const auto s = Simulate(Reduced(sim::SimulationOptions::ScenarioA(), 11, 72));
+  for (Method m : {Method::kPaper, Method::kLinear, Method::kRobust, Method::kAuto}) {
+    CalibrationInput in = InputFrom(s, m);
+    in.nominal_gain = sim::ErrorProfile{}.NominalGain_V_per_nT();
+    const CalibrationOutcome o = Calibrate(in);
+    EXPECT_TRUE(o.quality.passed) << ToString(m) << ": "
+                                  << (o.quality.reasons.empty() ? "" : o.quality.reasons[0]);
+    EXPECT_EQ(o.evaluated_on, "validate");
+    EXPECT_LT(o.field_error_after_nT.max, 120.0) << ToString(m);
+    EXPECT_GT(o.field_error_before_nT.max, 500.0) << ToString(m);
+    ASSERT_TRUE(o.roll_error_after_deg.has_value());
+    EXPECT_LT(o.roll_error_after_deg->max, 0.3) << ToString(m);
+    EXPECT_NE(o.method_used, Method::kAuto);
+  }
+}
+
+TEST(Calibrate, EllipsoidNeedsNoAttitudes) {
+  auto s = Simulate(Reduced(sim::SimulationOptions::ScenarioA(), 12, 72));
+  s.table.attitudes_known = false;
+  CalibrationInput in = InputFrom(s, Method::kAuto);
+  const CalibrationOutcome o = Calibrate(in);
+  EXPECT_EQ(o.method_used, Method::kEllipsoid);
+  EXPECT_FALSE(o.roll_error_after_deg.has_value());
+  EXPECT_LT(o.field_error_after_nT.rms, 60.0);
+  EXPECT_TRUE(Find(o, "coverage").passed);
+}
+
+TEST(Calibrate, UnusableInputThrowsAndNamesTheProblem) {
+  auto s = Simulate(Reduced(sim::SimulationOptions::ScenarioA(), 13, 36));
+  {
+    auto t = s;
+    t.table.attitudes_known = false;
+    CalibrationInput in = InputFrom(t, Method::kRobust);
+    try {
+      Calibrate(in);
+      FAIL() << "no throw";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::kUnprocessable);
+      EXPECT_THAT(e.what(), HasSubstr("needs turntable attitudes"));
+    }
+  }
+  {
+    auto t = s;
+    t.table.rows[17].v(1) = std::nan("");
+    CalibrationInput in = InputFrom(t, Method::kLinear);
+    try {
+      Calibrate(in);
+      FAIL() << "no throw";
+    } catch (const Error& e) {
+      EXPECT_THAT(e.what(), HasSubstr("row 17"));
+      EXPECT_EQ(e.pointer(), "/samples/rows/17");
+    }
+  }
+  {
+    CalibrationInput in = InputFrom(s, Method::kLinear);
+    in.limits.min_sphere_coverage = 2.0;
+    EXPECT_THROW(Calibrate(in), Error);
+  }
+}
+
+TEST(Gates, AMagnetNearTheTurntableTripsFieldDirectionAndResiduals) {
+  auto o = Reduced(sim::SimulationOptions::ScenarioA(), 14, 72);
+  // A magnet a metre or so away adds a nearly uniform ~8 µT to the local field.
+  o.true_field = ReferenceField::FromNed(33972.7 + 6000.0, -1350.5 + 4000.0, 37939.1 - 3000.0);
+  const auto s = Simulate(o);
+  const CalibrationOutcome rob = Calibrate(InputFrom(s, Method::kRobust));
+  EXPECT_FALSE(rob.quality.passed);
+  const Gate& dir = Find(rob, "field_direction");
+  EXPECT_FALSE(dir.passed);
+  EXPECT_GT(dir.value, dir.limit);
+  EXPECT_THAT(dir.reason, HasSubstr("near the turntable"));
+  // The linear fit trusts the reference direction: its residuals show the magnet.
+  const CalibrationOutcome lin = Calibrate(InputFrom(s, Method::kLinear));
+  const Gate& res = Find(lin, "residual_rms");
+  EXPECT_FALSE(res.passed);
+  EXPECT_THAT(res.reason, HasSubstr("near the turntable"));
+  // With datasheet gains, the changed magnitude shows as well.
+  CalibrationInput in = InputFrom(s, Method::kRobust);
+  in.nominal_gain = sim::ErrorProfile{}.NominalGain_V_per_nT();
+  in.limits.max_field_magnitude_deviation_nT = 1500.0;
+  const Gate& mag = Find(Calibrate(in), "field_magnitude");
+  EXPECT_FALSE(mag.passed);
+  EXPECT_THAT(mag.reason, HasSubstr("interference near the turntable"));
+}
+
+TEST(Gates, MissingSweepsTripCoverage) {
+  const auto s = Simulate(Reduced(sim::SimulationOptions::ScenarioA(), 15, 36));
+  // No sweeps: only the two step-3 static roll circles (β = ±45°, α = 30°) remain.
+  CalibrationInput in = InputFrom(s, Method::kRobust);
+  in.table = testing::FilterSegments(s.table, [](const Segment& g) {
+    return g.role == SegmentRole::kValidate || g.id == 216 || g.id == 217;
+  });
+  const CalibrationOutcome o = Calibrate(in);
+  const Gate& cov = Find(o, "coverage");
+  EXPECT_FALSE(cov.passed);
+  EXPECT_THAT(cov.reason, HasSubstr("0 roll sweeps, 0 yaw sweeps"));
+  EXPECT_THAT(cov.reason, HasSubstr("Record the missing parts of the protocol"));
+  EXPECT_FALSE(o.quality.passed);
+}
+
+TEST(Gates, AStuckAxisTripsConditioningAndGain) {
+  auto s = Simulate(Reduced(sim::SimulationOptions::ScenarioA(), 16, 36));
+  for (Sample& r : s.table.rows)
+    r.v(2) = 2.53 + 1e-3 * std::sin(static_cast<double>(&r - &s.table.rows[0]));
+  const CalibrationOutcome o = Calibrate(InputFrom(s, Method::kLinear));
+  const Gate& cond = Find(o, "conditioning");
+  EXPECT_FALSE(cond.passed);
+  EXPECT_THAT(cond.reason, HasSubstr("the Z axis barely responds"));
+  const Gate& gain = Find(o, "gain_bounds");
+  EXPECT_FALSE(gain.passed);
+  EXPECT_THAT(gain.reason, HasSubstr("The Z axis gain deviates"));
+}
+
+TEST(Gates, TenPercentOutliersTripOutlierFraction) {
+  auto o = Reduced(sim::SimulationOptions::ScenarioA(), 17, 72);
+  o.outlier_fraction = 0.10;
+  const auto s = Simulate(o);
+  const CalibrationOutcome out = Calibrate(InputFrom(s, Method::kRobust));
+  const Gate& g = Find(out, "outlier_fraction");
+  EXPECT_FALSE(g.passed);
+  EXPECT_GT(g.value, 0.08);
+  EXPECT_THAT(g.reason, HasSubstr("electrical spikes"));
+  // The estimate itself survives: robust loss and rejection.
+  EXPECT_LT(out.field_error_after_nT.max, 120.0);
+}
+
+TEST(Gates, AFarOffsetTripsOffsetBounds) {
+  const auto s = Simulate(Reduced(sim::SimulationOptions::ScenarioA(), 18, 36));
+  CalibrationInput in = InputFrom(s, Method::kLinear);
+  in.nominal_zero = Eigen::Vector3d::Zero();  // declared zero 0 V, real 2.5 V: 62 500 nT
+  const Gate& g = Find(Calibrate(in), "offset_bounds");
+  EXPECT_FALSE(g.passed);
+  EXPECT_THAT(g.reason, HasSubstr("hard iron"));
+}
+
+TEST(Gates, TooFewNoisySamplesTripParameterStd) {
+  auto o = Reduced(sim::SimulationOptions::ScenarioA(), 19, 36);
+  o.noise_V = 0.2;
+  const auto s = Simulate(o);
+  CalibrationInput in = InputFrom(s, Method::kRobust);
+  in.limits.max_residual_ratio = 100.0;
+  const Gate& g = Find(Calibrate(in), "parameter_std");
+  EXPECT_FALSE(g.passed);
+  EXPECT_THAT(g.reason, HasSubstr("poorly determined"));
+}
+
+}  // namespace
+}  // namespace magcal
