@@ -83,6 +83,9 @@ service::CalibrationJob JobFrom(wire::CalibrationRequest request) {
   }
   job.method = *method;
   job.limits = service::ApplyGateOverrides(GateLimits{}, request.gate_overrides);
+  // Field units and counts read zero at zero field; a voltage output's zero
+  // (2.5 V for a 0-5 V part, 0 V for a bipolar one) is the sensor's own.
+  if (request.output_unit != "V") job.nominal_zero = Eigen::Vector3d::Zero();
   return job;
 }
 

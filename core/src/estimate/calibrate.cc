@@ -212,7 +212,7 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
   GateInputs gi;
   gi.attitudes_known = table.attitudes_known;
   gi.nominal_gain = in.nominal_gain;
-  gi.nominal_zero = in.nominal_zero.value_or(Eigen::Vector3d::Zero());
+  gi.nominal_zero = in.nominal_zero;
   gi.reference_total_nT = f;
   gi.total_from_scalar = in.total_from_scalar;
   gi.samples = fit_rows.size();

@@ -156,12 +156,22 @@ Gate GainGate(const GateInputs& in, const GateLimits& l) {
 
 Gate OffsetGate(const GateInputs& in, const GateLimits& l) {
   const Eigen::Vector3d gain = in.model.matrix.rowwise().norm();
+  const Eigen::Vector3d zero = in.nominal_zero.value_or(Eigen::Vector3d::Zero());
   Eigen::Vector3d equiv;
   for (int i = 0; i < 3; ++i) {
-    equiv(i) = gain(i) > 0.0 ? std::abs(in.model.offset(i) - in.nominal_zero(i)) / gain(i) : 1e12;
+    equiv(i) = gain(i) > 0.0 ? std::abs(in.model.offset(i) - zero(i)) / gain(i) : 1e12;
   }
   Eigen::Index axis = 0;
   const double v = equiv.maxCoeff(&axis);
+  if (!in.nominal_zero) {
+    // A voltage output's zero-field level is the sensor's own (2.5 V for a
+    // 0-5 V part): without it an offset cannot be told from hard iron.
+    return Make("offset_bounds", true, v, l.max_offset_nT,
+                Format("No zero-field output was declared, so the offsets (largest %.0f nT "
+                       "equivalent from 0) were reported, not judged; declare the sensor's "
+                       "zero-field output to judge them against %.0f nT.",
+                       v, l.max_offset_nT));
+  }
   if (v <= l.max_offset_nT) {
     return Make("offset_bounds", true, v, l.max_offset_nT,
                 Format("The largest offset is equivalent to %.0f nT, within the limit of %.0f nT.",

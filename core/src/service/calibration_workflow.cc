@@ -112,6 +112,7 @@ CalibrationRun RunCalibration(const FieldModel& field_model, CalibrationJob job,
   input.total_from_scalar = run.reference.total_from_scalar;
   input.method = job.method;
   input.limits = job.limits;
+  input.nominal_zero = job.nominal_zero;
   const auto t0 = std::chrono::steady_clock::now();
   run.outcome = Calibrate(input);
   run.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

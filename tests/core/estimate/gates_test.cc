@@ -124,7 +124,8 @@ TEST(Gates, AMagnetNearTheTurntableTripsFieldDirectionAndResiduals) {
   CalibrationInput in = InputFrom(s, Method::kRobust);
   in.nominal_gain = sim::ErrorProfile{}.NominalGain_V_per_nT();
   in.limits.max_field_magnitude_deviation_nT = 1500.0;
-  const Gate& mag = Find(Calibrate(in), "field_magnitude");
+  const CalibrationOutcome outcome = Calibrate(in);
+  const Gate& mag = Find(outcome, "field_magnitude");
   EXPECT_FALSE(mag.passed);
   EXPECT_THAT(mag.reason, HasSubstr("interference near the turntable"));
 }
@@ -174,9 +175,21 @@ TEST(Gates, AFarOffsetTripsOffsetBounds) {
   const auto s = Simulate(Reduced(sim::SimulationOptions::ScenarioA(), 18, 36));
   CalibrationInput in = InputFrom(s, Method::kLinear);
   in.nominal_zero = Eigen::Vector3d::Zero();  // declared zero 0 V, real 2.5 V: 62 500 nT
-  const Gate& g = Find(Calibrate(in), "offset_bounds");
+  const CalibrationOutcome outcome = Calibrate(in);
+  const Gate& g = Find(outcome, "offset_bounds");
   EXPECT_FALSE(g.passed);
   EXPECT_THAT(g.reason, HasSubstr("hard iron"));
+}
+
+TEST(Gates, AnUndeclaredZeroOutputIsReportedNotJudged) {
+  const auto s = Simulate(Reduced(sim::SimulationOptions::ScenarioA(), 18, 36));
+  CalibrationInput in = InputFrom(s, Method::kLinear);
+  in.nominal_zero.reset();  // a voltage output whose zero-field level nobody declared
+  const CalibrationOutcome outcome = Calibrate(in);
+  const Gate& g = Find(outcome, "offset_bounds");
+  EXPECT_TRUE(g.passed);
+  EXPECT_GT(g.value, 60000.0);  // 2.5 V from 0 V: reported as it is
+  EXPECT_THAT(g.reason, HasSubstr("not judged"));
 }
 
 TEST(Gates, TooFewNoisySamplesTripParameterStd) {
@@ -185,7 +198,8 @@ TEST(Gates, TooFewNoisySamplesTripParameterStd) {
   const auto s = Simulate(o);
   CalibrationInput in = InputFrom(s, Method::kRobust);
   in.limits.max_residual_ratio = 100.0;
-  const Gate& g = Find(Calibrate(in), "parameter_std");
+  const CalibrationOutcome outcome = Calibrate(in);
+  const Gate& g = Find(outcome, "parameter_std");
   EXPECT_FALSE(g.passed);
   EXPECT_THAT(g.reason, HasSubstr("poorly determined"));
 }

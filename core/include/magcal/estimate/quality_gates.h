@@ -31,7 +31,8 @@ struct GateInputs {
   std::size_t samples = 0;   ///< fit samples
   std::size_t outliers = 0;  ///< of those
   std::optional<Eigen::Vector3d> nominal_gain;
-  Eigen::Vector3d nominal_zero = Eigen::Vector3d::Zero();
+  /// Declared zero-field output; absent: the offsets are reported, not judged.
+  std::optional<Eigen::Vector3d> nominal_zero;
   double reference_total_nT = 0.0;
   bool total_from_scalar = false;
   /// Angle between estimated and reference field direction (robust only), degrees.

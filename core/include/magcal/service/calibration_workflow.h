@@ -77,6 +77,10 @@ struct CalibrationJob {
   YawZero yaw_zero = YawZero::kMagneticNorth;
   Method method = Method::kAuto;
   GateLimits limits;
+  /// The sensor's output at zero field per axis, output units, when known:
+  /// zero for outputs in field units or counts; unknown for a voltage output
+  /// (its offset is then not judged by the offset_bounds gate).
+  std::optional<Eigen::Vector3d> nominal_zero;
 };
 
 struct CalibrationRun {
