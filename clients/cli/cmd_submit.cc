@@ -82,8 +82,9 @@ std::string Verdict(const client::SubmitResult& result) {
   const wire::CalibrationResource& c = result.calibration;
   std::string out;
   out += std::string(result.accepted ? "ACCEPTED" : "REJECTED") + ": calibration " + c.id +
-         " of sensor " + c.serial + ", version " + std::to_string(c.version) + " (method " +
-         c.method + ", figures on " + c.quality.evaluated_on + " data, " +
+         " of sensor " + c.serial +
+         (c.version ? ", version " + std::to_string(*c.version) : std::string(", no version")) +
+         " (method " + c.method + ", figures on " + c.quality.evaluated_on + " data, " +
          std::to_string(c.quality.samples_used) + " samples used, " +
          std::to_string(c.quality.outliers_rejected) + " outliers rejected)\n";
   if (result.http_status == 200) {
@@ -116,8 +117,8 @@ std::string Verdict(const client::SubmitResult& result) {
            Fixed(c.parameters.estimated_field->declination_deg, 3) + " deg\n";
   }
   if (result.accepted) {
-    out +=
-        "parameters: magcal params " + c.serial + " --version " + std::to_string(c.version) + "\n";
+    out += "parameters: magcal params " + c.serial + " --version " +
+           std::to_string(c.version.value_or(0)) + "\n";
   }
   return out;
 }

@@ -31,6 +31,9 @@ std::string Body(const sim::Simulation& s, const std::string& method = "robust")
   r.station_id = "line2-table1";
   r.site = {30.67, 104.06, 500.0, "2020-01-01"};
   r.reference.model = "igrf13";
+  // The simulator's field is IGRF-13 at 2020.0 with its declination: the
+  // simulated turntable's yaw zero points to geographic north.
+  r.yaw_zero = wire::YawZero::kGeographicNorth;
   r.method = method;
   r.output_unit = "V";
   r.table = s.table;
@@ -96,7 +99,9 @@ TEST_F(Calibrations, StationFlowEndToEnd) {
   std::size_t n = 0;
   for (const Sample& row : sim_->table.rows) {
     const Segment* seg = sim_->table.FindSegment(row.segment);
-    if (seg == nullptr || seg->role != SegmentRole::kValidate) continue;
+    // The service reports its figures on the held-out static points (MODEL.md §14).
+    if (seg == nullptr || seg->role != SegmentRole::kValidate || seg->kind != SegmentKind::kStatic)
+      continue;
     const Eigen::Vector3d b = m.partialPivLu().solve(row.v - c);
     const double e = b.norm() - f_ref;
     sum2 += e * e;
@@ -164,6 +169,7 @@ TEST_F(Calibrations, ListPaginatesNewestFirstAcrossPages) {
     auto r = Post("SN-PAGE-1", body);
     ASSERT_TRUE(r);
     ASSERT_EQ(r->status, 201) << r->body;
+    ASSERT_EQ(json::parse(r->body)["status"], "accepted") << r->body;
     ids.push_back(json::parse(r->body)["id"]);
   }
   std::vector<std::string> seen;
@@ -187,9 +193,9 @@ TEST_F(Calibrations, ListPaginatesNewestFirstAcrossPages) {
   ASSERT_TRUE(bulk);
   ASSERT_EQ(bulk->status, 200) << bulk->body;
   bool found = false;
-  for (const auto& item : json::parse(bulk->body)["items"])
-    found = found || item["serial"] == "SN-PAGE-1";
-  EXPECT_TRUE(found);
+  const json bulk_page = json::parse(bulk->body);  // kept alive for the loop below
+  for (const auto& item : bulk_page["items"]) found = found || item["serial"] == "SN-PAGE-1";
+  EXPECT_TRUE(found) << bulk->body;
   auto pinned = server_->Client()->Get("/v1/sensors/SN-PAGE-1/parameters?version=2");
   ASSERT_TRUE(pinned);
   EXPECT_EQ(pinned->status, 200);
