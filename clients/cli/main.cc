@@ -94,6 +94,15 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
+    // CLI11 2.1 reports an unknown command word as a missing subcommand; name it.
+    if (argc > 1 && argv[1][0] != '-') {
+      bool known = false;
+      for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->check_name(argv[1]);
+      if (!known) {
+        return Fail(ExitCode::kBadInput,
+                    "unknown command '" + std::string(argv[1]) + "' (see 'magcal --help')");
+      }
+    }
     return Fail(ExitCode::kBadInput, std::string(e.what()) + " (see 'magcal --help')");
   }
 
