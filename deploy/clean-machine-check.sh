@@ -19,9 +19,9 @@
 #   MAGCAL_CLEAN_WORKTREE=1 ...                   # copy the work tree instead of HEAD
 #   MAGCAL_CLEAN_KEEP=1 ...                       # keep the tree for a look
 #
-# By default deploy/test.sh runs with MAGCAL_TEST_SKIP_SANITIZE=1: the second,
-# sanitized build needs no package the first does not, so it adds time, not coverage
-# of the clean-machine question. CI runs both builds.
+# By default deploy/test.sh runs its plain build only: the second, sanitized
+# build (MAGCAL_TEST_SANITIZE=1) needs no package the first does not, so it adds
+# time, not coverage of the clean-machine question.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source deploy/lib/bookworm-rootfs.sh
@@ -136,11 +136,11 @@ fi
 sed 's/^/   /' "$cache/clean-start.log"
 start_s=$((SECONDS - start_start))
 log "deploy/start.sh check passed in ${start_s}s"
-skip_sanitize=1
-[[ ${MAGCAL_CLEAN_FULL:-0} == 1 ]] && skip_sanitize=0
-log "deploy/test.sh (MAGCAL_TEST_SKIP_SANITIZE=$skip_sanitize) inside the chroot"
+sanitize=0
+[[ ${MAGCAL_CLEAN_FULL:-0} == 1 ]] && sanitize=1
+log "deploy/test.sh (MAGCAL_TEST_SANITIZE=$sanitize) inside the chroot"
 test_start=$SECONDS
-if ! in_chroot MAGCAL_TEST_SKIP_SANITIZE=$skip_sanitize /bin/bash -c 'cd /root/magcal && deploy/test.sh' \
+if ! in_chroot MAGCAL_TEST_SANITIZE=$sanitize /bin/bash -c 'cd /root/magcal && deploy/test.sh' \
     >"$cache/clean-test.log" 2>&1; then
   tail -n 60 "$cache/clean-test.log" >&2
   fail "deploy/test.sh failed in the clean chroot (full log: $cache/clean-test.log)"

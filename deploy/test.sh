@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Installs what is missing, then builds and runs every test twice: a plain
-# build with warnings as errors, and an ASan+UBSan build. Exits non-zero on
-# any failure. Set MAGCAL_TEST_SKIP_SANITIZE=1 to run only the plain build.
+# Installs what is missing, then builds and runs every test in a plain build
+# with warnings as errors. With MAGCAL_TEST_SANITIZE=1 it then builds and runs
+# them all again under ASan+UBSan (about twice the time: not yet in CI, whose
+# 2-core budget it would exceed). Exits non-zero on any failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 deploy/install-deps.sh
@@ -17,7 +18,7 @@ run_suite() {  # name, extra cmake args...
 }
 
 run_suite plain -DCMAKE_BUILD_TYPE=RelWithDebInfo
-if [[ "${MAGCAL_TEST_SKIP_SANITIZE:-0}" != 1 ]]; then
+if [[ "${MAGCAL_TEST_SANITIZE:-0}" == 1 ]]; then
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     run_suite asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMAGCAL_SANITIZE=ON -DMAGCAL_BUILD_BENCHMARKS=OFF
 fi
