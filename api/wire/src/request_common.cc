@@ -55,6 +55,34 @@ bool IsKnownFieldModel(std::string_view model) { return In(kModels, model); }
 
 namespace internal {
 
+void SetSampleValue(magcal::Sample& s, Column column, double value) {
+  switch (column) {
+    case Column::kYaw:
+      s.yaw_deg = value;
+      break;
+    case Column::kPitch:
+      s.pitch_deg = value;
+      break;
+    case Column::kRoll:
+      s.roll_deg = value;
+      break;
+    case Column::kVx:
+      s.v(0) = value;
+      break;
+    case Column::kVy:
+      s.v(1) = value;
+      break;
+    case Column::kVz:
+      s.v(2) = value;
+      break;
+    case Column::kSegment:
+    case Column::kKind:
+    case Column::kRole:
+    case Column::kIgnored:
+      break;
+  }
+}
+
 ColumnMap MapColumns(const std::vector<std::string>& names, bool allow_kind_role,
                      const std::string& columns_pointer, ErrorCollector& errors) {
   ColumnMap map;

@@ -164,28 +164,7 @@ internal::ColumnMap ParseTable(std::string_view body, magcal::SampleTable& table
             false);
         continue;
       }
-      switch (col) {
-        case Column::kYaw:
-          s.yaw_deg = value;
-          break;
-        case Column::kPitch:
-          s.pitch_deg = value;
-          break;
-        case Column::kRoll:
-          s.roll_deg = value;
-          break;
-        case Column::kVx:
-          s.v(0) = value;
-          break;
-        case Column::kVy:
-          s.v(1) = value;
-          break;
-        case Column::kVz:
-          s.v(2) = value;
-          break;
-        default:
-          break;
-      }
+      internal::SetSampleValue(s, col, value);
     }
     if (map.has_kind && kind && segment_ok) {
       const SegmentRole r = role.value_or(SegmentRole::kFit);

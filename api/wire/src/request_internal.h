@@ -72,6 +72,10 @@ magcal::SampleTable ParseCsvSamplesOnly(std::string_view body, bool& has_kind);
 /// The sample table (and segments, if any) of a JSON body without any request checks.
 magcal::SampleTable ParseJsonSamplesOnly(std::string_view body);
 
+/// Stores a numeric cell of an angle or output column into the sample (the
+/// other columns are handled by the parsers themselves).
+void SetSampleValue(magcal::Sample& s, Column column, double value);
+
 /// Appends the shortest round-trip text of a finite double.
 void AppendDouble(std::string& out, double value);
 

@@ -303,25 +303,8 @@ class RequestSax {
           s.segment = static_cast<int>(value);
         }
         break;
-      case Column::kYaw:
-        s.yaw_deg = value;
-        break;
-      case Column::kPitch:
-        s.pitch_deg = value;
-        break;
-      case Column::kRoll:
-        s.roll_deg = value;
-        break;
-      case Column::kVx:
-        s.v(0) = value;
-        break;
-      case Column::kVy:
-        s.v(1) = value;
-        break;
-      case Column::kVz:
-        s.v(2) = value;
-        break;
       default:
+        internal::SetSampleValue(s, map_.roles[column], value);
         break;
     }
   }
