@@ -37,8 +37,8 @@ std::optional<SegmentRole> ParseSegmentRole(std::string_view text) {
 }
 
 const Segment* SampleTable::FindSegment(int id) const {
-  auto it = std::find_if(segments.begin(), segments.end(),
-                         [id](const Segment& s) { return s.id == id; });
+  auto it =
+      std::find_if(segments.begin(), segments.end(), [id](const Segment& s) { return s.id == id; });
   return it == segments.end() ? nullptr : &*it;
 }
 

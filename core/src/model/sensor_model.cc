@@ -12,9 +12,7 @@ StagedParameters StagedParameters::FromModel(const SensorModel& model) {
   return p;
 }
 
-SensorModel StagedParameters::ToModel() const {
-  return {gain.asDiagonal() * unit_rows, offset};
-}
+SensorModel StagedParameters::ToModel() const { return {gain.asDiagonal() * unit_rows, offset}; }
 
 Compensator::Compensator(const SensorModel& model) : qr_(model.matrix), offset_(model.offset) {
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(model.matrix);
