@@ -116,7 +116,7 @@ wire::CalibrationResource Resource(const store::NewCalibration& c, const store::
   wire::Quality& q = r.quality;
   q.passed = o.quality.passed;
   for (const Gate& g : o.quality.gates)
-    q.gates.push_back({g.name, g.passed, g.value, g.limit, g.reason});
+    q.gates.push_back({g.name, g.passed, g.value, g.limit, g.reason, g.judged});
   q.reasons = o.quality.reasons;
   q.field_error_nT = {Figures(o.field_error_before_nT), Figures(o.field_error_after_nT)};
   if (o.roll_error_before_deg && o.roll_error_after_deg) {

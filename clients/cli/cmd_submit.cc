@@ -97,8 +97,10 @@ std::string Verdict(const client::SubmitResult& result) {
     std::string name = g.name;
     name.resize(width, ' ');
     char line[256];
-    std::snprintf(line, sizeof line, "  %s %s  value %-12.6g limit %.6g\n",
-                  g.passed ? "pass" : "FAIL", name.c_str(), g.value, g.limit);
+    // A gate reported but not judged (nothing to judge it by) must not read as a pass.
+    const char* mark = !g.judged ? "n/a " : g.passed ? "pass" : "FAIL";
+    std::snprintf(line, sizeof line, "  %s %s  value %-12.6g limit %.6g%s\n", mark, name.c_str(),
+                  g.value, g.limit, g.judged ? "" : "  (not judged)");
     out += line;
   }
   for (const std::string& reason : c.quality.reasons) out += "  reason: " + reason + "\n";

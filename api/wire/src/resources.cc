@@ -55,6 +55,9 @@ class Doc {
     if (!v.is_string()) Fail(Ptr(name), "must be a string");
     return v.get<std::string>();
   }
+  [[nodiscard]] bool BoolOr(const char* name, bool fallback) const {
+    return Has(name) ? Bool(name) : fallback;
+  }
   [[nodiscard]] std::string StringOr(const char* name, std::string fallback) const {
     return Has(name) ? String(name) : std::move(fallback);
   }
@@ -173,7 +176,11 @@ nlohmann::json ToJson(const CalibrationResource& r) {
   const auto& q = r.quality;
   json gates = json::array();
   for (const auto& g : q.gates) {
-    json gate = {{"name", g.name}, {"passed", g.passed}, {"value", g.value}, {"limit", g.limit}};
+    json gate = {{"name", g.name},
+                 {"passed", g.passed},
+                 {"judged", g.judged},
+                 {"value", g.value},
+                 {"limit", g.limit}};
     if (!g.reason.empty()) gate["reason"] = g.reason;
     gates.push_back(std::move(gate));
   }
@@ -373,7 +380,8 @@ CalibrationResource CalibrationResourceFromJson(const nlohmann::json& document) 
   for (std::size_t i = 0; i < gates.size(); ++i) {
     const Doc g(gates[i], q.Ptr("gates") + "/" + std::to_string(i));
     r.quality.gates.push_back({g.String("name"), g.Bool("passed"), g.Number("value"),
-                               g.Number("limit"), g.StringOr("reason", "")});
+                               g.Number("limit"), g.StringOr("reason", ""),
+                               g.BoolOr("judged", true)});
   }
   if (q.Has("reasons")) {
     const json& reasons = q.At("reasons");

@@ -24,7 +24,12 @@ __attribute__((format(printf, 1, 2))) std::string Format(const char* fmt, ...) {
 }
 
 Gate Make(const char* name, bool passed, double value, double limit, std::string reason) {
-  return Gate{name, passed, value, limit, std::move(reason)};
+  return Gate{name, passed, value, limit, std::move(reason), true};
+}
+
+// A gate whose value is reported but not held against its limit.
+Gate NotJudged(const char* name, double value, double limit, std::string reason) {
+  return Gate{name, true, value, limit, std::move(reason), false};
 }
 
 Gate ResidualGate(const GateInputs& in, const GateLimits& l) {
@@ -166,11 +171,11 @@ Gate OffsetGate(const GateInputs& in, const GateLimits& l) {
   if (!in.nominal_zero) {
     // A voltage output's zero-field level is the sensor's own (2.5 V for a
     // 0-5 V part): without it an offset cannot be told from hard iron.
-    return Make("offset_bounds", true, v, l.max_offset_nT,
-                Format("No zero-field output was declared, so the offsets (largest %.0f nT "
-                       "equivalent from 0) were reported, not judged; declare the sensor's "
-                       "zero-field output to judge them against %.0f nT.",
-                       v, l.max_offset_nT));
+    return NotJudged("offset_bounds", v, l.max_offset_nT,
+                     Format("No zero-field output was declared, so the offsets (largest %.0f nT "
+                            "equivalent from 0) were reported, not judged; declare the sensor's "
+                            "zero-field output to judge them against %.0f nT.",
+                            v, l.max_offset_nT));
   }
   if (v <= l.max_offset_nT) {
     return Make("offset_bounds", true, v, l.max_offset_nT,

@@ -76,7 +76,8 @@ CalibrationResource SampleResource() {
   r.parameters.estimated_field = EstimatedField{48.1, -2.2};
   r.quality.passed = false;
   r.quality.gates = {{"residual_rms", true, 1.1, 2.0, ""},
-                     {"coverage", false, 0.1, 0.3, "Only 10% of the sphere was covered."}};
+                     {"coverage", false, 0.1, 0.3, "Only 10% of the sphere was covered."},
+                     {"offset_bounds", true, 61000.0, 50000.0, "reported, not judged", false}};
   r.quality.reasons = {"Only 10% of the sphere was covered."};
   r.quality.field_error_nT = {{4000.5, 5000.25}, {1000.0, 1200.0}};
   r.quality.roll_error_deg = BeforeAfter{{6.0, 7.0}, {2.0, 2.5}};
@@ -99,6 +100,17 @@ TEST(CalibrationResource, RoundTripsThroughJsonExactly) {
   EXPECT_TRUE(j.at("version").is_null());
   EXPECT_FALSE(j.at("quality").contains("roll_error_deg"));
   EXPECT_EQ(ParseCalibrationResource(j.dump()), no_optional);
+}
+
+TEST(CalibrationResource, GatesSayWhetherTheyWereJudged) {
+  nlohmann::json j = ToJson(SampleResource());
+  EXPECT_EQ(j["quality"]["gates"][0]["judged"], true);
+  EXPECT_EQ(j["quality"]["gates"][2]["judged"], false);
+  // Documents stored before `judged` existed read as judged gates.
+  j["quality"]["gates"][1].erase("judged");
+  EXPECT_TRUE(ParseCalibrationResource(j.dump()).quality.gates[1].judged);
+  j["quality"]["gates"][0]["judged"] = "no";
+  EXPECT_THROW((void)ParseCalibrationResource(j.dump()), ValidationError);
 }
 
 TEST(CalibrationResource, StagedTermsComeFromTheMatrixRows) {

@@ -188,8 +188,14 @@ TEST(Gates, AnUndeclaredZeroOutputIsReportedNotJudged) {
   const CalibrationOutcome outcome = Calibrate(in);
   const Gate& g = Find(outcome, "offset_bounds");
   EXPECT_TRUE(g.passed);
+  EXPECT_FALSE(g.judged);
   EXPECT_GT(g.value, 60000.0);  // 2.5 V from 0 V: reported as it is
   EXPECT_THAT(g.reason, HasSubstr("not judged"));
+  for (const Gate& other : outcome.quality.gates) {
+    if (other.name != "offset_bounds") {
+      EXPECT_TRUE(other.judged) << other.name;
+    }
+  }
 }
 
 TEST(Gates, TooFewNoisySamplesTripParameterStd) {

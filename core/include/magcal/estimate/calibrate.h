@@ -84,6 +84,10 @@ struct Gate {
   double value = 0.0;
   double limit = 0.0;
   std::string reason;  ///< what the value means and, if failed, what to do
+  /// false: the value is reported, not held against the limit (nothing to judge
+  /// it by, e.g. offsets without a declared zero-field output); `passed` is then
+  /// true so that it never rejects a calibration.
+  bool judged = true;
 };
 
 struct QualityReport {

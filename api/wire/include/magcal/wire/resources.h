@@ -96,6 +96,7 @@ struct Gate {
   double value = 0.0;
   double limit = 0.0;
   std::string reason;
+  bool judged = true;  ///< false: value reported, not held against the limit
   friend bool operator==(const Gate&, const Gate&) = default;
 };
 
