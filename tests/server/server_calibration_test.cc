@@ -7,6 +7,8 @@
 #include <Eigen/LU>
 #include <nlohmann/json.hpp>
 
+#include "magcal/calib/metrics.h"
+#include "magcal/common/angles.h"
 #include "magcal/sim/simulator.h"
 #include "magcal/wire/calibration_request.h"
 #include "magcal/wire/gzip.h"
@@ -94,8 +96,18 @@ TEST_F(Calibrations, StationFlowEndToEnd) {
     }
   }
   const double f_ref = cal["reference_field"]["total_nT"].get<double>();
+  // Roll needs the field direction the service used: the one it estimated, if any.
+  double incl = cal["reference_field"]["inclination_deg"].get<double>();
+  double decl = cal["reference_field"]["declination_deg"].get<double>();
+  if (cal["parameters"].contains("estimated_field")) {
+    incl = cal["parameters"]["estimated_field"]["inclination_deg"].get<double>();
+    decl = cal["parameters"]["estimated_field"]["declination_deg"].get<double>();
+  }
+  const ReferenceField field = ReferenceField::FromFid(f_ref, incl, decl);
   double sum2 = 0.0;
   double max_abs = 0.0;
+  double roll_sum2 = 0.0;
+  double roll_max = 0.0;
   std::size_t n = 0;
   for (const Sample& row : sim_->table.rows) {
     const Segment* seg = sim_->table.FindSegment(row.segment);
@@ -106,13 +118,25 @@ TEST_F(Calibrations, StationFlowEndToEnd) {
     const double e = b.norm() - f_ref;
     sum2 += e * e;
     max_abs = std::max(max_abs, std::abs(e));
+    const double roll =
+        calib::RollFromCompensated(b, DegToRad(row.yaw_deg), DegToRad(row.pitch_deg), field);
+    const double roll_err = RadToDeg(WrapPi(roll - DegToRad(row.roll_deg)));
+    roll_sum2 += roll_err * roll_err;
+    roll_max = std::max(roll_max, std::abs(roll_err));
     ++n;
   }
   ASSERT_GT(n, 0u);
   const double rms = std::sqrt(sum2 / static_cast<double>(n));
-  EXPECT_NEAR(rms, cal["quality"]["field_error_nT"]["after"]["rms"].get<double>(), 1e-6 * f_ref);
-  EXPECT_NEAR(max_abs, cal["quality"]["field_error_nT"]["after"]["max"].get<double>(),
-              1e-6 * f_ref);
+  const json& q = cal["quality"];
+  EXPECT_NEAR(rms, q["field_error_nT"]["after"]["rms"].get<double>(), 1e-6 * f_ref);
+  EXPECT_NEAR(max_abs, q["field_error_nT"]["after"]["max"].get<double>(), 1e-6 * f_ref);
+  ASSERT_TRUE(q.contains("roll_error_deg")) << q.dump();
+  const double roll_rms = std::sqrt(roll_sum2 / static_cast<double>(n));
+  EXPECT_NEAR(roll_rms, q["roll_error_deg"]["after"]["rms"].get<double>(), 1e-6);
+  EXPECT_NEAR(roll_max, q["roll_error_deg"]["after"]["max"].get<double>(), 1e-6);
+  // The figures of MODEL.md §12.5 (1 mV noise): good, not merely consistent.
+  EXPECT_LT(max_abs, 200.0);
+  EXPECT_LT(roll_max, 1.0);
 
   // The strong ETag answers 304.
   auto nm = server_->Client()->Get("/v1/sensors/SN-FLOW-1/parameters",
@@ -386,6 +410,24 @@ TEST_F(Calibrations, CatalogueOfBadRequestsIsAnswered4xxAndChangesNothing) {
   auto list = server_->Client()->Get("/v1/sensors/SN-BAD/calibrations");
   ASSERT_TRUE(list);
   EXPECT_EQ(list->status, 404) << "nothing of SN-BAD may have been stored: " << list->body;
+}
+
+TEST_F(Calibrations, AMalformedSerialIs400AndNamesTheSerial) {
+  // API.md fixes the syntax [A-Za-z0-9._-]{1,64}: breaking it is malformed input.
+  for (const std::string& serial :
+       {std::string("SN%20BAD"), std::string("SN*BAD"), std::string(65, 'A')}) {
+    for (const char* route : {"/parameters", "/calibrations"}) {
+      auto res = server_->Client()->Get(("/v1/sensors/" + serial + route).c_str());
+      ASSERT_TRUE(res) << serial << route;
+      EXPECT_EQ(res->status, 400) << serial << route << ": " << res->body;
+      const json p = json::parse(res->body);
+      ASSERT_TRUE(p.contains("errors")) << res->body;
+      EXPECT_EQ(p["errors"][0].value("parameter", ""), "serial") << res->body;
+    }
+    auto post = Post(serial, *body_);
+    ASSERT_TRUE(post);
+    EXPECT_EQ(post->status, 400) << serial << ": " << post->body;
+  }
 }
 
 TEST_F(Calibrations, HardeningRefusesHugeChunkedAndBombBodies) {

@@ -100,7 +100,7 @@ void ValidateSerial(std::string_view serial) {
   errors.Parameter("serial",
                    "The serial number must be 1 to 64 characters from A-Z, a-z, 0-9, '.', '_' "
                    "and '-'.",
-                   false);
+                   /*malformed=*/true);  // a syntax violation (API.md): 400
   errors.ThrowIfAny();
 }
 
