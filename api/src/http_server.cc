@@ -159,6 +159,7 @@ struct HttpServer::Impl {
   ServiceDependencies deps;
   detail::Metrics metrics;
   std::atomic<bool> draining{false};
+  std::atomic<bool> keys_seen{false};  // open mode has ended (see ServerOptions::open_mode)
   Services services;
   httplib::Server server;
   std::vector<std::pair<std::regex, const Route*>> matchers;  // for 405
@@ -196,8 +197,18 @@ struct HttpServer::Impl {
                      "application/problem+json");
   }
 
+  // Open mode lasts only while no key exists; once one is seen it is over.
+  bool KeysExist() {
+    if (keys_seen.load(std::memory_order_acquire)) return true;
+    const bool any = detail::TimedStore(services, "count_keys",
+                                        [&] { return services.store->CountActiveApiKeys() > 0; });
+    if (any) keys_seen.store(true, std::memory_order_release);
+    return any;
+  }
+
   void Authorize(Permission permission, const httplib::Request& req, RequestState& state) {
-    if (permission == Permission::kPublic || options.open_mode) return;
+    if (permission == Permission::kPublic) return;
+    if (options.open_mode && !KeysExist()) return;
     const std::string& header = req.get_header_value("Authorization");
     const std::vector<std::pair<std::string, std::string>> challenge = {
         {"WWW-Authenticate", "Bearer realm=\"magcal\""}};

@@ -97,7 +97,8 @@ int Serve(const ServeConfig& config, const sigset_t& signals) {
            {"db", config.db_path},
            {"geomag_dir", field_model.directory().string()},
            {"threads", options.threads},
-           {"auth", options.open_mode ? "open (loopback, no keys)" : "bearer keys"}});
+           {"auth", options.open_mode ? "open (loopback, until the first key is created)"
+                                      : "bearer keys"}});
 
   std::atomic<bool> finished{false};
   std::thread signal_thread([&] {

@@ -33,7 +33,11 @@ struct ServerOptions {
   int write_timeout_s = 10;                         ///< per socket write, seconds
   int keep_alive_timeout_s = 5;      ///< idle time before a keep-alive connection is closed
   int keep_alive_max_count = 10000;  ///< requests per connection before it is closed
-  bool open_mode = false;  ///< true: no authentication (only allowed on loopback; server/ decides)
+  /// true: no authentication while the store holds no active API key (only on
+  /// loopback; server/ decides). The first key that appears — created over HTTP
+  /// or with `magcal-server keys create` on the live database — ends open mode
+  /// for the rest of the server's life, even if every key is revoked later.
+  bool open_mode = false;
 
   /// False with a sentence in `why` if a setting is unusable.
   [[nodiscard]] bool IsValid(std::string* why) const;
