@@ -11,25 +11,6 @@
 namespace magcal::testing {
 namespace {
 
-const std::string kMagcal = MAGCAL_CLI_BIN;
-
-// Runs magcal with no MAGCAL_* from the caller's environment leaking in.
-RunResult Magcal(std::vector<std::string> args, std::map<std::string, std::string> env = {},
-                 const std::string& stdin_path = {}) {
-  args.insert(args.begin(), kMagcal);
-  for (const char* name : {"MAGCAL_SERVER", "MAGCAL_KEY", "MAGCAL_CACHE_DIR"})
-    env.emplace(name, "");
-  return Run(args, env, stdin_path);
-}
-
-// Exactly one line on stderr, an error line containing `needle`.
-void ExpectOneErrorLine(const RunResult& r, const std::string& needle) {
-  const auto lines = r.ErrLines();
-  ASSERT_EQ(lines.size(), 1U) << r.err;
-  EXPECT_TRUE(lines[0].starts_with("magcal: error: ")) << lines[0];
-  EXPECT_NE(lines[0].find(needle), std::string::npos) << lines[0];
-}
-
 TEST(MagcalCli, HelpOnEveryCommandListsTheExitCodes) {
   for (const std::string command : {"", "field", "simulate", "submit", "params", "apply", "sync"}) {
     std::vector<std::string> args;

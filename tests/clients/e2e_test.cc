@@ -3,7 +3,6 @@
 // (few samples per turn, one turn) keep each run quick, also under ASan.
 
 #include <gtest/gtest.h>
-#include <httplib.h>
 
 #include <atomic>
 #include <cmath>
@@ -19,23 +18,7 @@
 namespace magcal::testing {
 namespace {
 
-const std::string kMagcal = MAGCAL_CLI_BIN;
 const std::string kServer = MAGCAL_SERVER_BIN;
-
-RunResult Magcal(std::vector<std::string> args, std::map<std::string, std::string> env = {},
-                 const std::string& stdin_path = {}) {
-  args.insert(args.begin(), kMagcal);
-  for (const char* name : {"MAGCAL_SERVER", "MAGCAL_KEY", "MAGCAL_CACHE_DIR"})
-    env.emplace(name, "");
-  return Run(args, env, stdin_path);
-}
-
-void ExpectOneErrorLine(const RunResult& r, const std::string& needle) {
-  const auto lines = r.ErrLines();
-  ASSERT_EQ(lines.size(), 1U) << r.err;
-  EXPECT_TRUE(lines[0].starts_with("magcal: error: ")) << lines[0];
-  EXPECT_NE(lines[0].find(needle), std::string::npos) << lines[0];
-}
 
 // A small but complete protocol: 220 segments per repetition, both repetitions.
 std::vector<std::string> SimulateArgs(const std::string& output) {
@@ -89,6 +72,10 @@ TEST_F(EndToEnd, SimulateSubmitParamsApplyReproducesTheReportedErrors) {
   EXPECT_NE(r.out.find("ACCEPTED: calibration " + calibration.id), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("field error |B|-F (nT):  before rms"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("pass "), std::string::npos) << r.out;
+  // A voltage output without a declared zero-field level: its offsets are
+  // reported, and the verdict must not show them as a pass.
+  EXPECT_NE(r.out.find("n/a  offset_bounds"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(not judged)"), std::string::npos) << r.out;
 
   r = Magcal({"params", "SN-E2E-1", "-o", dir_ / "params.json"}, Env());
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -199,67 +186,10 @@ TEST_F(EndToEnd, ParamsRevalidatesWithEtagAndAnswersFromTheCacheWhenTheServerIsD
   ExpectOneErrorLine(r, "unreachable");
 }
 
-// A loopback proxy in front of the server that loses the first answer to a
-// POST: it forwards the request (the server makes the record), then holds the
-// answer back longer than the client waits.
-class LosingProxy {
- public:
-  explicit LosingProxy(int upstream_port) : upstream_port_(upstream_port) {
-    server_.Post(".*", [this](const httplib::Request& req, httplib::Response& res) {
-      httplib::Client upstream("127.0.0.1", upstream_port_);
-      upstream.set_read_timeout(std::chrono::seconds(60));
-      upstream.set_decompress(false);
-      httplib::Headers headers;
-      for (const auto& [k, v] : req.headers) {
-        if (k != "Content-Length" && k != "Host" && k != "REMOTE_ADDR" && k != "REMOTE_PORT" &&
-            k != "LOCAL_ADDR" && k != "LOCAL_PORT") {
-          headers.emplace(k, v);
-        }
-      }
-      std::string path = req.path;
-      auto result = upstream.Post(path, headers, req.body, req.get_header_value("Content-Type"));
-      const int n = ++posts_;
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        keys_.push_back(req.get_header_value("Idempotency-Key"));
-      }
-      if (!result) {
-        res.status = 502;
-        return;
-      }
-      if (n == 1) std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-      res.status = result->status;
-      res.set_content(result->body, result->get_header_value("Content-Type"));
-    });
-    port_ = server_.bind_to_any_port("127.0.0.1");
-    thread_ = std::thread([this] { server_.listen_after_bind(); });
-    server_.wait_until_ready();
-  }
-  ~LosingProxy() {
-    server_.stop();
-    thread_.join();
-  }
-  [[nodiscard]] int port() const { return port_; }
-  [[nodiscard]] int posts() const { return posts_; }
-  [[nodiscard]] std::vector<std::string> keys() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return keys_;
-  }
-
- private:
-  int upstream_port_;
-  httplib::Server server_;
-  std::thread thread_;
-  int port_ = 0;
-  std::atomic<int> posts_{0};
-  std::mutex mutex_;
-  std::vector<std::string> keys_;
-};
-
 TEST_F(EndToEnd, ARetryAfterATimeoutReusesTheKeyAndMakesOneRecord) {
   RunResult r = Magcal(SimulateArgs(dir_ / "run.json"), Env());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  LosingProxy proxy(server_->port());
+  LosingProxy proxy(server_->port(), std::chrono::milliseconds(1500));
 
   client::ClientOptions options;
   options.server_url = "http://127.0.0.1:" + std::to_string(proxy.port());
@@ -319,7 +249,7 @@ TEST_F(EndToEnd, ServerAnswersMapToTheDocumentedExitCodes) {
 }
 
 TEST_F(EndToEnd, KeysAreRequiredOnceConfigured) {
-  RunResult k = Run({kServer, "keys", "create", "--role", "reader", "--db", server_->db()});
+  RunResult k = RunProcess({kServer, "keys", "create", "--role", "reader", "--db", server_->db()});
   ASSERT_EQ(k.exit_code, 0) << k.err;
   std::string reader_key = k.out;
   while (!reader_key.empty() && std::isspace(static_cast<unsigned char>(reader_key.back()))) {

@@ -5,8 +5,10 @@
 
 #include <sys/types.h>
 
+#include <chrono>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -39,9 +41,18 @@ struct RunResult {
 
 /// Runs `argv` (argv[0] = the executable path) with extra environment
 /// variables, optional stdin file; waits at most `timeout_s` (then kills it).
-RunResult Run(const std::vector<std::string>& argv,
-              const std::map<std::string, std::string>& env = {},
-              const std::string& stdin_path = {}, double timeout_s = 120.0);
+RunResult RunProcess(const std::vector<std::string>& argv,
+                     const std::map<std::string, std::string>& env = {},
+                     const std::string& stdin_path = {}, double timeout_s = 120.0);
+
+/// Runs the `magcal` tool built with these tests with `args`; the caller's
+/// MAGCAL_SERVER, MAGCAL_KEY and MAGCAL_CACHE_DIR never leak in (`env` may set them).
+RunResult Magcal(std::vector<std::string> args, std::map<std::string, std::string> env = {},
+                 const std::string& stdin_path = {});
+
+/// GoogleTest expectations: exactly one line on stderr, "magcal: error: ..."
+/// containing `needle`.
+void ExpectOneErrorLine(const RunResult& r, const std::string& needle);
 
 /// The real magcal-server on a free loopback port with a temporary database.
 class ServerProcess {
@@ -64,6 +75,26 @@ class ServerProcess {
   std::filesystem::path dir_;
   pid_t pid_ = -1;
   int port_ = 0;
+};
+
+/// A loopback proxy in front of a server that loses the first answer to a POST:
+/// it forwards the request (the server makes the record), then holds the answer
+/// back for `hold_first` — longer than the client waits — before passing it on.
+/// Later POSTs pass straight through. Records each POST's Idempotency-Key.
+class LosingProxy {
+ public:
+  LosingProxy(int upstream_port, std::chrono::milliseconds hold_first);
+  ~LosingProxy();
+  LosingProxy(const LosingProxy&) = delete;
+  LosingProxy& operator=(const LosingProxy&) = delete;
+  [[nodiscard]] int port() const;
+  [[nodiscard]] int posts() const;
+  /// The Idempotency-Key header of each POST, in arrival order ("" if none).
+  [[nodiscard]] std::vector<std::string> keys() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 /// A loopback TCP port that nobody listens on (bound, then closed).
