@@ -11,3 +11,6 @@ magcal_add_benchmark(estimate_benchmark SOURCES estimate_benchmark.cc LIBS magca
 magcal_add_benchmark(staged_benchmark SOURCES staged_benchmark.cc LIBS magcal::core)
 magcal_add_benchmark(storage_benchmark SOURCES storage_benchmark.cc LIBS magcal::storage)
 magcal_add_benchmark(magcal-http-make-body SOURCES http_make_body.cc LIBS magcal::core magcal::wire)
+magcal_add_benchmark(wire_benchmark SOURCES wire_benchmark.cc LIBS magcal::core magcal::wire)
+add_executable(wire_peak_rss wire_peak_rss.cc)
+target_link_libraries(wire_peak_rss PRIVATE magcal::options magcal::core magcal::wire)

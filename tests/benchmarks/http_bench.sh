@@ -1,29 +1,93 @@
 #!/usr/bin/env bash
-# HTTP benchmarks of magcal-server (docs/benchmarks.md, section "HTTP service").
-#   tests/benchmarks/http_bench.sh BUILD_DIR     (a Release build with benchmarks)
-# Needs wrk (apt-get install wrk) and curl. Starts its own server on a free port.
+# HTTP benchmarks of magcal-server (docs/benchmarks.md, section "HTTP service"):
+#   1. POST of one full repetition (~390 000 samples) end to end, JSON and CSV:
+#      wall time as curl sees it (upload, parse, solve, store, answer) and the
+#      server's peak memory above its idle level, as a multiple of the body size.
+#      Each POST runs on a freshly started server, so that the kernel's
+#      high-water mark (VmHWM) belongs to that one request.
+#   2. GET of a sensor's current parameters with keep-alive at 32 connections
+#      (wrk, 2 threads, 15 s), with its latency distribution.
+#
+#   tests/benchmarks/http_bench.sh BUILD_DIR [REPEATS]
+#
+# BUILD_DIR: a build with MAGCAL_BUILD_BENCHMARKS=ON (Release or RelWithDebInfo).
+# Needs wrk and curl (apt-get install wrk curl). Loopback only; every server it
+# starts is its own, on a free port, with a temporary database.
 set -euo pipefail
-build=${1:?build dir}
+build=${1:?usage: http_bench.sh BUILD_DIR [REPEATS]}
+repeats=${2:-3}
+server_bin=$build/server/magcal-server
+make_body=$build/tests/benchmarks/magcal-http-make-body
+for f in "$server_bin" "$make_body"; do
+  [[ -x $f ]] || { echo "http_bench: $f is missing (build with -DMAGCAL_BUILD_BENCHMARKS=ON)" >&2; exit 2; }
+done
+command -v wrk >/dev/null || { echo "http_bench: wrk is missing (apt-get install wrk)" >&2; exit 2; }
+
 work=$(mktemp -d)
-trap 'kill "$pid" 2>/dev/null || true; rm -rf "$work"' EXIT
-"$build/tests/benchmarks/magcal-http-make-body" json "$work/body.json"
-"$build/tests/benchmarks/magcal-http-make-body" csv "$work/body.csv"
-/usr/bin/time -v "$build/server/magcal-server" --listen 127.0.0.1:0 --port-file "$work/port" \
-  --db "$work/magcal.db" --threads 64 2>"$work/server.log" &
-pid=$!
-for _ in $(seq 200); do [[ -s "$work/port" ]] && break; sleep 0.05; done
-port=$(cat "$work/port")
-base="http://127.0.0.1:$port"
-echo "JSON body: $(stat -c %s "$work/body.json") bytes; CSV body: $(stat -c %s "$work/body.csv") bytes"
-for i in 1 2 3; do
-  curl -s -o /dev/null -w "POST JSON %{http_code} %{time_total}s\n" -H 'Content-Type: application/json' \
-    --data-binary @"$work/body.json" "$base/v1/sensors/BENCH-1/calibrations"
+pid=""
+stop_server() {
+  if [[ -n $pid ]]; then
+    kill -TERM "$pid" 2>/dev/null || true
+    wait "$pid" 2>/dev/null || true
+    pid=""
+  fi
+}
+trap 'stop_server; rm -rf "$work"' EXIT
+
+# start_server THREADS: a fresh server and database; sets pid and base.
+start_server() {
+  rm -f "$work/port" "$work"/magcal.db*
+  "$server_bin" --listen 127.0.0.1:0 --port-file "$work/port" --db "$work/magcal.db" \
+    --threads "$1" >>"$work/server.log" 2>&1 &
+  pid=$!
+  for _ in $(seq 300); do
+    if [[ -s $work/port ]]; then
+      base="http://127.0.0.1:$(cat "$work/port")"
+      [[ $(curl -s -o /dev/null -w '%{http_code}' "$base/readyz") == 200 ]] && return 0
+    fi
+    sleep 0.05
+  done
+  echo "http_bench: the server did not become ready" >&2
+  tail -n 20 "$work/server.log" >&2
+  exit 1
+}
+kib() { awk -v k="$1" '$1 == k ":" {print $2}' "/proc/$pid/status"; }
+
+echo "machine: $(nproc) cores, $(awk '/model name/ {$1=$2=$3=""; print; exit}' /proc/cpuinfo | sed 's/^ *//'), load $(cut -d' ' -f1-3 /proc/loadavg)"
+"$make_body" json "$work/body.json" 2>/dev/null
+"$make_body" csv "$work/body.csv" 2>/dev/null
+json_bytes=$(stat -c %s "$work/body.json")
+csv_bytes=$(stat -c %s "$work/body.csv")
+echo "bodies: JSON $json_bytes bytes, CSV $csv_bytes bytes (one repetition, $(($(wc -l <"$work/body.csv") - 1)) samples)"
+
+site='latitude_deg=30.67&longitude_deg=104.06&altitude_m=500&date=2020-01-01&model=igrf13&method=robust'
+printf '\n%-6s %-4s %8s %10s %10s %9s\n' format run status "time (s)" "peak MiB" "peak/body"
+for format in json csv; do
+  if [[ $format == json ]]; then
+    type=application/json; url_suffix=""; bytes=$json_bytes
+  else
+    type=text/csv; url_suffix="?$site"; bytes=$csv_bytes
+  fi
+  for run in $(seq "$repeats"); do
+    start_server 8
+    idle_kib=$(kib VmRSS)
+    read -r code seconds < <(curl -s -o "$work/answer.json" -w '%{http_code} %{time_total}\n' \
+      -H "Content-Type: $type" --data-binary @"$work/body.$format" \
+      "$base/v1/sensors/BENCH-$format-$run/calibrations$url_suffix")
+    peak_kib=$(kib VmHWM)
+    stop_server
+    [[ $code == 201 ]] || { echo "http_bench: POST $format answered $code: $(head -c 400 "$work/answer.json")" >&2; exit 1; }
+    awk -v f="$format" -v r="$run" -v c="$code" -v s="$seconds" -v p="$peak_kib" -v i="$idle_kib" -v b="$bytes" \
+      'BEGIN { printf "%-6s %-4s %8s %10.3f %10.1f %9.2f\n", f, r, c, s, (p - i) / 1024, (p - i) * 1024 / b }'
+  done
 done
-q='latitude_deg=30.67&longitude_deg=104.06&altitude_m=500&date=2020-01-01&model=igrf13&method=robust'
-for i in 1 2 3; do
-  curl -s -o /dev/null -w "POST CSV %{http_code} %{time_total}s\n" -H 'Content-Type: text/csv' \
-    --data-binary @"$work/body.csv" "$base/v1/sensors/BENCH-2/calibrations?$q"
-done
+
+echo
+echo "GET /v1/sensors/BENCH-1/parameters, keep-alive, 32 connections (server --threads 40):"
+start_server 40
+curl -s -o /dev/null -H 'Content-Type: application/json' --data-binary @"$work/body.json" \
+  "$base/v1/sensors/BENCH-1/calibrations"
+[[ $(curl -s -o /dev/null -w '%{http_code}' "$base/v1/sensors/BENCH-1/parameters") == 200 ]] \
+  || { echo "http_bench: no parameters to read" >&2; exit 1; }
 wrk -t2 -c32 -d15s --latency "$base/v1/sensors/BENCH-1/parameters"
-kill -TERM "$pid"; wait "$pid" || true
-grep -E "Maximum resident set size|Elapsed" "$work/server.log" || true
+stop_server
