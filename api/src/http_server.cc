@@ -303,6 +303,10 @@ struct HttpServer::Impl {
     server.set_write_timeout(options.write_timeout_s, 0);
     server.set_keep_alive_timeout(options.keep_alive_timeout_s);
     server.set_keep_alive_max_count(static_cast<std::size_t>(options.keep_alive_max_count));
+    // httplib writes the status line and headers, then the body, in separate
+    // writes: with Nagle's algorithm on, a keep-alive client's delayed ACK holds
+    // the body back ~40 ms on every answer (measured: 44 ms p50 for GET parameters).
+    server.set_tcp_nodelay(true);
     // A second line of defence: the pre-routing guard refuses larger bodies before this.
     server.set_payload_max_length(options.max_body_bytes);
 
