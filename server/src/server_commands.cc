@@ -1,6 +1,8 @@
 #include "server_commands.h"
 
+#include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include "httplib_client.h"
 #include "listen_address.h"
@@ -52,20 +54,34 @@ void DefineCommandLine(CLI::App& app, Command& command) {
       ->check(CLI::IsMember({"station", "reader", "admin"}));
   create->add_option("--label", command.label, "free text naming the key's holder");
   create->callback([&command] { command.kind = Command::Kind::kKeysCreate; });
-  auto* revoke = keys->add_subcommand("revoke", "revoke a key by id");
-  revoke->add_option("id", command.key_id, "the key id (the part before the dot)")->required();
-  revoke->callback([&command] { command.kind = Command::Kind::kKeysRevoke; });
-  auto* list = keys->add_subcommand("list", "list keys (never their secrets)");
-  list->callback([&command] { command.kind = Command::Kind::kKeysList; });
-  auto* backup = app.add_subcommand("backup", "write a consistent copy of the database");
-  backup->add_option("path", command.backup_path, "the new file (must not exist)")->required();
-  backup->callback([&command] { command.kind = Command::Kind::kBackup; });
-  auto* health = app.add_subcommand("healthcheck", "exit 0 if the server's /readyz answers 200");
-  health->callback([&command] { command.kind = Command::Kind::kHealthcheck; });
-  // `magcal-server keys create --role station --db x.db`: options of the top level may
-  // follow the subcommand.
-  for (CLI::App* sub : {keys, create, revoke, list, backup, health}) sub->fallthrough();
+  auto* generate = keys->add_subcommand(
+      "generate",
+      "print a new key without storing it (for a Kubernetes Secret; load it with 'keys import')");
+  generate->callback([&command] { command.kind = Command::Kind::kKeysGenerate; });
+  auto* import = keys->add_subcommand(
+      "import",
+      "add the keys of FILE (lines 'ROLE TOKEN [LABEL]', '#' comments) that the database lacks; "
+      "idempotent, all or none");
+  import->add_option("file", command.import_path, "the key file, e.g. a mounted Secret")
+      ->required();
+  import->callback([&command] { command.kind = Command::Kind::kKeysImport;
+});
+auto* revoke = keys->add_subcommand("revoke", "revoke a key by id");
+revoke->add_option("id", command.key_id, "the key id (the part before the dot)")->required();
+revoke->callback([&command] { command.kind = Command::Kind::kKeysRevoke; });
+auto* list = keys->add_subcommand("list", "list keys (never their secrets)");
+list->callback([&command] { command.kind = Command::Kind::kKeysList; });
+auto* backup = app.add_subcommand("backup", "write a consistent copy of the database");
+backup->add_option("path", command.backup_path, "the new file (must not exist)")->required();
+backup->callback([&command] { command.kind = Command::Kind::kBackup; });
+auto* health = app.add_subcommand("healthcheck", "exit 0 if the server's /readyz answers 200");
+health->callback([&command] { command.kind = Command::Kind::kHealthcheck; });
+// `magcal-server keys create --role station --db x.db`: options of the top level may
+// follow the subcommand.
+for (CLI::App* sub : {keys, create, generate, import, revoke, list, backup, health}) {
+  sub->fallthrough();
 }
+}  // namespace magcal::server
 
 namespace {
 
@@ -90,6 +106,32 @@ int Healthcheck(const ServeConfig& config) {
 
 }  // namespace
 
+std::vector<store::ApiKeyToImport> ParseKeyFile(const std::string& text, const std::string& name) {
+  std::vector<store::ApiKeyToImport> keys;
+  std::istringstream in(text);
+  int line_no = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream fields(line);
+    std::string role, token;
+    if (!(fields >> role) || role.starts_with('#')) continue;
+    const std::string where = name + " line " + std::to_string(line_no);
+    const auto parsed_role = store::RoleFromWireName(role);
+    if (!parsed_role) {
+      throw Error(ErrorKind::kInvalidArgument,
+                  where + ": the role '" + role + "' is not station, reader or admin");
+    }
+    if (!(fields >> token)) {
+      throw Error(ErrorKind::kInvalidArgument, where + ": a role without a key token");
+    }
+    std::string label;
+    std::getline(fields >> std::ws, label);
+    keys.push_back({*parsed_role, label, token});
+  }
+  return keys;
+}
+
 int RunAdminCommand(const Command& command, const StoreOpener& open_store) {
   switch (command.kind) {
     case Command::Kind::kServe:
@@ -105,6 +147,32 @@ int RunAdminCommand(const Command& command, const StoreOpener& open_store) {
       std::cerr << "Created " << command.role << " key " << key.info.id
                 << ". It is shown once; store it now (the database keeps only a salted hash).\n";
       std::cout << key.token << std::endl;
+      return 0;
+    }
+    case Command::Kind::kKeysGenerate: {
+      // The token format is the store's: let a throw-away in-memory store make one.
+      auto scratch = open_store(":memory:");
+      std::cout << scratch->CreateApiKey(store::Role::kReader, "").token << std::endl;
+      std::cerr << "A new key, stored nowhere yet: put it in the key file as 'ROLE TOKEN LABEL' "
+                   "and run 'magcal-server keys import FILE'.\n";
+      return 0;
+    }
+    case Command::Kind::kKeysImport: {
+      std::ifstream file(command.import_path, std::ios::binary);
+      if (!file) {
+        throw Error(ErrorKind::kInvalidArgument,
+                    "keys import: cannot read the key file " + command.import_path);
+      }
+      std::ostringstream text;
+      text << file.rdbuf();
+      const auto keys = ParseKeyFile(text.str(), command.import_path);
+      auto store = open_store(command.serve.db_path);
+      const store::ApiKeyImportResult r = store->ImportApiKeys(keys);
+      std::cerr << "keys import: " << command.import_path << ": " << r.added << " added, "
+                << r.already_present << " already present, " << r.revoked
+                << " revoked before and left revoked";
+      for (const std::string& id : r.revoked_ids) std::cerr << " " << id;
+      std::cerr << ".\n";
       return 0;
     }
     case Command::Kind::kKeysRevoke: {

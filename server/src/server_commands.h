@@ -6,6 +6,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "magcal/api/http_server.h"
 #include "magcal/store/store.h"
@@ -22,11 +23,21 @@ struct ServeConfig {
 };
 
 struct Command {
-  enum class Kind { kServe, kKeysCreate, kKeysRevoke, kKeysList, kBackup, kHealthcheck };
+  enum class Kind {
+    kServe,
+    kKeysCreate,
+    kKeysGenerate,
+    kKeysImport,
+    kKeysRevoke,
+    kKeysList,
+    kBackup,
+    kHealthcheck
+  };
   Kind kind = Kind::kServe;
   ServeConfig serve;
   std::string role;         // keys create
   std::string label;        // keys create
+  std::string import_path;  // keys import
   std::string key_id;       // keys revoke
   std::string backup_path;  // backup
 };
@@ -35,6 +46,11 @@ struct Command {
 void DefineCommandLine(CLI::App& app, Command& command);
 
 using StoreOpener = std::function<std::unique_ptr<store::Store>(const std::string& db_path)>;
+
+/// Parses a key file for `keys import`: one key per line, "ROLE TOKEN [LABEL...]",
+/// blank lines and lines starting with '#' ignored. Throws kInvalidArgument naming
+/// `name` and the line of the first malformed entry.
+std::vector<store::ApiKeyToImport> ParseKeyFile(const std::string& text, const std::string& name);
 
 /// Runs a non-serve command; returns the process exit status.
 int RunAdminCommand(const Command& command, const StoreOpener& open_store);

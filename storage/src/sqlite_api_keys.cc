@@ -8,6 +8,8 @@
 // no security. The salt keeps equal secrets (never expected) and precomputed tables useless.
 
 #include <algorithm>
+#include <optional>
+#include <utility>
 
 #include "magcal/common/digest.h"
 #include "magcal/storage/sqlite_store.h"
@@ -48,6 +50,16 @@ store::ApiKeyInfo ReadKeyInfo(const Statement& st) {
   return k;
 }
 
+// "<id>.<secret>" into its two parts, or nothing if it is not of that form.
+std::optional<std::pair<std::string_view, std::string_view>> SplitToken(std::string_view token) {
+  const std::size_t id_len = 2 * kIdBytes;
+  if (token.size() != id_len + 1 + 2 * kSecretBytes || token[id_len] != '.') return std::nullopt;
+  const std::string_view id = token.substr(0, id_len);
+  const std::string_view secret = token.substr(id_len + 1);
+  if (!IsLowerHex(id) || !IsLowerHex(secret)) return std::nullopt;
+  return std::pair{id, secret};
+}
+
 std::string HashSecret(std::string_view salt, std::string_view secret) {
   std::string input;
   input.reserve(salt.size() + secret.size());
@@ -86,12 +98,94 @@ store::CreatedApiKey SqliteStore::CreateApiKey(store::Role role, std::string_vie
   return out;
 }
 
+store::ApiKeyImportResult SqliteStore::ImportApiKeys(
+    const std::vector<store::ApiKeyToImport>& keys) {
+  struct Parsed {
+    std::string_view id, secret;
+  };
+  std::vector<Parsed> parsed;
+  parsed.reserve(keys.size());
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    const std::string where = "key " + std::to_string(i + 1) + " of " + std::to_string(keys.size());
+    const auto split = SplitToken(keys[i].token);
+    if (!split) {
+      throw Error(ErrorKind::kInvalidArgument,
+                  where + ": not a magcal API key (expected " + std::to_string(2 * kIdBytes) +
+                      " lowercase hex digits, '.', " + std::to_string(2 * kSecretBytes) +
+                      " lowercase hex digits, as 'keys create' or 'keys generate' print)");
+    }
+    if (keys[i].label.size() > 200) {
+      throw Error(ErrorKind::kInvalidArgument, where + ": a label may have at most 200 characters");
+    }
+    for (std::size_t j = 0; j < i; ++j) {
+      if (parsed[j].id == split->first) {
+        throw Error(ErrorKind::kInvalidArgument, where + ": id " + std::string(split->first) +
+                                                     " is listed twice (also key " +
+                                                     std::to_string(j + 1) + ")");
+      }
+    }
+    parsed.push_back({split->first, split->second});
+  }
+
+  store::ApiKeyImportResult result;
+  std::lock_guard<std::mutex> lock(writer_mutex_);
+  Transaction tx(*writer_, Transaction::Mode::kImmediate);
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    const std::string id(parsed[i].id);
+    std::optional<store::ApiKeyInfo> found;
+    std::string salt, stored_hash;
+    {
+      Statement st = writer_->Prepare(kSelectKey);
+      st.BindText(1, id);
+      if (st.Step()) {
+        found = ReadKeyInfo(st);
+        salt = st.Text(5);
+        stored_hash = st.Text(6);
+      }
+    }
+    if (found) {
+      const store::ApiKeyInfo& stored = *found;
+      const std::string where = "key " + std::to_string(i + 1) + " (id " + id + ")";
+      if (!ConstantTimeEquals(HashSecret(salt, parsed[i].secret), stored_hash)) {
+        throw Error(ErrorKind::kInvalidArgument,
+                    where +
+                        ": this id is stored with another secret; revoke it and import a "
+                        "freshly generated key instead");
+      }
+      if (stored.role != keys[i].role) {
+        throw Error(ErrorKind::kInvalidArgument,
+                    where + ": stored with role " + std::string(store::WireName(stored.role)) +
+                        ", listed as " + std::string(store::WireName(keys[i].role)) +
+                        "; a key's role never changes");
+      }
+      if (stored.revoked_at) {
+        ++result.revoked;
+        result.revoked_ids.push_back(id);
+      } else {
+        ++result.already_present;
+      }
+      continue;
+    }
+    const std::string new_salt = RandomHex(kSaltBytes);
+    writer_->Prepare(kInsertKey)
+        .BindText(1, id)
+        .BindText(2, store::WireName(keys[i].role))
+        .BindText(3, keys[i].label)
+        .BindText(4, new_salt)
+        .BindText(5, HashSecret(new_salt, parsed[i].secret))
+        .Bind(6, store::ToUnixMicros(store::Now()))
+        .Run();
+    ++result.added;
+  }
+  tx.Commit();
+  return result;
+}
+
 std::optional<store::ApiKeyInfo> SqliteStore::Authenticate(std::string_view token) {
-  const std::size_t id_len = 2 * kIdBytes;
-  if (token.size() != id_len + 1 + 2 * kSecretBytes || token[id_len] != '.') return std::nullopt;
-  const std::string_view id = token.substr(0, id_len);
-  const std::string_view secret = token.substr(id_len + 1);
-  if (!IsLowerHex(id) || !IsLowerHex(secret)) return std::nullopt;
+  const auto split = SplitToken(token);
+  if (!split) return std::nullopt;
+  const std::string_view id = split->first;
+  const std::string_view secret = split->second;
 
   std::optional<store::ApiKeyInfo> info;
   std::string salt, stored_hash;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "magcal/calib/metrics.h"
@@ -511,6 +512,60 @@ TEST(ServerAuth, RolesMatrix) {
     ASSERT_TRUE(r);
     EXPECT_EQ(r->status, 200) << open;
   }
+  EXPECT_EQ(server.Terminate(), 0);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ServerKeys, ImportFromAKeyFileIsIdempotentAndTheKeysAuthenticate) {
+  // The Kubernetes way (deploy/k8s): keys generated once, kept in a Secret, imported at start.
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("magcal-import-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string db = (dir / "magcal.db").string();
+  CommandResult g = RunServerCommand({"keys", "generate"});
+  ASSERT_EQ(g.exit_status, 0) << g.err;
+  std::string token = g.out;
+  while (!token.empty() && (token.back() == '\n' || token.back() == '\r')) token.pop_back();
+  ASSERT_EQ(token.size(), 81u) << token;
+  const std::string file = (dir / "keys.txt").string();
+  {
+    std::ofstream out(file);
+    out << "# role token label\n\nstation " << token << " line 2 station\r\n";
+  }
+  CommandResult r = RunServerCommand({"keys", "import", file, "--db", db});
+  ASSERT_EQ(r.exit_status, 0) << r.err;
+  EXPECT_NE(r.err.find("1 added, 0 already present"), std::string::npos) << r.err;
+  r = RunServerCommand({"keys", "import", file, "--db", db});
+  ASSERT_EQ(r.exit_status, 0) << r.err;
+  EXPECT_NE(r.err.find("0 added, 1 already present"), std::string::npos) << r.err;
+  r = RunServerCommand({"keys", "list", "--db", db});
+  EXPECT_NE(r.out.find("station\t"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("line 2 station"), std::string::npos) << r.out;
+
+  // A bad line names the file and the line, and nothing of the file is imported.
+  const std::string bad = (dir / "bad.txt").string();
+  {
+    std::ofstream out(bad);
+    out << "admin " << token.substr(0, 17) << std::string(64, 'a') << "\nboss " << token << "\n";
+  }
+  r = RunServerCommand({"keys", "import", bad, "--db", db});
+  EXPECT_EQ(r.exit_status, 1);
+  EXPECT_NE(r.err.find("bad.txt line 2: the role 'boss'"), std::string::npos) << r.err;
+  r = RunServerCommand({"keys", "import", (dir / "missing.txt").string(), "--db", db});
+  EXPECT_EQ(r.exit_status, 1);
+  EXPECT_NE(r.err.find("cannot read the key file"), std::string::npos) << r.err;
+
+  ServerProcess::Options o;
+  o.directory = dir;
+  ServerProcess server(o);
+  const char* field = "/v1/field?latitude_deg=30&longitude_deg=104&date=2020-01-01";
+  auto res = server.Client()->Get(field);
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 401);
+  res = server.Client()->Get(field, {{"Authorization", "Bearer " + token}});
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200) << res->body;
   EXPECT_EQ(server.Terminate(), 0);
   std::filesystem::remove_all(dir);
 }

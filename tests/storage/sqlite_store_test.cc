@@ -321,6 +321,60 @@ TEST_P(SqliteStoreTest, ApiKeysAuthenticateUntilRevokedAndAreKeptOnlyAsHashes) {
   EXPECT_EQ(ids, (std::set<std::string>{station.info.id, admin.info.id}));
 }
 
+TEST_P(SqliteStoreTest, ImportedKeysAuthenticateAndReimportIsIdempotent) {
+  // Tokens made elsewhere (another store, as `keys generate` does), e.g. kept in a Secret.
+  auto elsewhere = SqliteStore::Open({":memory:", 1, 1000});
+  const std::string t1 = elsewhere->CreateApiKey(store::Role::kReader, "").token;
+  const std::string t2 = elsewhere->CreateApiKey(store::Role::kReader, "").token;
+  const std::vector<store::ApiKeyToImport> keys = {{store::Role::kStation, "line 2", t1},
+                                                   {store::Role::kAdmin, "ops", t2}};
+  auto r = store_->ImportApiKeys(keys);
+  EXPECT_EQ(r.added, 2);
+  EXPECT_EQ(r.already_present, 0);
+  const auto who = store_->Authenticate(t1);
+  ASSERT_TRUE(who);
+  EXPECT_EQ(who->role, store::Role::kStation);
+  EXPECT_EQ(who->label, "line 2");
+  EXPECT_EQ(store_->Authenticate(t2)->role, store::Role::kAdmin);
+
+  // Every start imports the Secret again: nothing changes, a revoked key stays revoked.
+  ASSERT_TRUE(store_->RevokeApiKey(t1.substr(0, 16)));
+  r = store_->ImportApiKeys(keys);
+  EXPECT_EQ(r.added, 0);
+  EXPECT_EQ(r.already_present, 1);
+  EXPECT_EQ(r.revoked, 1);
+  EXPECT_EQ(r.revoked_ids, std::vector<std::string>{t1.substr(0, 16)});
+  EXPECT_FALSE(store_->Authenticate(t1));
+  EXPECT_EQ(store_->ListApiKeys().size(), 2u);
+}
+
+TEST_P(SqliteStoreTest, KeyImportIsAllOrNoneAndNamesTheBadKey) {
+  auto elsewhere = SqliteStore::Open({":memory:", 1, 1000});
+  const std::string good = elsewhere->CreateApiKey(store::Role::kReader, "").token;
+  const std::string other = elsewhere->CreateApiKey(store::Role::kReader, "").token;
+  const auto refused = [&](const std::vector<store::ApiKeyToImport>& keys, const std::string& why) {
+    try {
+      (void)store_->ImportApiKeys(keys);
+      ADD_FAILURE() << "imported: " << why;
+    } catch (const magcal::Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::kInvalidArgument);
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(store_->CountActiveApiKeys(), 0) << "a refused import stored something: " << why;
+  };
+  refused({{store::Role::kStation, "", good}, {store::Role::kStation, "", "not-a-key"}},
+          "key 2 of 2: not a magcal API key");
+  refused({{store::Role::kStation, "", good}, {store::Role::kAdmin, "", good}}, "listed twice");
+  refused({{store::Role::kStation, std::string(201, 'x'), good}}, "200 characters");
+  // The same id with another secret or another role: the Secret and the database disagree.
+  ASSERT_EQ(store_->ImportApiKeys({{store::Role::kStation, "", good}}).added, 1);
+  ASSERT_TRUE(store_->RevokeApiKey(good.substr(0, 16)));
+  const std::string forged = good.substr(0, 17) + other.substr(17);
+  refused({{store::Role::kStation, "", other}, {store::Role::kStation, "", forged}},
+          "stored with another secret");
+  refused({{store::Role::kAdmin, "", good}}, "stored with role station");
+}
+
 TEST_P(SqliteStoreTest, BackupWritesACompleteCopyAndRefusesToOverwrite) {
   const auto a = Add("B1", true, 1).calibration;
   store_->CreateApiKey(store::Role::kReader, "r");

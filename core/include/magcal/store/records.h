@@ -163,6 +163,21 @@ struct CreatedApiKey {
   std::string token;  ///< "<id>.<64 hex digits>"; show it to the operator and forget it
 };
 
+/// A key made elsewhere (e.g. kept in a Kubernetes Secret) to be imported.
+struct ApiKeyToImport {
+  Role role = Role::kReader;
+  std::string label;
+  std::string token;  ///< "<id>.<secret>", the form CreateApiKey prints
+};
+
+/// What ImportApiKeys did with each key of its list.
+struct ApiKeyImportResult {
+  int added = 0;            ///< new ids, now active
+  int already_present = 0;  ///< same id, secret and role as stored: nothing to do
+  int revoked = 0;          ///< same id and secret, revoked before: left revoked
+  std::vector<std::string> revoked_ids;
+};
+
 /// Readiness of the store (for /readyz).
 struct StoreHealth {
   bool open = false;      ///< the database answers queries

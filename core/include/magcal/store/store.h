@@ -98,6 +98,13 @@ class Store {
   /// Creates a key. The plaintext token is returned here only; the store keeps a salted hash.
   virtual CreatedApiKey CreateApiKey(Role role, std::string_view label) = 0;
 
+  /// Imports keys generated elsewhere, all or none (one transaction); idempotent, so
+  /// that a server may import its Secret at every start. A revoked key stays
+  /// revoked. Throws kInvalidArgument, naming the key's position (1-based) and id,
+  /// for a malformed token, a label over 200 characters, two entries of one id, or
+  /// an id stored with another secret or role.
+  virtual ApiKeyImportResult ImportApiKeys(const std::vector<ApiKeyToImport>& keys) = 0;
+
   /// The key's info if `token` is a valid, unrevoked key (constant-time comparison).
   virtual std::optional<ApiKeyInfo> Authenticate(std::string_view token) = 0;
 

@@ -61,6 +61,7 @@ class SqliteStore final : public store::Store {
   std::optional<store::IdempotencyRecord> FindIdempotency(std::string_view scope,
                                                           std::string_view key) override;
   store::CreatedApiKey CreateApiKey(store::Role role, std::string_view label) override;
+  store::ApiKeyImportResult ImportApiKeys(const std::vector<store::ApiKeyToImport>& keys) override;
   std::optional<store::ApiKeyInfo> Authenticate(std::string_view token) override;
   bool RevokeApiKey(std::string_view key_id) override;
   std::vector<store::ApiKeyInfo> ListApiKeys() override;
