@@ -88,13 +88,19 @@ else
   log "building $image from deploy/Dockerfile (log: $cache/build.log)"
   # --format docker: the OCI image format has no HEALTHCHECK, podman would drop it.
   # --jobs 2: the runtime stage's apt-get runs while the build stage compiles.
+  # The compiler cache of deploy/test.sh (build/ccache): after the test build, the
+  # image's server build is mostly cache hits (same flags, relative paths).
+  ccache_dir=${CCACHE_DIR:-$PWD/build/ccache}
+  mkdir -p "$ccache_dir"
   if ! podman build --isolation=chroot --network=host --pull=never --format docker --jobs 2 \
+      -v "$ccache_dir:/ccache" --build-arg MAGCAL_CCACHE_DIR=/ccache \
       -f deploy/Dockerfile -t "$image" . >"$cache/build.log" 2>&1; then
     tail -n 40 "$cache/build.log" >&2
     fail "podman build failed (full log: $cache/build.log)"
   fi
 fi
 build_s=$((SECONDS - build_start))
+grep -E '^ *(Hits|Misses|cache hit|cache miss|Cacheable calls)' "$cache/build.log" | sed 's/^/   ccache: /' || true
 size=$(podman image inspect --format '{{.Size}}' "$image")
 log "built in ${build_s}s, image size $((size / 1000000)) MB"
 
@@ -228,6 +234,44 @@ run_pid=""
 server_pid=""
 [[ $rc -eq 0 ]] || fail "the container exited with status $rc after SIGTERM, not 0"
 ok "stopped cleanly (exit 0)"
+
+# ---- keys from a mounted key file (a Kubernetes Secret) ----------------------------------
+log "second start: keys imported from a mounted key file (MAGCAL_KEYS_FILE)"
+reader_key=$(buildah run --isolation chroot "$ctr" -- magcal-server keys generate 2>/dev/null) \
+  || fail "magcal-server keys generate failed"
+install -d -m 0755 "$work/secret"
+printf '# role token label\nreader %s smoke dashboard\n' "$reader_key" >"$work/secret/keys.txt"
+chmod 0444 "$work/secret/keys.txt"
+buildah run --isolation chroot -v "$volume:/var/lib/magcal" -v "$work/secret:/etc/magcal/keys:ro" \
+  -e MAGCAL_LISTEN="127.0.0.1:$port" -e MAGCAL_KEYS_FILE=/etc/magcal/keys/keys.txt \
+  -e TINI_SUBREAPER=1 "$ctr" -- "${entrypoint[@]}" "${command[@]}" >"$work/server2.log" 2>&1 &
+run_pid=$!
+ready=""
+for _ in $(seq 300); do
+  kill -0 "$run_pid" 2>/dev/null || { cat "$work/server2.log" >&2; fail "the second start exited before it was ready"; }
+  if [[ $(curl -s -o /dev/null -w '%{http_code}' "$base_url/readyz") == 200 ]]; then ready=1; break; fi
+  sleep 0.2
+done
+[[ -n $ready ]] || fail "/readyz did not answer 200 within 60 s of the second start"
+grep -q '1 added' "$work/server2.log" || fail "the entrypoint did not import the key file: $(head -c 600 "$work/server2.log")"
+code=$(curl -s -o /dev/null -w '%{http_code}' -H "Authorization: Bearer $reader_key" \
+  "$base_url/v1/sensors/SMOKE-1/parameters")
+[[ $code == 200 ]] || fail "GET parameters with the imported reader key answered $code"
+code=$(curl -s -o /dev/null -w '%{http_code}' -X POST -H "Authorization: Bearer $reader_key" \
+  -H 'Content-Type: application/json' --data-binary @"$work/body.json" \
+  "$base_url/v1/sensors/SMOKE-2/calibrations")
+[[ $code == 403 ]] || fail "POST with the imported reader key answered $code, not 403"
+server_pid=$(ss -Hltnp "sport = :$port" | grep -o 'pid=[0-9]*' | head -n1 | cut -d= -f2)
+parent=$(awk '/^PPid:/ {print $2}' "/proc/$server_pid/status")
+kill -TERM "$parent"
+set +e
+wait "$run_pid"
+rc=$?
+set -e
+run_pid=""
+server_pid=""
+[[ $rc -eq 0 ]] || fail "the second start exited with status $rc after SIGTERM"
+ok "a key file mounted at MAGCAL_KEYS_FILE is imported: its reader key reads (200), may not submit (403)"
 
 # ---- read-only root friendliness -----------------------------------------------------------
 # buildah itself writes /etc/hosts, /etc/resolv.conf and /etc/hostname for each run.

@@ -41,9 +41,11 @@ spec:
             # After SIGTERM, keep answering (with /readyz at 503) while the endpoint
             # controller takes the pod out of the Service, then close the listener.
             - {name: MAGCAL_DRAIN_DELAY_MS, value: "5000"}
-            # First start on an empty PVC: the entrypoint writes the first admin key
-            # here (mode 0600); move it into a Secret and delete it (docs/operations.md).
-            - {name: MAGCAL_BOOTSTRAP_KEY_FILE, value: /var/lib/magcal/bootstrap-admin.key}
+            # The keys come from the Secret magcal-keys (secret.example.yaml shows its
+            # form): imported at every start, idempotently. With keys there, no
+            # bootstrap key is ever written to the volume.
+            - {name: MAGCAL_KEYS_FILE, value: /etc/magcal/keys/keys.txt}
+            - {name: MAGCAL_BOOTSTRAP_KEY_FILE, value: ""}
           ports:
             - {name: http, containerPort: 8080}
           startupProbe:   # migrations of a large database may take a while on upgrade
@@ -71,9 +73,14 @@ spec:
             # A directory, never a single file: SQLite writes -wal and -shm beside the database.
             - {name: data, mountPath: /var/lib/magcal}
             - {name: tmp, mountPath: /tmp}
+            - {name: keys, mountPath: /etc/magcal/keys, readOnly: true}
       volumes:
         - name: tmp
           emptyDir: {medium: Memory, sizeLimit: 64Mi}
+        - name: keys
+          secret:
+            secretName: magcal-keys
+            defaultMode: 0440   # group 10001 (fsGroup) reads it; nobody else
   volumeClaimTemplates:
     - metadata:
         name: data
