@@ -2,3 +2,4 @@
 magcal_add_test(estimate_estimators_test SOURCES estimators_test.cc LIBS magcal::core)
 magcal_add_test(estimate_acceptance_test SOURCES acceptance_test.cc LIBS magcal::core)
 magcal_add_test(estimate_gates_test SOURCES gates_test.cc LIBS magcal::core)
+magcal_add_test(estimate_uncertainty_test SOURCES uncertainty_test.cc LIBS magcal::core)

@@ -1,0 +1,134 @@
+// Honest uncertainty (issue 4): over many seeded runs of scenario A, the
+// standard deviation the robust fit reports for each of the 9 M entries and
+// 3 c entries must match the empirical spread of its estimates over the
+// seeds within 20 %. Reduced protocol (test_support.h), calibration
+// repetition only, so 200 fits take a few seconds.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+#include <string>
+
+#include "magcal/estimate/fit_data.h"
+#include "magcal/estimate/linear.h"
+#include "magcal/estimate/robust.h"
+#include "test_support.h"
+
+namespace magcal {
+namespace {
+
+using testing::Reduced;
+using testing::Simulate;
+
+constexpr int kSeeds = 200;
+constexpr int kSamplesPerTurn = 36;
+constexpr double kTolerance = 0.20;
+
+/// Running mean and sample variance (Welford).
+class Moments {
+ public:
+  void Add(double x) {
+    ++n_;
+    const double d = x - mean_;
+    mean_ += d / n_;
+    m2_ += d * (x - mean_);
+  }
+  [[nodiscard]] double Mean() const { return mean_; }
+  [[nodiscard]] double SampleStd() const { return n_ > 1 ? std::sqrt(m2_ / (n_ - 1)) : 0.0; }
+
+ private:
+  int n_ = 0;
+  double mean_ = 0.0;
+  double m2_ = 0.0;
+};
+
+struct Spread {
+  std::array<Moments, 12> estimate;  // M row-major, then c
+  std::array<Moments, 12> reported;  // reported std, same order
+  int fits_with_std = 0;
+};
+
+/// Entry k (M row-major, then c) of a 12-array.
+template <typename T>
+T& At(std::array<T, 12>& a, Eigen::Index k) {
+  return a[static_cast<std::size_t>(k)];
+}
+
+Spread RunSeeds(const RobustOptions& ro) {
+  Spread out;
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    auto o = Reduced(sim::SimulationOptions::ScenarioA(), static_cast<std::uint64_t>(seed),
+                     kSamplesPerTurn);
+    o.evaluation_repetition = false;
+    const auto s = Simulate(o);
+    const auto rows = RowsWithRole(s.table, SegmentRole::kFit);
+    const LinearFit lin = FitLinear(s.table, rows, s.reference_field.nse_nT);
+    const RobustFit fit = FitRobust(s.table, rows, s.reference_field, lin.model, ro);
+    if (!fit.matrix_std || !fit.offset_std) continue;
+    ++out.fits_with_std;
+    for (Eigen::Index k = 0; k < 9; ++k) {
+      At(out.estimate, k).Add(fit.model.matrix(k / 3, k % 3));
+      At(out.reported, k).Add((*fit.matrix_std)(k / 3, k % 3));
+    }
+    for (Eigen::Index k = 0; k < 3; ++k) {
+      At(out.estimate, 9 + k).Add(fit.model.offset(k));
+      At(out.reported, 9 + k).Add((*fit.offset_std)(k));
+    }
+  }
+  return out;
+}
+
+/// Reported std (mean over seeds) / empirical std (over seeds) per entry.
+std::array<double, 12> Ratios(const Spread& s) {
+  std::array<double, 12> r{};
+  for (std::size_t k = 0; k < 12; ++k) r[k] = s.reported[k].Mean() / s.estimate[k].SampleStd();
+  return r;
+}
+
+std::string Table(const Spread& s, const std::array<double, 12>& r) {
+  std::ostringstream os;
+  os << "entry    reported std   empirical std   ratio\n";
+  for (std::size_t k = 0; k < 12; ++k) {
+    char name[8];
+    if (k < 9) {
+      std::snprintf(name, sizeof name, "M%zu%zu", k / 3 + 1, k % 3 + 1);
+    } else {
+      std::snprintf(name, sizeof name, "c%zu", k - 8);
+    }
+    char line[96];
+    std::snprintf(line, sizeof line, "%-6s %14.4e %15.4e %7.3f\n", name, s.reported[k].Mean(),
+                  s.estimate[k].SampleStd(), r[k]);
+    os << line;
+  }
+  return os.str();
+}
+
+void ExpectHonest(const RobustOptions& ro, const char* label) {
+  const Spread s = RunSeeds(ro);
+  ASSERT_EQ(s.fits_with_std, kSeeds) << "every fit must report a covariance";
+  const std::array<double, 12> r = Ratios(s);
+  const std::string table = Table(s, r);
+  std::cout << label << ", " << kSeeds << " seeds of scenario A (" << kSamplesPerTurn
+            << " samples per turn, 1 turn):\n"
+            << table;
+  double worst = 0.0;
+  for (std::size_t k = 0; k < 12; ++k) {
+    EXPECT_NEAR(r[k], 1.0, kTolerance) << "entry " << k << " (M row-major, then c)\n" << table;
+    worst = std::max(worst, std::abs(r[k] - 1.0));
+  }
+  ::testing::Test::RecordProperty(std::string(label) + "_worst_ratio_deviation",
+                                  std::to_string(worst));
+}
+
+// The service's configuration: Huber loss, sweep summaries. (The per-sample
+// path gives the same ratios to 0.01 but takes 20 times as long; that the two
+// paths agree is estimators_test's SweepSummariesGiveTheSameEstimateAndStd...)
+TEST(Uncertainty, RobustFitReportsTheEmpiricalSpreadOfMAndC) {
+  ExpectHonest(RobustOptions{}, "robust (Huber, sweep summaries)");
+}
+
+}  // namespace
+}  // namespace magcal
