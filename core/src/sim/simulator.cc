@@ -101,6 +101,8 @@ class ProtocolWriter {
   void Run(int repetition) {
     role_ = repetition == 0 ? SegmentRole::kFit : SegmentRole::kValidate;
     outliers_ = repetition == 0 && options_.outlier_fraction > 0.0;
+    angle_errors_ =
+        repetition == 0 || options_.angle_error_scope == AngleErrorScope::kBothRepetitions;
     next_id_ = repetition * kSegmentsPerRepetition;
     // Step 1: roll sweeps, α ∈ {0°, 20°}, β = 0..355° step 5°.
     for (double pitch : {0.0, 20.0}) {
@@ -126,8 +128,12 @@ class ProtocolWriter {
     return next_id_++;
   }
 
+  // Drawn even where the scope discards it, so that every scope sees the
+  // same random stream (and so the same calibration data) for a seed.
   double AngleError() {
-    return options_.angle_error_deg > 0.0 ? options_.angle_error_deg * rng_.Normal() : 0.0;
+    if (!(options_.angle_error_deg > 0.0)) return 0.0;
+    const double e = options_.angle_error_deg * rng_.Normal();
+    return angle_errors_ ? e : 0.0;
   }
 
   Eigen::Vector3d Measure(double yaw_deg, double pitch_deg, double roll_deg) {
@@ -193,6 +199,7 @@ class ProtocolWriter {
   SampleTable& table_;
   SegmentRole role_ = SegmentRole::kFit;
   bool outliers_ = false;
+  bool angle_errors_ = true;
   int next_id_ = 0;
 };
 

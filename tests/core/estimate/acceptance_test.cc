@@ -54,15 +54,58 @@ TEST(Acceptance, ScenarioBRobustRecoversRollInclinationAndWithScalarFTheField) {
     const RobustFit rs = FitRobust(s.table, rows, scalar, lin.model);
     f_scalar.push_back(calib::Evaluate(s.table, rs.model, rs.field).field_nT.max_abs);
   }
-  // Issue 4 asks for a median max roll error <= 0.45°. The held-out statics
-  // carry their own 0.1° per-setting angle errors, so even the TRUE model
-  // and field give a median of ~0.49° over these seeds (0.33–0.61°): 0.45° is
-  // below the floor of this scenario. What an estimator can do is reach that
-  // floor, which robust does (and MODEL.md §14.4's 0.41° is one seed).
+  // Default scenario B: the held-out statics carry their own 0.1°
+  // per-setting angle errors (sim::AngleErrorScope::kBothRepetitions), so
+  // even the TRUE model and field give a median of 0.51° over these seeds
+  // (0.33–0.61°; robust 0.49°): issue 4's 0.45° is below the floor of this
+  // reading, which MODEL.md §14.4's one-seed 0.41° sits inside. What an
+  // estimator can do here is reach the floor, which robust does. The issue's
+  // 0.45° is asserted under the other reading (angle errors in the
+  // calibration repetition only) below; docs/estimators.md has the figures.
   EXPECT_LE(Median(roll), Median(truth_roll) + 0.02);
   EXPECT_LE(Median(roll), 0.50);
   EXPECT_LE(*std::max_element(incl_err.begin(), incl_err.end()), 0.05);
   EXPECT_LE(Median(f_scalar), 120.0);
+}
+
+TEST(Acceptance, AngleErrorScopeChangesOnlyTheHeldOutRepetition) {
+  auto o = Reduced(sim::SimulationOptions::ScenarioB(), 4, 24);
+  const auto both = Simulate(o);
+  o.angle_error_scope = sim::AngleErrorScope::kCalibrationOnly;
+  const auto cal = Simulate(o);
+  ASSERT_EQ(both.table.rows.size(), cal.table.rows.size());
+  std::size_t fit_differ = 0, validate_differ = 0;
+  for (std::size_t i = 0; i < both.table.rows.size(); ++i) {
+    const bool differ = both.table.rows[i].v != cal.table.rows[i].v;
+    const bool fit = both.table.FindSegment(both.table.rows[i].segment)->role == SegmentRole::kFit;
+    (fit ? fit_differ : validate_differ) += differ ? 1 : 0;
+  }
+  EXPECT_EQ(fit_differ, 0u);  // same random stream: identical calibration data
+  EXPECT_EQ(validate_differ, both.table.rows.size() / 2);
+  // The held-out statics of kCalibrationOnly sit at their commanded angles:
+  // the true model leaves only the noise on them.
+  EXPECT_LT(calib::Evaluate(cal.table, cal.truth, cal.true_field).roll_deg.max_abs,
+            calib::Evaluate(both.table, both.truth, both.true_field).roll_deg.max_abs);
+}
+
+TEST(Acceptance, ScenarioBRobustMeetsTheIssueRollTargetWhenOnlyCalibrationAnglesErr) {
+  // Issue 4's target (median max roll error <= 0.45°) under the reading in
+  // which the turntable's angle errors, like the outliers, are confined to the
+  // calibration repetition: the held-out roll error then measures the
+  // calibration alone.
+  std::vector<double> roll, truth_roll;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    auto o = Reduced(sim::SimulationOptions::ScenarioB(), seed);
+    o.angle_error_scope = sim::AngleErrorScope::kCalibrationOnly;
+    const auto s = Simulate(o);
+    const auto rows = RowsWithRole(s.table, SegmentRole::kFit);
+    const LinearFit lin = FitLinear(s.table, rows, s.reference_field.nse_nT);
+    const RobustFit rob = FitRobust(s.table, rows, s.reference_field, lin.model);
+    roll.push_back(calib::Evaluate(s.table, rob.model, rob.field).roll_deg.max_abs);
+    truth_roll.push_back(calib::Evaluate(s.table, s.truth, s.true_field).roll_deg.max_abs);
+  }
+  EXPECT_LE(Median(roll), 0.45);
+  EXPECT_LE(Median(roll), Median(truth_roll) + 0.02);
 }
 
 TEST(Identifiability, JacobianRankReproducesTheTableOfModel73) {

@@ -59,6 +59,19 @@ struct ErrorProfile {
   }
 };
 
+/// Which repetitions carry the per-setting turntable angle errors.
+enum class AngleErrorScope {
+  /// Both repetitions: the held-out statics are as imprecise as the
+  /// calibration data, and the roll error metric includes their own errors.
+  kBothRepetitions,
+  /// Repetition 1 only, like the outliers ("... in the calibration data",
+  /// MODEL.md §11): the held-out statics sit at their commanded angles, so the
+  /// metric measures the calibration alone. The random draws are the same as
+  /// with kBothRepetitions (repetition 2's are discarded), so the two scopes
+  /// give the same calibration data for a seed.
+  kCalibrationOnly,
+};
+
 /// How the protocol is run. Validate with IsValid() before simulating.
 struct SimulationOptions {
   /// The field the sensor actually experiences (NSE, nT).
@@ -76,13 +89,18 @@ struct SimulationOptions {
   std::uint64_t seed = 1;              ///< all randomness derives from this
   bool calibration_repetition = true;  ///< emit repetition 1 (role fit)
   bool evaluation_repetition = true;   ///< emit repetition 2 (role validate)
+  /// The repetitions the angle errors of angle_error_deg apply to.
+  AngleErrorScope angle_error_scope = AngleErrorScope::kBothRepetitions;
 
   /// Scenario A (MODEL.md §14.3): IGRF 2020.0 Chengdu field, 1 mV noise,
   /// exact angles, no outliers.
   static SimulationOptions ScenarioA();
   /// Scenario B, paper-like (MODEL.md §11, §14.4): the true field deviates
   /// from IGRF by ΔB_NED = (+500, −300, −900) nT, 0.1° per-setting angle
-  /// errors, 1 % outliers of 50 mV in the calibration repetition.
+  /// errors in both repetitions (angle_error_scope; a turntable is as
+  /// imprecise when it is set for the evaluation, and §14.4's robust 0.41° of
+  /// roll lies inside this reading's seed range, not the other's — see
+  /// docs/estimators.md), 1 % outliers of 50 mV in the calibration repetition.
   static SimulationOptions ScenarioB();
   /// Noise-free, exact angles, scenario A field.
   static SimulationOptions NoiseFree();
