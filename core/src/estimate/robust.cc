@@ -2,10 +2,12 @@
 
 #include <ceres/ceres.h>
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <memory>
 #include <set>
+#include <unordered_map>
 
 #include "magcal/common/angles.h"
 #include "magcal/common/error.h"
@@ -88,7 +90,57 @@ struct Solve {
   bool converged = false;
   std::string report;
   std::optional<Eigen::Matrix<double, 14, 14>> covariance;  // m, c, id (unscaled)
+  /// Cluster-robust covariance of m, c, id (see SandwichCovariance).
+  std::optional<Eigen::Matrix<double, 14, 14>> sandwich;
 };
+
+/// Cluster-robust ("sandwich") covariance H⁻¹ (Σ_g s_g s_gᵀ) H⁻¹ · G/(G − p)
+/// of the variable parameters, H = JᵀJ and s_g = Σ_{rows of g} jᵀ r, from the
+/// loss-corrected residuals and Jacobian at the solution. A cluster g is one
+/// turntable setting: a sweep (its summary, or all its samples) or one static
+/// sample. A turntable's per-setting angle errors make the residuals within a
+/// setting correlated and larger than the white noise σ, differently for
+/// sweeps and statics; a covariance from σ, even scaled by one reduced χ²,
+/// then misjudges parameters unevenly (MODEL.md §11 scenario B: by factors
+/// 0.4–1.8 over seeds). The sandwich needs no noise model; with white noise
+/// it equals the χ²-scaled covariance to O(p/G).
+std::optional<Eigen::Matrix<double, 14, 14>> SandwichCovariance(
+    ceres::Problem& problem, const std::vector<double*>& blocks,
+    const std::vector<int>& block_sizes, const std::vector<int>& block_cluster) {
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = blocks;
+  eo.apply_loss_function = true;
+  std::vector<double> r;
+  ceres::CRSMatrix j;
+  if (!problem.Evaluate(eo, nullptr, &r, nullptr, &j)) return std::nullopt;
+  const int p = j.num_cols;
+  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(p, p);
+  int clusters = 0;
+  for (const int g : block_cluster) clusters = std::max(clusters, g + 1);
+  Eigen::MatrixXd score = Eigen::MatrixXd::Zero(p, clusters);
+  Eigen::VectorXd row(p);
+  int first_row = 0;
+  for (std::size_t b = 0; b < block_sizes.size(); ++b) {
+    for (int k = first_row; k < first_row + block_sizes[b]; ++k) {
+      row.setZero();
+      const auto ku = static_cast<std::size_t>(k);
+      for (int e = j.rows[ku]; e < j.rows[ku + 1]; ++e) {
+        row(j.cols[static_cast<std::size_t>(e)]) = j.values[static_cast<std::size_t>(e)];
+      }
+      h.selfadjointView<Eigen::Lower>().rankUpdate(row);
+      score.col(block_cluster[b]) += row * r[ku];
+    }
+    first_row += block_sizes[b];
+  }
+  if (clusters <= p) return std::nullopt;
+  const Eigen::MatrixXd hf = h.selfadjointView<Eigen::Lower>();
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(hf);
+  if (ldlt.info() != Eigen::Success) return std::nullopt;
+  const Eigen::MatrixXd bread = ldlt.solve(Eigen::MatrixXd::Identity(p, p));
+  const Eigen::MatrixXd cov = bread * (score * score.transpose()) * bread *
+                              (static_cast<double>(clusters) / static_cast<double>(clusters - p));
+  return Eigen::Matrix<double, 14, 14>(cov.topLeftCorner(14, 14));
+}
 
 Solve RunSolve(const SampleTable& table, const std::vector<SweepSummary>& sweeps,
                const std::vector<std::size_t>& rows, Params start, double sigma,
@@ -104,7 +156,15 @@ Solve RunSolve(const SampleTable& table, const std::vector<SweepSummary>& sweeps
   problem.AddParameterBlock(out.p.id, 2);
   problem.AddParameterBlock(out.p.a0, 1);
   if (!o.estimate_pitch_zero) problem.SetParameterBlockConstant(out.p.a0);
+  // One cluster per turntable setting (SandwichCovariance).
+  std::vector<int> block_sizes, block_cluster;
+  std::unordered_map<int, int> sweep_cluster;  // segment id -> cluster, per-sample sweeps
+  std::unordered_map<int, bool> is_sweep;
+  for (const Segment& seg : table.segments) is_sweep[seg.id] = seg.kind != SegmentKind::kStatic;
+  int clusters = 0;
   for (const SweepSummary& w : sweeps) {
+    block_sizes.push_back(9);
+    block_cluster.push_back(clusters++);
     // No loss here: the summary has already rejected its outliers, and a
     // 9-vector's squared norm is ~9 for a perfectly good sweep.
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SweepResidual, 9, 9, 3, 2, 1>(
@@ -114,6 +174,15 @@ Solve RunSolve(const SampleTable& table, const std::vector<SweepSummary>& sweeps
   // One loss shared by the sample blocks; the problem deletes it once.
   ceres::LossFunction* loss = rows.empty() ? nullptr : MakeLoss(o);
   for (const std::size_t i : rows) {
+    const int segment = table.rows[i].segment;
+    block_sizes.push_back(3);
+    if (const auto k = is_sweep.find(segment); k != is_sweep.end() && k->second) {
+      const auto [it, added] = sweep_cluster.emplace(segment, clusters);
+      if (added) ++clusters;
+      block_cluster.push_back(it->second);
+    } else {
+      block_cluster.push_back(clusters++);
+    }
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SampleResidual, 3, 9, 3, 2, 1>(
                                  new SampleResidual(MakeSample(table.rows[i], inv_sigma))),
                              loss, out.p.m, out.p.c, out.p.id, out.p.a0);
@@ -153,7 +222,12 @@ Solve RunSolve(const SampleTable& table, const std::vector<SweepSummary>& sweeps
     const std::vector<const double*> blocks = {out.p.m, out.p.c, out.p.id};
     if (cov.Compute(blocks, &problem)) {
       Eigen::Matrix<double, 14, 14, Eigen::RowMajor> c;
-      if (cov.GetCovarianceMatrix(blocks, c.data())) out.covariance = c;
+      if (cov.GetCovarianceMatrix(blocks, c.data())) {
+        out.covariance = c;
+        std::vector<double*> variable = {out.p.m, out.p.c, out.p.id};
+        if (o.estimate_pitch_zero) variable.push_back(out.p.a0);
+        out.sandwich = SandwichCovariance(problem, variable, block_sizes, block_cluster);
+      }
     }
   }
   return out;
@@ -270,8 +344,8 @@ RobustFit FitRobust(const SampleTable& table, std::span<const std::size_t> rows,
   fit.converged = s.converged;
   fit.solver_report = s.report;
   fit.summaries = std::move(summaries);
-  if (s.covariance && dof > 0.0) {
-    const Eigen::Matrix<double, 14, 14> cov = *s.covariance * reduced;
+  if (s.sandwich && dof > 0.0) {
+    const Eigen::Matrix<double, 14, 14>& cov = *s.sandwich;
     Eigen::Matrix3d ms;
     Eigen::Vector3d cs;
     for (int i = 0; i < 9; ++i) ms(i / 3, i % 3) = std::sqrt(std::max(0.0, cov(i, i))) / f;

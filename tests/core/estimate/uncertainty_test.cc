@@ -1,8 +1,11 @@
 // Honest uncertainty (issue 4): over many seeded runs of scenario A, the
 // standard deviation the robust fit reports for each of the 9 M entries and
 // 3 c entries must match the empirical spread of its estimates over the
-// seeds within 20 %. Reduced protocol (test_support.h), calibration
-// repetition only, so 200 fits take a few seconds.
+// seeds within 20 %. Also for scenario B, whose per-setting turntable angle
+// errors make the residuals correlated within a setting and larger than the
+// noise (robust.cc's cluster-robust covariance is what makes that one pass).
+// Reduced protocol (test_support.h), calibration repetition only, so each
+// fit takes milliseconds.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -23,7 +26,6 @@ namespace {
 using testing::Reduced;
 using testing::Simulate;
 
-constexpr int kSeeds = 200;
 constexpr int kSamplesPerTurn = 36;
 constexpr double kTolerance = 0.20;
 
@@ -57,11 +59,10 @@ T& At(std::array<T, 12>& a, Eigen::Index k) {
   return a[static_cast<std::size_t>(k)];
 }
 
-Spread RunSeeds(const RobustOptions& ro) {
+Spread RunSeeds(const sim::SimulationOptions& scenario, int seeds, const RobustOptions& ro) {
   Spread out;
-  for (int seed = 1; seed <= kSeeds; ++seed) {
-    auto o = Reduced(sim::SimulationOptions::ScenarioA(), static_cast<std::uint64_t>(seed),
-                     kSamplesPerTurn);
+  for (int seed = 1; seed <= seeds; ++seed) {
+    auto o = Reduced(scenario, static_cast<std::uint64_t>(seed), kSamplesPerTurn);
     o.evaluation_repetition = false;
     const auto s = Simulate(o);
     const auto rows = RowsWithRole(s.table, SegmentRole::kFit);
@@ -106,28 +107,36 @@ std::string Table(const Spread& s, const std::array<double, 12>& r) {
   return os.str();
 }
 
-void ExpectHonest(const RobustOptions& ro, const char* label) {
-  const Spread s = RunSeeds(ro);
-  ASSERT_EQ(s.fits_with_std, kSeeds) << "every fit must report a covariance";
+void ExpectHonest(const sim::SimulationOptions& scenario, int seeds, const char* label) {
+  const Spread s = RunSeeds(scenario, seeds, RobustOptions{});
+  ASSERT_EQ(s.fits_with_std, seeds) << "every fit must report a covariance";
   const std::array<double, 12> r = Ratios(s);
   const std::string table = Table(s, r);
-  std::cout << label << ", " << kSeeds << " seeds of scenario A (" << kSamplesPerTurn
-            << " samples per turn, 1 turn):\n"
+  std::cout << label << ", " << seeds << " seeds (" << kSamplesPerTurn
+            << " samples per turn, 1 turn), robust with its defaults (Huber, sweep summaries):\n"
             << table;
   double worst = 0.0;
   for (std::size_t k = 0; k < 12; ++k) {
     EXPECT_NEAR(r[k], 1.0, kTolerance) << "entry " << k << " (M row-major, then c)\n" << table;
     worst = std::max(worst, std::abs(r[k] - 1.0));
   }
-  ::testing::Test::RecordProperty(std::string(label) + "_worst_ratio_deviation",
+  ::testing::Test::RecordProperty(std::string(label) + " worst ratio deviation",
                                   std::to_string(worst));
 }
 
 // The service's configuration: Huber loss, sweep summaries. (The per-sample
-// path gives the same ratios to 0.01 but takes 20 times as long; that the two
-// paths agree is estimators_test's SweepSummariesGiveTheSameEstimateAndStd...)
-TEST(Uncertainty, RobustFitReportsTheEmpiricalSpreadOfMAndC) {
-  ExpectHonest(RobustOptions{}, "robust (Huber, sweep summaries)");
+// path gives the same ratios to 0.01 in scenario A but takes 20 times as
+// long; that the two paths agree is estimators_test's
+// SweepSummariesGiveTheSameEstimateAndStdAsEverySample.)
+TEST(Uncertainty, RobustFitReportsTheEmpiricalSpreadOfMAndCInScenarioA) {
+  ExpectHonest(sim::SimulationOptions::ScenarioA(), 200, "scenario A");
+}
+
+// Scenario B: local field off IGRF, 0.1° per-setting angle errors, 1 %
+// outliers. A covariance from the white noise σ scaled by one reduced χ²
+// gave ratios of 0.42-1.80 here; the cluster-robust one must be honest too.
+TEST(Uncertainty, RobustFitReportsTheEmpiricalSpreadOfMAndCInScenarioB) {
+  ExpectHonest(sim::SimulationOptions::ScenarioB(), 150, "scenario B");
 }
 
 }  // namespace

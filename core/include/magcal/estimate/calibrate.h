@@ -135,7 +135,8 @@ struct CalibrationOutcome {
   /// Estimated pitch zero (robust with estimate_pitch_zero only), degrees.
   std::optional<double> pitch_zero_deg;
   /// One standard deviation of each M and c entry (output units per nT,
-  /// output units), from ceres::Covariance scaled by the fit's reduced χ²;
+  /// output units): robust, cluster-robust over the turntable settings
+  /// (robust.h); ellipsoid, χ²-scaled; linear, the least-squares covariance;
   /// absent when the method gives none or the covariance is rank deficient.
   std::optional<Eigen::Matrix3d> matrix_std;
   std::optional<Eigen::Vector3d> offset_std;

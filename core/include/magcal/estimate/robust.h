@@ -12,9 +12,12 @@
 // summaries (sweep_summary.h: same minimiser and covariance as all their
 // samples), statics sample by sample through a Huber or Cauchy loss. Samples
 // beyond `outlier_threshold` σ are rejected and the problem solved again.
-// DENSE_QR; ceres::Covariance gives the standard deviations, scaled by the
-// reduced χ² of the fit so that they stay honest when σ is off or the model
-// does not fully fit.
+// DENSE_QR. The standard deviations are cluster-robust ("sandwich")
+// H⁻¹ (Σ_g s_g s_gᵀ) H⁻¹ with one cluster per turntable setting (a sweep, or
+// one static sample), so that they stay honest when σ is off, when the model
+// does not fully fit, and when per-setting angle errors correlate the
+// residuals within a setting (docs/estimators.md); ceres::Covariance is the
+// rank-deficiency check.
 
 #include <Eigen/Core>
 #include <cstddef>
@@ -50,7 +53,7 @@ struct RobustFit {
   double declination_rad = 0.0;  ///< estimated, positive east (relative to the yaw zero)
   double pitch_zero_rad = 0.0;   ///< estimated α0 (0 unless asked for)
   ReferenceField field;          ///< F of the reference with the estimated (I, D)
-  /// One std per entry (output units per nT, output units), χ²-scaled;
+  /// One std per entry (output units per nT, output units), cluster-robust;
   /// absent when the covariance is rank deficient or not asked for.
   std::optional<Eigen::Matrix3d> matrix_std;
   std::optional<Eigen::Vector3d> offset_std;
