@@ -89,7 +89,7 @@ struct Solve {
   std::size_t m = 0;
   bool converged = false;
   std::string report;
-  std::optional<Eigen::Matrix<double, 14, 14>> covariance;  // m, c, id (unscaled)
+  std::optional<Eigen::Matrix<double, 14, 14>> covariance;  // m, c, id (unscaled); rank check
   /// Cluster-robust covariance of m, c, id (see SandwichCovariance).
   std::optional<Eigen::Matrix<double, 14, 14>> sandwich;
 };
@@ -113,7 +113,14 @@ std::optional<Eigen::Matrix<double, 14, 14>> SandwichCovariance(
   std::vector<double> r;
   ceres::CRSMatrix j;
   if (!problem.Evaluate(eo, nullptr, &r, nullptr, &j)) return std::nullopt;
+  std::size_t rows = 0;
+  for (const int n : block_sizes) rows += static_cast<std::size_t>(n);
+  if (rows != r.size() || static_cast<std::size_t>(j.num_rows) != r.size() ||
+      block_cluster.size() != block_sizes.size()) {
+    return std::nullopt;  // not the residual layout the blocks were added in
+  }
   const int p = j.num_cols;
+  if (p < 14) return std::nullopt;
   Eigen::MatrixXd h = Eigen::MatrixXd::Zero(p, p);
   int clusters = 0;
   for (const int g : block_cluster) clusters = std::max(clusters, g + 1);
