@@ -13,6 +13,12 @@ if(MAGCAL_SANITIZE)
   target_compile_options(magcal_options INTERFACE
     -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   target_link_options(magcal_options INTERFACE -fsanitize=address,undefined)
+  # GCC 12's -Wmaybe-uninitialized misfires on sanitizer-instrumented code (seen
+  # here in libstdc++'s own <regex> at -O1 -fsanitize=address,undefined). The
+  # plain -Werror build keeps the warning.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(magcal_options INTERFACE -Wno-maybe-uninitialized)
+  endif()
 endif()
 if(CMAKE_BUILD_TYPE STREQUAL "Debug" OR MAGCAL_SANITIZE)
   # basalt-headers habit: uninitialised Eigen matrices show up as NaN in checking builds.
