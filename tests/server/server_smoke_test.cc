@@ -131,7 +131,12 @@ INSTANTIATE_TEST_SUITE_P(
                       "altitude_m"},
         BadFieldQuery{"latitude_deg=30&longitude_deg=104&date=2031-05-01", 422, "date"},
         BadFieldQuery{"latitude_deg=30&longitude_deg=104&date=2020-01-01&model=wmm2025", 422,
-                      "date"}));
+                      "date"}),
+    // "3_400_longitude_deg": readable test names (the default prints the struct's bytes).
+    [](const ::testing::TestParamInfo<BadFieldQuery>& p) {
+      return std::to_string(p.index) + "_" + std::to_string(p.param.status) + "_" +
+             p.param.parameter;
+    });
 
 TEST_F(ServerSmoke, EchoesTheClientsRequestId) {
   httplib::Headers h = {{"X-Request-Id", "station-7.run-42"}};
