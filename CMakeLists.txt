@@ -19,6 +19,17 @@ option(MAGCAL_WERROR "Treat compiler warnings as errors (CI)" OFF)
 option(MAGCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MAGCAL_BUILD_TESTS "Build the test suite" ON)
 option(MAGCAL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(MAGCAL_CCACHE "Compile through ccache when it is installed" ON)
+
+# ccache: deploy/test.sh and the container build share one cache (CCACHE_BASEDIR
+# makes the source paths relative), so the image's server build reuses the
+# objects of the test build compiled with the same flags.
+if(MAGCAL_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  find_program(MAGCAL_CCACHE_PROGRAM ccache)
+  if(MAGCAL_CCACHE_PROGRAM)
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${MAGCAL_CCACHE_PROGRAM})
+  endif()
+endif()
 
 include(cmake/MagcalWarnings.cmake)
 include(cmake/MagcalDependencies.cmake)

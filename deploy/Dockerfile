@@ -27,13 +27,26 @@ COPY api /src/api
 COPY server /src/server
 COPY clients /src/clients
 COPY data /src/data
-# Release, the server target only: no tests, no benchmarks.
-RUN cmake -S /src -B /build -DCMAKE_BUILD_TYPE=Release -DMAGCAL_WERROR=OFF \
-      -DMAGCAL_BUILD_TESTS=OFF -DMAGCAL_BUILD_BENCHMARKS=OFF \
- && cmake --build /build -j"$(nproc)" --target magcal-server \
- && install -D -m 0755 -s /build/server/magcal-server /out/usr/local/bin/magcal-server \
+# The server target only (no tests, no benchmarks), with the flags of deploy/test.sh's
+# plain suite (-O2, warnings as errors), in the same relative place (build/plain), so
+# that with a shared compiler cache the image reuses that build's objects:
+#   podman build -v "$PWD/build/ccache:/ccache" --build-arg MAGCAL_CCACHE_DIR=/ccache ...
+# (deploy/container-smoke.sh does). Without it ccache still runs, with an empty cache.
+ARG MAGCAL_CCACHE_DIR=/tmp/ccache
+# ccache hashes the locale: the same as deploy/test.sh sets.
+ENV LANG=C.UTF-8
+RUN CCACHE_DIR="$MAGCAL_CCACHE_DIR" CCACHE_BASEDIR=/src CCACHE_NOHASHDIR=1 \
+      CCACHE_COMPILERCHECK=content \
+    cmake -S /src -B /src/build/plain -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMAGCAL_WERROR=ON \
+      -DMAGCAL_BUILD_TESTS=OFF -DMAGCAL_BUILD_BENCHMARKS=OFF >/dev/null \
+ && CCACHE_DIR="$MAGCAL_CCACHE_DIR" CCACHE_BASEDIR=/src CCACHE_NOHASHDIR=1 \
+      CCACHE_COMPILERCHECK=content \
+    cmake --build /src/build/plain -j"$(nproc)" --target magcal-server \
+ && (CCACHE_DIR="$MAGCAL_CCACHE_DIR" ccache --show-stats || true) \
+ && install -D -m 0755 -s /src/build/plain/server/magcal-server /out/usr/local/bin/magcal-server \
  && install -d /out/usr/local/share/magcal/geomag \
- && install -m 0644 /build/geomag/*.wmm /build/geomag/*.wmm.cof /out/usr/local/share/magcal/geomag/
+ && install -m 0644 /src/build/plain/geomag/*.wmm /src/build/plain/geomag/*.wmm.cof \
+      /out/usr/local/share/magcal/geomag/
 COPY deploy/container/magcal-entrypoint /out/usr/local/bin/magcal-entrypoint
 RUN chmod 0755 /out/usr/local/bin/magcal-entrypoint
 
