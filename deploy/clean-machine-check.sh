@@ -12,16 +12,13 @@
 # start.sh goes first: on the untouched tree it is the one that installs the packages
 # (test.sh then finds them present, as on a machine where both commands are typed).
 # Exits non-zero on any failure. Not part of CI: it downloads and builds everything
-# from scratch (about 20-40 minutes on 2 cores). Run as root.
+# from scratch, three builds (start.sh's Release server, test.sh's plain and ASan
+# suites): about 40-60 minutes on 2 cores. Run as root.
 #
-#   deploy/clean-machine-check.sh                 # plain build only (see below)
-#   MAGCAL_CLEAN_FULL=1 deploy/clean-machine-check.sh   # also the ASan+UBSan build
-#   MAGCAL_CLEAN_WORKTREE=1 ...                   # copy the work tree instead of HEAD
-#   MAGCAL_CLEAN_KEEP=1 ...                       # keep the tree for a look
-#
-# By default deploy/test.sh runs its plain build only: the second, sanitized
-# build (MAGCAL_TEST_SANITIZE=1) needs no package the first does not, so it adds
-# time, not coverage of the clean-machine question.
+#   deploy/clean-machine-check.sh                   # both commands exactly as written
+#   MAGCAL_CLEAN_QUICK=1 deploy/clean-machine-check.sh  # test.sh without its ASan suite
+#   MAGCAL_CLEAN_WORKTREE=1 ...                     # copy the work tree instead of HEAD
+#   MAGCAL_CLEAN_KEEP=1 ...                         # keep the tree for a look
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source deploy/lib/bookworm-rootfs.sh
@@ -136,8 +133,8 @@ fi
 sed 's/^/   /' "$cache/clean-start.log"
 start_s=$((SECONDS - start_start))
 log "deploy/start.sh check passed in ${start_s}s"
-sanitize=0
-[[ ${MAGCAL_CLEAN_FULL:-0} == 1 ]] && sanitize=1
+sanitize=1
+[[ ${MAGCAL_CLEAN_QUICK:-0} == 1 ]] && sanitize=0
 log "deploy/test.sh (MAGCAL_TEST_SANITIZE=$sanitize) inside the chroot"
 test_start=$SECONDS
 if ! in_chroot MAGCAL_TEST_SANITIZE=$sanitize /bin/bash -c 'cd /root/magcal && deploy/test.sh' \
@@ -146,7 +143,7 @@ if ! in_chroot MAGCAL_TEST_SANITIZE=$sanitize /bin/bash -c 'cd /root/magcal && d
   fail "deploy/test.sh failed in the clean chroot (full log: $cache/clean-test.log)"
 fi
 test_s=$((SECONDS - test_start))
-grep -E 'tests passed|tests failed' "$cache/clean-test.log" | sed 's/^/   /'
+grep -E 'tests passed|tests failed|suite passed' "$cache/clean-test.log" | sed 's/^/   /'
 log "deploy/test.sh passed in ${test_s}s"
 
 echo "clean-machine-check: test.sh ${test_s}s, start.sh ${start_s}s, total $((SECONDS - t0))s"
