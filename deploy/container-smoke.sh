@@ -67,6 +67,43 @@ cleanup() {
 }
 trap cleanup EXIT
 
+# wait_ready WHAT LOG: until /readyz answers 200 (at most 60 s) while the container runs.
+wait_ready() {
+  local _
+  for _ in $(seq 300); do
+    if ! kill -0 "$run_pid" 2>/dev/null; then
+      tail -n 40 "$2" >&2
+      fail "the container exited before it was ready ($1)"
+    fi
+    [[ $(curl -s -o /dev/null -w '%{http_code}' "$base_url/readyz") == 200 ]] && return 0
+    sleep 0.2
+  done
+  fail "/readyz did not answer 200 within 60 s ($1)"
+}
+
+# stop_container WHAT: SIGTERM to tini (PID 1), the server gone within 20 s, exit status 0.
+stop_container() {
+  local _ parent_pid rc stopped=""
+  parent_pid=$(awk '/^PPid:/ {print $2}' "/proc/$server_pid/status")
+  log "sending SIGTERM to tini (pid $parent_pid), $1"
+  kill -TERM "$parent_pid"
+  for _ in $(seq 200); do
+    if ! kill -0 "$server_pid" 2>/dev/null; then stopped=1; break; fi
+    sleep 0.1
+  done
+  [[ -n $stopped ]] || fail "magcal-server did not stop within 20 s of SIGTERM ($1)"
+  set +e
+  wait "$run_pid"
+  rc=$?
+  set -e
+  run_pid=""
+  server_pid=""
+  [[ $rc -eq 0 ]] || fail "the container exited with status $rc after SIGTERM, not 0 ($1)"
+}
+
+# listening_pid: the process listening on $port.
+listening_pid() { ss -Hltnp "sport = :$port" | grep -o 'pid=[0-9]*' | head -n1 | cut -d= -f2; }
+
 [[ $(id -u) -eq 0 ]] || fail "run as root (podman and buildah need it here)"
 
 # ---- tools and base image ----------------------------------------------------------------
@@ -153,17 +190,11 @@ buildah run --isolation chroot -v "$volume:/var/lib/magcal" \
 run_pid=$!
 
 base_url="http://127.0.0.1:$port"
-ready=""
-for _ in $(seq 300); do
-  kill -0 "$run_pid" 2>/dev/null || fail "the container exited before it was ready"
-  if [[ $(curl -s -o /dev/null -w '%{http_code}' "$base_url/readyz") == 200 ]]; then ready=1; break; fi
-  sleep 0.2
-done
-[[ -n $ready ]] || fail "/readyz did not answer 200 within 60 s"
+wait_ready "first start" "$work/server.log"
 ok "/readyz answers 200"
 
 # The listening process: magcal-server, not root, a child of tini.
-server_pid=$(ss -Hltnp "sport = :$port" | grep -o 'pid=[0-9]*' | head -n1 | cut -d= -f2)
+server_pid=$(listening_pid)
 [[ -n $server_pid ]] || fail "cannot find the process listening on port $port"
 comm=$(cat "/proc/$server_pid/comm")
 [[ $comm == magcal-server ]] || fail "the listening process is '$comm', not magcal-server"
@@ -218,21 +249,7 @@ awk -v m="$m11" 'BEGIN { exit !(m > 4.07e-5 && m < 4.08e-5) }' \
 ok "GET /v1/sensors/SMOKE-1/parameters: 200, matrix[0][0] = $m11 V/nT"
 
 # ---- stop with SIGTERM to PID 1 -------------------------------------------------------------
-log "sending SIGTERM to tini (pid $parent)"
-kill -TERM "$parent"
-stopped=""
-for _ in $(seq 200); do
-  if ! kill -0 "$server_pid" 2>/dev/null; then stopped=1; break; fi
-  sleep 0.1
-done
-[[ -n $stopped ]] || fail "magcal-server did not stop within 20 s of SIGTERM"
-set +e
-wait "$run_pid"
-rc=$?
-set -e
-run_pid=""
-server_pid=""
-[[ $rc -eq 0 ]] || fail "the container exited with status $rc after SIGTERM, not 0"
+stop_container "first start"
 ok "stopped cleanly (exit 0)"
 
 # ---- keys from a mounted key file (a Kubernetes Secret) ----------------------------------
@@ -246,13 +263,7 @@ buildah run --isolation chroot -v "$volume:/var/lib/magcal" -v "$work/secret:/et
   -e MAGCAL_LISTEN="127.0.0.1:$port" -e MAGCAL_KEYS_FILE=/etc/magcal/keys/keys.txt \
   -e TINI_SUBREAPER=1 "$ctr" -- "${entrypoint[@]}" "${command[@]}" >"$work/server2.log" 2>&1 &
 run_pid=$!
-ready=""
-for _ in $(seq 300); do
-  kill -0 "$run_pid" 2>/dev/null || { cat "$work/server2.log" >&2; fail "the second start exited before it was ready"; }
-  if [[ $(curl -s -o /dev/null -w '%{http_code}' "$base_url/readyz") == 200 ]]; then ready=1; break; fi
-  sleep 0.2
-done
-[[ -n $ready ]] || fail "/readyz did not answer 200 within 60 s of the second start"
+wait_ready "second start" "$work/server2.log"
 grep -q '1 added' "$work/server2.log" || fail "the entrypoint did not import the key file: $(head -c 600 "$work/server2.log")"
 code=$(curl -s -o /dev/null -w '%{http_code}' -H "Authorization: Bearer $reader_key" \
   "$base_url/v1/sensors/SMOKE-1/parameters")
@@ -261,16 +272,8 @@ code=$(curl -s -o /dev/null -w '%{http_code}' -X POST -H "Authorization: Bearer 
   -H 'Content-Type: application/json' --data-binary @"$work/body.json" \
   "$base_url/v1/sensors/SMOKE-2/calibrations")
 [[ $code == 403 ]] || fail "POST with the imported reader key answered $code, not 403"
-server_pid=$(ss -Hltnp "sport = :$port" | grep -o 'pid=[0-9]*' | head -n1 | cut -d= -f2)
-parent=$(awk '/^PPid:/ {print $2}' "/proc/$server_pid/status")
-kill -TERM "$parent"
-set +e
-wait "$run_pid"
-rc=$?
-set -e
-run_pid=""
-server_pid=""
-[[ $rc -eq 0 ]] || fail "the second start exited with status $rc after SIGTERM"
+server_pid=$(listening_pid)
+stop_container "second start"
 ok "a key file mounted at MAGCAL_KEYS_FILE is imported: its reader key reads (200), may not submit (403)"
 
 # ---- read-only root friendliness -----------------------------------------------------------
