@@ -58,30 +58,29 @@ void DefineCommandLine(CLI::App& app, Command& command) {
       "generate",
       "print a new key without storing it (for a Kubernetes Secret; load it with 'keys import')");
   generate->callback([&command] { command.kind = Command::Kind::kKeysGenerate; });
-  auto* import = keys->add_subcommand(
+  auto* import_cmd = keys->add_subcommand(
       "import",
       "add the keys of FILE (lines 'ROLE TOKEN [LABEL]', '#' comments) that the database lacks; "
       "idempotent, all or none");
-  import->add_option("file", command.import_path, "the key file, e.g. a mounted Secret")
+  import_cmd->add_option("file", command.import_path, "the key file, e.g. a mounted Secret")
       ->required();
-  import->callback([&command] { command.kind = Command::Kind::kKeysImport;
-});
-auto* revoke = keys->add_subcommand("revoke", "revoke a key by id");
-revoke->add_option("id", command.key_id, "the key id (the part before the dot)")->required();
-revoke->callback([&command] { command.kind = Command::Kind::kKeysRevoke; });
-auto* list = keys->add_subcommand("list", "list keys (never their secrets)");
-list->callback([&command] { command.kind = Command::Kind::kKeysList; });
-auto* backup = app.add_subcommand("backup", "write a consistent copy of the database");
-backup->add_option("path", command.backup_path, "the new file (must not exist)")->required();
-backup->callback([&command] { command.kind = Command::Kind::kBackup; });
-auto* health = app.add_subcommand("healthcheck", "exit 0 if the server's /readyz answers 200");
-health->callback([&command] { command.kind = Command::Kind::kHealthcheck; });
-// `magcal-server keys create --role station --db x.db`: options of the top level may
-// follow the subcommand.
-for (CLI::App* sub : {keys, create, generate, import, revoke, list, backup, health}) {
-  sub->fallthrough();
+  import_cmd->callback([&command] { command.kind = Command::Kind::kKeysImport; });
+  auto* revoke = keys->add_subcommand("revoke", "revoke a key by id");
+  revoke->add_option("id", command.key_id, "the key id (the part before the dot)")->required();
+  revoke->callback([&command] { command.kind = Command::Kind::kKeysRevoke; });
+  auto* list = keys->add_subcommand("list", "list keys (never their secrets)");
+  list->callback([&command] { command.kind = Command::Kind::kKeysList; });
+  auto* backup = app.add_subcommand("backup", "write a consistent copy of the database");
+  backup->add_option("path", command.backup_path, "the new file (must not exist)")->required();
+  backup->callback([&command] { command.kind = Command::Kind::kBackup; });
+  auto* health = app.add_subcommand("healthcheck", "exit 0 if the server's /readyz answers 200");
+  health->callback([&command] { command.kind = Command::Kind::kHealthcheck; });
+  // `magcal-server keys create --role station --db x.db`: options of the top level may
+  // follow the subcommand.
+  for (CLI::App* sub : {keys, create, generate, import_cmd, revoke, list, backup, health}) {
+    sub->fallthrough();
+  }
 }
-}  // namespace magcal::server
 
 namespace {
 
