@@ -1,5 +1,6 @@
 #include "server_commands.h"
 
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -105,7 +106,8 @@ int Healthcheck(const ServeConfig& config) {
 
 }  // namespace
 
-std::vector<store::ApiKeyToImport> ParseKeyFile(const std::string& text, const std::string& name) {
+std::vector<store::ApiKeyToImport> ParseKeyFile(const std::string& text, const std::string& name,
+                                                std::vector<int>* lines) {
   std::vector<store::ApiKeyToImport> keys;
   std::istringstream in(text);
   int line_no = 0;
@@ -127,6 +129,7 @@ std::vector<store::ApiKeyToImport> ParseKeyFile(const std::string& text, const s
     std::string label;
     std::getline(fields >> std::ws, label);
     keys.push_back({*parsed_role, label, token});
+    if (lines != nullptr) lines->push_back(line_no);
   }
   return keys;
 }
@@ -164,9 +167,22 @@ int RunAdminCommand(const Command& command, const StoreOpener& open_store) {
       }
       std::ostringstream text;
       text << file.rdbuf();
-      const auto keys = ParseKeyFile(text.str(), command.import_path);
+      std::vector<int> lines;
+      const auto keys = ParseKeyFile(text.str(), command.import_path, &lines);
       auto store = open_store(command.serve.db_path);
-      const store::ApiKeyImportResult r = store->ImportApiKeys(keys);
+      store::ApiKeyImportResult r;
+      try {
+        r = store->ImportApiKeys(keys);
+      } catch (const Error& e) {
+        // The store names the key by its position ("key 3 ..."): name the file's line.
+        std::string why = e.what();
+        std::size_t n = 0;
+        if (why.starts_with("key ")) n = std::strtoul(why.c_str() + 4, nullptr, 10);
+        const std::string where =
+            n >= 1 && n <= lines.size() ? " line " + std::to_string(lines[n - 1]) : "";
+        throw Error(e.kind(), "keys import: " + command.import_path + where + ", " + why +
+                                  "; nothing was imported");
+      }
       std::cerr << "keys import: " << command.import_path << ": " << r.added << " added, "
                 << r.already_present << " already present, " << r.revoked
                 << " revoked before and left revoked";

@@ -50,7 +50,9 @@ using StoreOpener = std::function<std::unique_ptr<store::Store>(const std::strin
 /// Parses a key file for `keys import`: one key per line, "ROLE TOKEN [LABEL...]",
 /// blank lines and lines starting with '#' ignored. Throws kInvalidArgument naming
 /// `name` and the line of the first malformed entry.
-std::vector<store::ApiKeyToImport> ParseKeyFile(const std::string& text, const std::string& name);
+/// `lines`, if given, receives the line number of each key.
+std::vector<store::ApiKeyToImport> ParseKeyFile(const std::string& text, const std::string& name,
+                                                std::vector<int>* lines = nullptr);
 
 /// Runs a non-serve command; returns the process exit status.
 int RunAdminCommand(const Command& command, const StoreOpener& open_store);

@@ -552,6 +552,19 @@ TEST(ServerKeys, ImportFromAKeyFileIsIdempotentAndTheKeysAuthenticate) {
   r = RunServerCommand({"keys", "import", bad, "--db", db});
   EXPECT_EQ(r.exit_status, 1);
   EXPECT_NE(r.err.find("bad.txt line 2: the role 'boss'"), std::string::npos) << r.err;
+  // Well-formed, but the id is stored with another secret: the line is named, nothing stored.
+  const std::string clash = (dir / "clash.txt").string();
+  {
+    std::ofstream out(clash);
+    out << "# a comment\nstation " << token.substr(0, 17) << std::string(64, 'a') << " x\n";
+  }
+  r = RunServerCommand({"keys", "import", clash, "--db", db});
+  EXPECT_EQ(r.exit_status, 1);
+  EXPECT_NE(r.err.find("clash.txt line 2, key 1 (id " + token.substr(0, 16) +
+                       "): this id is stored with another secret"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("nothing was imported"), std::string::npos) << r.err;
   r = RunServerCommand({"keys", "import", (dir / "missing.txt").string(), "--db", db});
   EXPECT_EQ(r.exit_status, 1);
   EXPECT_NE(r.err.find("cannot read the key file"), std::string::npos) << r.err;
