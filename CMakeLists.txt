@@ -22,8 +22,8 @@ option(MAGCAL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(MAGCAL_CCACHE "Compile through ccache when it is installed" ON)
 
 # ccache: deploy/test.sh and the container build share one cache (CCACHE_BASEDIR
-# makes the source paths relative), so the image's server build reuses the
-# objects of the test build compiled with the same flags.
+# makes the source paths relative), so that the image's server build can reuse
+# the test build's objects (same flags); docs/operations.md §8 says how well.
 if(MAGCAL_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   find_program(MAGCAL_CCACHE_PROGRAM ccache)
   if(MAGCAL_CCACHE_PROGRAM)

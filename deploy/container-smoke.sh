@@ -125,8 +125,8 @@ else
   log "building $image from deploy/Dockerfile (log: $cache/build.log)"
   # --format docker: the OCI image format has no HEALTHCHECK, podman would drop it.
   # --jobs 2: the runtime stage's apt-get runs while the build stage compiles.
-  # The compiler cache of deploy/test.sh (build/ccache): after the test build, the
-  # image's server build is mostly cache hits (same flags, relative paths).
+  # The compiler cache of deploy/test.sh (build/ccache), shared with the image's
+  # server build (same flags, relative paths); the hit count is printed below.
   ccache_dir=${CCACHE_DIR:-$PWD/build/ccache}
   mkdir -p "$ccache_dir"
   if ! podman build --isolation=chroot --network=host --pull=never --format docker --jobs 2 \
