@@ -11,6 +11,7 @@
 #include "magcal/common/error.h"
 #include "magcal/estimate/coverage.h"
 #include "magcal/estimate/sweep_summary.h"
+#include "options_check.h"
 
 namespace magcal {
 namespace {
@@ -65,16 +66,9 @@ double RmsPercentOver(const std::vector<double>& r_nT, const std::vector<bool>& 
 }  // namespace
 
 bool EllipsoidOptions::IsValid(std::string* why) const {
-  auto fail = [&](const char* text) {
-    if (why != nullptr) *why = text;
-    return false;
-  };
-  if (!(loss_scale > 0.0) || !std::isfinite(loss_scale)) return fail("loss_scale must be > 0");
-  if (!(outlier_threshold > 1.0) || !std::isfinite(outlier_threshold)) {
-    return fail("outlier_threshold must be > 1 noise sigma");
-  }
-  if (max_rejection_rounds < 0 || max_iterations < 1) return fail("round/iteration counts");
-  return true;
+  return detail::LossAndOutlierValid(loss_scale, outlier_threshold, why) &&
+         detail::Require(max_rejection_rounds >= 0 && max_iterations >= 1, "round/iteration counts",
+                         why);
 }
 
 double FieldNormRmsPercent(std::span<const Eigen::Vector3d> outputs, const SensorModel& model,

@@ -12,6 +12,7 @@
 #include "magcal/common/angles.h"
 #include "magcal/common/error.h"
 #include "magcal/estimate/fit_data.h"
+#include "options_check.h"
 #include "robust_residuals.h"
 
 namespace magcal {
@@ -243,16 +244,8 @@ Solve RunSolve(const SampleTable& table, const std::vector<SweepSummary>& sweeps
 }  // namespace
 
 bool RobustOptions::IsValid(std::string* why) const {
-  auto fail = [&](const char* text) {
-    if (why != nullptr) *why = text;
-    return false;
-  };
-  if (!(loss_scale > 0.0) || !std::isfinite(loss_scale)) return fail("loss_scale must be > 0");
-  if (!(outlier_threshold > 1.0) || !std::isfinite(outlier_threshold)) {
-    return fail("outlier_threshold must be > 1 noise sigma");
-  }
-  if (max_iterations < 1) return fail("max_iterations must be at least 1");
-  return true;
+  return detail::LossAndOutlierValid(loss_scale, outlier_threshold, why) &&
+         detail::Require(max_iterations >= 1, "max_iterations must be at least 1", why);
 }
 
 RobustFit FitRobust(const SampleTable& table, std::span<const std::size_t> rows,

@@ -1,9 +1,12 @@
 // Linear (MODEL.md §7.1) and robust (§7.2) estimators on simulated turntable data.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "magcal/calib/metrics.h"
 #include "magcal/common/angles.h"
 #include "magcal/common/error.h"
+#include "magcal/estimate/ellipsoid.h"
 #include "magcal/estimate/fit_data.h"
 #include "magcal/estimate/linear.h"
 #include "magcal/estimate/robust.h"
@@ -111,6 +114,29 @@ TEST(RobustFit, RejectsTooFewSamples) {
   const auto s = Simulate(Reduced(sim::SimulationOptions::ScenarioA(), 6, 36));
   const std::vector<std::size_t> rows = {0, 1, 2, 3};
   EXPECT_THROW(FitRobust(s.table, rows, s.reference_field, s.truth), Error);
+}
+
+TEST(EstimatorOptions, UnusableSettingsAreRefusedWithASentence) {
+  std::string why;
+  EXPECT_TRUE(RobustOptions{}.IsValid(&why));
+  EXPECT_TRUE(EllipsoidOptions{}.IsValid(&why));
+  RobustOptions r;
+  r.loss_scale = 0.0;
+  EXPECT_FALSE(r.IsValid(&why));
+  EXPECT_EQ(why, "loss_scale must be > 0");
+  r = RobustOptions{};
+  r.max_iterations = 0;
+  EXPECT_FALSE(r.IsValid(&why));
+  EXPECT_EQ(why, "max_iterations must be at least 1");
+  EllipsoidOptions e;
+  e.outlier_threshold = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(e.IsValid(&why));
+  EXPECT_EQ(why, "outlier_threshold must be > 1 noise sigma");
+  e = EllipsoidOptions{};
+  e.max_rejection_rounds = -1;
+  EXPECT_FALSE(e.IsValid(nullptr));
+  EXPECT_FALSE(e.IsValid(&why));
+  EXPECT_EQ(why, "round/iteration counts");
 }
 
 }  // namespace
