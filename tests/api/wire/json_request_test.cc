@@ -218,13 +218,17 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"no_fit_rows", R"("role": "fit"})", R"("role": "validate"})", "/segments", false}),
     [](const ::testing::TestParamInfo<BadCase>& p) { return std::string(p.param.name); });
 
-TEST(JsonRequest, TooFewRowsIsUnprocessable) {
-  std::string rows = "[0,0,0,0,1,2,3],[0,0,0,0,1,2,3]";
-  const std::string body =
-      R"({"site": {"latitude_deg": 1, "longitude_deg": 2, "date": "2020-01-01"},
+// A body with one static segment and the given rows ("[..],[..]") of the seven columns.
+std::string OneStaticSegment(const std::string& rows) {
+  return R"({"site": {"latitude_deg": 1, "longitude_deg": 2, "date": "2020-01-01"},
     "segments": [{"id": 0, "kind": "static"}],
     "samples": {"columns": ["segment", "yaw_deg", "pitch_deg", "roll_deg", "vx", "vy", "vz"], "rows": [)" +
-      rows + "]}}";
+         rows + "]}}";
+}
+
+TEST(JsonRequest, TooFewRowsIsUnprocessable) {
+  std::string rows = "[0,0,0,0,1,2,3],[0,0,0,0,1,2,3]";
+  const std::string body = OneStaticSegment(rows);
   const ValidationError e = Refused(body);
   EXPECT_FALSE(e.malformed());
   EXPECT_TRUE(HasPointer(e, "/samples/rows")) << Describe(e);
@@ -242,11 +246,7 @@ TEST(JsonRequest, ListsEveryProblemUpToTheCapAndCountsTheRest) {
     if (i > 0) rows += ",";
     rows += R"([0, "a", 0, 0, 1, 2, 3])";
   }
-  const std::string body =
-      R"({"site": {"latitude_deg": 1, "longitude_deg": 2, "date": "2020-01-01"},
-    "segments": [{"id": 0, "kind": "static"}],
-    "samples": {"columns": ["segment", "yaw_deg", "pitch_deg", "roll_deg", "vx", "vy", "vz"], "rows": [)" +
-      rows + "]}}";
+  const std::string body = OneStaticSegment(rows);
   const ValidationError e = Refused(body);
   EXPECT_TRUE(e.malformed());
   EXPECT_EQ(e.errors().size(), kMaxListedErrors);
