@@ -20,3 +20,16 @@ add_subdirectory(repro)
 if(MAGCAL_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+
+# Documentation checks (no compile). The module graph of docs/architecture.md against CMake's own
+# link graph (a configure into a temporary directory, a few seconds) and the include lines; the
+# tests the specification cites as proofs against the tests that exist.
+find_program(MAGCAL_BASH bash REQUIRED)
+add_test(NAME ArchitectureMatchesTheDocument
+         COMMAND ${MAGCAL_BASH} ${PROJECT_SOURCE_DIR}/tests/architecture_check.sh
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_COMMAND} ${CMAKE_GENERATOR})
+set_tests_properties(ArchitectureMatchesTheDocument PROPERTIES TIMEOUT 120 LABELS docs)
+add_test(NAME SpecCitesOnlyExistingTests
+         COMMAND ${MAGCAL_BASH} ${PROJECT_SOURCE_DIR}/tests/spec_citations_check.sh
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(SpecCitesOnlyExistingTests PROPERTIES LABELS docs)
