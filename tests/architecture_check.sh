@@ -53,16 +53,14 @@ if [[ ! -s "$tmp/links.actual" ]]; then
 fi
 
 # ---------------------------------------------------------------- the real include graph
-# area: folders whose files make up that area.
-areas=(
-  "core/common:core/include/magcal/common core/src/common"
-  "core/model:core/include/magcal/model core/src/model"
-  "core/geomag:core/include/magcal/geomag core/src/geomag"
-  "core/sim:core/include/magcal/sim core/src/sim"
-  "core/calib:core/include/magcal/calib core/src/calib"
-  "core/estimate:core/include/magcal/estimate core/src/estimate"
-  "core/store:core/include/magcal/store core/src/store"
-  "core/service:core/include/magcal/service core/src/service"
+# area: folders whose files make up that area. Core areas are found, not listed, so a new
+# folder under core/include/magcal/ or core/src/ shows up as a difference.
+areas=()
+for name in $(cd "$src/core" && find include/magcal src -mindepth 1 -maxdepth 1 -type d \
+  -printf '%f\n' 2> /dev/null | LC_ALL=C sort -u); do
+  areas+=("core/$name:core/include/magcal/$name core/src/$name")
+done
+areas+=(
   "api/wire:api/wire"
   "api:api/include api/src"
   "storage:storage"
