@@ -4,6 +4,7 @@
 # unproved without this failing. Registered in CTest as SpecCitesOnlyExistingTests.
 #
 #   tests/spec_citations_check.sh [SOURCE_DIR]
+# shellcheck disable=SC2001,SC2016  # sed on multi-line text; backticks are literal in the patterns
 set -euo pipefail
 src=$(cd "${1:-$(dirname "$0")/..}" && pwd)
 docs=("$src"/docs/spec/*.md "$src/docs/architecture.md")
