@@ -1,12 +1,11 @@
 #include "magcal/calib/ellipsoid_fit.h"
 
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <cmath>
 #include <string>
 
 #include "magcal/common/error.h"
+#include "magcal/common/linalg.h"
 
 namespace magcal::calib {
 namespace {
@@ -64,19 +63,18 @@ EllipsoidFit FitEllipsoid(std::span<const Eigen::Vector3d> points) {
   const Eigen::Matrix<double, 6, 4> s12 = s.topRightCorner<6, 4>();
   const Eigen::Matrix4d s22 = s.bottomRightCorner<4, 4>();
 
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> s22_eig(s22);
-  if (s22_eig.eigenvalues()(0) <= 1e-10 * s22_eig.eigenvalues()(3)) {
+  const Eigen::VectorXd s22_eig = DecomposeSymmetric(s22, /*with_vectors=*/false).values;
+  if (s22_eig(0) <= 1e-10 * s22_eig(3)) {
     Refuse(
         "the samples lie (nearly) in one plane, which fixes no ellipsoid; add orientations "
         "about a second axis.");
   }
-  const Eigen::LDLT<Eigen::Matrix4d> s22_solver(s22);
-  const Eigen::Matrix<double, 4, 6> s22_inv_s12t = s22_solver.solve(s12.transpose());
+  const Eigen::Matrix<double, 4, 6> s22_inv_s12t = SolveSymmetric(s22, s12.transpose());
   Matrix6d reduced = s11 - s12 * s22_inv_s12t;
   reduced = 0.5 * (reduced + reduced.transpose()).eval();
 
   const Matrix6d c1 = ConstraintMatrix();
-  const Eigen::EigenSolver<Matrix6d> eig(c1.inverse() * reduced);
+  const GeneralEigen eig = DecomposeGeneral(c1.inverse() * reduced);
   // The solution is the eigenvector with vᵀC1v > 0 (C1 has exactly one positive
   // eigenvalue, so in exact arithmetic there is one; with exact data its
   // eigenvalue is 0, hence the selection by the sign of vᵀC1v, not of λ).
@@ -84,10 +82,10 @@ EllipsoidFit FitEllipsoid(std::span<const Eigen::Vector3d> points) {
   double best_lambda = 0.0;
   Vector6d v1 = Vector6d::Zero();
   for (int i = 0; i < 6; ++i) {
-    const Vector6d v = eig.eigenvectors().col(i).real();
+    const Vector6d v = eig.vectors.col(i).real();
     const double g = v.dot(c1 * v);
-    const double lambda = eig.eigenvalues()(i).real();
-    if (!(g > 0.0) || std::abs(eig.eigenvalues()(i).imag()) > 1e-9 * (1.0 + std::abs(lambda))) {
+    const double lambda = eig.values(i).real();
+    if (!(g > 0.0) || std::abs(eig.values(i).imag()) > 1e-9 * (1.0 + std::abs(lambda))) {
       continue;
     }
     if (best < 0 || lambda > best_lambda) {
@@ -113,8 +111,8 @@ EllipsoidFit FitEllipsoid(std::span<const Eigen::Vector3d> points) {
   const double rhs = centre_n.dot(q * centre_n) - d;
   Eigen::Matrix3d shape_n = q / rhs;
   shape_n = 0.5 * (shape_n + shape_n.transpose()).eval();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> shape_eig(shape_n);
-  if (!std::isfinite(rhs) || !(shape_eig.eigenvalues()(0) > 0.0)) {
+  const Eigen::VectorXd shape_eig = DecomposeSymmetric(shape_n, /*with_vectors=*/false).values;
+  if (!std::isfinite(rhs) || !(shape_eig(0) > 0.0)) {
     Refuse(
         "the best-fitting quadric is not an ellipsoid (a hyperboloid or cylinder); the "
         "samples do not cover enough orientations or are dominated by disturbances.");
@@ -126,7 +124,7 @@ EllipsoidFit FitEllipsoid(std::span<const Eigen::Vector3d> points) {
   fit.normalised_coefficients << v1, v2;
   fit.centre = mean + scale * centre_n;
   fit.shape = shape_n / (scale * scale);
-  const Eigen::Vector3d eigenvalues = shape_eig.eigenvalues() / (scale * scale);
+  const Eigen::Vector3d eigenvalues = shape_eig / (scale * scale);
   for (int i = 0; i < 3; ++i) fit.radii(i) = 1.0 / std::sqrt(eigenvalues(2 - i));
   double sum_sq = 0.0;
   for (const auto& p : points) {

@@ -1,7 +1,5 @@
 #include "magcal/calib/staged.h"
 
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -10,6 +8,7 @@
 
 #include "magcal/common/angles.h"
 #include "magcal/common/error.h"
+#include "magcal/common/linalg.h"
 
 namespace magcal::calib {
 namespace {
@@ -31,9 +30,9 @@ template <int N>
 Eigen::Matrix<double, N, 1> SolveSmall(const Eigen::Matrix<double, N, N>& gram,
                                        const Eigen::Matrix<double, N, 1>& rhs, double min_eig,
                                        const std::string& why) {
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> eig(gram);
-  if (!(eig.eigenvalues()(0) > min_eig * eig.eigenvalues()(N - 1))) Refuse(why);
-  return gram.ldlt().solve(rhs);
+  const Eigen::VectorXd eig = DecomposeSymmetric(gram, /*with_vectors=*/false).values;
+  if (!(eig(0) > min_eig * eig(N - 1))) Refuse(why);
+  return SolveSymmetric(gram, rhs);
 }
 
 struct RollStage {
@@ -345,13 +344,13 @@ GeneralisedSweepResult SolveGeneralisedSweeps(const SampleTable& table,
     rhs += x * (e.Sum() / 2.0).transpose();
     design.push_back(x);
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(gram);
-  if (!(eig.eigenvalues()(0) > 1e-6 * eig.eigenvalues()(3))) {
+  const Eigen::VectorXd eig = DecomposeSymmetric(gram, /*with_vectors=*/false).values;
+  if (!(eig(0) > 1e-6 * eig(3))) {
     Refuse(
         "The sweeps do not turn about enough different axes to determine the full sensor "
         "matrix; combine roll sweeps with yaw sweeps at several roll settings.");
   }
-  const Eigen::Matrix<double, 4, 3> sol = gram.ldlt().solve(rhs);
+  const Eigen::Matrix<double, 4, 3> sol = SolveSymmetric(gram, rhs);
   GeneralisedSweepResult out;
   out.sweeps = static_cast<int>(extremes.size());
   out.model.offset = sol.row(0).transpose();
