@@ -24,3 +24,13 @@ if(CMAKE_BUILD_TYPE STREQUAL "Debug" OR MAGCAL_SANITIZE)
   # basalt-headers habit: uninitialised Eigen matrices show up as NaN in checking builds.
   target_compile_definitions(magcal_options INTERFACE EIGEN_INITIALIZE_MATRICES_BY_NAN)
 endif()
+
+# Linker: LLVM's lld when installed (this kind of machine ships it): it links the ~45 test
+# programs in about half the CPU time of GNU ld (docs/operations.md §9); else the default.
+option(MAGCAL_LLD "Link with lld when it is installed" ON)
+if(MAGCAL_LLD)
+  find_program(MAGCAL_LLD_PROGRAM ld.lld)
+  if(MAGCAL_LLD_PROGRAM)
+    target_link_options(magcal_options INTERFACE -fuse-ld=lld)
+  endif()
+endif()
