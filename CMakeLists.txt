@@ -20,6 +20,9 @@ option(MAGCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitiz
 option(MAGCAL_BUILD_TESTS "Build the test suite" ON)
 option(MAGCAL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(MAGCAL_CCACHE "Compile through ccache when it is installed" ON)
+# deploy/test.sh runs the plain and the sanitized tree in one CTest schedule; the
+# sanitized tree's tests carry this prefix (asan:) so that every name says which it is.
+set(MAGCAL_TEST_PREFIX "" CACHE STRING "Prefix of every CTest test name of this build tree")
 
 # ccache: deploy/test.sh and the container build share one cache (CCACHE_BASEDIR
 # makes the source paths relative), so that the image's server build can reuse

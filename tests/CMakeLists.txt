@@ -7,7 +7,7 @@ function(magcal_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE magcal::options GTest::gtest_main GTest::gmock ${ARG_LIBS})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${MAGCAL_TEST_PREFIX}"
     PROPERTIES ENVIRONMENT "MAGCAL_GEOMAG_DIR=${MAGCAL_GEOMAG_BUILD_DIR}")
 endfunction()
 
@@ -24,12 +24,15 @@ endif()
 # Documentation checks (no compile). The module graph of docs/architecture.md against CMake's own
 # link graph (a configure into a temporary directory, a few seconds) and the include lines; the
 # tests the specification cites as proofs against the tests that exist.
-find_program(MAGCAL_BASH bash REQUIRED)
-add_test(NAME ArchitectureMatchesTheDocument
-         COMMAND ${MAGCAL_BASH} ${PROJECT_SOURCE_DIR}/tests/architecture_check.sh
-                 ${PROJECT_SOURCE_DIR} ${CMAKE_COMMAND} ${CMAKE_GENERATOR})
-set_tests_properties(ArchitectureMatchesTheDocument PROPERTIES TIMEOUT 120 LABELS docs)
-add_test(NAME SpecCitesOnlyExistingTests
-         COMMAND ${MAGCAL_BASH} ${PROJECT_SOURCE_DIR}/tests/spec_citations_check.sh
-                 ${PROJECT_SOURCE_DIR})
-set_tests_properties(SpecCitesOnlyExistingTests PROPERTIES LABELS docs)
+# They read only sources, so they run once: in the plain tree, not again in the sanitized one.
+if(MAGCAL_TEST_PREFIX STREQUAL "")
+  find_program(MAGCAL_BASH bash REQUIRED)
+  add_test(NAME ArchitectureMatchesTheDocument
+           COMMAND ${MAGCAL_BASH} ${PROJECT_SOURCE_DIR}/tests/architecture_check.sh
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_COMMAND} ${CMAKE_GENERATOR})
+  set_tests_properties(ArchitectureMatchesTheDocument PROPERTIES TIMEOUT 120 LABELS docs)
+  add_test(NAME SpecCitesOnlyExistingTests
+           COMMAND ${MAGCAL_BASH} ${PROJECT_SOURCE_DIR}/tests/spec_citations_check.sh
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(SpecCitesOnlyExistingTests PROPERTIES LABELS docs)
+endif()
