@@ -6,7 +6,7 @@
 set -euo pipefail
 
 build_pkgs=(
-  build-essential cmake pkg-config git ca-certificates ccache
+  build-essential cmake ninja-build pkg-config git ca-certificates ccache
   libeigen3-dev libceres-dev libgeographiclib-dev libcpp-httplib-dev
   nlohmann-json3-dev libcli11-dev libsqlite3-dev zlib1g-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev

@@ -5,6 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 deploy/install-deps.sh
+source deploy/lib/ccache.sh
+magcal_ccache_env
 cmake -S . -B build/release -DCMAKE_BUILD_TYPE=Release -DMAGCAL_BUILD_TESTS=OFF \
   -DMAGCAL_BUILD_BENCHMARKS=OFF >/dev/null
 cmake --build build/release -j"$(nproc)" --target magcal-server

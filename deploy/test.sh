@@ -4,34 +4,52 @@
 # run). Exits non-zero on the first failure.
 #   deploy/test.sh                        both suites (what CI runs)
 #   MAGCAL_TEST_SANITIZE=0 deploy/test.sh the plain suite only (quicker, local use)
+# Both suites run in one CTest schedule (build/CTestTestfile.cmake lists both
+# trees; the sanitized tests are named asan:...), so the two cores stay busy
+# until the last test. Every stage prints a timing line (deploy/lib/ci-stage.sh);
+# the compiler cache lives outside the work tree (/var/cache/magcal/ccache) and
+# survives between clones.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-deploy/install-deps.sh
+source deploy/lib/ci-stage.sh
+source deploy/lib/ccache.sh
+stage install deploy/install-deps.sh
+magcal_ccache_env
 jobs=$(nproc)
+sanitize=${MAGCAL_TEST_SANITIZE:-1}
 t0=$SECONDS
-# One compiler cache under build/, shared with the container build of
-# deploy/container-smoke.sh (same flags as the plain suite, paths made relative).
-# ccache hashes the locale variables: fix them to the image's (deploy/Dockerfile).
-export CCACHE_DIR=${CCACHE_DIR:-$PWD/build/ccache} CCACHE_BASEDIR=$PWD CCACHE_NOHASHDIR=1 \
-  CCACHE_COMPILERCHECK=content CCACHE_MAXSIZE=${CCACHE_MAXSIZE:-5G} LANG=C.UTF-8
-unset LC_ALL LC_CTYPE LC_MESSAGES
 
-run_suite() {  # name, extra cmake args...
-  local name=$1; shift
-  local dir=build/$name start=$SECONDS
-  echo "== magcal tests: $name build ($dir)"
-  cmake -S . -B "$dir" -DMAGCAL_WERROR=ON "$@" >/dev/null
-  cmake --build "$dir" -j"$jobs"
-  ctest --test-dir "$dir" --output-on-failure -j"$jobs" --timeout 900
-  echo "== magcal tests: $name suite passed in $((SECONDS - start)) s"
+# configure DIR CMAKE_ARGS...: a Ninja build tree (one made by another generator is
+# started again: CMake cannot switch generators in place).
+configure() {
+  local dir=$1
+  shift
+  if [[ -f $dir/CMakeCache.txt ]] && ! grep -qx 'CMAKE_GENERATOR:INTERNAL=Ninja' "$dir/CMakeCache.txt"; then
+    rm -rf "$dir"
+  fi
+  cmake -S . -B "$dir" -G Ninja -DMAGCAL_WERROR=ON "$@" >/dev/null
 }
 
-run_suite plain -DCMAKE_BUILD_TYPE=RelWithDebInfo
-if [[ "${MAGCAL_TEST_SANITIZE:-1}" != 0 ]]; then
-  # halt_on_error: a UBSan finding fails its test instead of scrolling past.
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1 \
-  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    run_suite asan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" \
-      -DMAGCAL_SANITIZE=ON -DMAGCAL_BUILD_BENCHMARKS=OFF
+ccache --zero-stats >/dev/null
+configure build/plain -DCMAKE_BUILD_TYPE=RelWithDebInfo
+stage build-plain cmake --build build/plain -j"$jobs"
+suites=(plain)
+if [[ $sanitize != 0 ]]; then
+  configure build/asan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" \
+    -DMAGCAL_SANITIZE=ON -DMAGCAL_BUILD_BENCHMARKS=OFF -DMAGCAL_TEST_PREFIX=asan:
+  stage build-asan cmake --build build/asan -j"$jobs"
+  suites+=(asan)
 fi
+echo "== ccache: $(ccache --print-stats | awk -F'\t' '$1=="direct_cache_hit"{d=$2} $1=="preprocessed_cache_hit"{p=$2} $1=="cache_miss"{m=$2} END{t=d+p+m; printf "%d hits, %d misses (%.0f %% hit rate) in the builds of this run", d+p, m, t ? 100*(d+p)/t : 0}')"
+
+# One CTest schedule over both trees. halt_on_error: a UBSan finding fails its test
+# instead of scrolling past (the options are read by the sanitized binaries only).
+printf 'subdirs("%s")\n' "${suites[@]}" >build/CTestTestfile.cmake
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+stage test ctest --test-dir build --output-on-failure -j"$jobs" --timeout 900 | tee build/ctest.log
+# Per-suite sums of the test times (the two suites ran interleaved, so these add up to
+# more than the stage's wall time).
+awk '/Test +#[0-9]+: /{name=$4; t=$(NF-1); if (name ~ /^asan:/) a+=t; else p+=t}
+     END{printf "== test time summed per suite: plain %.0f s, asan %.0f s\n", p, a}' build/ctest.log
 echo "== magcal tests: all suites passed in $((SECONDS - t0)) s"
