@@ -28,9 +28,10 @@ COPY server /src/server
 COPY clients /src/clients
 COPY data /src/data
 # The server target only (no tests, no benchmarks), with the flags of deploy/test.sh's
-# plain suite (-O2, warnings as errors), in the same relative place (build/plain), so
-# that with a shared compiler cache the image can reuse that build's objects:
-#   podman build -v "$PWD/build/ccache:/ccache" --build-arg MAGCAL_CCACHE_DIR=/ccache ...
+# plain suite (-O2, warnings as errors), in the same relative place (build/plain), through
+# a compiler cache that can be mounted from the machine, so that a second image build
+# compiles only what changed:
+#   podman build -v /var/cache/magcal/ccache:/ccache --build-arg MAGCAL_CCACHE_DIR=/ccache ...
 # (deploy/container-smoke.sh does). Without it ccache still runs, with an empty cache.
 ARG MAGCAL_CCACHE_DIR=/tmp/ccache
 # ccache hashes the locale: the same as deploy/test.sh sets.

@@ -23,6 +23,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source deploy/lib/bookworm-rootfs.sh
+source deploy/lib/ci-stage.sh
+source deploy/lib/ccache.sh
 
 cache=${MAGCAL_SMOKE_CACHE:-/var/cache/magcal-smoke}
 image=${MAGCAL_SMOKE_IMAGE:-localhost/magcal:smoke}
@@ -125,10 +127,11 @@ else
   log "building $image from deploy/Dockerfile (log: $cache/build.log)"
   # --format docker: the OCI image format has no HEALTHCHECK, podman would drop it.
   # --jobs 2: the runtime stage's apt-get runs while the build stage compiles.
-  # The compiler cache of deploy/test.sh (build/ccache), shared with the image's
-  # server build (same flags, relative paths); the hit count is printed below.
-  ccache_dir=${CCACHE_DIR:-$PWD/build/ccache}
-  mkdir -p "$ccache_dir"
+  # The machine's compiler cache (deploy/lib/ci-stage.sh: /var/cache/magcal/ccache), kept
+  # between runs: the image's own objects from the previous image build are hits (the
+  # host's rarely are: the image's system headers are newer, docs/operations.md §8).
+  magcal_ccache_env
+  ccache_dir=$CCACHE_DIR
   if ! podman build --isolation=chroot --network=host --pull=never --format docker --jobs 2 \
       -v "$ccache_dir:/ccache" --build-arg MAGCAL_CCACHE_DIR=/ccache \
       -f deploy/Dockerfile -t "$image" . >"$cache/build.log" 2>&1; then
@@ -137,6 +140,7 @@ else
   fi
 fi
 build_s=$((SECONDS - build_start))
+stage_record image-build "$build_s"
 grep -E '^ *(Hits|Misses|cache hit|cache miss|Cacheable calls)' "$cache/build.log" | sed 's/^/   ccache: /' || true
 size=$(podman image inspect --format '{{.Size}}' "$image")
 log "built in ${build_s}s, image size $((size / 1000000)) MB"
@@ -286,5 +290,6 @@ written=$(find "$mnt" -xdev \( -path "$mnt/proc" -o -path "$mnt/sys" -o -path "$
 [[ -s $volume/magcal.db ]] || fail "no database in the volume"
 ok "nothing written outside the volume; the volume holds $(ls "$volume" | tr '\n' ' ')"
 
+stage_record smoke $((SECONDS - t0 - build_s))
 echo "container-smoke: build ${build_s}s, image $((size / 1000000)) MB, total $((SECONDS - t0))s"
 echo "container-smoke: $checks passed, 0 failed"
