@@ -19,9 +19,13 @@ add_library(magcal_api
   src/calibration_handlers.cc
   src/parameter_handlers.cc
   src/key_handlers.cc
+  src/figures.cc
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cc)
 add_library(magcal::api ALIAS magcal_api)
+set_source_files_properties(src/figures.cc PROPERTIES
+  COMPILE_DEFINITIONS "MAGCAL_VERSION=\"${PROJECT_VERSION}\"")
 target_include_directories(magcal_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(magcal_api
   PUBLIC magcal::core magcal::wire PkgConfig::HTTPLIB
   PRIVATE magcal::options nlohmann_json::nlohmann_json Threads::Threads)
+include(${CMAKE_CURRENT_SOURCE_DIR}/web/web.cmake)

@@ -173,6 +173,7 @@ void HandleSubmitCalibration(Call& call) {
   const std::string station_id = request.station_id;
   const std::string unit = request.output_unit;
   const wire::Site site = request.site;
+  SampleTable table = request.table;  // for the report's figures (WarmFigures)
   service::CalibrationRun run;
   if (media == kJson) {
     run = service::RunCalibration(*s.field_model, JobFrom(std::move(request)));
@@ -217,6 +218,7 @@ void HandleSubmitCalibration(Call& call) {
     return Replay(call, *result.idempotency, fingerprint);  // a concurrent twin won the race
   }
   s.metrics->ObserveCalibration(method, c.status == store::CalibrationStatus::kAccepted);
+  WarmFigures(result.calibration, std::move(table));
   SendStoredAnswer(call, 201, result.calibration.id, result.calibration.document);
 }
 

@@ -12,6 +12,7 @@
 
 #include "httplib_include.h"
 #include "magcal/api/http_server.h"
+#include "magcal/common/samples.h"
 #include "magcal/store/records.h"
 #include "metrics.h"
 
@@ -106,6 +107,13 @@ void HandleField(Call& call);
 void HandleSubmitCalibration(Call& call);
 void HandleGetCalibration(Call& call);
 void HandleGetCalibrationSamples(Call& call);
+void HandleGetCalibrationFigures(Call& call);  // figures.cc
+/// Computes the figures of a just-stored calibration in the background (figures.cc).
+void WarmFigures(const store::CalibrationRecord& record, SampleTable table);
+void HandleIndexPage(Call& call);  // page_handlers.cc
+void HandleSensorPage(Call& call);
+void HandleReportPage(Call& call);
+void HandleAsset(Call& call);
 void HandleListCalibrations(Call& call);
 void HandleGetParameters(Call& call);
 void HandleBulkParameters(Call& call);

@@ -1,0 +1,440 @@
+// GET /v1/calibrations/{id}/figures: the data behind the report's figures, computed
+// from the stored raw samples and the stored parameters (never from the rendered
+// document's summary numbers), so that a reader can check that the summary the
+// calibration reports is what its samples give:
+//   (a) field error |B̂| − F per held-out static point, before and after;
+//   (b) roll error per held-out static point, before and after;
+//   (c) per-axis residual histograms with the noise level;
+//   (d) the compensated field's direction in the sensor frame (azimuth/elevation)
+//       and its XY/XZ/YZ projections before and after compensation;
+//   (e) the per-axis residual against sample index, by segment kind.
+// "Before" is the per-axis conversion of MODEL.md §9 (2), "after" the full model,
+// as in the calibration's quality.field_error_nT / roll_error_deg.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <condition_variable>
+#include <list>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <thread>
+#include <unordered_map>
+
+#include "call.h"
+#include "magcal/calib/metrics.h"
+#include "magcal/common/angles.h"
+#include "magcal/common/error.h"
+#include "magcal/model/frames.h"
+#include "magcal/model/sensor_model.h"
+#include "magcal/store/store.h"
+#include "magcal/wire/calibration_request.h"
+#include "magcal/wire/validation.h"
+
+#ifndef MAGCAL_VERSION
+#define MAGCAL_VERSION "unknown"
+#endif
+
+namespace magcal::api::detail {
+namespace {
+
+using nlohmann::json;
+
+/// Most points any one decimated series carries (the report stays quick to draw).
+constexpr std::size_t kMaxSeriesPoints = 2000;
+/// Most held-out static points listed one by one (a full paper run has a few hundred).
+constexpr std::size_t kMaxStaticPoints = 5000;
+constexpr int kHistogramBins = 40;
+
+std::size_t StrideFor(std::size_t n, std::size_t max_points) {
+  return n <= max_points ? 1 : (n + max_points - 1) / max_points;
+}
+
+/// The sample table of the stored body. A CSV body carries the site in its query,
+/// which is not stored; the record's own site stands in (only the table is used).
+SampleTable TableOf(const store::CalibrationRecord& record, const store::RawSamples& raw) {
+  try {
+    if (raw.content_type == "text/csv") {
+      wire::QueryParams q;
+      q.emplace("latitude_deg", std::to_string(record.site.latitude_deg));
+      q.emplace("longitude_deg", std::to_string(record.site.longitude_deg));
+      q.emplace("altitude_m", std::to_string(record.site.altitude_m));
+      q.emplace("date", record.site.date);
+      q.emplace("output_unit", record.parameters.unit);
+      return wire::ParseCalibrationCsv(raw.bytes, q).table;
+    }
+    return wire::ParseCalibrationJson(raw.bytes).table;
+  } catch (const Error& e) {
+    throw Error(ErrorKind::kUnprocessable,
+                "The stored samples of this calibration cannot be read back into segments (" +
+                    std::string(e.what()) +
+                    "); a CSV submission that named its segments in the query string "
+                    "(?segments=) has no stored segment kinds, so it has no figures.");
+  }
+}
+
+/// The reference the fit used: the stored field, with the solver's own direction
+/// when it estimated one (robust; MODEL.md §7.2).
+ReferenceField ReferenceUsed(const store::CalibrationRecord& record, const json& document) {
+  const auto& ref = record.reference;
+  const json* est = nullptr;
+  if (document.contains("parameters") && document["parameters"].contains("estimated_field")) {
+    est = &document["parameters"]["estimated_field"];
+  }
+  if (est != nullptr && est->is_object()) {
+    return ReferenceField::FromFid(ref.total_nT, est->at("inclination_deg").get<double>(),
+                                   est->at("declination_deg").get<double>());
+  }
+  return ReferenceField::FromNed(ref.north_nT, ref.east_nT, ref.down_nT);
+}
+
+json Vec(const Eigen::Vector3d& v) { return json::array({v(0), v(1), v(2)}); }
+
+json Stats(const calib::ErrorStats& s) { return {{"rms", s.rms}, {"max", s.max_abs}}; }
+
+/// 1.4826 × median absolute deviation from the median: a noise level that outliers
+/// and the odd bad sample do not inflate.
+double RobustSigma(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const auto median = [](std::vector<double>& x) {
+    const auto mid = x.begin() + static_cast<std::ptrdiff_t>(x.size() / 2);
+    std::nth_element(x.begin(), mid, x.end());
+    return *mid;
+  };
+  const double m = median(v);
+  for (double& x : v) x = std::abs(x - m);
+  return 1.4826 * median(v);
+}
+
+json AxisHistogram(const std::vector<double>& values, const char* axis) {
+  const double sigma = RobustSigma(values);
+  double rms = 0.0, max_abs = 0.0;
+  for (double x : values) {
+    rms += x * x;
+    max_abs = std::max(max_abs, std::abs(x));
+  }
+  rms = values.empty() ? 0.0 : std::sqrt(rms / static_cast<double>(values.size()));
+  // ±6 σ shows the noise shape; values beyond are counted apart, not hidden.
+  double half = sigma > 0.0 ? 6.0 * sigma : (max_abs > 0.0 ? max_abs : 1.0);
+  half = std::min(half, max_abs > 0.0 ? max_abs : half);
+  const double width = 2.0 * half / kHistogramBins;
+  std::vector<std::int64_t> counts(kHistogramBins, 0);
+  std::int64_t below = 0, above = 0;
+  for (double x : values) {
+    if (x < -half) {
+      ++below;
+    } else if (x > half) {
+      ++above;
+    } else {
+      const int bin =
+          std::clamp(static_cast<int>(std::floor((x + half) / width)), 0, kHistogramBins - 1);
+      ++counts[static_cast<std::size_t>(bin)];
+    }
+  }
+  json edges = json::array();
+  for (int i = 0; i <= kHistogramBins; ++i) edges.push_back(-half + width * i);
+  return {{"axis", axis},          {"count", values.size()},  {"rms_nT", rms},
+          {"max_abs_nT", max_abs}, {"noise_level_nT", sigma}, {"bin_edges_nT", edges},
+          {"counts", counts},      {"below", below},          {"above", above}};
+}
+
+}  // namespace
+
+/// The figures resource of one calibration from its record and its sample table.
+json ComputeFigures(const store::CalibrationRecord& record, const SampleTable& table) {
+  const json document = json::parse(record.document);
+  const ReferenceField reference = ReferenceUsed(record, document);
+  const SensorModel after = record.parameters.model;
+  const SensorModel before = calib::PerAxisConversion(after);
+  const Compensator comp_after(after), comp_before(before);
+  if (!(comp_after.ReciprocalCondition() > 1e-12)) {
+    throw Error(ErrorKind::kUnprocessable,
+                "The stored model matrix is singular, so the field cannot be compensated.");
+  }
+  std::unordered_map<int, const Segment*> segments;
+  for (const Segment& s : table.segments) segments.emplace(s.id, &s);
+
+  // The evaluation set the calibration used (estimate/calibrate.cc ChooseEvaluation).
+  bool validate = false, validate_static = false, fit_static = false;
+  for (const Segment& s : table.segments) {
+    const bool st = s.kind == SegmentKind::kStatic;
+    if (s.role == SegmentRole::kValidate) {
+      validate = true;
+      validate_static = validate_static || st;
+    } else {
+      fit_static = fit_static || st;
+    }
+  }
+  const SegmentRole eval_role = validate ? SegmentRole::kValidate : SegmentRole::kFit;
+  const bool eval_static_only = validate ? validate_static : fit_static;
+  const bool attitudes = table.attitudes_known;
+  // The ellipsoid fit is judged on |B̂| alone, over every held-out row (calibrate.cc).
+  const bool angles = attitudes && record.method != "ellipsoid";
+  const double total = reference.total_nT();
+
+  json points = json::array();
+  calib::ErrorAccumulator fb, fa, rb, ra;
+  std::size_t eval_count = 0;
+  std::vector<std::size_t> eval_rows;
+  for (std::size_t i = 0; i < table.rows.size(); ++i) {
+    const Sample& row = table.rows[i];
+    const auto it = segments.find(row.segment);
+    if (it == segments.end()) continue;
+    const Segment& seg = *it->second;
+    if (seg.role != eval_role) continue;
+    if (angles && eval_static_only && seg.kind != SegmentKind::kStatic) continue;
+    eval_rows.push_back(i);
+  }
+  const std::size_t point_stride = StrideFor(eval_rows.size(), kMaxStaticPoints);
+  for (std::size_t k = 0; k < eval_rows.size(); ++k) {
+    const Sample& row = table.rows[eval_rows[k]];
+    const Eigen::Vector3d b_after = comp_after.Apply(row.v);
+    const Eigen::Vector3d b_before = comp_before.Apply(row.v);
+    const double f_after = b_after.norm() - total;
+    const double f_before = b_before.norm() - total;
+    fa.Add(f_after);
+    fb.Add(f_before);
+    json p = {{"index", eval_rows[k]},
+              {"segment", row.segment},
+              {"field_error_before_nT", f_before},
+              {"field_error_after_nT", f_after},
+              {"v", Vec(row.v)}};
+    if (angles) {
+      const double yaw = DegToRad(row.yaw_deg), pitch = DegToRad(row.pitch_deg);
+      const double roll = DegToRad(row.roll_deg);
+      const double r_after =
+          RadToDeg(WrapPi(calib::RollFromCompensated(b_after, yaw, pitch, reference) - roll));
+      const double r_before =
+          RadToDeg(WrapPi(calib::RollFromCompensated(b_before, yaw, pitch, reference) - roll));
+      ra.Add(r_after);
+      rb.Add(r_before);
+      p["yaw_deg"] = row.yaw_deg;
+      p["pitch_deg"] = row.pitch_deg;
+      p["roll_deg"] = row.roll_deg;
+      p["roll_error_before_deg"] = r_before;
+      p["roll_error_after_deg"] = r_after;
+    }
+    if (k % point_stride == 0) points.push_back(std::move(p));
+    ++eval_count;
+  }
+
+  json summary = {
+      {"field_error_nT", {{"before", Stats(fb.Stats())}, {"after", Stats(fa.Stats())}}}};
+  if (angles) {
+    summary["roll_error_deg"] = {{"before", Stats(rb.Stats())}, {"after", Stats(ra.Stats())}};
+  }
+
+  // Residuals (nT, body frame) of every sample: compensated field minus the reference
+  // rotated into the body by the turntable angles. Without angles: |B̂| − F only.
+  std::array<std::vector<double>, 3> residual;
+  std::vector<double> magnitude_residual;
+  for (auto& r : residual) r.reserve(table.rows.size());
+  const std::size_t stride = StrideFor(table.rows.size(), kMaxSeriesPoints);
+  json series = json::array(), direction = json::array(), proj_before = json::array(),
+       proj_after = json::array();
+  for (std::size_t i = 0; i < table.rows.size(); ++i) {
+    const Sample& row = table.rows[i];
+    const auto it = segments.find(row.segment);
+    const std::string kind =
+        it == segments.end() ? "unknown" : std::string(ToString(it->second->kind));
+    const std::string role =
+        it == segments.end() ? "unknown" : std::string(ToString(it->second->role));
+    const Eigen::Vector3d b_after = comp_after.Apply(row.v);
+    Eigen::Vector3d r = Eigen::Vector3d::Zero();
+    if (attitudes) {
+      const Eigen::Matrix3d c =
+          NavToBody<double>(DegToRad(row.yaw_deg), DegToRad(row.pitch_deg), DegToRad(row.roll_deg));
+      r = b_after - c * reference.nse_nT;
+      for (int a = 0; a < 3; ++a) residual[static_cast<std::size_t>(a)].push_back(r(a));
+    } else {
+      magnitude_residual.push_back(b_after.norm() - total);
+    }
+    if (i % stride != 0) continue;
+    json s = {{"index", i}, {"segment", row.segment}, {"kind", kind}, {"role", role}};
+    if (attitudes) {
+      s["residual_nT"] = Vec(r);
+    } else {
+      s["magnitude_residual_nT"] = b_after.norm() - total;
+    }
+    series.push_back(std::move(s));
+    const double n = b_after.norm();
+    direction.push_back({{"azimuth_deg", RadToDeg(std::atan2(b_after(1), b_after(0)))},
+                         {"elevation_deg", n > 0.0 ? RadToDeg(std::asin(b_after(2) / n)) : 0.0},
+                         {"kind", kind}});
+    proj_after.push_back(Vec(b_after));
+    proj_before.push_back(Vec(comp_before.Apply(row.v)));
+  }
+  json residuals = {{"unit", "nT"}};
+  if (attitudes) {
+    residuals["definition"] =
+        "B̂ − C(β,α,γ)·b: compensated body field minus the reference field turned into the "
+        "body frame by the turntable angles, per axis, every sample";
+    residuals["axes"] =
+        json::array({AxisHistogram(residual[0], "x"), AxisHistogram(residual[1], "y"),
+                     AxisHistogram(residual[2], "z")});
+  } else {
+    residuals["definition"] = "|B̂| − F per sample (no turntable angles: no per-axis residual)";
+    residuals["axes"] = json::array({AxisHistogram(magnitude_residual, "magnitude")});
+  }
+
+  const auto& ref = record.reference;
+  const auto& site = record.site;
+  json out = {
+      {"calibration_id", record.id},
+      {"serial", record.serial},
+      {"status", std::string(store::WireName(record.status))},
+      {"version", record.version ? json(*record.version) : json(nullptr)},
+      {"created_at", store::FormatTimestamp(record.created_at)},
+      {"station_id", record.station_id},
+      {"method", record.method},
+      {"parameter_digest",
+       record.parameter_digest.empty() ? json(nullptr) : json(record.parameter_digest)},
+      {"site",
+       {{"latitude_deg", site.latitude_deg},
+        {"longitude_deg", site.longitude_deg},
+        {"altitude_m", site.altitude_m},
+        {"date", site.date}}},
+      {"reference_field",
+       {{"source", ref.source},
+        {"total_nT", ref.total_nT},
+        {"inclination_deg", ref.inclination_deg},
+        {"declination_deg", ref.declination_deg}}},
+      {"reference_used",
+       {{"total_nT", reference.total_nT()},
+        {"inclination_deg", reference.inclination_deg()},
+        {"declination_deg", reference.declination_deg()}}},
+      {"software", {{"name", "magcal"}, {"version", MAGCAL_VERSION}}},
+      {"unit", record.parameters.unit},
+      {"attitudes_known", attitudes},
+      {"sample_count", table.rows.size()},
+      {"evaluated_on", validate ? "validate" : "fit"},
+      {"static_points",
+       {{"role", std::string(ToString(eval_role))},
+        {"kind", angles && eval_static_only ? json("static") : json(nullptr)},
+        {"count", eval_count},
+        {"stride", point_stride},
+        {"items", std::move(points)},
+        {"summary", std::move(summary)}}},
+      {"residuals", std::move(residuals)},
+      {"direction", {{"stride", stride}, {"points", std::move(direction)}}},
+      {"projections",
+       {{"unit", "nT"},
+        {"stride", stride},
+        {"before", std::move(proj_before)},
+        {"after", std::move(proj_after)}}},
+      {"residual_series", {{"stride", stride}, {"points", std::move(series)}}},
+  };
+  return out;
+}
+
+namespace {
+
+/// Figures documents by calibration id. A calibration never changes, so an entry never
+/// goes stale; the cache only bounds how many are kept (least recently used out).
+/// Submissions warm it (WarmFigures) so that the first report of a large calibration
+/// does not wait for its tens of megabytes of samples to be read back and parsed.
+class FiguresCache {
+ public:
+  static constexpr std::size_t kEntries = 32;
+  /// At most this many warm-ups at once; a submission beyond them is not warmed.
+  static constexpr int kMaxWarming = 2;
+
+  std::shared_ptr<const std::string> Find(const std::string& id) {
+    std::unique_lock lock(mu_);
+    // A warm-up of this id in flight: wait for it (bounded) rather than compute twice.
+    warmed_.wait_for(lock, std::chrono::seconds(60), [&] { return !warming_ids_.contains(id); });
+    for (auto it = lru_.begin(); it != lru_.end(); ++it) {
+      if (it->first == id) {
+        lru_.splice(lru_.begin(), lru_, it);
+        return lru_.front().second;
+      }
+    }
+    return nullptr;
+  }
+  void Put(const std::string& id, std::shared_ptr<const std::string> text) {
+    std::lock_guard lock(mu_);
+    for (auto it = lru_.begin(); it != lru_.end(); ++it) {
+      if (it->first == id) {
+        lru_.erase(it);
+        break;
+      }
+    }
+    lru_.emplace_front(id, std::move(text));
+    if (lru_.size() > kEntries) lru_.pop_back();
+  }
+  bool BeginWarming(const std::string& id) {
+    std::lock_guard lock(mu_);
+    if (warming_ >= kMaxWarming || warming_ids_.contains(id)) return false;
+    ++warming_;
+    warming_ids_.emplace(id, true);
+    return true;
+  }
+  void EndWarming(const std::string& id) {
+    {
+      std::lock_guard lock(mu_);
+      --warming_;
+      warming_ids_.erase(id);
+    }
+    warmed_.notify_all();
+  }
+
+ private:
+  std::mutex mu_;
+  std::condition_variable warmed_;
+  std::list<std::pair<std::string, std::shared_ptr<const std::string>>> lru_;
+  std::map<std::string, bool> warming_ids_;
+  int warming_ = 0;
+};
+
+/// Never destroyed: a warm-up thread may still run while the process exits.
+FiguresCache& Cache() {
+  static auto* cache = new FiguresCache();
+  return *cache;
+}
+
+}  // namespace
+
+void WarmFigures(const store::CalibrationRecord& record, SampleTable table) {
+  if (!Cache().BeginWarming(record.id)) return;
+  try {
+    std::thread([record, table = std::move(table)] {
+      try {
+        Cache().Put(record.id,
+                    std::make_shared<const std::string>(ComputeFigures(record, table).dump()));
+      } catch (...) {
+        // Not warmed: GET computes (and reports) it from the stored samples.
+      }
+      Cache().EndWarming(record.id);
+    }).detach();
+  } catch (...) {
+    Cache().EndWarming(record.id);  // no thread to be had: not warmed
+  }
+}
+
+void HandleGetCalibrationFigures(Call& call) {
+  Services& s = call.services;
+  const std::string id = call.PathParam(0);
+  auto record = TimedStore(s, "find_calibration", [&] { return s.store->FindCalibration(id); });
+  if (!record) throw Error(ErrorKind::kNotFound, "There is no calibration with id '" + id + "'.");
+  call.state.serial = record->serial;
+  if (auto cached = Cache().Find(id)) {
+    SendJson(call.res, 200, *cached);
+    call.res.set_header("Cache-Control", "private, max-age=300");
+    return;
+  }
+  auto raw = TimedStore(s, "find_raw_samples", [&] { return s.store->FindRawSamples(id); });
+  if (!raw) {
+    throw Error(ErrorKind::kNotFound, "The raw samples of calibration '" + id +
+                                          "' are not stored, so it has no figures.");
+  }
+  auto text =
+      std::make_shared<const std::string>(ComputeFigures(*record, TableOf(*record, *raw)).dump());
+  Cache().Put(id, text);
+  SendJson(call.res, 200, *text);
+  // Computed from immutable stored data by this version of the code.
+  call.res.set_header("Cache-Control", "private, max-age=300");
+}
+
+}  // namespace magcal::api::detail

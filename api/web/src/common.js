@@ -1,0 +1,192 @@
+// Shared by the pages: API access with the session's key, DOM and number helpers.
+// The key: none in open mode; else "#key=<token>" in the address (taken once, then
+// removed from it) or the key field, kept in sessionStorage and sent as a Bearer token.
+'use strict';
+
+const Magcal = (() => {
+  const KEY = 'magcal.key';
+  const m = location.hash.match(/(?:^#|&)key=([^&]+)/);
+  if (m) {
+    sessionStorage.setItem(KEY, decodeURIComponent(m[1]));
+    history.replaceState(null, '', location.pathname + location.search);
+  }
+
+  class ApiError extends Error {
+    constructor(status, detail) {
+      super(detail);
+      this.status = status;
+    }
+  }
+
+  async function api(path) {
+    const headers = { Accept: 'application/json' };
+    const key = sessionStorage.getItem(KEY);
+    if (key) headers.Authorization = 'Bearer ' + key;
+    const res = await fetch(path, { headers });
+    const text = await res.text();
+    let body = null;
+    try { body = text ? JSON.parse(text) : null; } catch (e) { body = null; }
+    if (!res.ok) {
+      const detail = body && (body.detail || body.title) ? (body.detail || body.title) : res.statusText;
+      throw new ApiError(res.status, detail);
+    }
+    return body;
+  }
+
+  /** Element builder: el('td', {class: 'num'}, 'text', child...). */
+  function el(tag, attrs, ...children) {
+    const e = document.createElement(tag);
+    for (const [k, v] of Object.entries(attrs || {})) {
+      if (v === undefined || v === null || v === false) continue;
+      if (k === 'class') e.className = v; else if (k === 'text') e.textContent = v; else e.setAttribute(k, v);
+    }
+    for (const c of children.flat()) {
+      if (c === null || c === undefined) continue;
+      e.append(c instanceof Node ? c : document.createTextNode(String(c)));
+    }
+    return e;
+  }
+
+  function table(headers, rows, attrs) {
+    return el('table', attrs || {},
+      el('thead', {}, el('tr', {}, headers.map((h) => el('th', {}, h)))),
+      el('tbody', {}, rows.map((r) => el('tr', {}, r.map((c) => (c instanceof Node && c.tagName === 'TD') ? c : el('td', {}, c))))));
+  }
+  const num = (x, digits) => el('td', { class: 'num' }, fmt(x, digits));
+
+  function fmt(x, digits) {
+    if (x === null || x === undefined || Number.isNaN(x)) return '—';
+    if (typeof x !== 'number') return String(x);
+    const d = digits === undefined ? 4 : digits;
+    if (x !== 0 && (Math.abs(x) < 1e-3 || Math.abs(x) >= 1e6)) return x.toExponential(d - 1);
+    return x.toPrecision(d).replace(/(\.\d*?)0+$/, '$1').replace(/\.$/, '');
+  }
+
+  function badge(status) { return el('span', { class: 'badge ' + status }, status); }
+
+  /** Shows an API failure in place of the page's content; 401 brings the key field. */
+  function fail(main, err) {
+    main.replaceChildren(el('div', { class: 'error', id: 'error' },
+      el('strong', {}, err.status ? `HTTP ${err.status}: ` : 'Error: '), err.message));
+    if (err.status === 401) {
+      const form = document.getElementById('keyform');
+      form.hidden = false;
+      form.addEventListener('submit', (ev) => {
+        ev.preventDefault();
+        sessionStorage.setItem(KEY, document.getElementById('key').value.trim());
+        location.reload();
+      });
+    }
+    main.setAttribute('aria-busy', 'false');
+    document.body.dataset.ready = 'error';
+  }
+
+  /** Marks the page interactive once what it drew has been painted (next frame). */
+  function ready(main) {
+    main.setAttribute('aria-busy', 'false');
+    requestAnimationFrame(() => setTimeout(() => {
+      window.magcalReadyAt = performance.now();  // since navigation start
+      document.body.dataset.ready = 'true';
+    }, 0));
+  }
+
+  // --- small linear algebra for 3×3 matrices (arrays of rows) ---
+  const det3 = (a) => a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+    a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+  function inv3(a) {
+    const d = det3(a);
+    const c = (i, j) => {
+      const r = [0, 1, 2].filter((k) => k !== i), s = [0, 1, 2].filter((k) => k !== j);
+      return ((i + j) % 2 ? -1 : 1) * (a[r[0]][s[0]] * a[r[1]][s[1]] - a[r[0]][s[1]] * a[r[1]][s[0]]);
+    };
+    return [0, 1, 2].map((i) => [0, 1, 2].map((j) => c(j, i) / d));
+  }
+  const mulv = (a, v) => a.map((r) => r[0] * v[0] + r[1] * v[1] + r[2] * v[2]);
+  const mulm = (a, b) => a.map((r) => [0, 1, 2].map((j) => r[0] * b[0][j] + r[1] * b[1][j] + r[2] * b[2][j]));
+  const tr = (a) => [0, 1, 2].map((i) => [0, 1, 2].map((j) => a[j][i]));
+  const norm = (v) => Math.hypot(v[0], v[1], v[2]);
+
+  // Passive rotations of MODEL.md §2.1 (radians): NSE navigation -> body.
+  const rotY = (b) => [[Math.cos(b), 0, -Math.sin(b)], [0, 1, 0], [Math.sin(b), 0, Math.cos(b)]];
+  const rotZ = (a) => [[Math.cos(a), Math.sin(a), 0], [-Math.sin(a), Math.cos(a), 0], [0, 0, 1]];
+  const rotX = (g) => [[1, 0, 0], [0, Math.cos(g), Math.sin(g)], [0, -Math.sin(g), Math.cos(g)]];
+  const deg = Math.PI / 180;
+  /** Reference field NSE (nT) from F, I, D (degrees). */
+  function fieldNse(F, I, D) {
+    const n = F * Math.cos(I * deg) * Math.cos(D * deg), e = F * Math.cos(I * deg) * Math.sin(D * deg);
+    return [n, -F * Math.sin(I * deg), e];
+  }
+
+  return { api, el, table, num, fmt, badge, fail, ready, inv3, mulv, mulm, tr, norm, rotX, rotY, rotZ, deg, fieldNse, ApiError };
+})();
+
+// Physical parameters derived from V = M·B + c (MODEL.md §4.5), with standard
+// uncertainties propagated to first order from the per-entry standard deviations of
+// M and c (quality.parameter_std; their correlations are not stored, so they are
+// treated as independent). Expanded uncertainty U = k·u with k = 2.
+Magcal.derive = (() => {
+  const { inv3, mulv, norm } = Magcal;
+  const arcmin = 180 / Math.PI * 60;
+  /** Polar decomposition U = R·P (R orthogonal), by the iteration R ← (R + R⁻ᵀ)/2. */
+  function polar(a) {
+    let r = a.map((row) => row.slice());
+    for (let k = 0; k < 30; k++) {
+      const it = Magcal.tr(inv3(r));
+      r = r.map((row, i) => row.map((x, j) => (x + it[i][j]) / 2));
+    }
+    return r;
+  }
+  const axes = ['x', 'y', 'z'];
+  const pairs = [[0, 1], [0, 2], [1, 2]];
+  // Each quantity: [key, label, unit, f(M, c)].
+  const quantities = [
+    ...axes.map((a, i) => [`gain_${a}`, `Axis gain L${a} = |row ${a} of M|`, 'unit/nT', (M) => norm(M[i])]),
+    ...pairs.map(([i, j]) => [`nonorth_${axes[i]}${axes[j]}`,
+      `Non-orthogonality of sensing axes ${axes[i]},${axes[j]} (90° − angle between them)`, 'arcmin',
+      (M) => {
+        const u = M[i].map((x) => x / norm(M[i])), v = M[j].map((x) => x / norm(M[j]));
+        return (Math.PI / 2 - Math.acos(u[0] * v[0] + u[1] * v[1] + u[2] * v[2])) * arcmin;
+      }]),
+    ...axes.map((a, i) => [`misalign_${a}`,
+      `Misalignment about body ${a} (rotation of the orthogonalised sensor triad)`, 'arcmin',
+      (M) => {
+        const R = polar(M.map((row) => row.map((x) => x / norm(row))));
+        const j = (i + 1) % 3, k = (i + 2) % 3;
+        return (R[j][k] - R[k][j]) / 2 * arcmin;
+      }]),
+    ...axes.map((a, i) => [`hard_iron_${a}`, `Hard-iron offset ${a}, field equivalent (M⁻¹·c)`, 'nT',
+      (M, c) => mulv(inv3(M), c)[i]]),
+  ];
+
+  return function derive(matrix, offset, std, unit) {
+    const out = [];
+    for (const [key, label, u, f] of quantities) {
+      const value = f(matrix, offset);
+      let sigma = null;
+      if (std) {
+        let s2 = 0;
+        const step = 0.01;  // of one standard deviation: the function is smooth at this scale
+        for (let r = 0; r < 3; r++) {
+          for (let col = 0; col < 3; col++) {
+            const s = std.matrix[r][col];
+            if (!(s > 0)) continue;
+            const mp = matrix.map((row) => row.slice()), mm = matrix.map((row) => row.slice());
+            mp[r][col] += step * s; mm[r][col] -= step * s;
+            const d = (f(mp, offset) - f(mm, offset)) / (2 * step);
+            s2 += d * d;
+          }
+          const s = std.offset[r];
+          if (s > 0) {
+            const cp = offset.slice(), cm = offset.slice();
+            cp[r] += step * s; cm[r] -= step * s;
+            const d = (f(matrix, cp) - f(matrix, cm)) / (2 * step);
+            s2 += d * d;
+          }
+        }
+        sigma = Math.sqrt(s2);
+      }
+      out.push({ key, label, unit: u.replace('unit', unit), value, u: sigma, U: sigma === null ? null : 2 * sigma });
+    }
+    return out;
+  };
+})();
