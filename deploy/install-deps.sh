@@ -18,8 +18,32 @@ runtime_pkgs=(
   libceres3 libgeographiclib23 libcpp-httplib0.11 libsqlite3-0 zlib1g libssl3
 )
 
+# The report pages' browser test (tests/browser): Debian's chromium, pdftoppm and pdftotext;
+# node and npm install Chart.js and playwright-core from api/web/package-lock.json. Only
+# in a full checkout (the image's build stage copies this script alone and needs none).
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+web="$root/api/web"
+browser_pkgs=(chromium poppler-utils fonts-dejavu-core)
+
 pkgs=("${build_pkgs[@]}")
+if [[ -f "$web/package-lock.json" ]]; then
+  pkgs+=("${browser_pkgs[@]}")
+  # Any node >= 18 with npm will do (a machine may have its own); else Debian's.
+  if ! command -v npm >/dev/null 2>&1; then pkgs+=(nodejs npm); fi
+fi
 if [[ "${1:-}" == "--runtime" ]]; then pkgs=("${runtime_pkgs[@]}"); fi
+
+# Chart.js (served by the server, compiled into it) and the browser driver, exactly as
+# locked; again only when the lock file changed since the last install.
+install_web() {
+  [[ "${1:-}" == "--runtime" || ! -f "$web/package-lock.json" ]] && return 0
+  if [[ -f "$web/node_modules/.package-lock.json" &&
+        "$web/node_modules/.package-lock.json" -nt "$web/package-lock.json" ]]; then
+    return 0
+  fi
+  echo "install-deps: npm ci in api/web (Chart.js, playwright-core)"
+  (cd "$web" && npm ci --no-audit --no-fund --loglevel=error)
+}
 
 missing=()
 for p in "${pkgs[@]}"; do
@@ -30,6 +54,7 @@ done
 
 if [[ ${#missing[@]} -eq 0 ]]; then
   echo "install-deps: all ${#pkgs[@]} packages already installed"
+  install_web "${1:-}"
   exit 0
 fi
 if [[ $(id -u) -ne 0 ]]; then
@@ -40,3 +65,4 @@ echo "install-deps: installing ${missing[*]}"
 export DEBIAN_FRONTEND=noninteractive
 apt-get update -qq
 apt-get install -y -qq --no-install-recommends "${missing[@]}"
+install_web "${1:-}"
