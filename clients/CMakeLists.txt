@@ -25,7 +25,8 @@ add_executable(magcal
   cli/cmd_params.cc
   cli/cmd_simulate.cc
   cli/cmd_submit.cc
-  cli/cmd_sync.cc)
+  cli/cmd_sync.cc
+  cli/cmd_report.cc)
 target_link_libraries(magcal PRIVATE magcal::clients CLI11::CLI11 magcal::options)
 # GCC 12 reports a false -Wnull-dereference inside CLI11 2.1.2's CLI::detail::split
 # (libstdc++ vector relocation inlined into App::parse); the code is third-party.

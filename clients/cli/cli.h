@@ -54,6 +54,7 @@ Action AddSubmitCommand(CLI::App& app, const GlobalOptions& global);
 Action AddParamsCommand(CLI::App& app, const GlobalOptions& global);
 Action AddApplyCommand(CLI::App& app, const GlobalOptions& global);
 Action AddSyncCommand(CLI::App& app, const GlobalOptions& global);
+Action AddReportCommand(CLI::App& app, const GlobalOptions& global);
 
 /// The whole contents of a file ("-" = stdin); BadInput naming it when unreadable.
 std::string ReadInput(const std::string& path);

@@ -85,6 +85,7 @@ int main(int argc, char** argv) {
   add(cli::AddParamsCommand);
   add(cli::AddApplyCommand);
   add(cli::AddSyncCommand);
+  add(cli::AddReportCommand);
   for (CLI::App* sub : app.get_subcommands({})) sub->footer(kExitCodes);
 
   try {

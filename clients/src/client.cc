@@ -276,6 +276,14 @@ wire::CalibrationResource Client::Calibration(const std::string& id) const {
                      [](const std::string& body) { return wire::ParseCalibrationResource(body); });
 }
 
+std::string Client::GetText(const std::string& path) const {
+  HttpRequest request;
+  request.path = path;
+  const HttpResponse response = http_->Send(request);
+  if (response.status != 200) throw ErrorFromResponse(response, "GET " + request.path);
+  return response.body;
+}
+
 wire::Page<wire::CalibrationResource> Client::Calibrations(const std::string& serial,
                                                            const std::string& page_token,
                                                            int page_size) const {

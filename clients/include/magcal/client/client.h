@@ -154,6 +154,10 @@ class Client {
   [[nodiscard]] wire::Page<wire::CalibrationResource> Calibrations(
       const std::string& serial, const std::string& page_token = {}, int page_size = 0) const;
 
+  /// GET `path` (already URL-encoded) of the server, e.g. a calibration's figures or a
+  /// page asset: the body of a 200 answer. Throws ClientError for anything else.
+  [[nodiscard]] std::string GetText(const std::string& path) const;
+
   [[nodiscard]] const ClientOptions& options() const;
 
  private:
