@@ -43,10 +43,14 @@ namespace {
 using nlohmann::json;
 
 /// Most points any one decimated series carries (the report stays quick to draw).
-constexpr std::size_t kMaxSeriesPoints = 2000;
+constexpr std::size_t kMaxSeriesPoints = 1000;
 /// Most held-out static points listed one by one (a full paper run has a few hundred).
 constexpr std::size_t kMaxStaticPoints = 5000;
 constexpr int kHistogramBins = 40;
+/// With a charset parameter: cpp-httplib then leaves the answer uncompressed (it would
+/// brotli "application/json" at quality 11, seconds for these 0.8 MB on a loaded machine,
+/// where the loopback or a factory network moves them in milliseconds).
+constexpr const char* kFiguresType = "application/json; charset=utf-8";
 
 std::size_t StrideFor(std::size_t n, std::size_t max_points) {
   return n <= max_points ? 1 : (n + max_points - 1) / max_points;
@@ -231,7 +235,18 @@ json ComputeFigures(const store::CalibrationRecord& record, const SampleTable& t
   std::array<std::vector<double>, 3> residual;
   std::vector<double> magnitude_residual;
   for (auto& r : residual) r.reserve(table.rows.size());
-  const std::size_t stride = StrideFor(table.rows.size(), kMaxSeriesPoints);
+  // Decimated per segment kind, so that the 288 static points of a run are not lost among
+  // its 778 000 sweep samples: each kind gets an equal share of the points.
+  std::map<std::string, std::size_t> kind_rows, kind_seen, kind_stride;
+  for (const Sample& row : table.rows) {
+    const auto it = segments.find(row.segment);
+    ++kind_rows[it == segments.end() ? "unknown" : std::string(ToString(it->second->kind))];
+  }
+  std::size_t stride = 1;
+  for (const auto& [kind, n] : kind_rows) {
+    kind_stride[kind] = StrideFor(n, kMaxSeriesPoints / std::max<std::size_t>(kind_rows.size(), 1));
+    stride = std::max(stride, kind_stride[kind]);
+  }
   json series = json::array(), direction = json::array(), proj_before = json::array(),
        proj_after = json::array();
   for (std::size_t i = 0; i < table.rows.size(); ++i) {
@@ -251,7 +266,7 @@ json ComputeFigures(const store::CalibrationRecord& record, const SampleTable& t
     } else {
       magnitude_residual.push_back(b_after.norm() - total);
     }
-    if (i % stride != 0) continue;
+    if (kind_seen[kind]++ % kind_stride[kind] != 0) continue;
     json s = {{"index", i}, {"segment", row.segment}, {"kind", kind}, {"role", role}};
     if (attitudes) {
       s["residual_nT"] = Vec(r);
@@ -318,13 +333,15 @@ json ComputeFigures(const store::CalibrationRecord& record, const SampleTable& t
         {"items", std::move(points)},
         {"summary", std::move(summary)}}},
       {"residuals", std::move(residuals)},
-      {"direction", {{"stride", stride}, {"points", std::move(direction)}}},
+      {"direction",
+       {{"stride", stride}, {"stride_by_kind", kind_stride}, {"points", std::move(direction)}}},
       {"projections",
        {{"unit", "nT"},
         {"stride", stride},
         {"before", std::move(proj_before)},
         {"after", std::move(proj_after)}}},
-      {"residual_series", {{"stride", stride}, {"points", std::move(series)}}},
+      {"residual_series",
+       {{"stride", stride}, {"stride_by_kind", kind_stride}, {"points", std::move(series)}}},
   };
   return out;
 }
@@ -420,7 +437,7 @@ void HandleGetCalibrationFigures(Call& call) {
   if (!record) throw Error(ErrorKind::kNotFound, "There is no calibration with id '" + id + "'.");
   call.state.serial = record->serial;
   if (auto cached = Cache().Find(id)) {
-    SendJson(call.res, 200, *cached);
+    SendJson(call.res, 200, *cached, kFiguresType);
     call.res.set_header("Cache-Control", "private, max-age=300");
     return;
   }
@@ -432,7 +449,7 @@ void HandleGetCalibrationFigures(Call& call) {
   auto text =
       std::make_shared<const std::string>(ComputeFigures(*record, TableOf(*record, *raw)).dump());
   Cache().Put(id, text);
-  SendJson(call.res, 200, *text);
+  SendJson(call.res, 200, *text, kFiguresType);
   // Computed from immutable stored data by this version of the code.
   call.res.set_header("Cache-Control", "private, max-age=300");
 }

@@ -19,7 +19,9 @@ foreach(entry IN LISTS files)
   math(EXPR size "${hex_len} / 2")
   string(REGEX REPLACE "([0-9a-f][0-9a-f])" "0x\\1," hex "${hex}")
   if(name MATCHES "\\.js$")
-    set(type "text/javascript; charset=utf-8")
+    # Not text/*: cpp-httplib would brotli it at quality 11 on every request (seconds for
+    # Chart.js on a loaded machine); it is 200 kB over a local network.
+    set(type "application/javascript; charset=utf-8")
   elseif(name MATCHES "\\.css$")
     set(type "text/css; charset=utf-8")
   elseif(name MATCHES "\\.html$")

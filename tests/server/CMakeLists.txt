@@ -11,3 +11,7 @@ magcal_add_test(magcal_server_smoke_test
 magcal_add_test(magcal_server_calibration_test
   SOURCES server_calibration_test.cc
   LIBS magcal_server_harness magcal::wire magcal::core nlohmann_json::nlohmann_json)
+
+magcal_add_test(magcal_server_figures_test
+  SOURCES server_figures_test.cc
+  LIBS magcal_server_harness magcal::wire magcal::core nlohmann_json::nlohmann_json)

@@ -20,6 +20,7 @@
         api('/v1/calibrations/' + encodeURIComponent(id) + '/figures')]);
     }
   } catch (e) { fail(main, e); return; }
+  performance.mark('magcal-data');
   document.title = `magcal — ${cal.serial} — calibration ${cal.id}`;
   const unit = cal.parameters.unit;
   const q = cal.quality;
@@ -109,6 +110,7 @@
   const charts = el('div', { class: 'charts' });
   sections.push(charts);
   main.replaceChildren(...sections);
+  performance.mark('magcal-tables');
 
   const chartDefs = [];
   const add = (key, caption, config, wide) => {
@@ -117,7 +119,7 @@
     chartDefs.push([canvas, config]);
   };
   const common = { animation: false, maintainAspectRatio: false, parsing: false, normalized: true,
-    devicePixelRatio: Math.max(window.devicePixelRatio || 1, 2), plugins: { legend: { labels: { boxWidth: 12 } } } };
+    devicePixelRatio: window.devicePixelRatio || 1, plugins: { legend: { labels: { boxWidth: 12 } } } };
   const scatter = (label, color, data, radius) => ({ label, data, borderColor: color, backgroundColor: color, pointRadius: radius || 2.5, showLine: false });
   const axisTitle = (x, y) => ({ x: { type: 'linear', title: { display: true, text: x } }, y: { type: 'linear', title: { display: true, text: y } } });
   const pointLabel = `held-out ${fig.static_points.kind || ''} point (row index)`;
@@ -142,7 +144,7 @@
   const kinds = [...new Set(fig.residual_series.points.map((p) => p.kind))];
   const kindColor = { roll_sweep: '#0969da', yaw_sweep: '#1a7f37', pitch_sweep: '#bf8700', static: '#cf222e', unknown: '#57606a' };
   add('d-direction', '(d) Coverage: direction of the compensated field in the sensor frame, azimuth atan2(B̂y, B̂x) and elevation asin(B̂z/|B̂|), degrees, by segment kind' +
-    (fig.direction.stride > 1 ? ` (every ${fig.direction.stride}th sample)` : '') + '.',
+    (fig.direction.stride > 1 ? ` (decimated: at most one in ${fig.direction.stride} samples of a kind)` : '') + '.',
     { type: 'scatter', data: { datasets: kinds.map((k) => scatter(k, kindColor[k] || '#57606a', dir.filter((p) => p.kind === k).map((p) => ({ x: p.azimuth_deg, y: p.elevation_deg })), 1.2)) },
       options: { ...common, elements: { point: { radius: 1.5 } }, scales: { x: { type: 'linear', min: -180, max: 180, title: { display: true, text: 'azimuth (°)' } }, y: { type: 'linear', min: -90, max: 90, title: { display: true, text: 'elevation (°)' } } } } }, true);
   [['xy', 0, 1], ['xz', 0, 2], ['yz', 1, 2]].forEach(([name, i, j]) => {
@@ -156,14 +158,24 @@
   comps.forEach((a) => {
     const label = a === null ? 'magnitude' : axes[a];
     add('e-' + label, `(e) Residual ${a === null ? '|B̂|−F' : 'on axis ' + label} against sample index, by segment kind, nT` +
-      (fig.residual_series.stride > 1 ? ` (every ${fig.residual_series.stride}th sample)` : '') + '.',
+      (fig.residual_series.stride > 1 ? ` (decimated: at most one in ${fig.residual_series.stride} samples of a kind)` : '') + '.',
       { type: 'scatter', data: { datasets: kinds.map((k) => scatter(k, kindColor[k] || '#57606a', series.filter((p) => p.kind === k)
         .map((p) => ({ x: p.index, y: a === null ? p.magnitude_residual_nT : p.residual_nT[a] })), 1)) },
       options: { ...common, elements: { point: { radius: 1 } }, scales: axisTitle('sample index', `residual ${label} (nT)`) } }, true);
   });
-  for (const [canvas, config] of chartDefs) {
-    new Chart(canvas, config);
-  }
+  const instances = chartDefs.map(([canvas, config]) => new Chart(canvas, config));
+  // Charts at print resolution when printed (3 device pixels per CSS pixel), at the
+  // screen's own on screen (drawing 4× the pixels would slow every view down).
+  const resolution = (print) => {
+    for (const ch of instances) {
+      ch.options.devicePixelRatio = print ? 3 : (window.devicePixelRatio || 1);
+      ch.resize();
+    }
+  };
+  window.matchMedia('print').addEventListener('change', (e) => resolution(e.matches));
+  window.addEventListener('beforeprint', () => resolution(true));
+  window.addEventListener('afterprint', () => resolution(false));
+  performance.mark('magcal-charts');
   window.magcalReport = { calibration: cal, figures: fig, loadedMs: performance.now() - t0 };
   ready(main);
 

@@ -1,0 +1,23 @@
+# The report pages in Debian's chromium (headless, driven by playwright-core from
+# api/web/node_modules), against the real server. Needs node, chromium, poppler-utils
+# and `npm ci` in api/web: deploy/install-deps.sh installs them all.
+find_program(MAGCAL_NODE node)
+if(NOT MAGCAL_NODE)
+  message(WARNING "node not found: the browser test magcal_report_browser_test is not registered")
+  return()
+endif()
+add_test(NAME magcal_report_browser_test
+  COMMAND ${MAGCAL_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/report_browser_test.mjs)
+set(magcal_browser_env
+  "MAGCAL_SERVER=$<TARGET_FILE:magcal-server>"
+  "MAGCAL_CLI=$<TARGET_FILE:magcal>"
+  "MAGCAL_GEOMAG_DIR=${MAGCAL_GEOMAG_BUILD_DIR}"
+  "MAGCAL_WEB_DIR=${PROJECT_SOURCE_DIR}/api/web"
+  "OUT_DIR=${CMAKE_BINARY_DIR}/browser-test")
+# The test measures the full report's time to interactive and writes it to
+# browser-test/report-interactive-ms.txt; it judges it only when asked
+# (MAGCAL_REPORT_BUDGET_MS=1000 ctest -R browser: ctest passes its environment on),
+# since a timing is a benchmark, not a pass/fail test on a shared machine
+# (docs/benchmarks.md).
+set_tests_properties(magcal_report_browser_test PROPERTIES
+  ENVIRONMENT "${magcal_browser_env}" TIMEOUT 300 RUN_SERIAL TRUE)

@@ -1,0 +1,280 @@
+// The report pages in a real browser (issue 17): Debian's chromium, headless, driven by
+// playwright-core (api/web/node_modules), against the real magcal-server with simulated
+// calibrations: a full two-repetition one (magcal simulate defaults), a second reduced
+// one (a second version, for the drift) and a rejected one.
+//   - every page loads with no console error and no request outside 127.0.0.1;
+//   - every chart exists and its plotted data equal GET /v1/calibrations/{id}/figures;
+//   - a rejected report names the failed gate and why in the first screen;
+//   - screenshots of each page and the printed report (PDF -> PNG with pdftoppm) are
+//     written to OUT_DIR; each printed page carries the calibration id and digest;
+//   - time to interactive of the full report (navigation start -> every chart drawn);
+//   - keys: no key sees nothing, a reader key sees reports but cannot submit, a
+//     station key reads too, only an admin lists keys.
+// Usage: node report_browser_test.mjs (paths from the environment, set by CTest):
+//   MAGCAL_SERVER, MAGCAL_CLI, MAGCAL_GEOMAG_DIR, MAGCAL_WEB_DIR, OUT_DIR,
+//   CHROMIUM (default /usr/bin/chromium), MAGCAL_REPORT_BUDGET_MS (fail above it; unset: report only).
+import { spawn, execFileSync } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import assert from 'node:assert/strict';
+
+const env = (name, fallback) => {
+  const v = process.env[name] ?? fallback;
+  if (v === undefined) throw new Error(`environment variable ${name} is not set`);
+  return v;
+};
+const SERVER = env('MAGCAL_SERVER'), CLI = env('MAGCAL_CLI'), WEB = env('MAGCAL_WEB_DIR');
+const OUT = env('OUT_DIR'), CHROMIUM = env('CHROMIUM', '/usr/bin/chromium');
+const BUDGET = process.env.MAGCAL_REPORT_BUDGET_MS ? Number(process.env.MAGCAL_REPORT_BUDGET_MS) : null;
+const { chromium } = await import(path.join(WEB, 'node_modules/playwright-core/index.mjs'));
+
+const started = Date.now();
+const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'magcal-browser-'));
+fs.mkdirSync(OUT, { recursive: true });
+const log = (...a) => console.log(`[${((Date.now() - started) / 1000).toFixed(1)} s]`, ...a);
+let server = null, browser = null, failures = 0, passes = 0;
+const check = async (name, fn) => {
+  try { await fn(); passes++; log('ok  ', name); } catch (e) { failures++; log('FAIL', name, '\n', e && e.stack || e); }
+};
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+const watchdog = setTimeout(() => { console.error('browser test: over 240 s, giving up'); cleanup(); process.exit(1); }, 240000);
+
+function cleanup() {
+  if (server && server.exitCode === null) server.kill('SIGKILL');
+  fs.rmSync(tmp, { recursive: true, force: true });
+}
+
+try {
+  // ---- the server on a free loopback port, fresh database
+  const db = path.join(tmp, 'magcal.db'), portFile = path.join(tmp, 'port');
+  server = spawn(SERVER, ['--listen', '127.0.0.1:0', '--db', db, '--port-file', portFile, '--threads', '4'],
+    { stdio: ['ignore', 'ignore', fs.openSync(path.join(tmp, 'server.log'), 'w')] });
+  for (let i = 0; i < 300 && !fs.existsSync(portFile); i++) await sleep(100);
+  const port = Number(fs.readFileSync(portFile, 'utf8').trim());
+  const base = `http://127.0.0.1:${port}`;
+  log('server on', base);
+  let authHeader = {};
+  const api = async (p, init = {}) => fetch(base + p, { ...init, headers: { ...authHeader, ...(init.headers || {}) } });
+  const json = async (p) => { const r = await api(p); const t = await r.text(); assert.equal(r.status, 200, `${p}: ${r.status} ${t}`); return JSON.parse(t); };
+
+  // ---- simulated calibrations
+  const simulate = (file, extra) => {
+    execFileSync(CLI, ['simulate', '-o', file, ...extra], { stdio: ['ignore', 'ignore', 'inherit'] });
+    return fs.readFileSync(file, 'utf8');
+  };
+  const submit = async (serial, body) => {
+    const r = await api(`/v1/sensors/${serial}/calibrations`, { method: 'POST', body, headers: { 'Content-Type': 'application/json' } });
+    const text = await r.text();
+    assert.equal(r.status, 201, text);
+    return JSON.parse(text);
+  };
+  const serial = 'SN-BROWSER-1';
+  const full = simulate(path.join(tmp, 'full.json'), ['--seed', '11']);
+  const fullCal = await submit(serial, full);
+  log('full calibration', fullCal.id, fullCal.status, `${(full.length / 1e6).toFixed(1)} MB`);
+  const reduced = simulate(path.join(tmp, 'reduced.json'), ['--seed', '12', '--samples-per-turn', '36', '--turns', '1']);
+  const secondCal = await submit(serial, reduced);
+  const rejectBody = JSON.parse(reduced);
+  rejectBody.gates = { coverage: 0.999 };
+  const rejectedCal = await submit(serial, JSON.stringify(rejectBody));
+  assert.equal(fullCal.status, 'accepted', JSON.stringify(fullCal.quality.reasons));
+  assert.equal(secondCal.status, 'accepted', JSON.stringify(secondCal.quality.reasons));
+  assert.equal(rejectedCal.status, 'rejected');
+
+  // ---- the browser: Debian's chromium, fresh profile, nothing leaves the machine
+  const outside = [];
+  const launch = async (profile) => {
+    const ctx = await chromium.launchPersistentContext(profile, {
+      executablePath: CHROMIUM, headless: true, viewport: { width: 1280, height: 900 },
+      args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+        '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+    });
+    ctx.on('request', (req) => {
+      const u = new URL(req.url());
+      if (!['data:', 'about:', 'blob:'].includes(u.protocol) && u.hostname !== '127.0.0.1') outside.push(req.url());
+    });
+    return ctx;
+  };
+  browser = await launch(path.join(tmp, 'profile'));
+  const open = async (url, { expectErrors = false, ready = 'true' } = {}) => {
+    const page = await browser.newPage();
+    const errors = [];
+    page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+    page.on('pageerror', (e) => errors.push(String(e)));
+    await page.goto(base + url);
+    try {
+      await page.waitForFunction((r) => document.body.dataset.ready === r, ready, { timeout: 30000 });
+    } catch (e) {
+      throw new Error(`${url} never became ready (${e.message}); console: ${JSON.stringify(errors)}`);
+    }
+    if (!expectErrors) assert.deepEqual(errors, [], `console errors on ${url}`);
+    return page;
+  };
+  const chartData = (page) => page.evaluate(() => Object.fromEntries([...document.querySelectorAll('canvas')].map((c) => {
+    const ch = Chart.getChart(c);
+    return [c.id, ch ? ch.data.datasets.map((d) => ({ label: d.label, data: d.data })) : null];
+  })));
+
+  await check('home page lists the sensor with its current version and latest calibrations', async () => {
+    const page = await open('/');
+    const text = await page.textContent('#sensors');
+    assert.match(text, /SN-BROWSER-1/);
+    assert.match(text, /v2/);
+    assert.equal(await page.locator('#sensors a.cal-link').count(), 3);
+    await page.screenshot({ path: path.join(OUT, 'home.png'), fullPage: true });
+    await page.close();
+  });
+
+  await check('sensor page: history and drift charts with uncertainty bars', async () => {
+    const page = await open('/sensors/' + serial);
+    assert.equal(await page.locator('#history tbody tr').count(), 3);
+    const charts = await chartData(page);
+    for (const id of ['drift-gain', 'drift-hard_iron', 'drift-nonorth', 'drift-misalign']) {
+      assert.ok(charts[id], id);
+      assert.equal(charts[id].length, 6, id);  // 3 components × (value, ±U)
+      assert.deepEqual(charts[id][0].data.map((p) => p.x), [1, 2], id);
+    }
+    const gainX = charts['drift-gain'][0].data.map((p) => p.y);
+    const expected = [fullCal, secondCal].map((c) => Math.hypot(...c.parameters.matrix[0]));
+    gainX.forEach((g, i) => assert.ok(Math.abs(g - expected[i]) <= 1e-12 * expected[i], `gain x v${i + 1}`));
+    await page.screenshot({ path: path.join(OUT, 'sensor.png'), fullPage: true });
+    await page.close();
+  });
+
+  const reportLoads = [];
+  await check('full report: every chart plots the figures resource; print identity; PDF', async () => {
+    const fig = await json(`/v1/calibrations/${fullCal.id}/figures`);
+    // Time to interactive: navigation start -> data fetched, tables and every chart drawn.
+    for (let i = 0; i < 3; i++) {
+      const p = await open('/calibrations/' + fullCal.id);
+      reportLoads.push(await p.evaluate(() => window.magcalReadyAt));
+      if (i < 2) await p.close(); else var page = p;  // eslint-disable-line no-var
+    }
+    const charts = await chartData(page);
+    const sp = fig.static_points.items;
+    const same = (id, label, expected) => {
+      const ds = charts[id] && charts[id].find((d) => d.label === label);
+      assert.ok(ds, `${id}/${label} missing`);
+      assert.deepEqual(ds.data, expected, `${id}/${label}`);
+    };
+    same('fig-a', 'before', sp.map((p, i) => ({ x: i, y: p.field_error_before_nT })));
+    same('fig-a', 'after', sp.map((p, i) => ({ x: i, y: p.field_error_after_nT })));
+    same('fig-b', 'before', sp.map((p, i) => ({ x: i, y: p.roll_error_before_deg })));
+    same('fig-b', 'after', sp.map((p, i) => ({ x: i, y: p.roll_error_after_deg })));
+    for (const ax of fig.residuals.axes) {
+      same('fig-c-' + ax.axis, 'samples', ax.counts.map((n, i) => ({ x: (ax.bin_edges_nT[i] + ax.bin_edges_nT[i + 1]) / 2, y: n })));
+    }
+    const kinds = [...new Set(fig.residual_series.points.map((p) => p.kind))];
+    assert.ok(kinds.length >= 3, 'segment kinds ' + kinds);
+    for (const k of kinds) {
+      same('fig-d-direction', k, fig.direction.points.filter((p) => p.kind === k).map((p) => ({ x: p.azimuth_deg, y: p.elevation_deg })));
+      ['x', 'y', 'z'].forEach((a, i) => same('fig-e-' + a, k, fig.residual_series.points.filter((p) => p.kind === k).map((p) => ({ x: p.index, y: p.residual_nT[i] }))));
+    }
+    [['xy', 0, 1], ['xz', 0, 2], ['yz', 1, 2]].forEach(([n, i, j]) => {
+      same('fig-d-' + n, 'before', fig.projections.before.map((p) => ({ x: p[i], y: p[j] })));
+      same('fig-d-' + n, 'after', fig.projections.after.map((p) => ({ x: p[i], y: p[j] })));
+    });
+    assert.equal(Object.keys(charts).length, 12);
+    // The figures equal what the calibration reports.
+    const s = fig.static_points.summary;
+    for (const [k, v] of [['field_error_nT', s.field_error_nT], ['roll_error_deg', s.roll_error_deg]]) {
+      for (const ba of ['before', 'after']) {
+        for (const st of ['rms', 'max']) {
+          const want = fullCal.quality[k][ba][st];
+          assert.ok(Math.abs(v[ba][st] - want) <= 1e-9 * Math.abs(want) + 1e-12, `${k}.${ba}.${st}: ${v[ba][st]} vs ${want}`);
+        }
+      }
+    }
+    assert.match(await page.textContent('#verdict'), /Accepted/);
+    assert.match(await page.textContent('#traceability'), /not to SI/);
+    assert.ok((await page.locator('#derived tbody tr').count()) >= 12);
+    await page.screenshot({ path: path.join(OUT, 'report.png'), fullPage: true });
+    await page.screenshot({ path: path.join(OUT, 'report-first-screen.png') });
+    await page.emulateMedia({ media: 'print' });
+    const pdf = path.join(OUT, 'report.pdf');
+    await page.pdf({ path: pdf, format: 'A4', printBackground: true, preferCSSPageSize: true });
+    for (const f of fs.readdirSync(OUT).filter((f) => /^report-page-\d+\.png$/.test(f))) fs.rmSync(path.join(OUT, f));
+    execFileSync('pdftoppm', ['-png', '-r', '70', pdf, path.join(OUT, 'report-page')]);
+    const pages = execFileSync('pdftotext', ['-layout', pdf, '-'], { encoding: 'utf8' }).split('\f').filter((t) => t.trim());
+    assert.ok(pages.length >= 2, `${pages.length} printed pages`);
+    pages.forEach((t, i) => {
+      assert.ok(t.includes(fullCal.id), `printed page ${i + 1} lacks the calibration id`);
+      assert.ok(t.replace(/\s+/g, '').includes(fig.parameter_digest), `printed page ${i + 1} lacks the digest`);
+      assert.match(t, new RegExp(`page ${i + 1} of ${pages.length}`));
+      assert.ok(!t.includes('OpenAPI'), 'navigation/footer printed');
+    });
+    log(`report printed on ${pages.length} A4 pages`);
+    await page.close();
+  });
+
+  await check('rejected report shows the failed gate and why in the first screen', async () => {
+    const page = await open('/calibrations/' + rejectedCal.id);
+    const box = await page.locator('#failed-gates').boundingBox();
+    assert.ok(box && box.y + box.height <= 900, 'failed gates not in the first screen');
+    const text = await page.textContent('#failed-gates');
+    assert.match(text, /coverage/);
+    const gate = rejectedCal.quality.gates.find((g) => g.name === 'coverage');
+    assert.ok(text.includes(gate.reason));
+    await page.screenshot({ path: path.join(OUT, 'report-rejected.png') });
+    await page.close();
+  });
+
+
+  // ---- keys and roles: open mode ends with the first key
+  const key = (role) => execFileSync(SERVER, ['keys', 'create', '--db', db, '--role', role, '--label', 'browser test'],
+    { encoding: 'utf8', stdio: ['ignore', 'pipe', 'ignore'] }).trim();
+  const reader = key('reader'), station = key('station'), admin = key('admin');
+  // A fresh profile: the first one's HTTP cache holds the (immutable) calibration answers.
+  await browser.close();
+  browser = await launch(path.join(tmp, 'profile-keys'));
+  await check('no key: the page shows the 401 and no data', async () => {
+    const page = await open('/calibrations/' + fullCal.id, { expectErrors: true, ready: 'error' });
+    assert.match(await page.textContent('#error'), /401/);
+    assert.equal(await page.locator('canvas').count(), 0);
+    assert.ok(await page.isVisible('#keyform'));
+    await page.close();
+  });
+  await check('reader key: sees the report and the sensor, may not submit or list keys', async () => {
+    const page = await open(`/calibrations/${fullCal.id}#key=${reader}`);
+    assert.equal(await page.locator('canvas').count(), 12);
+    await page.close();
+    const s = await open(`/sensors/${serial}#key=${reader}`);
+    await s.close();
+    authHeader = { Authorization: 'Bearer ' + reader };
+    const post = await api(`/v1/sensors/${serial}/calibrations`, { method: 'POST', body: reduced, headers: { 'Content-Type': 'application/json' } });
+    assert.equal(post.status, 403);
+    assert.equal((await api('/v1/keys')).status, 403);
+  });
+  await check('station key reads reports; only admin lists keys', async () => {
+    const page = await open(`/calibrations/${rejectedCal.id}#key=${station}`);
+    await page.close();
+    authHeader = { Authorization: 'Bearer ' + station };
+    assert.equal((await api('/v1/keys')).status, 403);
+    authHeader = { Authorization: 'Bearer ' + admin };
+    assert.equal((await api('/v1/keys')).status, 200);
+  });
+
+  await check('no request left 127.0.0.1', async () => assert.deepEqual(outside, []));
+  assert.equal(reportLoads.length, 3, 'the full report never loaded');
+  const median = [...reportLoads].sort((a, b) => a - b)[1];
+  log(`full report interactive (navigation start -> every chart drawn): ${reportLoads.map((x) => x.toFixed(0)).join(', ')} ms, median ${median.toFixed(0)} ms`);
+  fs.writeFileSync(path.join(OUT, 'report-interactive-ms.txt'), `${median.toFixed(0)}\n`);
+  if (BUDGET !== null) {
+    await check(`full report interactive in <= ${BUDGET} ms`, async () => assert.ok(median <= BUDGET, `${median.toFixed(0)} ms`));
+  }
+} catch (e) {
+  failures++;
+  log('FAIL setup', e && e.stack || e);
+} finally {
+  clearTimeout(watchdog);
+  if (browser) await browser.close().catch(() => {});
+  if (server && server.exitCode === null) {
+    server.kill('SIGTERM');
+    for (let i = 0; i < 50 && server.exitCode === null; i++) await sleep(100);
+  }
+  cleanup();
+}
+log(`outputs in ${OUT}`);
+console.log(`${passes} passed, ${failures} failed`);
+process.exit(failures ? 1 : 0);
