@@ -47,7 +47,7 @@ ExitCode Run(const ReportOptions& o, const GlobalOptions& global) {
   const client::Client client = global.MakeClient();
   const std::string calibration = client.GetText("/v1/calibrations/" + o.id);
   const std::string figures = client.GetText("/v1/calibrations/" + o.id + "/figures");
-  std::string page = client.GetText("/assets/report.html");
+  std::string page = client.GetText("/calibrations/" + o.id);  // the page shell
   // A CSS string never holds "</" in our stylesheet; JavaScript and JSON take "<\/".
   ReplaceOnce(
       page, "<link rel=\"stylesheet\" href=\"/assets/magcal.css\">",

@@ -9,7 +9,8 @@
 //     written to OUT_DIR; each printed page carries the calibration id and digest;
 //   - time to interactive of the full report (navigation start -> every chart drawn);
 //   - keys: no key sees nothing, a reader key sees reports but cannot submit, a
-//     station key reads too, only an admin lists keys.
+//     station key reads too, only an admin lists keys;
+//   - `magcal report ID -o file.html` writes a report that opens from disk, no server.
 // Usage: node report_browser_test.mjs (paths from the environment, set by CTest):
 //   MAGCAL_SERVER, MAGCAL_CLI, MAGCAL_GEOMAG_DIR, MAGCAL_WEB_DIR, OUT_DIR,
 //   CHROMIUM (default /usr/bin/chromium), MAGCAL_REPORT_BUDGET_MS (fail above it; unset: report only).
@@ -92,7 +93,7 @@ try {
     });
     ctx.on('request', (req) => {
       const u = new URL(req.url());
-      if (!['data:', 'about:', 'blob:'].includes(u.protocol) && u.hostname !== '127.0.0.1') outside.push(req.url());
+      if (!['data:', 'about:', 'blob:', 'file:'].includes(u.protocol) && u.hostname !== '127.0.0.1') outside.push(req.url());
     });
     return ctx;
   };
@@ -255,6 +256,20 @@ try {
     assert.equal((await api('/v1/keys')).status, 200);
   });
 
+  await check('magcal report ID -o file.html: the report opens from disk with no server', async () => {
+    const file = path.join(OUT, 'report-export.html');
+    execFileSync(CLI, ['--server', base, '--key', reader, '--quiet', 'report', fullCal.id, '-o', file]);
+    const page = await browser.newPage();
+    const errors = [];
+    page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+    page.on('pageerror', (e) => errors.push(String(e)));
+    await page.goto('file://' + file);
+    await page.waitForFunction(() => document.body.dataset.ready === 'true', null, { timeout: 30000 });
+    assert.deepEqual(errors, []);
+    assert.equal(await page.locator('canvas').count(), 12);
+    assert.ok((await page.textContent('#cal-id')).includes(fullCal.id));
+    await page.close();
+  });
   await check('no request left 127.0.0.1', async () => assert.deepEqual(outside, []));
   assert.equal(reportLoads.length, 3, 'the full report never loaded');
   const median = [...reportLoads].sort((a, b) => a - b)[1];
