@@ -16,6 +16,7 @@ add_library(magcal_api
   src/ops_handlers.cc
   src/field_handler.cc
   src/body.cc
+  src/connection.cc
   src/calibration_handlers.cc
   src/parameter_handlers.cc
   src/key_handlers.cc

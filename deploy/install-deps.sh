@@ -10,7 +10,10 @@ build_pkgs=(
   libeigen3-dev libceres-dev libgeographiclib-dev libcpp-httplib-dev
   nlohmann-json3-dev libcli11-dev libsqlite3-dev zlib1g-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  nginx-light clang-14 libclang-rt-14-dev
 )
+# nginx-light: tests/server/hostile_input_test.cc runs the hostile-input suite through
+# deploy/nginx's config as well; clang-14 + libclang-rt-14-dev (libFuzzer): deploy/fuzz.sh.
 # The shared libraries magcal-server links (checked with ldd in the container image by
 # deploy/container-smoke.sh); their own dependencies (glog, BLAS, SuiteSparse, brotli,
 # libstdc++) come with them. No ca-certificates: the server makes no outgoing TLS calls.

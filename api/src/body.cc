@@ -1,5 +1,8 @@
 #include "body.h"
 
+#include <algorithm>
+
+#include "connection.h"
 #include "magcal/api/problem.h"
 #include "magcal/common/error.h"
 #include "magcal/wire/gzip.h"
@@ -20,7 +23,12 @@ std::string MediaType(const httplib::Request& req) {
 }
 
 std::string ReadBody(Call& call) {
-  const std::size_t cap = call.services.options->max_decompressed_bytes;
+  std::size_t cap = call.services.options->max_decompressed_bytes;
+  // A gzip body is held to the inflated size its trailer declares: that is what the
+  // server-wide body budget reserved for it (http_server.cc, Admit).
+  const ConnStream* conn = CurrentConnection();
+  const bool declared = conn != nullptr && conn->inflate_cap > 0;
+  if (declared) cap = std::min(cap, conn->inflate_cap);
   std::string body;
   const std::string& length = call.req.get_header_value("Content-Length");
   // The pre-routing guard has checked Content-Length against max_body_bytes.
@@ -40,8 +48,10 @@ std::string ReadBody(Call& call) {
   });
   call.body_consumed = ok;
   if (too_large) {
-    throw HttpError(HttpFailure::kPayloadTooLarge, "The request body inflates to more than " +
-                                                       std::to_string(cap) + " bytes, the limit.");
+    throw HttpError(
+        HttpFailure::kPayloadTooLarge,
+        "The request body inflates to more than " + std::to_string(cap) +
+            (declared ? " bytes, the size its gzip trailer declares." : " bytes, the limit."));
   }
   if (!ok) {
     throw Error(ErrorKind::kInvalidArgument,

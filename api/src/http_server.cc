@@ -7,6 +7,7 @@
 #include <regex>
 
 #include "call.h"
+#include "connection.h"
 #include "httplib_include.h"
 #include "magcal/api/problem.h"
 #include "magcal/common/digest.h"
@@ -38,6 +39,24 @@ bool ServerOptions::IsValid(std::string* why) const {
   if (read_timeout_s < 1 || write_timeout_s < 1) return fail("timeouts must be at least 1 s");
   if (keep_alive_timeout_s < 1) return fail("the keep-alive timeout must be at least 1 s");
   if (keep_alive_max_count < 1) return fail("the keep-alive request count must be at least 1");
+  if (header_timeout_s < 1 || body_timeout_s < 1) {
+    return fail("the header and body timeouts must be at least 1 s");
+  }
+  if (max_header_bytes < 1024 || max_header_bytes > (std::size_t{1} << 20)) {
+    return fail("--max-header-bytes must be in 1024..1048576");
+  }
+  if (max_header_count < 8) return fail("--max-header-count must be at least 8");
+  if (max_connections < 1 || max_connections > 65536) {
+    return fail("--max-connections must be in 1..65536");
+  }
+  if (max_connections_per_client < 1) {
+    return fail("--max-connections-per-client must be at least 1");
+  }
+  if (max_inflight_body_bytes < max_body_bytes + 8 * max_decompressed_bytes) {
+    return fail(
+        "--max-inflight-body-bytes must hold at least one upload of the largest kind "
+        "(--max-body-bytes + 8 x --max-decompressed-bytes)");
+  }
   return true;
 }
 
@@ -101,20 +120,53 @@ std::string Trim(std::string_view s) {
   return std::string(s);
 }
 
-/// cpp-httplib 0.11.4 decides keep-alive from the *request's* Connection header and offers no
-/// way for a handler to close the connection. When we answer without reading the body (413,
-/// 411, 401 before a POST body, …) the unread bytes would be parsed as the next request, so we
-/// rewrite the request's header: write_response_core then sends "Connection: close" and
-/// well-behaved clients close. The Request object is not const (cpp-httplib owns it mutably
-/// and hands it to us as const&), so the cast is defined behaviour.
+/// Ends the connection after this answer. cpp-httplib 0.11.4 decides its "Connection: close"
+/// header from the *request's* Connection header, so that is rewritten (the Request object
+/// is not const: cpp-httplib owns it mutably and hands it to us as const&, so the cast is
+/// defined behaviour); the connection loop (connection.cc) then really closes the socket.
+/// It would also close it by itself, because the body was not read to its end.
 void CloseAfterResponse(const httplib::Request& req) {
   auto& headers = const_cast<httplib::Request&>(req).headers;
   headers.erase("Connection");
   headers.emplace("Connection", "close");
+  if (detail::ConnStream* conn = detail::CurrentConnection()) conn->must_close = true;
+}
+
+/// Replaces cpp-httplib's header fields, whose values it percent-decodes
+/// ("Authorization: Bearer%20…" would authenticate, "Content-Length: %31%30" would frame),
+/// by the fields exactly as sent, which the connection layer kept.
+void AdoptRawHeaders(const httplib::Request& req) {
+  detail::ConnStream* conn = detail::CurrentConnection();
+  if (conn == nullptr || conn->headers_adopted) return;
+  auto& r = const_cast<httplib::Request&>(req);
+  const std::string addr = r.get_header_value("REMOTE_ADDR");
+  const std::string port = r.get_header_value("REMOTE_PORT");
+  r.headers.clear();
+  for (const auto& [name, value] : conn->Fields()) r.headers.emplace(name, value);
+  r.headers.emplace("REMOTE_ADDR", addr);
+  r.headers.emplace("REMOTE_PORT", port);
+  conn->headers_adopted = true;
+}
+
+bool MethodTakesBody(const std::string& method) {
+  return method == "POST" || method == "PUT" || method == "PATCH";
 }
 
 /// The hardening checks made on the headers, before any body byte is read.
 void GuardRequestHeaders(const httplib::Request& req, const ServerOptions& options) {
+  // Framing fields sent twice are read differently by different parsers: refuse them, and
+  // the fields whose meaning a second copy would change.
+  for (const char* name : {"Content-Length", "Transfer-Encoding", "Content-Encoding",
+                           "Authorization", "Host", "Expect", "Connection"}) {
+    if (req.get_header_value_count(name) > 1) {
+      throw Error(ErrorKind::kInvalidArgument,
+                  std::string("The header field ") + name + " is sent more than once.");
+    }
+  }
+  if (req.has_header("Transfer-Encoding") && req.has_header("Content-Length")) {
+    throw Error(ErrorKind::kInvalidArgument,
+                "Both Content-Length and Transfer-Encoding are sent; send a Content-Length only.");
+  }
   if (req.has_header("Transfer-Encoding")) {
     throw HttpError(HttpFailure::kLengthRequired,
                     "Transfer-Encoding '" + req.get_header_value("Transfer-Encoding") +
@@ -132,9 +184,13 @@ void GuardRequestHeaders(const httplib::Request& req, const ServerOptions& optio
     const std::string& text = req.get_header_value("Content-Length");
     std::uint64_t length = 0;
     const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), length);
-    if (text.empty() || ec != std::errc{} || end != text.data() + text.size()) {
+    if (text.empty() || text.size() > 19 || text.front() < '0' || text.front() > '9' ||
+        ec != std::errc{} || end != text.data() + text.size()) {
       throw Error(ErrorKind::kInvalidArgument,
-                  "Content-Length '" + text + "' is not a non-negative integer.");
+                  "Content-Length '" + text.substr(0, 32) + "' is not a non-negative integer.");
+    }
+    if (length > 0 && !MethodTakesBody(req.method)) {
+      throw Error(ErrorKind::kInvalidArgument, "A " + req.method + " request takes no body.");
     }
     if (length > options.max_body_bytes) {
       throw HttpError(HttpFailure::kPayloadTooLarge,
@@ -161,7 +217,7 @@ struct HttpServer::Impl {
   std::atomic<bool> draining{false};
   std::atomic<bool> keys_seen{false};  // open mode has ended (see ServerOptions::open_mode)
   Services services;
-  httplib::Server server;
+  detail::GuardedServer server{options};
   std::vector<std::pair<std::regex, const Route*>> matchers;  // for 405
   std::mutex log_mutex;
 
@@ -295,9 +351,76 @@ struct HttpServer::Impl {
     deps.log(line);
   }
 
+  /// After the header checks: the body is read whole into the connection's buffer, against
+  /// the server-wide body budget and the body deadline, before the request takes one of the
+  /// request slots — a slow or stalled upload holds memory it reserved and no handler.
+  void Admit(const httplib::Request& req, detail::ConnStream& conn) {
+    const std::size_t length =
+        req.has_header("Content-Length")
+            ? static_cast<std::size_t>(std::stoull(req.get_header_value("Content-Length")))
+            : 0;
+    const auto deadline = detail::Clock::now() + std::chrono::seconds(options.body_timeout_s);
+    if (length > 0) {
+      const bool gzip = Lower(Trim(req.get_header_value("Content-Encoding"))) == "gzip";
+      auto reserve = [&](std::size_t bytes) {
+        if (!server.body_budget().Acquire(bytes, deadline)) {
+          throw HttpError(HttpFailure::kServiceUnavailable,
+                          "The server is receiving too many request bodies; retry later.",
+                          {{"Retry-After", "5"}});
+        }
+        conn.reserved_bytes += bytes;
+      };
+      reserve(length);  // the raw body in the connection's buffer
+      conn.declared_body = length;
+      if (!conn.PrefetchBody(length, deadline)) {
+        throw HttpError(HttpFailure::kRequestTimeout,
+                        "The request body did not arrive whole within " +
+                            std::to_string(options.body_timeout_s) + " s.");
+      }
+      // What the handler holds: the decoded body and what parsing it costs, at most 8x
+      // its size whatever its shape (the wire parsers' caps). A gzip body's decoded size
+      // is the one its trailer declares (ISIZE); inflating past it is refused (ReadBody).
+      std::size_t decoded = length;
+      if (gzip) {
+        const std::string_view raw = conn.Buffered(length);
+        decoded = options.max_decompressed_bytes + 1;
+        if (raw.size() >= 18) {
+          const auto* t = reinterpret_cast<const unsigned char*>(raw.data() + raw.size() - 4);
+          decoded = std::size_t{t[0]} | std::size_t{t[1]} << 8 | std::size_t{t[2]} << 16 |
+                    std::size_t{t[3]} << 24;
+        }
+        if (decoded > options.max_decompressed_bytes) {
+          throw HttpError(HttpFailure::kPayloadTooLarge,
+                          "The gzip body declares " + std::to_string(decoded) +
+                              " bytes inflated, over the limit of " +
+                              std::to_string(options.max_decompressed_bytes) + " bytes.");
+        }
+        conn.inflate_cap = decoded;
+      }
+      reserve(8 * std::max<std::size_t>(decoded, 1));
+    }
+    if (!server.request_slots().Acquire(1, deadline)) {
+      throw HttpError(HttpFailure::kServiceUnavailable, "The server is busy; retry later.",
+                      {{"Retry-After", "5"}});
+    }
+    conn.holds_slot = true;
+    conn.write_deadline = detail::Clock::now() + std::chrono::seconds(6 * options.write_timeout_s);
+  }
+
   void Install() {
-    server.new_task_queue = [n = options.threads] {
-      return new httplib::ThreadPool(static_cast<std::size_t>(n));
+    // One thread per open connection (bounded by max_connections, plus room for the
+    // threads that answer 503 to connections over a cap); request slots bound the handlers.
+    server.new_task_queue = [n = options.max_connections] {
+      return new detail::ConnectionThreads(n + 64);
+    };
+    server.render_problem = [](int status, const std::string& why) {
+      return RenderProblem(ProblemForStatus(status, why), "", RandomHex(16));
+    };
+    server.log_refusal = [this](int status, const std::string& client, const std::string& why) {
+      deps.log("{\"ts\":" + JsonString(store::FormatTimestamp(store::Now())) +
+               ",\"level\":\"info\",\"msg\":\"connection refused\",\"status\":" +
+               std::to_string(status) + ",\"remote\":" + JsonString(client) +
+               ",\"why\":" + JsonString(why) + "}");
     };
     server.set_read_timeout(options.read_timeout_s, 0);
     server.set_write_timeout(options.write_timeout_s, 0);
@@ -312,6 +435,9 @@ struct HttpServer::Impl {
 
     server.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
       detail::EndState();  // the first hook of a routed request: start afresh
+      detail::ConnStream* conn = detail::CurrentConnection();
+      if (conn != nullptr) conn->reached_routing = true;
+      AdoptRawHeaders(req);
       RequestState& state = StateOf(req);
       state.id = RequestIdFor(req);
       try {
@@ -319,11 +445,15 @@ struct HttpServer::Impl {
           throw Error(ErrorKind::kInvalidArgument, "The request path is too long.");
         }
         GuardRequestHeaders(req, options);
+        // Range is ignored (RFC 9110 14.2 allows it): no route serves parts, and
+        // cpp-httplib would answer any number of overlapping ranges (amplification).
+        auto& mutable_req = const_cast<httplib::Request&>(req);
+        mutable_req.ranges.clear();
+        mutable_req.headers.erase("Range");
+        if (conn != nullptr) Admit(req, *conn);
       } catch (...) {
         WriteProblem(req, res, state, std::current_exception());
-        if (req.has_header("Content-Length") || req.has_header("Transfer-Encoding")) {
-          CloseAfterResponse(req);
-        }
+        CloseAfterResponse(req);
         return httplib::Server::HandlerResponse::Handled;
       }
       return httplib::Server::HandlerResponse::Unhandled;
@@ -333,6 +463,7 @@ struct HttpServer::Impl {
     // there, so the client does not send it at all.
     server.set_expect_100_continue_handler(
         [this](const httplib::Request& req, httplib::Response& res) {
+          AdoptRawHeaders(req);
           RequestState& state = StateOf(req);
           state.id = RequestIdFor(req);
           try {
@@ -438,6 +569,7 @@ int HttpServer::Bind() {
   } else if (!impl_->server.bind_to_port(o.host, port)) {
     port = 0;
   }
+  if (port > 0) impl_->server.WidenBacklog(1024);
   if (port <= 0) {
     throw Error(ErrorKind::kUnavailable, "cannot listen on " + o.host + ":" +
                                              std::to_string(o.port) +

@@ -31,6 +31,8 @@ Kind KindForStatus(int status) {
       return {405, "method-not-allowed", "Method not allowed"};
     case 406:
       return {406, "not-acceptable", "No acceptable representation"};
+    case 408:
+      return {408, "request-timeout", "The request did not arrive in time"};
     case 409:
       return {409, "conflict", "The request conflicts with stored state"};
     case 411:
@@ -41,6 +43,8 @@ Kind KindForStatus(int status) {
       return {414, "uri-too-long", "The request URI is too long"};
     case 415:
       return {415, "unsupported-media-type", "Unsupported media type or encoding"};
+    case 431:
+      return {431, "header-too-large", "The request header is too large"};
     case 422:
       return {422, "unprocessable", "The request is well-formed but cannot be used"};
     case 503:
@@ -92,6 +96,8 @@ int StatusForHttpFailure(HttpFailure failure) {
       return 405;
     case HttpFailure::kNotAcceptable:
       return 406;
+    case HttpFailure::kRequestTimeout:
+      return 408;
     case HttpFailure::kLengthRequired:
       return 411;
     case HttpFailure::kPayloadTooLarge:

@@ -9,6 +9,9 @@ proxy_set_header Host $host;
 proxy_set_header X-Request-Id $magcal_request_id;
 proxy_set_header X-Forwarded-For $proxy_add_x_forwarded_for;
 proxy_set_header X-Forwarded-Proto $scheme;
+# magcal ignores Range; do not even pass it (nor its If-Range).
+proxy_set_header Range "";
+proxy_set_header If-Range "";
 proxy_connect_timeout 5s;
 proxy_send_timeout 30s;
 proxy_read_timeout 30s;

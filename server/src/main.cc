@@ -8,6 +8,7 @@
 //   magcal-server healthcheck [--listen HOST:PORT]
 // Every option has an environment twin (MAGCAL_LISTEN, MAGCAL_DB, ...); flags win.
 
+#include <malloc.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -130,6 +131,13 @@ int Serve(const ServeConfig& config, const sigset_t& signals) {
 }  // namespace magcal::server
 
 int main(int argc, char** argv) {
+  // Request bodies and their parses are large, short-lived blocks on many threads. glibc's
+  // default raises its mmap threshold after each large free, after which such blocks come
+  // from per-thread arenas that keep their pages: RSS then climbs with every concurrent
+  // upload's high-water mark instead of returning. A fixed threshold keeps every block of
+  // 256 KiB or more in its own mapping, given back to the kernel when freed (measured by
+  // tests/server/hostile_input_test.cc, "20 concurrent uploads"; docs/benchmarks.md).
+  mallopt(M_MMAP_THRESHOLD, 256 * 1024);
   using namespace magcal::server;
   // Block the stop signals in every thread (threads inherit the mask); one thread waits for them.
   sigset_t signals;

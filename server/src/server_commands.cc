@@ -21,7 +21,7 @@ void DefineCommandLine(CLI::App& app, Command& command) {
   app.add_option("--db", s.db_path, "SQLite database file (its directory is created)")
       ->envname("MAGCAL_DB");
   app.add_option("--threads", h.threads,
-                 "worker threads = connections served at once (a keep-alive connection holds one)")
+                 "requests handled at once (idle or slow connections hold none)")
       ->envname("MAGCAL_THREADS");
   app.add_option("--port-file", s.port_file, "write the bound port to this file (atomically)")
       ->envname("MAGCAL_PORT_FILE");
@@ -44,6 +44,26 @@ void DefineCommandLine(CLI::App& app, Command& command) {
       ->envname("MAGCAL_KEEP_ALIVE_TIMEOUT");
   app.add_option("--keep-alive-max", h.keep_alive_max_count, "requests per keep-alive connection")
       ->envname("MAGCAL_KEEP_ALIVE_MAX");
+  app.add_option("--header-timeout", h.header_timeout_s,
+                 "seconds for a whole request header to arrive (408 after)")
+      ->envname("MAGCAL_HEADER_TIMEOUT");
+  app.add_option("--body-timeout", h.body_timeout_s,
+                 "seconds for a whole request body to arrive (408 after)")
+      ->envname("MAGCAL_BODY_TIMEOUT");
+  app.add_option("--max-header-bytes", h.max_header_bytes,
+                 "largest request line + header fields, bytes (431 above)")
+      ->envname("MAGCAL_MAX_HEADER_BYTES");
+  app.add_option("--max-header-count", h.max_header_count, "most header fields (431 above)")
+      ->envname("MAGCAL_MAX_HEADER_COUNT");
+  app.add_option("--max-connections", h.max_connections,
+                 "open connections in total; idle keep-alive ones are closed first (503 above)")
+      ->envname("MAGCAL_MAX_CONNECTIONS");
+  app.add_option("--max-connections-per-client", h.max_connections_per_client,
+                 "open connections per client address (503 above)")
+      ->envname("MAGCAL_MAX_CONNECTIONS_PER_CLIENT");
+  app.add_option("--max-inflight-body-bytes", h.max_inflight_body_bytes,
+                 "server-wide budget of request bodies in memory; uploads over it wait, then 503")
+      ->envname("MAGCAL_MAX_INFLIGHT_BODY_BYTES");
   app.add_option("--drain-delay-ms", s.drain_delay_ms,
                  "after SIGTERM, fail /readyz for this long before closing the listener")
       ->envname("MAGCAL_DRAIN_DELAY_MS");

@@ -11,3 +11,9 @@ magcal_add_test(magcal_server_smoke_test
 magcal_add_test(magcal_server_calibration_test
   SOURCES server_calibration_test.cc
   LIBS magcal_server_harness magcal::wire magcal::core nlohmann_json::nlohmann_json)
+
+# Issue 14: the hostile-input battery, directly and through deploy/nginx's config.
+magcal_add_test(magcal_hostile_input_test
+  SOURCES hostile_input_test.cc
+  LIBS magcal_server_harness magcal::wire nlohmann_json::nlohmann_json)
+target_compile_definitions(magcal_hostile_input_test PRIVATE MAGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -219,6 +219,12 @@ void CheckSegments(const CalibrationRequest& request, const CommonLocs& locs,
 
 void CheckRequest(const CalibrationRequest& request, const CommonLocs& locs, bool check_rows,
                   ErrorCollector& errors) {
+  if (!request.station_id.empty() && !IsValidText(request.station_id, kMaxStationIdChars)) {
+    Report(errors, locs.station_id,
+           "The station id must be 1 to " + std::to_string(kMaxStationIdChars) +
+               " characters of UTF-8 without control characters.",
+           false);
+  }
   const Site& site = request.site;
   if (!(site.latitude_deg >= -90.0 && site.latitude_deg <= 90.0)) {
     Report(errors, locs.site_latitude, "The latitude must lie in [-90, 90] degrees.", false);

@@ -1,6 +1,7 @@
 // CSV body of a calibration submission (format in calibration_request.h).
 // A single forward scan over the text with std::from_chars; no copies of cells.
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <unordered_map>
@@ -84,6 +85,21 @@ internal::ColumnMap ParseTable(std::string_view body, magcal::SampleTable& table
     errors.Malformed("/samples/columns", "The CSV body is empty; it needs a header row.");
     return {};
   }
+  // Caps before anything is split or copied: a header of millions of commas must not
+  // become millions of column names.
+  auto too_long = [&](std::string_view l) {
+    if (l.size() <= kMaxCsvLineBytes) return false;
+    errors.Malformed("/samples/rows/" + std::to_string(table.rows.size()),
+                     "Line " + std::to_string(lines.number()) + " is over " +
+                         std::to_string(kMaxCsvLineBytes) + " bytes.");
+    return true;
+  };
+  if (too_long(line)) return {};
+  if (static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) >= kMaxColumns) {
+    errors.Malformed("/samples/columns",
+                     "The CSV header has more than " + std::to_string(kMaxColumns) + " columns.");
+    return {};
+  }
   std::vector<std::string_view> cells;
   Split(line, cells);
   std::vector<std::string> names(cells.begin(), cells.end());
@@ -91,10 +107,29 @@ internal::ColumnMap ParseTable(std::string_view body, magcal::SampleTable& table
   from_columns.has_kind = map.has_kind;
   if (!map.complete) return map;
   table.attitudes_known = map.has_angles;
-  table.rows.reserve(body.size() / 40);
+  // The most rows this body can hold: address space only, touched row by row (no doubling).
+  const std::size_t max_rows = MaxRowsFor(body.size());
+  table.rows.reserve(max_rows);
   std::unordered_map<int, std::size_t> segment_index;  // id -> index in from_columns.segments
   std::size_t row = 0;
   while (lines.Next(line)) {
+    if (too_long(line)) return map;
+    if (row >= max_rows) {
+      errors.Malformed("/samples/rows/" + std::to_string(row),
+                       "There are more than " + std::to_string(max_rows) +
+                           " sample rows (at most one per 8 bytes of body, " +
+                           std::to_string(kMaxSampleRows) + " in all).");
+      return map;
+    }
+    if (static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) >= kMaxColumns) {
+      Bad(errors, "/samples/rows/" + std::to_string(row),
+          "The row has more than " + std::to_string(kMaxColumns) + " values (line " +
+              std::to_string(lines.number()) + ").",
+          true);
+      table.rows.emplace_back();  // rows and table.rows stay index for index
+      ++row;
+      continue;
+    }
     Split(line, cells);
     const std::string where = " (line " + std::to_string(lines.number()) + ")";
     Sample& s = table.rows.emplace_back();
@@ -330,6 +365,7 @@ CalibrationRequest ParseCalibrationCsv(std::string_view body, const QueryParams&
   CsvSegments from_columns;
   const internal::ColumnMap map = ParseTable(body, request.table, from_columns, errors);
   internal::CommonLocs locs;
+  locs.station_id.parameter = "station_id";
   locs.site_latitude.parameter = "latitude_deg";
   locs.site_longitude.parameter = "longitude_deg";
   locs.site_altitude.parameter = "altitude_m";

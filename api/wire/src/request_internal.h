@@ -42,7 +42,7 @@ ColumnMap MapColumns(const std::vector<std::string>& names, bool allow_kind_role
 /// "/samples/rows"; `segments_loc` where segments were declared.
 struct CommonLocs {
   Loc site_latitude, site_longitude, site_altitude, site_date;
-  Loc reference, method, output_unit, yaw_zero, gates;
+  Loc station_id, reference, method, output_unit, yaw_zero, gates;
   Loc segments;  ///< "/segments" or parameter "segments"
   bool segments_are_json = true;
 };

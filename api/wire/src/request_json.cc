@@ -4,6 +4,7 @@
 // per row, several times the body, over the 8x-body memory target); everything
 // else, a few hundred bytes, is built as a small nlohmann DOM and checked after.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -23,14 +24,19 @@ constexpr double kMaxId = static_cast<double>(std::numeric_limits<int>::max());
 struct Cell {
   double value;
   std::uint32_t row;
-  std::uint32_t column;
+  std::uint16_t column;  // < kMaxColumns
   bool integral;
 };
 
 class RequestSax {
  public:
   RequestSax(magcal::SampleTable& table, ErrorCollector& errors, std::size_t body_size)
-      : table_(table), errors_(errors), body_size_(body_size) {}
+      : table_(table),
+        errors_(errors),
+        body_size_(body_size),
+        max_rows_(MaxRowsFor(body_size)),
+        max_values_(std::min(kMaxJsonValues, 1000 + body_size / 16)),
+        max_cells_(std::min(kMaxBufferedCells, body_size / 3 + 64)) {}
 
   // ---- nlohmann SAX interface ----
   bool null() { return in_rows_ ? RowsScalar(0.0, false, "null") : Value(json(nullptr)); }
@@ -45,19 +51,29 @@ class RequestSax {
     return in_rows_ ? RowsScalar(v, false, nullptr) : Value(json(v));
   }
   bool string(json::string_t& v) {
-    return in_rows_ ? RowsScalar(0.0, false, "a string") : Value(json(std::move(v)));
+    if (in_rows_) return RowsScalar(0.0, false, "a string");
+    if (v.size() > kMaxJsonStringBytes) {
+      return Refuse(Pointer(),
+                    "A string is over " + std::to_string(kMaxJsonStringBytes) + " bytes.");
+    }
+    return Value(json(std::move(v)));
   }
   bool binary(json::binary_t& /*v*/) {
     return in_rows_ ? RowsScalar(0.0, false, "binary data") : Value(json());
   }
   bool start_object(std::size_t /*n*/) {
     if (in_rows_) return RowsStartContainer(false);
-    Value(json::object());
+    if (stack_.size() >= kMaxJsonDepth) return TooDeep();
+    if (!Value(json::object())) return false;
     stack_.push_back({last_, false, 0, {}});
     return true;
   }
   bool key(json::string_t& k) {
     if (in_rows_) return true;  // inside a skipped object
+    if (k.size() > kMaxJsonStringBytes) {
+      return Refuse(Pointer(),
+                    "A member name is over " + std::to_string(kMaxJsonStringBytes) + " bytes.");
+    }
     Level& top = stack_.back();
     if (top.node->contains(k)) {
       errors_.Malformed(Pointer() + "/" + EscapePointerToken(k),
@@ -74,7 +90,8 @@ class RequestSax {
   }
   bool start_array(std::size_t /*n*/) {
     if (in_rows_) return RowsStartContainer(true);
-    Value(json::array());
+    if (stack_.size() >= kMaxJsonDepth) return TooDeep();
+    if (!Value(json::array())) return false;
     if (AtSamplesRows()) {
       // The DOM keeps an empty array there, so the checks see that rows were an array.
       in_rows_ = true;
@@ -134,7 +151,21 @@ class RequestSax {
     std::string key;    ///< objects: the current member
   };
 
+  /// Records a problem that stops the parse (a cap is reached: nothing more is read).
+  bool Refuse(std::string pointer, std::string message) {
+    errors_.Malformed(std::move(pointer), std::move(message));
+    return false;
+  }
+  bool TooDeep() {
+    return Refuse(in_rows_ ? RowPointer() : Pointer(),
+                  "The JSON nests deeper than " + std::to_string(kMaxJsonDepth) + " levels.");
+  }
+
   bool Value(json&& v) {
+    if (++values_ > max_values_) {
+      return Refuse(Pointer(), "The body has more than " + std::to_string(max_values_) +
+                                   " values outside samples.rows.");
+    }
     if (stack_.empty()) {
       root_ = std::move(v);
       last_ = &root_;
@@ -200,7 +231,9 @@ class RequestSax {
     // Columns sent before rows (the usual order) let rows go straight into the table.
     if (stack_[1].node->contains("columns")) MapColumnsFromDom();
     buffering_ = !columns_mapped_;
-    if (!buffering_) table_.rows.reserve(body_size_ / 40);
+    // Reserving the most rows this body can hold allocates address space only: pages are
+    // touched row by row, and the vector never doubles (a doubling copy is 3x the rows).
+    if (!buffering_) table_.rows.reserve(max_rows_);
   }
 
   // ---- rows mode ----
@@ -226,10 +259,18 @@ class RequestSax {
     ++row_;
   }
 
+  bool TooManyRows() {
+    return Refuse("/samples/rows/" + std::to_string(row_),
+                  "There are more than " + std::to_string(max_rows_) +
+                      " sample rows (at most one per 8 bytes of body, " +
+                      std::to_string(kMaxSampleRows) + " in all).");
+  }
+
   bool RowsStartContainer(bool is_array) {
     if (skip_ > 0) {
-      ++skip_;
+      if (static_cast<std::size_t>(++skip_) + stack_.size() + 1 > kMaxJsonDepth) return TooDeep();
     } else if (row_depth_ == 0) {
+      if (row_ >= max_rows_) return TooManyRows();
       BeginRow();
       if (is_array) {
         row_depth_ = 1;
@@ -259,6 +300,7 @@ class RequestSax {
   bool RowsScalar(double value, bool integral, const char* not_a_number) {
     if (skip_ > 0) return true;
     if (row_depth_ == 0) {
+      if (row_ >= max_rows_) return TooManyRows();
       BeginRow();
       Bad(RowPointer(), std::string("A row must be an array of numbers, not ") +
                             (not_a_number != nullptr ? not_a_number : "a number") + ".");
@@ -268,11 +310,20 @@ class RequestSax {
     if (not_a_number != nullptr) {
       Bad(internal::CellPointer(row_, column_),
           std::string("A cell must be a number, not ") + not_a_number + ".");
+    } else if (column_ >= kMaxColumns) {
+      Bad(RowPointer(), "A row has more than " + std::to_string(kMaxColumns) + " values.");
+      return false;
     } else if (buffering_) {
+      if (cells_.size() >= max_cells_) {
+        return Refuse(RowPointer(), "samples.rows come before samples.columns and hold more than " +
+                                        std::to_string(max_cells_) +
+                                        " numbers; send columns first.");
+      }
+      if (cells_.empty()) cells_.reserve(max_cells_);
       if (row_ < std::numeric_limits<std::uint32_t>::max() &&
           column_ < std::numeric_limits<std::uint32_t>::max()) {
         cells_.push_back({value, static_cast<std::uint32_t>(row_),
-                          static_cast<std::uint32_t>(column_), integral});
+                          static_cast<std::uint16_t>(column_), integral});
       }
     } else {
       Apply(row_, column_, value, integral);
@@ -312,6 +363,9 @@ class RequestSax {
   magcal::SampleTable& table_;
   ErrorCollector& errors_;
   std::size_t body_size_;
+  std::size_t max_rows_;
+  std::size_t max_values_;
+  std::size_t max_cells_;
   json root_;
   json* last_ = nullptr;
   json* object_element_ = nullptr;
@@ -327,6 +381,7 @@ class RequestSax {
   std::size_t column_ = 0;
   std::vector<Cell> cells_;
   std::vector<std::size_t> row_arity_;
+  std::size_t values_ = 0;  ///< DOM values outside samples.rows
 };
 
 // ------------------------------------------------------------ DOM checks
@@ -470,16 +525,7 @@ void ReadHead(const json& root, CalibrationRequest& request, ErrorCollector& err
     return;
   }
   if (auto station = read.String(root, "", "station_id", false)) {
-    request.station_id = *station;
-    bool printable = !station->empty() && station->size() <= 128;
-    for (char c : *station) {
-      const auto u = static_cast<unsigned char>(c);
-      printable = printable && u >= 0x20 && u != 0x7f;
-    }
-    if (!printable) {
-      errors.Unusable("/station_id",
-                      "The station id must be 1 to 128 characters without control characters.");
-    }
+    request.station_id = *station;  // checked by CheckRequest, as for CSV
   }
   if (const json* site = read.Find(root, "", "site", true);
       site != nullptr &&
@@ -573,6 +619,7 @@ CalibrationRequest ParseJson(std::string_view body, bool samples_only) {
     }
   }
   internal::CommonLocs locs;
+  locs.station_id.pointer = "/station_id";
   locs.site_latitude.pointer = "/site/latitude_deg";
   locs.site_longitude.pointer = "/site/longitude_deg";
   locs.site_altitude.pointer = "/site/altitude_m";

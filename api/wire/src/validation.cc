@@ -2,6 +2,7 @@
 
 #include <array>
 #include <charconv>
+#include <cstdint>
 #include <utility>
 
 namespace magcal::wire {
@@ -38,8 +39,65 @@ ValidationError::ValidationError(std::vector<FieldError> errors, std::size_t omi
       errors_(std::move(errors)),
       omitted_(omitted) {}
 
+namespace {
+
+/// Cuts `text` to about `max` bytes at a UTF-8 character boundary, marking the cut.
+void Bound(std::string& text, std::size_t max) {
+  if (text.size() <= max) return;
+  std::size_t cut = max;
+  while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
+  text.resize(cut);
+  text += "\u2026";
+}
+
+}  // namespace
+
+bool IsValidText(std::string_view text, std::size_t max_chars) {
+  std::size_t chars = 0;
+  std::size_t i = 0;
+  while (i < text.size()) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    std::uint32_t cp = 0;
+    std::size_t len = 0;
+    if (c < 0x80) {
+      cp = c;
+      len = 1;
+    } else if (c >= 0xC2 && c <= 0xDF) {
+      cp = c & 0x1Fu;
+      len = 2;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      cp = c & 0x0Fu;
+      len = 3;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      cp = c & 0x07u;
+      len = 4;
+    } else {
+      return false;
+    }
+    if (i + len > text.size()) return false;
+    for (std::size_t k = 1; k < len; ++k) {
+      const auto cc = static_cast<unsigned char>(text[i + k]);
+      if ((cc & 0xC0) != 0x80) return false;
+      cp = (cp << 6) | (cc & 0x3Fu);
+    }
+    if ((len == 3 && cp < 0x800) || (len == 4 && (cp < 0x10000 || cp > 0x10FFFF)) ||
+        (cp >= 0xD800 && cp <= 0xDFFF)) {
+      return false;  // overlong form, beyond Unicode, or a surrogate
+    }
+    if (cp < 0x20 || (cp >= 0x7F && cp <= 0x9F)) return false;  // C0, DEL, C1 controls
+    i += len;
+    if (++chars > max_chars) return false;
+  }
+  return chars > 0;
+}
+
 void ErrorCollector::Add(FieldError error) {
   ++total_;
+  // A message may quote a client's value, a pointer its keys: bound both, so one error
+  // list never grows with the body (at most kMaxListedErrors entries of bounded size).
+  Bound(error.message, 2 * kMaxQuotedBytes);
+  Bound(error.pointer, kMaxQuotedBytes);
+  Bound(error.parameter, kMaxQuotedBytes);
   if (error.malformed) {
     // A 400 decides the status, so one must be listed even past the cap.
     if (!any_malformed_ && errors_.size() >= kMaxListedErrors) {

@@ -24,15 +24,27 @@ namespace magcal::api {
 struct ServerOptions {
   std::string host = "127.0.0.1";  ///< address to bind; "0.0.0.0" for every interface
   int port = 8080;                 ///< 0 binds a free port (see HttpServer::Bind)
-  /// Worker threads. cpp-httplib serves a keep-alive connection on one worker until it
-  /// closes, so this is also the number of connections served at once.
+  /// Requests handled at once (the handler runs, the answer is written). Connections have
+  /// threads of their own (up to max_connections): a connection waiting for a header or a
+  /// body, or idle between requests, holds no request slot.
   int threads = 64;
   std::size_t max_body_bytes = 64u << 20;           ///< cap of Content-Length (413 above)
   std::size_t max_decompressed_bytes = 256u << 20;  ///< cap of a gzip body once inflated (413)
   int read_timeout_s = 10;                          ///< per socket read, seconds
   int write_timeout_s = 10;                         ///< per socket write, seconds
-  int keep_alive_timeout_s = 5;      ///< idle time before a keep-alive connection is closed
-  int keep_alive_max_count = 10000;  ///< requests per connection before it is closed
+  int keep_alive_timeout_s = 5;          ///< idle time before a keep-alive connection is closed
+  int keep_alive_max_count = 10000;      ///< requests per connection before it is closed
+  int header_timeout_s = 10;             ///< a request header must arrive whole within this (408)
+  int body_timeout_s = 60;               ///< a request body must arrive whole within this (408)
+  std::size_t max_header_bytes = 16384;  ///< request line and header fields together (431)
+  std::size_t max_header_count = 64;     ///< header fields per request (431)
+  std::size_t max_connections = 1024;    ///< open connections in total (503 above)
+  std::size_t max_connections_per_client = 128;  ///< open connections per client address
+  /// Server-wide budget of request bodies in memory: each upload reserves its
+  /// Content-Length (the raw body) plus 8x its decoded size (Content-Length, or the inflated
+  /// size a gzip trailer declares): the most a body and its parse can cost. Uploads that do
+  /// not fit wait up to body_timeout_s, then get 503.
+  std::size_t max_inflight_body_bytes = std::size_t{4} << 30;
   /// true: no authentication while the store holds no active API key (only on
   /// loopback; server/ decides). The first key that appears — created over HTTP
   /// or with `magcal-server keys create` on the live database — ends open mode

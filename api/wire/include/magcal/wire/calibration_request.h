@@ -104,6 +104,28 @@ struct CalibrationRequest {
 /// (the 9 of a general ellipsoid plus one); the physics checks stay in core.
 inline constexpr std::size_t kMinSampleRows = 10;
 
+// Caps checked while parsing, before anything is allocated for the values beyond them, so
+// that no body shape costs more memory than a few times its size (JSON and CSV alike).
+/// Sample rows per request (a full 1-degree turntable repetition is ~400 000), and at most
+/// one per 8 bytes of body: a usable row holds 4 numbers at least ("0,1,1,1\n",
+/// "[0,1,1,1],"), so a body of empty or short rows cannot make 56-byte samples by the
+/// million (MaxRowsFor).
+inline constexpr std::size_t kMaxSampleRows = 1'000'000;
+[[nodiscard]] constexpr std::size_t MaxRowsFor(std::size_t body_bytes) {
+  return body_bytes / 8 + 16 < kMaxSampleRows ? body_bytes / 8 + 16 : kMaxSampleRows;
+}
+/// Sample columns.
+inline constexpr std::size_t kMaxColumns = 32;
+/// Bytes of one CSV line.
+inline constexpr std::size_t kMaxCsvLineBytes = 4096;
+/// JSON: nesting depth, values outside samples.rows (at most 1000 + one per 16 body
+/// bytes), bytes of a string or member name outside samples.rows, and cells buffered when
+/// rows come before columns (at most one per 3 body bytes).
+inline constexpr std::size_t kMaxJsonDepth = 32;
+inline constexpr std::size_t kMaxJsonValues = 100'000;
+inline constexpr std::size_t kMaxJsonStringBytes = 4096;
+inline constexpr std::size_t kMaxBufferedCells = 4'000'000;
+
 /// Parses and validates a JSON body. Throws ValidationError listing every
 /// problem found (400 malformed / 422 unusable, see validation.h).
 CalibrationRequest ParseCalibrationJson(std::string_view body);

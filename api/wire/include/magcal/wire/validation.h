@@ -72,6 +72,17 @@ class ErrorCollector {
   bool any_malformed_ = false;
 };
 
+/// The station id's limit in characters (Unicode code points).
+inline constexpr std::size_t kMaxStationIdChars = 128;
+
+/// One rule for every free-text field, JSON or CSV alike: valid UTF-8 (no overlong forms,
+/// no surrogates), no control characters (C0, DEL, C1), 1 to `max_chars` code points.
+bool IsValidText(std::string_view text, std::size_t max_chars);
+
+/// At most this many bytes of a client's value are quoted in an error message or pointer;
+/// longer ones are cut (at a character boundary) and marked with "…".
+inline constexpr std::size_t kMaxQuotedBytes = 200;
+
 /// RFC 6901 escaping of one reference token ("~" -> "~0", "/" -> "~1").
 std::string EscapePointerToken(std::string_view token);
 

@@ -1,0 +1,172 @@
+#pragma once
+// The connection layer under cpp-httplib 0.11.4: magcal's own keep-alive loop.
+//
+// 0.11.4 reads each request through a SocketStream made afresh per request (its 4 KiB read
+// buffer is dropped between keep-alive requests: pipelined requests are lost), never reads a
+// GET body nor a body refused before routing (the unread bytes become the next request:
+// request smuggling), restarts the read timeout on every byte (slowloris), grows a header
+// line without bound and percent-decodes header values. Server::process_and_close_socket is
+// virtual and Server::process_request protected, so GuardedServer replaces the per-connection
+// loop and hands process_request a Stream of its own (ConnStream) that keeps one buffer per
+// connection, reads each request header completely — under a deadline and size and count
+// caps, checked strictly — before cpp-httplib parses it, and reuses a connection only when
+// the request's body was consumed to its last byte. Everything else (parsing, routing,
+// writing) stays cpp-httplib's.
+
+#include <chrono>
+#include <condition_variable>
+#include <cstddef>
+#include <functional>
+#include <list>
+#include <mutex>
+#include <string>
+#include <string_view>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "httplib_include.h"
+#include "magcal/api/http_server.h"
+
+namespace magcal::api::detail {
+
+using Clock = std::chrono::steady_clock;
+
+/// A server-wide budget of bytes (in-flight bodies) or of slots (requests in handlers).
+class Budget {
+ public:
+  explicit Budget(std::size_t total) : free_(total), total_(total) {}
+  /// Takes `n` units, waiting until `deadline` at most; false if they did not come free.
+  bool Acquire(std::size_t n, Clock::time_point deadline);
+  void Release(std::size_t n);
+  [[nodiscard]] std::size_t total() const { return total_; }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::size_t free_;
+  std::size_t total_;
+};
+
+/// One connection as the registry sees it (for the caps and the eviction of idle ones).
+struct ConnectionEntry {
+  int fd = -1;
+  std::string client;  ///< peer address
+  bool idle = true;    ///< waiting for a next request (may be evicted)
+  bool evicted = false;
+  Clock::time_point idle_since;
+};
+
+/// Per-connection state and the Stream cpp-httplib reads and writes through.
+class ConnStream final : public httplib::Stream {
+ public:
+  ConnStream(int fd, const ServerOptions& options) : fd_(fd), options_(options) {}
+
+  bool is_readable() const override;
+  bool is_writable() const override;
+  ssize_t read(char* ptr, std::size_t size) override;
+  ssize_t write(const char* ptr, std::size_t size) override;
+  void get_remote_ip_and_port(std::string& ip, int& port) const override;
+  void get_local_ip_and_port(std::string& ip, int& port) const override;
+  socket_t socket() const override { return fd_; }
+
+  enum class HeaderResult { kOk, kClosed, kTimeout, kTooLarge, kMalformed };
+  /// Reads the next request's header block into the buffer (nothing is handed to
+  /// cpp-httplib yet); checks its syntax strictly and keeps its fields, values as sent.
+  HeaderResult ReadHeader(Clock::time_point deadline, std::string* why);
+  /// Waits until `n` body bytes are in the buffer (the body deadline); false on EOF/timeout.
+  bool PrefetchBody(std::size_t n, Clock::time_point deadline);
+  /// The next `n` buffered bytes (after PrefetchBody(n): the body), not consumed.
+  [[nodiscard]] std::string_view Buffered(std::size_t n) const {
+    return {buf_.data() + pos_, std::min(n, end_ - pos_)};
+  }
+  /// True if data is already buffered (a pipelined request).
+  [[nodiscard]] bool HasBuffered() const { return pos_ < end_; }
+  /// Waits for the first byte of a next request; false on timeout, EOF or wake-up.
+  bool WaitForData(int timeout_ms) const;
+
+  /// The header fields of the current request, in order, values as sent (no decoding).
+  [[nodiscard]] const std::vector<std::pair<std::string, std::string>>& Fields() const {
+    return fields_;
+  }
+  /// Body bytes cpp-httplib has read of the current request.
+  [[nodiscard]] std::size_t BodyBytesRead() const { return consumed_ - body_start_; }
+  /// Writes a complete minimal answer (before cpp-httplib has seen the request).
+  void WriteSimple(int status, const std::string& reason, const std::string& body);
+
+  // Per-request state, reset by ReadHeader.
+  bool reached_routing = false;  ///< the pre-routing hook saw this request
+  bool must_close = false;       ///< the connection ends after this answer
+  bool headers_adopted = false;  ///< the raw fields replaced cpp-httplib's decoded ones
+  std::size_t declared_body = 0;
+  std::size_t inflate_cap = 0;     ///< gzip: the inflated size the body declares (0: none)
+  std::size_t reserved_bytes = 0;  ///< of the in-flight body budget
+  bool holds_slot = false;         ///< of the request slots
+  Clock::time_point write_deadline;
+
+ private:
+  bool Fill(Clock::time_point deadline, std::size_t want_free);
+
+  int fd_;
+  const ServerOptions& options_;
+  std::vector<char> buf_;
+  std::size_t pos_ = 0;
+  std::size_t end_ = 0;
+  std::size_t consumed_ = 0;    ///< bytes handed to cpp-httplib on this connection
+  std::size_t body_start_ = 0;  ///< consumed_ at the end of the current header block
+  std::size_t header_end_ = 0;  ///< consumed_ value where the header block ends
+  std::vector<std::pair<std::string, std::string>> fields_;
+};
+
+/// The connection of the calling worker thread (null outside a request).
+ConnStream* CurrentConnection();
+
+/// cpp-httplib's Server with magcal's connection loop, caps and budgets.
+class GuardedServer : public httplib::Server {
+ public:
+  explicit GuardedServer(const ServerOptions& options);
+  Budget& body_budget() { return body_budget_; }
+  /// cpp-httplib 0.11.4 listens with a backlog of 5: a burst of connections (a flood, or
+  /// just many stations at once) overflows it and the kernel drops SYNs, which clients
+  /// retry only after 1, 3, 7 s. Listening again on the bound socket widens the queue.
+  void WidenBacklog(int backlog);
+  Budget& request_slots() { return request_slots_; }
+  /// Renders the body of an answer written before routing (status, detail).
+  std::function<std::string(int, const std::string&)> render_problem;
+  /// Receives a log line for connections refused before routing.
+  std::function<void(int status, const std::string& client, const std::string& why)> log_refusal;
+
+ private:
+  bool process_and_close_socket(socket_t sock) override;
+  std::list<ConnectionEntry>::iterator Admit(int fd, const std::string& client, int* refuse);
+  void Leave(std::list<ConnectionEntry>::iterator it);
+  bool MarkBusy(std::list<ConnectionEntry>::iterator it);
+  void MarkIdle(std::list<ConnectionEntry>::iterator it);
+  [[nodiscard]] int IdleTimeoutMs();
+
+  const ServerOptions& options_;
+  Budget body_budget_;
+  Budget request_slots_;
+  std::mutex registry_mutex_;
+  std::list<ConnectionEntry> connections_;
+};
+
+/// Threads for connections: one per connection up to `max_threads`, then queued.
+class ConnectionThreads : public httplib::TaskQueue {
+ public:
+  explicit ConnectionThreads(std::size_t max_threads) : max_threads_(max_threads) {}
+  void enqueue(std::function<void()> fn) override;
+  void shutdown() override;
+
+ private:
+  void Work();
+  std::size_t max_threads_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::list<std::function<void()>> jobs_;
+  std::vector<std::thread> threads_;
+  std::size_t idle_ = 0;
+  bool shutdown_ = false;
+};
+
+}  // namespace magcal::api::detail
