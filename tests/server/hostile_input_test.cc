@@ -711,6 +711,9 @@ void WorstCaseBodies(int port, pid_t pid, const std::string& station) {
     Outcome o;
     const long peak = PeakAboveIdleKib(pid, name, [&] { o = Exchange(port, request, 20000, 1); });
     EXPECT_TRUE(Refused(o)) << name;
+    std::printf("[reply] attack=%s status=%d body=%.160s\n", name.c_str(),
+                o.replies.empty() ? 0 : o.replies[0].status,
+                o.replies.empty() ? "" : o.replies[0].body.c_str());
     for (const Reply& r : o.replies) {
       EXPECT_LE(r.body.size(), 64u * 1024) << name << ": an error body grows with the input";
     }
