@@ -642,7 +642,7 @@ std::vector<std::pair<std::string, std::string>> WorstBodies(const std::string& 
   auto json_rows = [&](const std::string& row, std::size_t bytes, bool columns_first) {
     std::string rows;
     rows.reserve(bytes);
-    while (rows.size() + row.size() + 64 < bytes) rows += row;
+    while (rows.size() + row.size() + 400 < bytes) rows += row;
     if (!rows.empty()) rows.pop_back();
     const std::string samples = columns_first ? "{" + cols + ",\"rows\":[" + rows + "]}"
                                               : "{\"rows\":[" + rows + "]," + cols + "}";

@@ -108,7 +108,7 @@ internal::ColumnMap ParseTable(std::string_view body, magcal::SampleTable& table
   if (!map.complete) return map;
   table.attitudes_known = map.has_angles;
   // The most rows this body can hold: address space only, touched row by row (no doubling).
-  const std::size_t max_rows = MaxRowsFor(body.size());
+  const std::size_t max_rows = MaxRowsFor(body.size(), 8);
   table.rows.reserve(max_rows);
   std::unordered_map<int, std::size_t> segment_index;  // id -> index in from_columns.segments
   std::size_t row = 0;
@@ -126,21 +126,22 @@ internal::ColumnMap ParseTable(std::string_view body, magcal::SampleTable& table
           "The row has more than " + std::to_string(kMaxColumns) + " values (line " +
               std::to_string(lines.number()) + ").",
           true);
-      table.rows.emplace_back();  // rows and table.rows stay index for index
+      map.rows_dropped = true;  // never stored: a bad row costs no sample
       ++row;
       continue;
     }
     Split(line, cells);
     const std::string where = " (line " + std::to_string(lines.number()) + ")";
-    Sample& s = table.rows.emplace_back();
     if (cells.size() != map.roles.size()) {
       Bad(errors, "/samples/rows/" + std::to_string(row),
           "The row has " + std::to_string(cells.size()) + " values but there are " +
               std::to_string(map.roles.size()) + " columns" + where + ".",
           true);
+      map.rows_dropped = true;  // never stored: a bad row costs no sample
       ++row;
       continue;
     }
+    Sample& s = table.rows.emplace_back();
     std::optional<SegmentKind> kind;
     std::optional<SegmentRole> role;
     bool segment_ok = false;
@@ -399,7 +400,8 @@ CalibrationRequest ParseCalibrationCsv(std::string_view body, const QueryParams&
                      true);
     segments_ok = false;
   }
-  internal::CheckRequest(request, locs, map.complete && segments_ok, errors);
+  // Rows of the wrong width were not stored: the row checks would count the wrong rows.
+  internal::CheckRequest(request, locs, map.complete && segments_ok && !map.rows_dropped, errors);
   errors.ThrowIfAny();
   return request;
 }

@@ -32,7 +32,8 @@ struct ColumnMap {
   bool has_angles = false;
   bool has_kind = false;
   bool has_role = false;
-  bool complete = false;  ///< segment and vx, vy, vz present (rows can be stored)
+  bool complete = false;      ///< segment and vx, vy, vz present (rows can be stored)
+  bool rows_dropped = false;  ///< CSV: rows of the wrong width were refused, not stored
 };
 ColumnMap MapColumns(const std::vector<std::string>& names, bool allow_kind_role,
                      const std::string& columns_pointer, ErrorCollector& errors);

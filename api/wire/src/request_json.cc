@@ -34,7 +34,7 @@ class RequestSax {
       : table_(table),
         errors_(errors),
         body_size_(body_size),
-        max_rows_(MaxRowsFor(body_size)),
+        max_rows_(MaxRowsFor(body_size, 10)),
         max_values_(std::min(kMaxJsonValues, 1000 + body_size / 16)),
         max_cells_(std::min(kMaxBufferedCells, body_size / 3 + 64)) {}
 
@@ -262,7 +262,7 @@ class RequestSax {
   bool TooManyRows() {
     return Refuse("/samples/rows/" + std::to_string(row_),
                   "There are more than " + std::to_string(max_rows_) +
-                      " sample rows (at most one per 8 bytes of body, " +
+                      " sample rows (at most one per 10 bytes of body, " +
                       std::to_string(kMaxSampleRows) + " in all).");
   }
 
