@@ -7,6 +7,8 @@
 # exits non-zero on the first crash, leak, sanitizer report or out-of-memory, leaving the
 # reproducer in build/fuzz/findings/TARGET/. Needs clang-14 and libclang-rt-14-dev
 # (deploy/install-deps.sh). Runs under nice -n 19: the machine is shared.
+# STATUS (issue 14): written, not yet built or run — the session that wrote it had no CPU
+# time left for a clang-14 ASan build of core; the first run must confirm it builds.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${1:-60}"
