@@ -37,3 +37,8 @@ if(MAGCAL_TEST_PREFIX STREQUAL "")
                    ${PROJECT_SOURCE_DIR})
   set_tests_properties(SpecCitesOnlyExistingTests PROPERTIES LABELS docs)
 endif()
+
+option(MAGCAL_FUZZ "Build the libFuzzer targets (clang only; deploy/fuzz.sh)" OFF)
+if(MAGCAL_FUZZ)
+  add_subdirectory(fuzz)
+endif()

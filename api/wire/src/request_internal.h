@@ -32,7 +32,8 @@ struct ColumnMap {
   bool has_angles = false;
   bool has_kind = false;
   bool has_role = false;
-  bool complete = false;  ///< segment and vx, vy, vz present (rows can be stored)
+  bool complete = false;      ///< segment and vx, vy, vz present (rows can be stored)
+  bool rows_dropped = false;  ///< CSV: rows of the wrong width were refused, not stored
 };
 ColumnMap MapColumns(const std::vector<std::string>& names, bool allow_kind_role,
                      const std::string& columns_pointer, ErrorCollector& errors);
@@ -42,7 +43,7 @@ ColumnMap MapColumns(const std::vector<std::string>& names, bool allow_kind_role
 /// "/samples/rows"; `segments_loc` where segments were declared.
 struct CommonLocs {
   Loc site_latitude, site_longitude, site_altitude, site_date;
-  Loc reference, method, output_unit, yaw_zero, gates;
+  Loc station_id, reference, method, output_unit, yaw_zero, gates;
   Loc segments;  ///< "/segments" or parameter "segments"
   bool segments_are_json = true;
 };
