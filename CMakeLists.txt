@@ -33,6 +33,7 @@ endif()
 
 include(cmake/MagcalWarnings.cmake)
 include(cmake/MagcalDependencies.cmake)
+include(cmake/MagcalVersion.cmake)
 
 add_subdirectory(core)
 add_subdirectory(storage)

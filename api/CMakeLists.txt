@@ -24,4 +24,4 @@ add_library(magcal::api ALIAS magcal_api)
 target_include_directories(magcal_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(magcal_api
   PUBLIC magcal::core magcal::wire PkgConfig::HTTPLIB
-  PRIVATE magcal::options nlohmann_json::nlohmann_json Threads::Threads)
+  PRIVATE magcal::options magcal::version nlohmann_json::nlohmann_json Threads::Threads)

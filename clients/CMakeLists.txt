@@ -26,7 +26,7 @@ add_executable(magcal
   cli/cmd_simulate.cc
   cli/cmd_submit.cc
   cli/cmd_sync.cc)
-target_link_libraries(magcal PRIVATE magcal::clients CLI11::CLI11 magcal::options)
+target_link_libraries(magcal PRIVATE magcal::clients magcal::version CLI11::CLI11 magcal::options)
 # GCC 12 reports a false -Wnull-dereference inside CLI11 2.1.2's CLI::detail::split
 # (libstdc++ vector relocation inlined into App::parse); the code is third-party.
 set_source_files_properties(cli/main.cc PROPERTIES COMPILE_OPTIONS -Wno-null-dereference)

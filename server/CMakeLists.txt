@@ -7,4 +7,4 @@ target_link_libraries(magcal_server_cli
 
 add_executable(magcal-server src/main.cc)
 target_link_libraries(magcal-server PRIVATE magcal::options magcal_server_cli magcal::api
-  magcal::storage nlohmann_json::nlohmann_json Threads::Threads)
+  magcal::storage magcal::version nlohmann_json::nlohmann_json Threads::Threads)

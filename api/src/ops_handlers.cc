@@ -3,11 +3,20 @@
 #include <nlohmann/json.hpp>
 
 #include "call.h"
+#include "magcal/common/version.h"
 #include "magcal/store/store.h"
 
 namespace magcal::api::detail {
 
-void HandleLivez(Call& call) { SendJson(call.res, 200, R"({"status":"live"})"); }
+// The release version and source revision are public here so that an operator (or a
+// load balancer's probe log) can tell which build answers; they name no secret.
+void HandleLivez(Call& call) {
+  nlohmann::ordered_json body;
+  body["status"] = "live";
+  body["version"] = Version();
+  body["revision"] = SourceRevision();
+  SendJson(call.res, 200, body.dump());
+}
 
 void HandleReadyz(Call& call) {
   nlohmann::ordered_json body;

@@ -8,6 +8,7 @@
 
 #include "cli.h"
 #include "magcal/common/error.h"
+#include "magcal/common/version.h"
 
 namespace {
 
@@ -49,6 +50,8 @@ int main(int argc, char** argv) {
       "parameter sets.",
       "magcal"};
   app.footer(kExitCodes);
+  app.set_version_flag("--version", magcal::VersionLine("magcal"),
+                       "Print the version and source revision and exit");
   app.require_subcommand(1);
   app.fallthrough();
 
@@ -92,6 +95,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     // CLI11 2.1 reports an unknown command word as a missing subcommand; name it.

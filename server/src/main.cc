@@ -24,6 +24,7 @@
 #include "listen_address.h"
 #include "magcal/api/http_server.h"
 #include "magcal/common/error.h"
+#include "magcal/common/version.h"
 #include "magcal/geomag/field_model.h"
 #include "magcal/storage/sqlite_store.h"
 #include "magcal/store/timestamp.h"
@@ -96,6 +97,8 @@ int Serve(const ServeConfig& config, const sigset_t& signals) {
            {"port", bound.port},
            {"db", config.db_path},
            {"geomag_dir", field_model.directory().string()},
+           {"version", magcal::Version()},
+           {"revision", magcal::SourceRevision()},
            {"threads", options.threads},
            {"auth", options.open_mode ? "open (loopback, until the first key is created)"
                                       : "bearer keys"}});
@@ -141,6 +144,8 @@ int main(int argc, char** argv) {
 
   Command command;
   CLI::App app{"magcal-server: calibration service for three-axis magnetometers"};
+  app.set_version_flag("--version", magcal::VersionLine("magcal-server"),
+                       "Print the version and source revision and exit");
   DefineCommandLine(app, command);
   try {
     app.parse(argc, argv);

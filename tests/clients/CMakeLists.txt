@@ -19,3 +19,10 @@ if(TARGET magcal-server)
   add_dependencies(clients_e2e_test magcal-server)
   target_compile_definitions(clients_e2e_test PRIVATE MAGCAL_SERVER_BIN="$<TARGET_FILE:magcal-server>")
 endif()
+
+# `magcal --version`: the release version and the revision, one line, nothing else.
+string(REPLACE "." "\\." _magcal_version_re "${PROJECT_VERSION}")
+add_test(NAME clients_cli_version COMMAND magcal --version)
+set_tests_properties(clients_cli_version PROPERTIES
+  PASS_REGULAR_EXPRESSION "^magcal ${_magcal_version_re} \\(revision [A-Za-z0-9._+~-]+\\)\n$")
+

@@ -6,7 +6,13 @@ add_dependencies(magcal_server_harness magcal-server)
 
 magcal_add_test(magcal_server_smoke_test
   SOURCES server_smoke_test.cc
-  LIBS magcal_server_harness nlohmann_json::nlohmann_json)
+  LIBS magcal_server_harness magcal::version nlohmann_json::nlohmann_json)
+
+# `magcal-server --version`: the release version and the revision, one line, nothing else.
+string(REPLACE "." "\\." _magcal_version_re "${PROJECT_VERSION}")
+add_test(NAME magcal_server_version COMMAND magcal-server --version)
+set_tests_properties(magcal_server_version PROPERTIES
+  PASS_REGULAR_EXPRESSION "^magcal-server ${_magcal_version_re} \\(revision [A-Za-z0-9._+~-]+\\)\n$")
 
 magcal_add_test(magcal_server_calibration_test
   SOURCES server_calibration_test.cc

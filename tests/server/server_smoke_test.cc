@@ -8,6 +8,7 @@
 #include <sstream>
 #include <thread>
 
+#include "magcal/common/version.h"
 #include "server_harness.h"
 
 namespace magcal::testing {
@@ -30,7 +31,11 @@ TEST_F(ServerSmoke, LivezAnswers200) {
   auto res = server_->Client()->Get("/livez");
   ASSERT_TRUE(res);
   EXPECT_EQ(res->status, 200);
-  EXPECT_EQ(json::parse(res->body)["status"], "live");
+  const json body = json::parse(res->body);
+  EXPECT_EQ(body["status"], "live");
+  EXPECT_EQ(body["version"], magcal::Version());
+  EXPECT_EQ(body["revision"], magcal::SourceRevision());
+  EXPECT_FALSE(body["revision"].get<std::string>().empty());
   EXPECT_FALSE(res->get_header_value("X-Request-Id").empty());
 }
 
