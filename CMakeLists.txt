@@ -31,6 +31,7 @@ if(MAGCAL_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   endif()
 endif()
 
+include(GNUInstallDirs)
 include(cmake/MagcalWarnings.cmake)
 include(cmake/MagcalDependencies.cmake)
 include(cmake/MagcalVersion.cmake)
@@ -40,6 +41,8 @@ add_subdirectory(storage)
 add_subdirectory(api)
 add_subdirectory(server)
 add_subdirectory(clients)
+
+include(cmake/MagcalInstall.cmake)
 
 if(MAGCAL_BUILD_TESTS)
   enable_testing()

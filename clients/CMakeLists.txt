@@ -27,6 +27,76 @@ add_executable(magcal
   cli/cmd_submit.cc
   cli/cmd_sync.cc)
 target_link_libraries(magcal PRIVATE magcal::clients magcal::version CLI11::CLI11 magcal::options)
+# --as-needed: the CLI uses core's simulator and field model but no estimator, so it
+# needs GeographicLib and not Ceres (the magcal-client package then does not depend on it).
+target_link_options(magcal PRIVATE LINKER:--as-needed)
 # GCC 12 reports a false -Wnull-dereference inside CLI11 2.1.2's CLI::detail::split
 # (libstdc++ vector relocation inlined into App::parse); the code is third-party.
 set_source_files_properties(cli/main.cc PROPERTIES COMPILE_OPTIONS -Wno-null-dereference)
+
+# libmagcal-client: the client library as the people who use it install it, shared
+# (libmagcal-client.so.SOVERSION) and static (libmagcal-client.a). It carries, besides the
+# client sources, the few core and wire sources they call (digest, frames, the 12-parameter
+# model, compensation metrics, the wire schema), compiled again position-independent, so
+# that it links only Eigen (headers), nlohmann-json (headers), cpp-httplib, libcrypto and
+# zlib: never Ceres or GeographicLib, which only the server-side estimators and the field
+# model need. The shared library links with --no-undefined, so a source added to core or
+# wire that this list misses fails the build here instead of a consumer's link.
+add_library(magcal_client_objects OBJECT
+  src/cache.cc
+  src/client.cc
+  src/compensator.cc
+  src/http_transport.cc
+  src/options.cc
+  ${PROJECT_SOURCE_DIR}/core/src/common/digest.cc
+  ${PROJECT_SOURCE_DIR}/core/src/common/samples.cc
+  ${PROJECT_SOURCE_DIR}/core/src/geomag/site_inputs.cc
+  ${PROJECT_SOURCE_DIR}/core/src/model/frames.cc
+  ${PROJECT_SOURCE_DIR}/core/src/model/sensor_model.cc
+  ${PROJECT_SOURCE_DIR}/core/src/calib/metrics.cc
+  ${PROJECT_SOURCE_DIR}/api/wire/src/gzip.cc
+  ${PROJECT_SOURCE_DIR}/api/wire/src/request_common.cc
+  ${PROJECT_SOURCE_DIR}/api/wire/src/request_csv.cc
+  ${PROJECT_SOURCE_DIR}/api/wire/src/request_json.cc
+  ${PROJECT_SOURCE_DIR}/api/wire/src/resources.cc
+  ${PROJECT_SOURCE_DIR}/api/wire/src/validation.cc)
+set_target_properties(magcal_client_objects PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(magcal_client_objects
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+         $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/core/include>
+         $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/api/wire/include>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(magcal_client_objects
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE magcal::options PkgConfig::HTTPLIB OpenSSL::Crypto ZLIB::ZLIB)
+
+if(PROJECT_VERSION_MAJOR EQUAL 0)
+  # 0.MINOR may break what 0.(MINOR-1) offered (CHANGELOG.md), so it names the ABI.
+  set(MAGCAL_CLIENT_SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+else()
+  set(MAGCAL_CLIENT_SOVERSION ${PROJECT_VERSION_MAJOR})
+endif()
+set(MAGCAL_CLIENT_SOVERSION ${MAGCAL_CLIENT_SOVERSION} PARENT_SCOPE)
+foreach(kind shared static)
+  string(TOUPPER ${kind} _kind)
+  add_library(magcal_client_${kind} ${_kind} $<TARGET_OBJECTS:magcal_client_objects>
+    $<TARGET_OBJECTS:magcal_version>)
+  add_library(magcal::client_${kind} ALIAS magcal_client_${kind})
+  set_target_properties(magcal_client_${kind} PROPERTIES
+    OUTPUT_NAME magcal-client EXPORT_NAME client_${kind})
+  target_include_directories(magcal_client_${kind} INTERFACE
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/core/include>
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/api/wire/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_compile_features(magcal_client_${kind} INTERFACE cxx_std_20)
+  target_link_libraries(magcal_client_${kind}
+    PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+    PRIVATE PkgConfig::HTTPLIB OpenSSL::Crypto ZLIB::ZLIB)
+endforeach()
+set_target_properties(magcal_client_shared PROPERTIES
+  VERSION ${PROJECT_VERSION} SOVERSION ${MAGCAL_CLIENT_SOVERSION} EXPORT_NAME client)
+# magcal::options for its link options (the sanitizers of the ASan build); the static
+# library is not linked, so it needs none (and its export must not name the target).
+target_link_libraries(magcal_client_shared PRIVATE magcal::options)
+target_link_options(magcal_client_shared PRIVATE LINKER:--no-undefined LINKER:--as-needed)

@@ -37,7 +37,8 @@ add_custom_target(magcal_geomag_models ALL DEPENDS ${_geomag_outputs})
 add_dependencies(magcal_core magcal_geomag_models)
 
 include(GNUInstallDirs)
-install(FILES ${_geomag_outputs} DESTINATION ${CMAKE_INSTALL_DATADIR}/magcal/geomag)
+# Installed beside the server (magcal-server package), where DefaultGeomagDirectory() looks.
+install(FILES ${_geomag_outputs} DESTINATION ${CMAKE_INSTALL_DATADIR}/magcal/geomag COMPONENT server)
 
 target_sources(magcal_core PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/field_model.cc

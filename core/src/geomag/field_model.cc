@@ -187,14 +187,14 @@ std::filesystem::path DefaultGeomagDirectory() {
     return env;
   }
   std::error_code ec;
-  const std::filesystem::path built = MAGCAL_GEOMAG_BUILD_DIR;
-  if (!built.empty() && std::filesystem::exists(built / "igrf14.wmm", ec)) return built;
   std::filesystem::path installed;
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (!ec) {
     installed = exe.parent_path().parent_path() / "share" / "magcal" / "geomag";
     if (std::filesystem::exists(installed / "igrf14.wmm", ec)) return installed;
   }
+  const std::filesystem::path built = MAGCAL_GEOMAG_BUILD_DIR;
+  if (!built.empty() && std::filesystem::exists(built / "igrf14.wmm", ec)) return built;
   std::string tried = "MAGCAL_GEOMAG_DIR is unset";
   if (!built.empty()) tried += ", the build directory \"" + built.string() + "\"";
   tried += " and the install directory \"" + installed.string() + "\" hold no igrf14.wmm";

@@ -141,9 +141,12 @@ class FieldModel {
 /// The directory FieldModel::LoadDefault() uses, first match wins:
 ///  1. $MAGCAL_GEOMAG_DIR if set and non-empty (used as given, even if wrong,
 ///     so a misconfiguration fails loudly instead of falling through);
-///  2. the build tree's generated directory compiled into the library, if it
-///     holds igrf14.wmm;
-///  3. <directory of the running executable>/../share/magcal/geomag (install).
+///  2. <directory of the running executable>/../share/magcal/geomag, if it holds
+///     igrf14.wmm (an installed program: /usr/bin -> /usr/share/magcal/geomag);
+///  3. the build tree's generated directory compiled into the library, if it
+///     holds igrf14.wmm (a program run from the build tree).
+/// An installed program so uses its own package's models even on the machine
+/// that built it, where the build tree still exists.
 /// Throws magcal::Error(kUnavailable, sentence listing what was tried) when
 /// neither 2 nor 3 exists and 1 is unset.
 [[nodiscard]] std::filesystem::path DefaultGeomagDirectory();
