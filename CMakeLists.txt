@@ -43,6 +43,7 @@ add_subdirectory(server)
 add_subdirectory(clients)
 
 include(cmake/MagcalInstall.cmake)
+include(cmake/MagcalPackaging.cmake)
 
 if(MAGCAL_BUILD_TESTS)
   enable_testing()
