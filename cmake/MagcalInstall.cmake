@@ -24,9 +24,9 @@ install(TARGETS magcal-server RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPON
 install(TARGETS magcal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT client)
 
 # ---- the service: unit and flags
-configure_file(${PROJECT_SOURCE_DIR}/deploy/debian/magcal-server.service.in
+configure_file(${PROJECT_SOURCE_DIR}/cmake/install/magcal-server.service.in
                ${PROJECT_BINARY_DIR}/install/magcal-server.service @ONLY)
-configure_file(${PROJECT_SOURCE_DIR}/deploy/debian/default-magcal.in
+configure_file(${PROJECT_SOURCE_DIR}/cmake/install/default-magcal.in
                ${PROJECT_BINARY_DIR}/install/default/magcal @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/install/magcal-server.service
         DESTINATION ${MAGCAL_SYSTEMD_UNIT_DIR} COMPONENT server)
@@ -50,10 +50,22 @@ add_custom_command(OUTPUT ${_help_client}
   DEPENDS magcal ${PROJECT_SOURCE_DIR}/cmake/MagcalHelpText.cmake
   COMMENT "Writing the --help text of magcal" VERBATIM)
 add_custom_target(magcal_help_text ALL DEPENDS ${_help_server} ${_help_client})
-install(FILES ${_help_server} README.md CHANGELOG.md docs/operations.md
-        DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/magcal-server COMPONENT server)
-install(FILES ${_help_client} README.md CHANGELOG.md docs/clients.md
-        DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/magcal-client COMPONENT client)
+# (The container build copies only the sources it compiles, not README.md or docs/:
+# configuring must not need them.)
+set(_docs_server ${_help_server})
+set(_docs_client ${_help_client})
+foreach(doc README.md CHANGELOG.md docs/operations.md docs/clients.md)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/${doc})
+    if(NOT doc STREQUAL "docs/clients.md")
+      list(APPEND _docs_server ${PROJECT_SOURCE_DIR}/${doc})
+    endif()
+    if(NOT doc STREQUAL "docs/operations.md")
+      list(APPEND _docs_client ${PROJECT_SOURCE_DIR}/${doc})
+    endif()
+  endif()
+endforeach()
+install(FILES ${_docs_server} DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/magcal-server COMPONENT server)
+install(FILES ${_docs_client} DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/magcal-client COMPONENT client)
 
 # ---- the client library: shared (client), static and headers (dev)
 install(TARGETS magcal_client_shared EXPORT magcal-client-targets

@@ -4,8 +4,9 @@
 #      the build tree and the shared compiler cache make a repeat run cheap);
 #   2. installs all three with `apt-get install ./*.deb` into a fresh Debian 12 root
 #      filesystem (debootstrap --variant=minbase, cached as a tarball: see
-#      deploy/lib/bookworm-rootfs.sh), as root inside `chroot`, where apt resolves their
-#      declared dependencies from Debian;
+#      deploy/lib/bookworm-rootfs.sh; with cmake, g++, make and pkg-config added for the
+#      consumer, cached as a second tarball), as root inside `chroot`, where apt resolves
+#      their declared dependencies from Debian;
 #   3. there: the magcal user, /var/lib/magcal and /etc/default/magcal exist; both
 #      programs answer --version; the server is started with the unit's own ExecStart
 #      line and /etc/default/magcal as its environment, as the user magcal (no systemd
@@ -92,7 +93,24 @@ so=$(dpkg-deb -c "$build"/packages/magcal-client_*.deb | awk '{print $6}' | grep
 [[ -n $so ]] || fail "magcal-client carries no libmagcal-client.so.N"
 
 # ---- 2. a fresh root filesystem, the packages installed there with apt
-tarball=$(magcal_bookworm_tarball "$cache")
+# The root filesystem: debootstrap's minbase plus the consumer's build tools (cmake, g++,
+# make, pkg-config), cached as a second tarball; nothing of magcal is in it.
+tarball=$cache/bookworm-minbase-cxx.tar
+if [[ ! -s $tarball ]]; then
+  base=$(magcal_bookworm_tarball "$cache")
+  tools=$(mktemp -d /var/tmp/magcal-tools.XXXXXX)
+  log "making $tarball (minbase + cmake g++ make pkg-config)"
+  tar -C "$tools" -xf "$base"
+  chmod 0755 "$tools"
+  cp /etc/resolv.conf "$tools/etc/resolv.conf"
+  chroot "$tools" /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin DEBIAN_FRONTEND=noninteractive \
+    sh -c 'apt-get update -qq && apt-get install -y -qq --no-install-recommends cmake g++ make pkg-config >/dev/null &&
+           apt-get clean && rm -rf /var/lib/apt/lists/* && install -d -m 0700 -o _apt -g root /var/lib/apt/lists/partial' ||
+    { rm -rf --one-file-system "$tools"; fail "could not install the build tools into $tools"; }
+  tar -C "$tools" -cf "$tarball.tmp" .
+  mv "$tarball.tmp" "$tarball"
+  rm -rf --one-file-system "$tools"
+fi
 root=$(mktemp -d /var/tmp/magcal-package.XXXXXX)
 chmod 0755 "$root"
 log "unpacking $tarball into $root"
@@ -129,12 +147,12 @@ cat >"$root/root/check.sh" <<'INNER'
 #!/bin/bash
 set -euo pipefail
 port=$1
-step() { echo "-- $*"; }
+step() { echo "-- [${SECONDS}s] $*"; }
 export DEBIAN_FRONTEND=noninteractive
-step "apt-get install ./debs/*.deb (and cmake, g++, pkg-config for the consumer)"
+step "apt-get install ./debs/*.deb"
 cd /root
 apt-get update -qq
-apt-get install -y -qq --no-install-recommends ./debs/*.deb cmake g++ make pkg-config >/root/apt.log 2>&1 ||
+apt-get install -y -qq --no-install-recommends ./debs/*.deb >/root/apt.log 2>&1 ||
   { tail -n 30 /root/apt.log; exit 1; }
 dpkg-query -W -f='   ${Package} ${Version}\n' magcal-server magcal-client libmagcal-client-dev
 
@@ -190,24 +208,27 @@ magcal-server healthcheck --listen "127.0.0.1:$port"
 
 step "POST: magcal simulate | magcal submit (both installed)"
 export MAGCAL_SERVER=http://127.0.0.1:$port MAGCAL_CACHE_DIR=/root/magcal-cache
-magcal simulate -o /root/run.json
+# A small protocol (one turn of 36 samples per setting): enough for an accepted
+# calibration, cheap to solve four more times for the consumers below.
+magcal simulate --samples-per-turn 36 --turns 1 -o /root/run.json
 magcal submit PKG-CHECK-1 /root/run.json >/root/submit.out
 head -c 300 /root/submit.out; echo
 magcal params PKG-CHECK-1 >/dev/null
 
 step "tests/consumer against the installed libmagcal-client-dev"
-cmake -S /root/consumer -B /root/consumer-build -DCMAKE_BUILD_TYPE=Release >/root/consumer-cmake.log 2>&1 ||
+cmake -S /root/consumer -B /root/consumer-build >/root/consumer-cmake.log 2>&1 ||
   { cat /root/consumer-cmake.log; exit 1; }
 cmake --build /root/consumer-build -j 2 >>/root/consumer-cmake.log 2>&1 || { cat /root/consumer-cmake.log; exit 1; }
 sh /root/consumer/build-with-pkg-config.sh /root/consumer-pc
 for exe in /root/consumer-build/magcal-consumer /root/consumer-build/magcal-consumer-static \
            /root/consumer-pc/magcal-consumer-pc /root/consumer-pc/magcal-consumer-pc-static; do
   echo "   $(basename "$exe"): $(ldd "$exe" | grep -Eo 'lib(magcal-client|ceres|Geographic)[^ ]*' | sort -u | tr '\n' ' ')"
-  if ldd "$exe" | grep -Eq 'libceres|libGeographic'; then echo "$exe links Ceres or GeographicLib"; exit 1; fi
+  # (grep >/dev/null, not grep -q: under pipefail an early exit of grep fails ldd)
+  if ldd "$exe" | grep -E 'libceres|libGeographic' >/dev/null; then echo "$exe links Ceres or GeographicLib"; exit 1; fi
   "$exe" "$MAGCAL_SERVER" "PKG-CONSUMER-$(basename "$exe")" /root/run.json | sed 's/^/     /'
 done
-ldd /root/consumer-build/magcal-consumer | grep -q libmagcal-client.so || { echo "not linked to the shared library"; exit 1; }
-if ldd /root/consumer-build/magcal-consumer-static | grep -q libmagcal-client; then echo "static consumer links the .so"; exit 1; fi
+ldd /root/consumer-build/magcal-consumer | grep libmagcal-client.so >/dev/null || { echo "not linked to the shared library"; exit 1; }
+if ldd /root/consumer-build/magcal-consumer-static | grep libmagcal-client >/dev/null; then echo "static consumer links the .so"; exit 1; fi
 
 step "SIGTERM, then apt-get purge: /var/lib/magcal stays"
 kill -TERM "$server"
@@ -219,7 +240,7 @@ apt-get purge -y -qq magcal-server magcal-client libmagcal-client-dev >/root/pur
 if dpkg-query -W -f='${Status}\n' magcal-server 2>/dev/null | grep -q installed; then echo "still installed"; exit 1; fi
 [ ! -e /usr/bin/magcal-server ] && [ ! -e /usr/share/magcal/geomag/igrf14.wmm ] || { echo "files remain"; exit 1; }
 [ -s /var/lib/magcal/magcal.db ] || { echo "/var/lib/magcal/magcal.db is gone"; exit 1; }
-echo "   /var/lib/magcal/magcal.db kept ($db_size bytes before, $(stat -c %s /var/lib/magcal/magcal.db) after)"
+echo "   [${SECONDS}s] /var/lib/magcal/magcal.db kept ($db_size bytes before, $(stat -c %s /var/lib/magcal/magcal.db) after)"
 INNER
 chmod +x "$root/root/check.sh"
 log "installing and checking inside the chroot"

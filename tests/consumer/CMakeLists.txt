@@ -9,8 +9,12 @@ project(magcal_consumer LANGUAGES CXX)
 
 find_package(magcal 0.1 CONFIG REQUIRED COMPONENTS client)
 
-add_executable(magcal-consumer consumer.cc)
+# One compilation, two links (the headers are the same for both libraries).
+add_library(consumer_main OBJECT consumer.cc)
+target_link_libraries(consumer_main PRIVATE magcal::client)
+
+add_executable(magcal-consumer $<TARGET_OBJECTS:consumer_main>)
 target_link_libraries(magcal-consumer PRIVATE magcal::client)
 
-add_executable(magcal-consumer-static consumer.cc)
+add_executable(magcal-consumer-static $<TARGET_OBJECTS:consumer_main>)
 target_link_libraries(magcal-consumer-static PRIVATE magcal::client_static)
