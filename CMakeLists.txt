@@ -34,14 +34,19 @@ if(MAGCAL_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
   endif()
 endif()
 
+include(GNUInstallDirs)
 include(cmake/MagcalWarnings.cmake)
 include(cmake/MagcalDependencies.cmake)
+include(cmake/MagcalVersion.cmake)
 
 add_subdirectory(core)
 add_subdirectory(storage)
 add_subdirectory(api)
 add_subdirectory(server)
 add_subdirectory(clients)
+
+include(cmake/MagcalInstall.cmake)
+include(cmake/MagcalPackaging.cmake)
 
 if(MAGCAL_BUILD_TESTS)
   enable_testing()
