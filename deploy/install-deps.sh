@@ -10,10 +10,12 @@ build_pkgs=(
   libeigen3-dev libceres-dev libgeographiclib-dev libcpp-httplib-dev
   nlohmann-json3-dev libcli11-dev libsqlite3-dev zlib1g-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  nginx-light clang-14 libclang-rt-14-dev
 )
-# nginx-light: tests/server/hostile_input_test.cc runs the hostile-input suite through
-# deploy/nginx's config as well; clang-14 + libclang-rt-14-dev (libFuzzer): deploy/fuzz.sh.
+# Only for the tests, so only in a full checkout (the image's build stage copies this
+# script alone): nginx-light (tests/server/hostile_input_test.cc runs the hostile-input
+# suite through deploy/nginx's config as well); clang-14 + libclang-rt-14-dev (libFuzzer,
+# deploy/fuzz.sh).
+test_pkgs=(nginx-light clang-14 libclang-rt-14-dev)
 # The shared libraries magcal-server links (checked with ldd in the container image by
 # deploy/container-smoke.sh); their own dependencies (glog, BLAS, SuiteSparse, brotli,
 # libstdc++) come with them. No ca-certificates: the server makes no outgoing TLS calls.
@@ -29,6 +31,7 @@ web="$root/api/web"
 browser_pkgs=(chromium poppler-utils fonts-dejavu-core)
 
 pkgs=("${build_pkgs[@]}")
+if [[ -d "$root/tests" ]]; then pkgs+=("${test_pkgs[@]}"); fi
 if [[ -f "$web/package-lock.json" ]]; then
   pkgs+=("${browser_pkgs[@]}")
   # Any node >= 18 with npm will do (a machine may have its own); else Debian's.
