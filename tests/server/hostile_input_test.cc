@@ -218,9 +218,20 @@ bool ResetPeak(pid_t pid) {
   return static_cast<bool>(out);
 }
 
-/// Runs `attack` and returns the server's peak RSS above its RSS before, in KiB (or -1).
+// Under AddressSanitizer the server's memory is ASan's (shadow memory, and a quarantine
+// that keeps 256 MiB of freed blocks from reuse), so its RSS says nothing about the product's
+// memory budget: the sanitized suite runs every attack and checks every answer, and the
+// memory bounds are asserted in the plain suite only.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kRssIsTheProducts = false;
+#else
+constexpr bool kRssIsTheProducts = true;
+#endif
+
+/// Runs `attack` and returns the server's peak RSS above its RSS before, in KiB (or -1 where
+/// it cannot be measured; the callers' bounds then hold trivially).
 long PeakAboveIdleKib(pid_t pid, const std::string& name, const std::function<void()>& attack) {
-  const bool can = ResetPeak(pid);
+  const bool can = kRssIsTheProducts && ResetPeak(pid);
   const std::size_t before = StatusKib(pid, "VmRSS:");
   attack();
   const std::size_t peak = StatusKib(pid, "VmHWM:");
