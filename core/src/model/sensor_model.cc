@@ -1,6 +1,6 @@
 #include "magcal/model/sensor_model.h"
 
-#include "magcal/common/linalg.h"
+#include <Eigen/SVD>
 
 namespace magcal {
 
@@ -15,7 +15,8 @@ StagedParameters StagedParameters::FromModel(const SensorModel& model) {
 SensorModel StagedParameters::ToModel() const { return {gain.asDiagonal() * unit_rows, offset}; }
 
 Compensator::Compensator(const SensorModel& model) : qr_(model.matrix), offset_(model.offset) {
-  const Eigen::VectorXd s = SingularValues(model.matrix);
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(model.matrix);
+  const auto& s = svd.singularValues();
   rcond_ = s(0) > 0.0 ? s(2) / s(0) : 0.0;
 }
 
