@@ -27,6 +27,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source deploy/lib/bookworm-rootfs.sh
+source deploy/lib/ccache.sh
 
 [[ $(id -u) -eq 0 ]] || { echo "package-check: run as root (chroot, mount)" >&2; exit 1; }
 cache=${MAGCAL_SMOKE_CACHE:-/var/cache/magcal-smoke}
@@ -65,12 +66,12 @@ magcal_install_missing debootstrap iproute2 util-linux dpkg-dev file
 bash deploy/install-deps.sh >/dev/null
 
 # ---- 1. build the packages
-export CCACHE_DIR=${CCACHE_DIR:-/var/cache/magcal/ccache} CCACHE_BASEDIR=$PWD CCACHE_NOHASHDIR=1 \
-  CCACHE_COMPILERCHECK=content CCACHE_MAXSIZE=${CCACHE_MAXSIZE:-20G}
+# The machine's compiler cache, with the plain suite's flags: the objects are cache hits.
+magcal_ccache_env
 log "building in $build (RelWithDebInfo, -DCMAKE_INSTALL_PREFIX=/usr)"
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMAGCAL_WERROR=ON \
   -DCMAKE_INSTALL_PREFIX=/usr -DMAGCAL_BUILD_TESTS=OFF -DMAGCAL_BUILD_BENCHMARKS=OFF >/dev/null
-nice -n 10 cmake --build "$build" -j "${MAGCAL_JOBS:-2}" >"$build/build.log" 2>&1 ||
+cmake --build "$build" -j "${MAGCAL_JOBS:-2}" >"$build/build.log" 2>&1 ||
   { tail -n 40 "$build/build.log" >&2; fail "build failed ($build/build.log)"; }
 rm -rf "$build/packages"
 log "cpack -G DEB"
