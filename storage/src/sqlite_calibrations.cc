@@ -46,10 +46,16 @@ constexpr const char* kListCurrent =
     " FROM sensors s JOIN calibrations c ON c.seq = s.current_seq "
     "WHERE s.current_version IS NOT NULL AND s.updated_us >= ?1 "
     "AND (s.updated_us, s.serial) > (?2, ?3) ORDER BY s.updated_us, s.serial LIMIT ?4";
-constexpr const char* kSelectSensor =
-    "SELECT s.serial, s.first_seen_us, s.current_version, "
-    "(SELECT count(*) FROM calibrations c WHERE c.serial = s.serial) "
-    "FROM sensors s WHERE s.serial = ?1";
+// A sensor's summary: its row, its calibration count and its newest calibration
+// (the largest seq of its serial, from the calibrations_by_serial index).
+#define MAGCAL_SENSOR_SUMMARY                                                        \
+  "SELECT s.serial, s.first_seen_us, s.current_version, s.updated_us, "              \
+  "(SELECT count(*) FROM calibrations c WHERE c.serial = s.serial), "                \
+  "l.id, l.status, l.created_us FROM sensors s LEFT JOIN calibrations l ON l.seq = " \
+  "(SELECT max(c.seq) FROM calibrations c WHERE c.serial = s.serial) "
+constexpr const char* kSelectSensor = MAGCAL_SENSOR_SUMMARY "WHERE s.serial = ?1";
+constexpr const char* kListSensors =
+    MAGCAL_SENSOR_SUMMARY "WHERE s.serial > ?1 ORDER BY s.serial LIMIT ?2";
 constexpr const char* kSelectRaw =
     "SELECT r.content_type, r.content_encoding, r.codec, r.size_bytes, r.sha256, r.data "
     "FROM calibrations c JOIN raw_samples r ON r.calibration_seq = c.seq WHERE c.id = ?1";
@@ -215,6 +221,38 @@ std::int64_t DecodeCalibrationToken(const std::string& token) {
   const auto seq = ParseInt(std::string_view(token).substr(1));
   if (!seq) BadToken();
   return *seq;
+}
+
+// "s<serial>": the last serial of the previous page.
+std::string DecodeSensorsToken(const std::string& token) {
+  if (token.empty()) return std::string();
+  if (token[0] != 's' || token.size() < 2 || token.size() > 65) BadToken();
+  for (std::size_t i = 1; i < token.size(); ++i) {
+    const char ch = token[i];
+    const bool ok = (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') ||
+                    (ch >= '0' && ch <= '9') || ch == '.' || ch == '_' || ch == '-';
+    if (!ok) BadToken();
+  }
+  return token.substr(1);
+}
+
+store::SensorSummary ReadSensorSummary(const Statement& st) {
+  store::SensorSummary s;
+  s.serial = st.Text(0);
+  s.first_seen = store::FromUnixMicros(st.Int(1));
+  s.current_version = st.OptionalInt(2);
+  s.accepted_count = s.current_version.value_or(0);
+  if (const auto updated = st.OptionalInt(3); updated && s.current_version) {
+    s.current_created_at = store::FromUnixMicros(*updated);
+  }
+  s.calibration_count = st.Int(4);
+  if (const auto created = st.OptionalInt(7)) {
+    s.latest = store::LatestCalibration{st.Text(5),
+                                        store::CalibrationStatusFromWireName(st.Text(6))
+                                            .value_or(store::CalibrationStatus::kRejected),
+                                        store::FromUnixMicros(*created)};
+  }
+  return s;
 }
 
 std::pair<std::int64_t, std::string> DecodeParametersToken(const std::string& token) {
@@ -456,12 +494,25 @@ std::optional<store::SensorSummary> SqliteStore::FindSensor(std::string_view ser
   Statement st = c->Prepare(kSelectSensor);
   st.BindText(1, serial);
   if (!st.Step()) return std::nullopt;
-  store::SensorSummary s;
-  s.serial = st.Text(0);
-  s.first_seen = store::FromUnixMicros(st.Int(1));
-  s.current_version = st.OptionalInt(2);
-  s.calibration_count = st.Int(3);
-  return s;
+  return ReadSensorSummary(st);
+}
+
+store::Page<store::SensorSummary> SqliteStore::ListSensors(const store::PageRequest& page) {
+  const int size = ValidatePageSize(page.page_size);
+  const std::string after = DecodeSensorsToken(page.page_token);
+  store::Page<store::SensorSummary> out;
+  ReaderLease c(*this);
+  Statement st = c->Prepare(kListSensors);
+  st.BindText(1, after).Bind(2, std::int64_t{size} + 1);
+  while (st.Step()) {
+    if (static_cast<int>(out.items.size()) == size) {
+      out.next_page_token = 's';  // appended, see ListCalibrations
+      out.next_page_token += out.items.back().serial;
+      break;
+    }
+    out.items.push_back(ReadSensorSummary(st));
+  }
+  return out;
 }
 
 std::optional<store::IdempotencyRecord> SqliteStore::FindIdempotency(std::string_view scope,

@@ -223,6 +223,73 @@ TEST_P(SqliteStoreTest, ListsCurrentParameterSetsUpdatedSinceATime) {
   EXPECT_EQ(store_->ListCurrentParameters({}, {"", 10}).items.size(), 3u);
 }
 
+TEST_P(SqliteStoreTest, ListsEverySensorBySerialWithItsCurrentVersionAndLatestCalibration) {
+  EXPECT_TRUE(store_->ListSensors({"", 10}).items.empty());
+  const auto b1 = Add("B", true, 1).calibration;
+  const auto a1 = Add("A", false, 2).calibration;  // rejected only: listed too
+  Add("C", true, 3);
+  const auto b2 = Add("B", true, 4).calibration;
+  const auto b3 = Add("B", false, 5).calibration;  // newest of B, rejected
+  Add("A", false, 6);
+  const auto a3 = Add("A", false, 7).calibration;
+
+  std::vector<store::SensorSummary> got;
+  std::vector<std::size_t> sizes;
+  store::PageRequest page{"", 2};
+  for (int i = 0; i < 10; ++i) {
+    const auto p = store_->ListSensors(page);
+    sizes.push_back(p.items.size());
+    got.insert(got.end(), p.items.begin(), p.items.end());
+    page.page_token = p.next_page_token;
+    if (page.page_token.empty()) break;
+  }
+  EXPECT_EQ(sizes, (std::vector<std::size_t>{2, 1}));
+  ASSERT_EQ(got.size(), 3u);
+  for (const auto& x : got) ASSERT_TRUE(x.latest) << x.serial;
+  EXPECT_EQ(got[0].serial, "A");
+  EXPECT_EQ(got[0].current_version, std::nullopt);
+  EXPECT_EQ(got[0].current_created_at, std::nullopt);
+  EXPECT_EQ(got[0].calibration_count, 3);
+  EXPECT_EQ(got[0].accepted_count, 0);
+  EXPECT_EQ(got[0].first_seen, a1.created_at);
+  EXPECT_EQ(got[0].latest->id, a3.id);
+  EXPECT_EQ(got[0].latest->status, CalibrationStatus::kRejected);
+  EXPECT_EQ(got[0].latest->created_at, a3.created_at);
+  EXPECT_EQ(got[1].serial, "B");
+  EXPECT_EQ(got[1].current_version, 2);
+  EXPECT_EQ(got[1].current_created_at, b2.created_at);
+  EXPECT_EQ(got[1].calibration_count, 3);
+  EXPECT_EQ(got[1].accepted_count, 2);
+  EXPECT_EQ(got[1].first_seen, b1.created_at);
+  EXPECT_EQ(got[1].latest->id, b3.id);
+  EXPECT_EQ(got[1].latest->status, CalibrationStatus::kRejected);
+  EXPECT_EQ(got[2].serial, "C");
+  EXPECT_EQ(got[2].latest->status, CalibrationStatus::kAccepted);
+  EXPECT_EQ(got[2].current_version, 1);
+
+  // Each entry is what FindSensor says of that sensor.
+  for (const auto& s : got) {
+    const auto one = store_->FindSensor(s.serial);
+    ASSERT_TRUE(one);
+    EXPECT_EQ(one->calibration_count, s.calibration_count);
+    EXPECT_EQ(one->current_version, s.current_version);
+    ASSERT_TRUE(one->latest && s.latest);
+    EXPECT_EQ(one->latest->id, s.latest->id);
+  }
+  // A page exactly as long as what remains has no next token; bad tokens and sizes.
+  EXPECT_TRUE(store_->ListSensors({"", 3}).next_page_token.empty());
+  for (const char* token : {"x", "s", "sA B", "c5", "s'"}) {
+    try {
+      store_->ListSensors({token, 10});
+      ADD_FAILURE() << "token " << token << " was accepted";
+    } catch (const magcal::Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::kInvalidArgument);
+    }
+  }
+  EXPECT_THROW(store_->ListSensors({"", 0}), magcal::Error);
+  EXPECT_THROW(store_->ListSensors({"", store::kMaxPageSize + 1}), magcal::Error);
+}
+
 TEST_P(SqliteStoreTest, IdempotencyRecordIsWrittenWithItsCalibrationAndReplayed) {
   const store::NewIdempotency idem{"K1", "key-123", "sha256:body", 201};
   const auto first = Add("K1", true, 1, idem);

@@ -100,12 +100,27 @@ struct ParameterSetVersion {
   std::string digest;  ///< "sha256:…", the parameter_digest of the calibration
 };
 
+/// The newest calibration of a sensor (accepted or rejected).
+struct LatestCalibration {
+  std::string id;
+  CalibrationStatus status = CalibrationStatus::kRejected;
+  Timestamp created_at;
+};
+
 /// A sensor the store has seen at least one calibration for.
 struct SensorSummary {
   std::string serial;
   Timestamp first_seen;                         ///< created_at of its first calibration
   std::int64_t calibration_count = 0;           ///< accepted and rejected
   std::optional<std::int64_t> current_version;  ///< none while no calibration was accepted
+  /// Accepted calibrations; equals current_version (versions are 1, 2, 3… with no gaps)
+  /// or 0. Rejected ones are calibration_count − accepted_count.
+  std::int64_t accepted_count = 0;
+  /// When the current parameter set was stored; none while no calibration was accepted.
+  std::optional<Timestamp> current_created_at;
+  /// Its newest calibration. Every sensor the store writes has one; none only for a
+  /// sensor row without calibrations (a database edited by other means).
+  std::optional<LatestCalibration> latest;
 };
 
 /// Cursor pagination. `page_token` is opaque: "" for the first page, else a

@@ -87,6 +87,15 @@ class Store {
   /// Summary of a sensor, or nothing if no calibration of it was stored.
   virtual std::optional<SensorSummary> FindSensor(std::string_view serial) = 0;
 
+  /// Every sensor with at least one stored calibration (accepted or rejected), in
+  /// ascending byte order of the serial, `page.page_size` (1 … kMaxPageSize) at a time;
+  /// each summary is what FindSensor gives for it. A page token names the last serial
+  /// of its page, so a listing that pages on while calibrations are stored neither
+  /// repeats nor skips a sensor that existed when it started (a new sensor shows up
+  /// if its serial sorts after the token). Each page is one ordered index walk of at
+  /// most page_size + 1 sensors, bounded in time and memory by the page size.
+  virtual Page<SensorSummary> ListSensors(const PageRequest& page) = 0;
+
   // ---- idempotency ---------------------------------------------------------------------
 
   /// The idempotency record for (scope, key), if a request with that key was stored.

@@ -58,6 +58,7 @@ class SqliteStore final : public store::Store {
   store::Page<store::ParameterSetVersion> ListCurrentParameters(
       store::Timestamp updated_since, const store::PageRequest& page) override;
   std::optional<store::SensorSummary> FindSensor(std::string_view serial) override;
+  store::Page<store::SensorSummary> ListSensors(const store::PageRequest& page) override;
   std::optional<store::IdempotencyRecord> FindIdempotency(std::string_view scope,
                                                           std::string_view key) override;
   store::CreatedApiKey CreateApiKey(store::Role role, std::string_view label) override;
