@@ -117,6 +117,7 @@ void HandleAsset(Call& call);
 void HandleListCalibrations(Call& call);
 void HandleGetParameters(Call& call);
 void HandleBulkParameters(Call& call);
+void HandleListSensors(Call& call);  // parameter_handlers.cc
 void HandleListKeys(Call& call);
 void HandleCreateKey(Call& call);
 void HandleRevokeKey(Call& call);

@@ -1,7 +1,9 @@
 // GET /v1/sensors/{serial}/parameters[?version=N] (strong ETag, 304) and
-// GET /v1/parameters?updated_since=… (bulk download for production stations).
+// GET /v1/parameters?updated_since=… (bulk download for production stations) and
+// GET /v1/sensors (every sensor with a stored calibration, for the home page).
 
 #include <limits>
+#include <nlohmann/json.hpp>
 
 #include "call.h"
 #include "magcal/common/error.h"
@@ -122,6 +124,52 @@ void HandleBulkParameters(Call& call) {
   for (const auto& v : result.items) out.items.push_back(Render(v));
   if (!result.next_page_token.empty()) out.next_page_token = result.next_page_token;
   SendJson(call.res, 200, wire::Dump(wire::ToJson(out)));
+  call.res.set_header("Cache-Control", "private, no-cache");
+}
+
+void HandleListSensors(Call& call) {
+  Services& s = call.services;
+  store::PageRequest page;
+  WithQueryErrors([&] {
+    RequireKnownParameters(call.req, {"page_token", "page_size"});
+    if (auto size = Parameter(call.req, "page_size")) {
+      page.page_size =
+          static_cast<int>(ParseIntegerParameter("page_size", *size, 1, store::kMaxPageSize));
+    }
+    page.page_token = Parameter(call.req, "page_token").value_or("");
+    return 0;
+  });
+  const store::Page<store::SensorSummary> result = WithQueryErrors([&] {
+    try {
+      return TimedStore(s, "list_sensors", [&] { return s.store->ListSensors(page); });
+    } catch (const Error& e) {
+      if (e.kind() != ErrorKind::kInvalidArgument) throw;
+      throw Error(ErrorKind::kInvalidArgument, e.what(), "/page_token");
+    }
+  });
+  nlohmann::json items = nlohmann::json::array();
+  for (const store::SensorSummary& x : result.items) {
+    nlohmann::json item = {{"serial", x.serial},
+                           {"first_seen", store::FormatTimestamp(x.first_seen)},
+                           {"calibration_count", x.calibration_count},
+                           {"accepted_count", x.accepted_count},
+                           {"rejected_count", x.calibration_count - x.accepted_count},
+                           {"current_version", nullptr},
+                           {"current_created_at", nullptr},
+                           {"latest_calibration", nullptr}};
+    if (x.current_version) item["current_version"] = *x.current_version;
+    if (x.latest) {
+      item["latest_calibration"] = {{"id", x.latest->id},
+                                    {"status", std::string(store::WireName(x.latest->status))},
+                                    {"created_at", store::FormatTimestamp(x.latest->created_at)}};
+    }
+    if (x.current_created_at)
+      item["current_created_at"] = store::FormatTimestamp(*x.current_created_at);
+    items.push_back(std::move(item));
+  }
+  nlohmann::json out = {{"items", std::move(items)}};
+  if (!result.next_page_token.empty()) out["next_page_token"] = result.next_page_token;
+  SendJson(call.res, 200, out.dump());
   call.res.set_header("Cache-Control", "private, no-cache");
 }
 

@@ -19,6 +19,7 @@ const std::vector<Route>& RouteTable() {
       {"GET", "/v1/calibrations/{id}/figures", Permission::kRead, HandleGetCalibrationFigures},
       {"GET", "/v1/sensors/{serial}/parameters", Permission::kRead, HandleGetParameters},
       {"GET", "/v1/parameters", Permission::kRead, HandleBulkParameters},
+      {"GET", "/v1/sensors", Permission::kRead, HandleListSensors},
       // Pages (shells without data: their scripts read the API with the session's key).
       {"GET", "/", Permission::kPublic, HandleIndexPage},
       {"GET", "/sensors/{serial}", Permission::kPublic, HandleSensorPage},

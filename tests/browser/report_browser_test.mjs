@@ -79,6 +79,7 @@ try {
   const rejectBody = JSON.parse(reduced);
   rejectBody.gates = { coverage: 0.999 };
   const rejectedCal = await submit(serial, JSON.stringify(rejectBody));
+  const rejectedOnly = await submit('SN-BROWSER-R', JSON.stringify(rejectBody));  // never accepted
   assert.equal(fullCal.status, 'accepted', JSON.stringify(fullCal.quality.reasons));
   assert.equal(secondCal.status, 'accepted', JSON.stringify(secondCal.quality.reasons));
   assert.equal(rejectedCal.status, 'rejected');
@@ -117,12 +118,15 @@ try {
     return [c.id, ch ? ch.data.datasets.map((d) => ({ label: d.label, data: d.data })) : null];
   })));
 
-  await check('home page lists the sensor with its current version and latest calibrations', async () => {
+  await check('home page lists every sensor (also a rejected-only one) with its current version and latest calibrations', async () => {
     const page = await open('/');
     const text = await page.textContent('#sensors');
     assert.match(text, /SN-BROWSER-1/);
     assert.match(text, /v2/);
-    assert.equal(await page.locator('#sensors a.cal-link').count(), 3);
+    // A sensor whose calibrations were all rejected is listed too (GET /v1/sensors).
+    assert.match(text, /SN-BROWSER-R\s*none accepted\s*0 accepted, 1 rejected/);
+    assert.equal(await page.locator('#sensors a.cal-link').count(), 4);
+    assert.equal(await page.locator(`#sensors a[href="/calibrations/${rejectedOnly.id}"]`).count(), 1);
     await page.screenshot({ path: path.join(OUT, 'home.png'), fullPage: true });
     await page.close();
   });
@@ -150,6 +154,17 @@ try {
     for (let i = 0; i < 3; i++) {
       const p = await open('/calibrations/' + fullCal.id);
       reportLoads.push(await p.evaluate(() => window.magcalReadyAt));
+      // Where the time went (ms since navigation start), for docs/benchmarks.md.
+      const phases = await p.evaluate(() => {
+        const mark = (n) => Math.round((performance.getEntriesByName(n)[0] || {}).startTime);
+        const nav = performance.getEntriesByType('navigation')[0];
+        const res = performance.getEntriesByType('resource').map((e) =>
+          `${e.name.replace(/^.*\//, '')} ${Math.round(e.startTime)}-${Math.round(e.responseEnd)} (${e.transferSize} B)`);
+        return `html ${Math.round(nav.responseEnd)}, scripts run ${Math.round(nav.domContentLoadedEventStart)}, ` +
+          `data ${mark('magcal-data')}, tables ${mark('magcal-tables')}, charts ${mark('magcal-charts')}, ` +
+          `ready ${Math.round(window.magcalReadyAt)}; ${res.join('; ')}`;
+      });
+      log(`report load ${i + 1}: ${phases}`);
       if (i < 2) await p.close(); else var page = p;  // eslint-disable-line no-var
     }
     const charts = await chartData(page);

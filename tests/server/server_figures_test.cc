@@ -4,8 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -135,6 +137,60 @@ TEST_F(Figures, LinearAndRejectedCalibrationsToo) {
   ExpectFiguresMatchCalibration(rejected, fig);
   EXPECT_TRUE(fig["parameter_digest"].is_null());
   EXPECT_TRUE(fig["version"].is_null());
+}
+
+// GET /v1/sensors lists every sensor, also one whose calibrations were all rejected
+// (the home page's list), in serial order, page by page.
+TEST_F(Figures, SensorListShowsRejectedOnlySensorsToo) {
+  const json accepted = Submit("SN-LIST-A", Body(26, "linear"));
+  ASSERT_EQ(accepted["status"], "accepted");
+  json body = json::parse(Body(27, "linear"));
+  body["gates"] = {{"coverage", 0.999}};
+  const json rejected = Submit("SN-LIST-R", body.dump());
+  ASSERT_EQ(rejected["status"], "rejected");
+  std::map<std::string, json> seen;
+  std::vector<std::string> order;
+  std::string token;
+  for (int page = 0; page < 50; ++page) {
+    std::string path = "/v1/sensors?page_size=2";
+    if (!token.empty()) path += "&page_token=" + token;  // serial characters need no escaping
+    auto res = server_->Client()->Get(path.c_str());
+    ASSERT_TRUE(res);
+    ASSERT_EQ(res->status, 200) << res->body;
+    const json p = json::parse(res->body);
+    EXPECT_LE(p["items"].size(), 2u);
+    for (const json& item : p["items"]) {
+      order.push_back(item["serial"]);
+      seen[item["serial"]] = item;
+    }
+    if (!p.contains("next_page_token")) break;
+    token = p["next_page_token"];
+  }
+  EXPECT_TRUE(std::is_sorted(order.begin(), order.end()));
+  EXPECT_EQ(seen.size(), order.size());  // none repeated
+  ASSERT_TRUE(seen.count("SN-LIST-A"));
+  ASSERT_TRUE(seen.count("SN-LIST-R"));
+  const json& a = seen["SN-LIST-A"];
+  EXPECT_EQ(a["current_version"], 1);
+  EXPECT_EQ(a["current_created_at"], accepted["created_at"]);
+  EXPECT_EQ(a["latest_calibration"]["id"], accepted["id"]);
+  EXPECT_EQ(a["latest_calibration"]["status"], "accepted");
+  const json& r = seen["SN-LIST-R"];
+  EXPECT_TRUE(r["current_version"].is_null());
+  EXPECT_TRUE(r["current_created_at"].is_null());
+  EXPECT_EQ(r["calibration_count"], 1);
+  EXPECT_EQ(r["accepted_count"], 0);
+  EXPECT_EQ(r["rejected_count"], 1);
+  EXPECT_EQ(r["first_seen"], rejected["created_at"]);
+  EXPECT_EQ(r["latest_calibration"]["id"], rejected["id"]);
+  EXPECT_EQ(r["latest_calibration"]["status"], "rejected");
+  EXPECT_EQ(r["latest_calibration"]["created_at"], rejected["created_at"]);
+  for (const char* bad : {"/v1/sensors?page_token=zzz", "/v1/sensors?page_size=0",
+                          "/v1/sensors?page_size=1001", "/v1/sensors?serial=x"}) {
+    auto res = server_->Client()->Get(bad);
+    ASSERT_TRUE(res);
+    EXPECT_EQ(res->status, 400) << bad << " " << res->body;
+  }
 }
 
 TEST_F(Figures, SeriesAreDecimated) {
