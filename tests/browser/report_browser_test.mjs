@@ -161,8 +161,11 @@ try {
         const res = performance.getEntriesByType('resource').map((e) =>
           `${e.name.replace(/^.*\//, '')} ${Math.round(e.startTime)}-${Math.round(e.responseEnd)} (${e.transferSize} B)`);
         return `html ${Math.round(nav.responseEnd)}, scripts run ${Math.round(nav.domContentLoadedEventStart)}, ` +
-          `data ${mark('magcal-data')}, tables ${mark('magcal-tables')}, charts ${mark('magcal-charts')}, ` +
-          `ready ${Math.round(window.magcalReadyAt)}; ${res.join('; ')}`;
+          `data ${mark('magcal-data')}, derive ${mark('magcal-derive-start')}-${mark('magcal-derive-end')}, ` +
+          `budget ${mark('magcal-budget-start')}-${mark('magcal-budget-end')}, dom ${mark('magcal-dom-start')}, ` +
+          `tables ${mark('magcal-tables')}, charts ${mark('magcal-charts')}, ` +
+          `ready ${Math.round(window.magcalReadyAt)}; layout ${Math.round(window.magcalReport.layoutMs)} ms, ` +
+          `each chart ${window.magcalReport.chartMs.join('/')} ms; ${res.join('; ')}`;
       });
       log(`report load ${i + 1}: ${phases}`);
       if (i < 2) await p.close(); else var page = p;  // eslint-disable-line no-var

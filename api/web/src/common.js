@@ -93,13 +93,13 @@ const Magcal = (() => {
   // --- small linear algebra for 3×3 matrices (arrays of rows) ---
   const det3 = (a) => a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
     a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+  /** Inverse by the adjugate, written out (the report calls it thousands of times). */
   function inv3(a) {
+    const [[a00, a01, a02], [a10, a11, a12], [a20, a21, a22]] = a;
     const d = det3(a);
-    const c = (i, j) => {
-      const r = [0, 1, 2].filter((k) => k !== i), s = [0, 1, 2].filter((k) => k !== j);
-      return ((i + j) % 2 ? -1 : 1) * (a[r[0]][s[0]] * a[r[1]][s[1]] - a[r[0]][s[1]] * a[r[1]][s[0]]);
-    };
-    return [0, 1, 2].map((i) => [0, 1, 2].map((j) => c(j, i) / d));
+    return [[(a11 * a22 - a12 * a21) / d, (a02 * a21 - a01 * a22) / d, (a01 * a12 - a02 * a11) / d],
+      [(a12 * a20 - a10 * a22) / d, (a00 * a22 - a02 * a20) / d, (a02 * a10 - a00 * a12) / d],
+      [(a10 * a21 - a11 * a20) / d, (a01 * a20 - a00 * a21) / d, (a00 * a11 - a01 * a10) / d]];
   }
   const mulv = (a, v) => a.map((r) => r[0] * v[0] + r[1] * v[1] + r[2] * v[2]);
   const mulm = (a, b) => a.map((r) => [0, 1, 2].map((j) => r[0] * b[0][j] + r[1] * b[1][j] + r[2] * b[2][j]));
@@ -127,12 +127,19 @@ const Magcal = (() => {
 Magcal.derive = (() => {
   const { inv3, mulv, norm } = Magcal;
   const arcmin = 180 / Math.PI * 60;
-  /** Polar decomposition U = R·P (R orthogonal), by the iteration R ← (R + R⁻ᵀ)/2. */
+  /** Polar decomposition U = R·P (R orthogonal), by the iteration R ← (R + R⁻ᵀ)/2
+   *  (quadratic convergence: a handful of steps from a near-orthogonal start). */
   function polar(a) {
     let r = a.map((row) => row.slice());
     for (let k = 0; k < 30; k++) {
       const it = Magcal.tr(inv3(r));
-      r = r.map((row, i) => row.map((x, j) => (x + it[i][j]) / 2));
+      let change = 0;
+      r = r.map((row, i) => row.map((x, j) => {
+        const y = (x + it[i][j]) / 2;
+        change = Math.max(change, Math.abs(y - x));
+        return y;
+      }));
+      if (change <= 1e-15) break;
     }
     return r;
   }

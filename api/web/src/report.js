@@ -87,7 +87,9 @@
   sections.push(el('h3', {}, `matrix M (${unit}/nT)`), matrixTable(M, std && std.matrix, 7, 'matrix'));
   sections.push(el('h3', {}, `offset c (${unit})`), table(['', 'x', 'y', 'z'], [['c', ...c.map((v, i) => el('td', { class: 'num' }, fmt(v, 7), std ? el('span', { class: 'muted' }, ` ± ${fmt(std.offset[i], 2)}`) : ''))]], { id: 'offset' }));
   sections.push(el('h3', {}, `compensation_matrix M⁻¹ (nT/${unit})`), matrixTable(Minv, null, 7, 'compensation-matrix'));
+  performance.mark('magcal-derive-start');
   const derived = Magcal.derive(M, c, std, unit);
+  performance.mark('magcal-derive-end');
   sections.push(el('h3', {}, 'Derived physical parameters'),
     table(['Quantity', 'Value', 'Unit', 'Standard uncertainty u', 'Expanded uncertainty U (k = 2)'],
       derived.map((d) => [d.label, num(d.value, 6), d.unit, num(d.u, 2), num(d.U, 2)]), { id: 'derived' }),
@@ -96,7 +98,9 @@
 
   // ---- uncertainty budget
   sections.push(el('h2', {}, '3. Uncertainty budget of the field and roll figures'));
+  performance.mark('magcal-budget-start');
   sections.push(budget());
+  performance.mark('magcal-budget-end');
 
   // ---- gates
   sections.push(el('h2', {}, '4. Quality gates'));
@@ -109,8 +113,15 @@
   sections.push(el('h2', {}, '5. Figures'));
   const charts = el('div', { class: 'charts' });
   sections.push(charts);
+  performance.mark('magcal-dom-start');
   main.replaceChildren(...sections);
   performance.mark('magcal-tables');
+  // report.html loads Chart.js after this script, so that the two API requests above run
+  // while the browser compiles it; the charts wait for it here (it has run by
+  // DOMContentLoaded).
+  if (typeof Chart === 'undefined') {
+    await new Promise((resolve) => document.addEventListener('DOMContentLoaded', resolve, { once: true }));
+  }
 
   const chartDefs = [];
   const add = (key, caption, config, wide) => {
@@ -120,7 +131,11 @@
   };
   const common = { animation: false, maintainAspectRatio: false, parsing: false, normalized: true,
     devicePixelRatio: window.devicePixelRatio || 1, plugins: { legend: { labels: { boxWidth: 12 } } } };
-  const scatter = (label, color, data, radius) => ({ label, data, borderColor: color, backgroundColor: color, pointRadius: radius || 2.5, showLine: false });
+  // Points are filled, never stroked (a stroke per point doubles the drawing cost in
+  // Chromium's software rasteriser), and the dense series are small squares, cheaper
+  // to fill than circles and alike at 1 px.
+  const scatter = (label, color, data, radius) => ({ label, data, borderColor: color, backgroundColor: color,
+    pointRadius: radius || 2.5, pointBorderWidth: 0, pointHoverBorderWidth: 0, pointStyle: radius && radius < 2 ? 'rect' : 'circle', showLine: false });
   const axisTitle = (x, y) => ({ x: { type: 'linear', title: { display: true, text: x } }, y: { type: 'linear', title: { display: true, text: y } } });
   const pointLabel = `held-out ${fig.static_points.kind || ''} point (row index)`;
   add('a', `(a) Field error |B̂|−F per ${fig.evaluated_on === 'validate' ? 'held-out' : 'fit'} point, before (per-axis scale and offset) and after (full model), nT. rms ${fmt(fig.static_points.summary.field_error_nT.before.rms)} → ${fmt(fig.static_points.summary.field_error_nT.after.rms)} nT.`,
@@ -163,7 +178,17 @@
         .map((p) => ({ x: p.index, y: a === null ? p.magnitude_residual_nT : p.residual_nT[a] })), 1)) },
       options: { ...common, elements: { point: { radius: 1 } }, scales: axisTitle('sample index', `residual ${label} (nT)`) } }, true);
   });
-  const instances = chartDefs.map(([canvas, config]) => new Chart(canvas, config));
+  // (The first chart lays the page out; time that apart from the drawing.)
+  const tLayout = performance.now();
+  void charts.offsetWidth;
+  const layoutMs = performance.now() - tLayout;
+  const chartMs = [];
+  const instances = chartDefs.map(([canvas, config]) => {
+    const t = performance.now();
+    const ch = new Chart(canvas, config);
+    chartMs.push(Math.round(performance.now() - t));
+    return ch;
+  });
   // Charts at print resolution when printed (3 device pixels per CSS pixel), at the
   // screen's own on screen (drawing 4× the pixels would slow every view down).
   const resolution = (print) => {
@@ -176,7 +201,7 @@
   window.addEventListener('beforeprint', () => resolution(true));
   window.addEventListener('afterprint', () => resolution(false));
   performance.mark('magcal-charts');
-  window.magcalReport = { calibration: cal, figures: fig, loadedMs: performance.now() - t0 };
+  window.magcalReport = { calibration: cal, figures: fig, loadedMs: performance.now() - t0, layoutMs, chartMs };
   ready(main);
 
   // ---------------------------------------------------------------- helpers
