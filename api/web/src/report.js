@@ -244,19 +244,24 @@
     // Parameter uncertainty carried to |B̂| at each held-out point (first order, uncorrelated).
     let uFparam = null;
     if (std) {
+      // The perturbed pairs (M⁻¹, c), ± 0.01 σ of one parameter each, shared by every point.
+      const pairs = [];
+      for (let r = 0; r < 3; r++) {
+        for (let k = 0; k < 3; k++) {
+          const s = std.matrix[r][k]; if (!(s > 0)) continue;
+          const mp = M.map((row) => row.slice()); mp[r][k] += 0.01 * s;
+          const mm = M.map((row) => row.slice()); mm[r][k] -= 0.01 * s;
+          pairs.push([[inv3(mp), c], [inv3(mm), c]]);
+        }
+        const s = std.offset[r]; if (!(s > 0)) continue;
+        const cp = c.slice(); cp[r] += 0.01 * s; const cm = c.slice(); cm[r] -= 0.01 * s;
+        pairs.push([[Minv, cp], [Minv, cm]]);
+      }
       const per = sp.map((p) => {
-        const f = (MM, cc) => norm(mulv(inv3(MM), p.v.map((x, i) => x - cc[i])));
+        const f = ([Mi, cc]) => norm(mulv(Mi, p.v.map((x, i) => x - cc[i])));
         let s2 = 0;
-        for (let r = 0; r < 3; r++) {
-          for (let k = 0; k < 3; k++) {
-            const s = std.matrix[r][k]; if (!(s > 0)) continue;
-            const mp = M.map((row) => row.slice()); mp[r][k] += 0.01 * s;
-            const mm = M.map((row) => row.slice()); mm[r][k] -= 0.01 * s;
-            const d = (f(mp, c) - f(mm, c)) / 0.02; s2 += d * d;
-          }
-          const s = std.offset[r]; if (!(s > 0)) continue;
-          const cp = c.slice(); cp[r] += 0.01 * s; const cm = c.slice(); cm[r] -= 0.01 * s;
-          const d = (f(M, cp) - f(M, cm)) / 0.02; s2 += d * d;
+        for (const [plus, minus] of pairs) {
+          const d = (f(plus) - f(minus)) / 0.02; s2 += d * d;
         }
         return Math.sqrt(s2);
       });
