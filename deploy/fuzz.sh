@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
 # Builds magcal's libFuzzer targets (tests/fuzz) with Debian's clang-14 under
-# AddressSanitizer + UndefinedBehaviorSanitizer in build/fuzz (a build directory of their
-# own) and runs each for SECONDS (default 60) from a copy of its committed seed corpus.
+# AddressSanitizer + UndefinedBehaviorSanitizer (-fsanitize=fuzzer,address,undefined,
+# -Werror) in build/fuzz, a build directory of their own, and runs each in turn for
+# SECONDS (default 60) on a temporary copy of its committed seed corpus (tests/fuzz/corpus;
+# the repository is never written).
 #   deploy/fuzz.sh [SECONDS] [TARGET...]    targets: json_ingest csv_ingest query date
-# Prints one line per target: "fuzz: TARGET runs=N seconds=S" (N from libFuzzer's stats);
-# exits non-zero on the first crash, leak, sanitizer report or out-of-memory, leaving the
-# reproducer in build/fuzz/findings/TARGET/. Needs clang-14 and libclang-rt-14-dev
-# (deploy/install-deps.sh). Runs under nice -n 19: the machine is shared.
-# STATUS (issue 14): written, not yet built or run — the session that wrote it had no CPU
-# time left for a clang-14 ASan build of core; the first run must confirm it builds.
+#   FUZZ_RUNS=N deploy/fuzz.sh 0 TARGET     run N executions instead of SECONDS
+# Prints one line per target: "fuzz: TARGET runs=N seconds=S exec/s=R" (N from libFuzzer's
+# final stats). Exits non-zero on the first crash, leak, sanitizer report, timeout or
+# out-of-memory, with the log tail and the reproducer kept in build/fuzz/findings/TARGET/.
+# Needs clang-14 and libclang-rt-14-dev (libclang_rt.fuzzer; deploy/install-deps.sh).
+# Everything runs under nice -n 19: the machine is shared.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${1:-60}"
@@ -17,30 +19,41 @@ targets=("$@")
 [[ ${#targets[@]} -eq 0 ]] && targets=(json_ingest csv_ingest query date)
 declare -A corpus=([json_ingest]=json [csv_ingest]=csv [query]=query [date]=date)
 
-export CCACHE_DIR="${CCACHE_DIR:-/var/cache/magcal/ccache}" CCACHE_BASEDIR="$PWD" \
-  CCACHE_NOHASHDIR=1 CCACHE_COMPILERCHECK=content LANG=C.UTF-8
+if [[ -f deploy/lib/ccache.sh ]]; then
+  # shellcheck source=lib/ccache.sh
+  source deploy/lib/ccache.sh
+  magcal_ccache_env
+else
+  export CCACHE_DIR="${CCACHE_DIR:-/var/cache/magcal/ccache}" CCACHE_BASEDIR="$PWD" \
+    CCACHE_NOHASHDIR=1 CCACHE_COMPILERCHECK=content CCACHE_MAXSIZE=20G LANG=C.UTF-8
+fi
 cmake -S . -B build/fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
-  -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link" \
+  -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link" -DMAGCAL_WERROR=ON \
   -DMAGCAL_SANITIZE=ON -DMAGCAL_FUZZ=ON -DMAGCAL_BUILD_BENCHMARKS=OFF >/dev/null
 nice -n 19 ninja -C build/fuzz -j2 "${targets[@]/#/fuzz_}"
 
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
 export ASAN_OPTIONS="detect_leaks=1:allocator_may_return_null=0"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
+if [[ -n "${FUZZ_RUNS:-}" ]]; then limit=(-runs="$FUZZ_RUNS"); else limit=(-max_total_time="$seconds"); fi
 for t in "${targets[@]}"; do
-  work="build/fuzz/corpus/$t"
   findings="build/fuzz/findings/$t"
-  mkdir -p "$work" "$findings"
-  cp -n "tests/fuzz/corpus/${corpus[$t]}/"* "$work/" 2>/dev/null || true
+  mkdir -p "$work/$t" "$findings"
+  cp "tests/fuzz/corpus/${corpus[$t]}/"* "$work/$t/"
   log="build/fuzz/$t.log"
+  start=$(date +%s.%N)
   # -rss_limit_mb: a parser that allocates without bound fails here, not in production.
-  if ! nice -n 19 "build/fuzz/fuzz_$t" -max_total_time="$seconds" -rss_limit_mb=2048 \
+  if ! nice -n 19 "build/fuzz/tests/fuzz/fuzz_$t" "${limit[@]}" -rss_limit_mb=2048 \
       -max_len=65536 -timeout=10 -print_final_stats=1 -artifact_prefix="$findings/" \
-      "$work" >"$log" 2>&1; then
+      "$work/$t" >"$log" 2>&1; then
     tail -n 60 "$log" >&2
-    echo "fuzz: $t FAILED (reproducer in $findings/)" >&2
+    echo "fuzz: $t FAILED (reproducer in $findings/, log $log)" >&2
     exit 1
   fi
+  end=$(date +%s.%N)
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
-  echo "fuzz: $t runs=${runs:-?} seconds=$seconds"
+  awk -v t="$t" -v n="${runs:-0}" -v s="$start" -v e="$end" \
+    'BEGIN { printf "fuzz: %s runs=%d seconds=%.0f exec/s=%.0f\n", t, n, e - s, n / (e - s) }'
 done

@@ -33,7 +33,6 @@ class RequestSax {
   RequestSax(magcal::SampleTable& table, ErrorCollector& errors, std::size_t body_size)
       : table_(table),
         errors_(errors),
-        body_size_(body_size),
         max_rows_(MaxRowsFor(body_size, 10)),
         max_values_(std::min(kMaxJsonValues, 1000 + body_size / 16)),
         max_cells_(std::min(kMaxBufferedCells, body_size / 3 + 64)) {}
@@ -362,7 +361,6 @@ class RequestSax {
 
   magcal::SampleTable& table_;
   ErrorCollector& errors_;
-  std::size_t body_size_;
   std::size_t max_rows_;
   std::size_t max_values_;
   std::size_t max_cells_;
