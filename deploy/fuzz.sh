@@ -6,9 +6,10 @@
 # the repository is never written).
 #   deploy/fuzz.sh [SECONDS] [TARGET...]    targets: json_ingest csv_ingest query date
 #   FUZZ_RUNS=N deploy/fuzz.sh 0 TARGET     run N executions instead of SECONDS
-# Prints one line per target: "fuzz: TARGET runs=N seconds=S exec/s=R" (N from libFuzzer's
-# final stats). Exits non-zero on the first crash, leak, sanitizer report, timeout or
-# out-of-memory, with the log tail and the reproducer kept in build/fuzz/findings/TARGET/.
+# Prints one line per target: "fuzz: TARGET runs=N seconds=S exec/s=R" (N and R from
+# libFuzzer's final stats, S wall time). Exits non-zero on the first crash, leak, sanitizer
+# report, timeout or out-of-memory, with the log tail and the reproducer kept in
+# build/fuzz/findings/TARGET/.
 # Needs clang-14 and libclang-rt-14-dev (libclang_rt.fuzzer; deploy/install-deps.sh).
 # Everything runs under nice -n 19: the machine is shared.
 set -euo pipefail
@@ -54,6 +55,9 @@ for t in "${targets[@]}"; do
   fi
   end=$(date +%s.%N)
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
-  awk -v t="$t" -v n="${runs:-0}" -v s="$start" -v e="$end" \
-    'BEGIN { printf "fuzz: %s runs=%d seconds=%.0f exec/s=%.0f\n", t, n, e - s, n / (e - s) }'
+  rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -n 1)
+  # exec/s is libFuzzer's (fuzzing time only); seconds is the wall time with start-up and the
+  # final leak check, which can take a minute more under nice -n 19 on a busy machine.
+  awk -v t="$t" -v n="${runs:-0}" -v r="${rate:-0}" -v s="$start" -v e="$end" \
+    'BEGIN { printf "fuzz: %s runs=%d seconds=%.0f exec/s=%d\n", t, n, e - s, r }'
 done
