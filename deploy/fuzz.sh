@@ -46,8 +46,11 @@ for t in "${targets[@]}"; do
   log="build/fuzz/$t.log"
   start=$(date +%s.%N)
   # -rss_limit_mb: a parser that allocates without bound fails here, not in production.
+  # -timeout is wall time: under nice 19 on a loaded machine a 4 ms query input was once
+  # reported as a 13 s timeout (the process got no CPU; tests/fuzz/corpus/query/
+  # starved_timeout_4ms.txt), so it is 60 s, far above any real unit (< 0.1 s).
   if ! nice -n 19 "build/fuzz/tests/fuzz/fuzz_$t" "${limit[@]}" -rss_limit_mb=2048 \
-      -max_len=65536 -timeout=10 -print_final_stats=1 -artifact_prefix="$findings/" \
+      -max_len=65536 -timeout=60 -print_final_stats=1 -artifact_prefix="$findings/" \
       "$work/$t" >"$log" 2>&1; then
     tail -n 60 "$log" >&2
     echo "fuzz: $t FAILED (reproducer in $findings/, log $log)" >&2
