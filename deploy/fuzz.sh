@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Builds magcal's libFuzzer targets (tests/fuzz) with Debian's clang-14 under
 # AddressSanitizer + UndefinedBehaviorSanitizer (-fsanitize=fuzzer,address,undefined,
-# -Werror) in build/fuzz, a build directory of their own, and runs each in turn for
-# SECONDS (default 60) on a temporary copy of its committed seed corpus (tests/fuzz/corpus;
+# -Werror) in build/fuzz, a build directory of their own, and runs each for
+# SECONDS (default 60), one per core at a time (FUZZ_JOBS), on a temporary copy of its
+# committed seed corpus (tests/fuzz/corpus;
 # the repository is never written).
 #   deploy/fuzz.sh [SECONDS] [TARGET...]    targets: json_ingest csv_ingest query date
 #   FUZZ_RUNS=N deploy/fuzz.sh 0 TARGET     run N executions instead of SECONDS
 # Prints one line per target: "fuzz: TARGET runs=N seconds=S exec/s=R" (N and R from
-# libFuzzer's final stats, S wall time). Exits non-zero on the first crash, leak, sanitizer
+# libFuzzer's final stats, S wall time). Exits non-zero on any crash, leak, sanitizer
 # report, timeout or out-of-memory, with the log tail and the reproducer kept in
 # build/fuzz/findings/TARGET/.
 # Needs clang-14 and libclang-rt-14-dev (libclang_rt.fuzzer; deploy/install-deps.sh).
@@ -39,11 +40,12 @@ trap 'rm -rf "$work"' EXIT
 export ASAN_OPTIONS="detect_leaks=1:allocator_may_return_null=0"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 if [[ -n "${FUZZ_RUNS:-}" ]]; then limit=(-runs="$FUZZ_RUNS"); else limit=(-max_total_time="$seconds"); fi
-for t in "${targets[@]}"; do
-  findings="build/fuzz/findings/$t"
+# run_target T: one target on a copy of its corpus; prints its line, returns non-zero on a finding.
+run_target() {
+  local t=$1
+  local findings="build/fuzz/findings/$t" log="build/fuzz/$t.log" start end runs rate
   mkdir -p "$work/$t" "$findings"
   cp "tests/fuzz/corpus/${corpus[$t]}/"* "$work/$t/"
-  log="build/fuzz/$t.log"
   start=$(date +%s.%N)
   # -rss_limit_mb: a parser that allocates without bound fails here, not in production.
   # -timeout is wall time: under nice 19 on a loaded machine a 4 ms query input was once
@@ -54,7 +56,7 @@ for t in "${targets[@]}"; do
       "$work/$t" >"$log" 2>&1; then
     tail -n 60 "$log" >&2
     echo "fuzz: $t FAILED (reproducer in $findings/, log $log)" >&2
-    exit 1
+    return 1
   fi
   end=$(date +%s.%N)
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
@@ -63,4 +65,22 @@ for t in "${targets[@]}"; do
   # final leak check, which can take a minute more under nice -n 19 on a busy machine.
   awk -v t="$t" -v n="${runs:-0}" -v r="${rate:-0}" -v s="$start" -v e="$end" \
     'BEGIN { printf "fuzz: %s runs=%d seconds=%.0f exec/s=%d\n", t, n, e - s, r }'
+}
+
+# One target per core at a time (FUZZ_JOBS): each fuzzer is single-threaded.
+jobs=${FUZZ_JOBS:-$(nproc)}
+failed=0
+running=0
+for t in "${targets[@]}"; do
+  if ((running >= jobs)); then
+    wait -n || failed=1
+    running=$((running - 1))
+  fi
+  run_target "$t" &
+  running=$((running + 1))
 done
+while ((running > 0)); do
+  wait -n || failed=1
+  running=$((running - 1))
+done
+exit "$failed"
