@@ -6,6 +6,7 @@ target_sources(magcal_core PRIVATE
   identifiability.cc
   calibrate.cc
   linear.cc
+  noise_model.cc
   quality_gates.cc
   robust.cc
   sweep_summary.cc)

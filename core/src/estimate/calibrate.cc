@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <unordered_map>
 
@@ -14,6 +15,7 @@
 #include "magcal/estimate/ellipsoid.h"
 #include "magcal/estimate/fit_data.h"
 #include "magcal/estimate/linear.h"
+#include "magcal/estimate/noise_model.h"
 #include "magcal/estimate/quality_gates.h"
 #include "magcal/estimate/robust.h"
 #include "magcal/estimate/sweep_summary.h"
@@ -74,40 +76,96 @@ double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return RadToDeg(std::atan2(a.cross(b).norm(), a.dot(b)));
 }
 
-ErrorStats ToStats(const calib::ErrorStats& s) { return {s.rms, s.max_abs}; }
-
-/// The evaluation set: validate statics, else all validate rows, else the fit
-/// statics, else all fit rows (MODEL.md §9: held-out data when there are any).
-calib::EvaluationSelection ChooseEvaluation(const SampleTable& table, std::string* evaluated_on) {
-  bool validate = false, validate_static = false, fit_static = false;
-  for (const Segment& s : table.segments) {
-    const bool st = s.kind == SegmentKind::kStatic;
-    if (s.role == SegmentRole::kValidate) {
-      validate = true;
-      validate_static = validate_static || st;
-    } else {
-      fit_static = fit_static || st;
-    }
+/// rms, 95th percentile and max of |e|.
+ErrorStats StatsOf(std::vector<double> e) {
+  ErrorStats s;
+  if (e.empty()) return s;
+  double ss = 0.0;
+  for (double& x : e) {
+    x = std::abs(x);
+    ss += x * x;
   }
-  *evaluated_on = validate ? "validate" : "fit";
-  calib::EvaluationSelection sel;
-  sel.role = validate ? SegmentRole::kValidate : SegmentRole::kFit;
-  sel.kind = (validate ? validate_static : fit_static) ? std::optional(SegmentKind::kStatic)
-                                                       : std::nullopt;
-  return sel;
+  std::sort(e.begin(), e.end());
+  s.rms = std::sqrt(ss / static_cast<double>(e.size()));
+  s.max = e.back();
+  const auto k = static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(e.size()))) - 1;
+  s.p95 = e[std::min(k, e.size() - 1)];
+  return s;
 }
 
-/// Field-magnitude error of a model over rows (no attitudes needed).
-ErrorStats FieldErrorOver(const SampleTable& table, const std::vector<std::size_t>& rows,
-                          const SensorModel& model, double f) {
-  const Compensator comp(model);
-  double ss = 0.0, mx = 0.0;
+/// The evaluation rows: validate statics, else all validate rows, else the
+/// fit statics, else all fit rows (MODEL.md §9: held-out data when there are any).
+std::vector<std::size_t> ChooseEvaluation(const SampleTable& table,
+                                          const std::vector<std::size_t>& fit_rows,
+                                          const std::vector<std::size_t>& validate_rows,
+                                          bool statics_first, std::string* evaluated_on) {
+  const bool validate = !validate_rows.empty();
+  *evaluated_on = validate ? "validate" : "fit";
+  const std::vector<std::size_t>& rows = validate ? validate_rows : fit_rows;
+  std::unordered_map<int, SegmentKind> kinds;
+  for (const Segment& s : table.segments) kinds[s.id] = s.kind;
+  std::vector<std::size_t> statics;
   for (const std::size_t i : rows) {
-    const double e = comp.Apply(table.rows[i].v).norm() - f;
-    ss += e * e;
-    mx = std::max(mx, std::abs(e));
+    if (kinds.at(table.rows[i].segment) == SegmentKind::kStatic) statics.push_back(i);
   }
-  return {rows.empty() ? 0.0 : std::sqrt(ss / static_cast<double>(rows.size())), mx};
+  return statics.empty() || !statics_first ? rows : statics;
+}
+
+/// Field (nT) and roll (degrees) errors of a model over rows.
+struct Figures {
+  ErrorStats field, roll;
+};
+
+Figures FiguresOver(const SampleTable& table, const std::vector<std::size_t>& rows,
+                    const SensorModel& model, const ReferenceField& reference, bool roll) {
+  const Compensator comp(model);
+  const double f = reference.total_nT();
+  std::vector<double> fe, re;
+  fe.reserve(rows.size());
+  for (const std::size_t i : rows) {
+    const Sample& r = table.rows[i];
+    const Eigen::Vector3d b = comp.Apply(r.v);
+    fe.push_back(b.norm() - f);
+    if (roll) {
+      const double g =
+          calib::RollFromCompensated(b, DegToRad(r.yaw_deg), DegToRad(r.pitch_deg), reference);
+      re.push_back(RadToDeg(WrapPi(g - DegToRad(r.roll_deg))));
+    }
+  }
+  return {StatsOf(std::move(fe)), StatsOf(std::move(re))};
+}
+
+/// The held-out check (or, without held-out data, the same on the fit rows):
+/// outliers by the fit's own rule (sweep spikes from the model-free harmonic,
+/// statics by their distance under the combined noise model) and the ratio of
+/// the inlier residuals to what the noise model predicts.
+struct HeldOut {
+  std::vector<char> outlier;  ///< per table row (only the checked rows can be set)
+  std::size_t checked = 0, outliers = 0;
+  double ratio = 0.0;
+};
+
+HeldOut CheckHeldOut(const SampleTable& table, const std::vector<std::size_t>& rows,
+                     const ScatterModel& sm, double threshold) {
+  HeldOut h;
+  h.outlier.assign(table.rows.size(), 0);
+  h.checked = rows.size();
+  SweepSummaryOptions so;
+  so.outlier_threshold = threshold;
+  const SweepSummaries sums = SummariseSweeps(table, rows, so);
+  for (const std::size_t i : sums.rejected_rows) h.outlier[i] = 1;
+  std::vector<std::size_t> bad, good;
+  const ScatterDistances d = Distances(table, sums, sums.other_rows, sm);
+  SplitOutliers(sums.other_rows, d.sample, threshold, &good, &bad);
+  for (const std::size_t i : bad) h.outlier[i] = 1;
+  h.outliers = sums.rejected_rows.size() + bad.size();
+  ScatterDistances kept;
+  kept.sweep = d.sweep;
+  for (std::size_t k = 0; k < sums.other_rows.size(); ++k) {
+    if (d.sample[k] <= threshold * threshold) kept.sample.push_back(d.sample[k]);
+  }
+  h.ratio = CombinedResidualRatio(kept, 0);
+  return h;
 }
 
 void CheckInput(const CalibrationInput& in, const std::vector<std::size_t>& fit_rows,
@@ -168,27 +226,41 @@ Method ResolveMethod(Method requested, bool attitudes_known) {
 }
 
 bool GateLimits::IsValid(std::string* why) const {
+  // Named as the request names them (API.md `gates`), with the range in words.
   struct Check {
-    const char* name;
+    const char* gate;
+    const char* what;
     double value;
     double lo, hi;
   };
   const Check checks[] = {
-      {"max_residual_ratio", max_residual_ratio, 0.0, 1e9},
-      {"min_reciprocal_condition", min_reciprocal_condition, 0.0, 1.0},
-      {"max_relative_parameter_std", max_relative_parameter_std, 0.0, 1e9},
-      {"min_sphere_coverage", min_sphere_coverage, 0.0, 1.0},
-      {"max_outlier_fraction", max_outlier_fraction, 0.0, 1.0},
-      {"max_gain_deviation", max_gain_deviation, 0.0, 1e9},
-      {"max_offset_nT", max_offset_nT, 0.0, 1e12},
-      {"max_field_magnitude_deviation_nT", max_field_magnitude_deviation_nT, 0.0, 1e12},
-      {"max_field_direction_deviation_deg", max_field_direction_deviation_deg, 0.0, 180.0},
+      {"residual_rms", "a ratio to the noise", max_residual_ratio, 0.0, 1e9},
+      {"conditioning", "a reciprocal condition", min_reciprocal_condition, 0.0, 1.0},
+      {"parameter_std", "a relative standard deviation", max_relative_parameter_std, 0.0, 1e9},
+      {"coverage", "a fraction of the sphere", min_sphere_coverage, 0.0, 1.0},
+      {"outlier_fraction", "a fraction of the samples", max_outlier_fraction, 0.0, 1.0},
+      {"gain_bounds", "a relative gain deviation", max_gain_deviation, 0.0, 1e9},
+      {"offset_bounds", "an offset in nT", max_offset_nT, 0.0, 1e12},
+      {"field_magnitude", "a field difference in nT", max_field_magnitude_deviation_nT, 0.0, 1e12},
+      {"field_direction", "an angle in degrees", max_field_direction_deviation_deg, 0.0, 180.0},
+      {"validation", "a ratio to the predicted scatter", max_validation_ratio, 0.0, 1e9},
+      {"validation_outliers", "a fraction of the held-out samples", max_validation_outlier_fraction,
+       0.0, 1.0},
   };
   for (const Check& c : checks) {
     if (!std::isfinite(c.value) || c.value < c.lo || c.value > c.hi) {
       if (why != nullptr) {
-        *why = std::string(c.name) + " must be a number from " + std::to_string(c.lo) + " to " +
-               std::to_string(c.hi);
+        char buf[256];
+        if (c.hi >= 1e9) {
+          std::snprintf(buf, sizeof buf,
+                        "The limit of the \"%s\" gate must be %s, a number of 0 or more; got %g.",
+                        c.gate, c.what, c.value);
+        } else {
+          std::snprintf(buf, sizeof buf,
+                        "The limit of the \"%s\" gate must be %s, a number from %g to %g; got %g.",
+                        c.gate, c.what, c.lo, c.hi, c.value);
+        }
+        *why = buf;
       }
       return false;
     }
@@ -216,6 +288,13 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
   gi.reference_total_nT = f;
   gi.total_from_scalar = in.total_from_scalar;
   gi.samples = fit_rows.size();
+  gi.right_handed_axes = in.right_handed_axes;
+  std::optional<double> angle_sigma_rad;
+  if (in.angle_sigma_deg) angle_sigma_rad = DegToRad(*in.angle_sigma_deg);
+  out.angle_sigma_declared = angle_sigma_rad.has_value();
+  // The noise model the held-out data are judged by (attitude methods).
+  ScatterModel sm;
+  double ellipsoid_sigma_nT = 0.0;
 
   if (method == Method::kEllipsoid) {
     std::vector<Eigen::Vector3d> v;
@@ -227,8 +306,11 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
     out.offset_std = e.offset_std;
     // Radial noise in nT back to output units through the mean gain.
     out.noise_estimate = e.noise_sigma_nT * e.model.matrix.rowwise().norm().mean();
+    ellipsoid_sigma_nT = e.noise_sigma_nT;
     out.samples_used = e.samples_used;
     out.outliers_rejected = e.outliers;
+    out.solver =
+        SolverSummary{e.converged ? "CONVERGENCE" : "NO_CONVERGENCE", 0, 0.0, 0.0, e.converged};
     gi.residual_ratio = e.residual_ratio;
     gi.noise_from_sweeps = false;
     gi.sphere_coverage = e.sphere_coverage;
@@ -242,6 +324,7 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
       RobustOptions ro;
       ro.estimate_pitch_zero = in.estimate_pitch_zero;
       ro.outlier_threshold = kOutlierThreshold;
+      ro.angle_sigma_rad = angle_sigma_rad;
       const RobustFit r = FitRobust(table, fit_rows, in.reference, lin.model, ro);
       out.model = r.model;
       out.reference_used = r.field;
@@ -253,13 +336,17 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
       out.noise_estimate = r.noise_sigma;
       out.samples_used = r.samples_used;
       out.outliers_rejected = r.outliers;
-      gi.residual_ratio = r.sample_residual_ratio;
+      out.solver =
+          SolverSummary{r.termination, r.iterations, r.initial_cost, r.final_cost, r.converged};
+      gi.residual_ratio = r.scatter_ratio;
       gi.noise_from_sweeps = r.noise_from_sweeps;
       gi.parameter_std_evaluated = true;
       if (r.matrix_std && r.offset_std) {
         gi.relative_parameter_std = RelativeStd(*r.matrix_std, *r.offset_std, r.model, f);
       }
       gi.field_direction_deviation_deg = AngleDeg(r.field.nse_nT, in.reference.nse_nT);
+      sm.pitch_zero_rad = r.pitch_zero_rad;
+      sm.angle_sigma_rad = r.angle_sigma_rad;
     } else {
       if (method == Method::kPaper) {
         out.model = calib::SolveStaged(table, in.reference).model;
@@ -270,7 +357,8 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
         gi.parameter_std_evaluated = true;
         gi.relative_parameter_std = RelativeStd(lin.matrix_std, lin.offset_std, lin.model, f);
       }
-      // Grade against the same model-free noise the robust method uses.
+      // Grade against the same model-free noise and the same combined noise
+      // model the robust method uses.
       SweepSummaryOptions so;
       so.outlier_threshold = kOutlierThreshold;
       const SweepSummaries sums = SummariseSweeps(table, fit_rows, so);
@@ -285,15 +373,21 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
         }
         sigma = std::max(RobustSigma(r), 1e-15);
       }
-      std::size_t outliers = 0;
-      const double ratio = ResidualRatio(table, sums, out.model, in.reference.nse_nT, sigma,
-                                         kOutlierThreshold, &outliers);
-      std::size_t m = 9 * sums.sweeps.size() +
-                      3 * (sums.other_rows.size() - std::min(sums.other_rows.size(), outliers));
-      const double chi2 = ratio * ratio * static_cast<double>(m > 12 ? m - 12 : 0);
-      const double dof = static_cast<double>(sums.harmonic_dof) + static_cast<double>(m) - 12.0;
-      gi.residual_ratio =
-          dof > 0.0 ? std::sqrt((sums.harmonic_residual_ss / (sigma * sigma) + chi2) / dof) : 0.0;
+      sm.model = out.model;
+      sm.b_nse_nT = in.reference.nse_nT;
+      sm.sigma = sigma;
+      sm.angle_sigma_rad =
+          angle_sigma_rad ? *angle_sigma_rad : EstimateAngleSigma(table, sums, sums.other_rows, sm);
+      const ScatterDistances d = Distances(table, sums, sums.other_rows, sm);
+      std::vector<std::size_t> kept, rejected;
+      SplitOutliers(sums.other_rows, d.sample, kOutlierThreshold, &kept, &rejected);
+      ScatterDistances dk;
+      dk.sweep = d.sweep;
+      for (const double x : d.sample) {
+        if (x <= kOutlierThreshold * kOutlierThreshold) dk.sample.push_back(x);
+      }
+      gi.residual_ratio = CombinedResidualRatio(dk, 12);
+      const std::size_t outliers = rejected.size() + sums.rejected_rows.size();
       out.noise_estimate = sigma;
       out.outliers_rejected = outliers;
       out.samples_used = fit_rows.size() - outliers;
@@ -304,30 +398,74 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
     gi.yaw_sweeps = counts.yaw;
     gi.pitch_sweeps = counts.pitch;
     gi.static_samples = counts.statics;
+    sm.model = out.model;
+    sm.b_nse_nT = out.reference_used.nse_nT;
+    sm.sigma = out.noise_estimate;
   }
+  out.angle_sigma_deg = RadToDeg(sm.angle_sigma_rad);
   out.staged = StagedParameters::FromModel(out.model);
   gi.model = out.model;
   gi.noise_estimate = out.noise_estimate;
+  gi.angle_sigma_deg = out.angle_sigma_deg;
+  gi.angle_sigma_declared = out.angle_sigma_declared;
   gi.outliers = out.outliers_rejected;
-  out.quality = EvaluateGates(gi, in.limits);
+  gi.solver = out.solver;
 
-  // Figures on held-out data when there are any (MODEL.md §9).
-  const SensorModel before = calib::PerAxisConversion(out.model);
-  if (table.attitudes_known && method != Method::kEllipsoid) {
-    const calib::EvaluationSelection sel = ChooseEvaluation(table, &out.evaluated_on);
-    const calib::Evaluation a = calib::Evaluate(table, out.model, out.reference_used, sel);
-    const calib::Evaluation b = calib::Evaluate(table, before, out.reference_used, sel);
-    out.field_error_after_nT = ToStats(a.field_nT);
-    out.field_error_before_nT = ToStats(b.field_nT);
-    out.roll_error_after_deg = ToStats(a.roll_deg);
-    out.roll_error_before_deg = ToStats(b.roll_deg);
+  // Figures on held-out data when there are any (MODEL.md §9), over the
+  // inliers by the fit's own outlier rule; the outliers are counted beside.
+  const bool attitudes = table.attitudes_known && method != Method::kEllipsoid;
+  const std::vector<std::size_t> eval_rows =
+      ChooseEvaluation(table, fit_rows, validate_rows, attitudes, &out.evaluated_on);
+  const bool held_out = !validate_rows.empty();
+  const std::vector<std::size_t>& checked = held_out ? validate_rows : fit_rows;
+  std::vector<char> outlier(table.rows.size(), 0);
+  std::size_t checked_outliers = 0;
+  double validation_ratio = 0.0;
+  if (attitudes) {
+    const HeldOut h = CheckHeldOut(table, checked, sm, kOutlierThreshold);
+    outlier = h.outlier;
+    checked_outliers = h.outliers;
+    validation_ratio = h.ratio;
   } else {
-    const bool validate = !validate_rows.empty();
-    out.evaluated_on = validate ? "validate" : "fit";
-    const std::vector<std::size_t>& rows = validate ? validate_rows : fit_rows;
-    out.field_error_after_nT = FieldErrorOver(table, rows, out.model, f);
-    out.field_error_before_nT = FieldErrorOver(table, rows, before, f);
+    // Attitude-free: radial errors against the ellipsoid's radial noise.
+    const Compensator comp(out.model);
+    const double sigma_nT = ellipsoid_sigma_nT > 0.0 ? ellipsoid_sigma_nT : 1e-12;
+    double ss = 0.0;
+    std::size_t n = 0;
+    for (const std::size_t i : checked) {
+      const double e = comp.Apply(table.rows[i].v).norm() - f;
+      if (std::abs(e) > kOutlierThreshold * sigma_nT) {
+        outlier[i] = 1;
+        ++checked_outliers;
+        continue;
+      }
+      ss += e * e;
+      ++n;
+    }
+    validation_ratio = n > 0 ? std::sqrt(ss / static_cast<double>(n)) / sigma_nT : 0.0;
   }
+  std::vector<std::size_t> eval_inliers;
+  for (const std::size_t i : eval_rows) {
+    if (outlier[i] == 0) eval_inliers.push_back(i);
+  }
+  out.evaluation_samples = eval_inliers.size();
+  out.evaluation_outliers = eval_rows.size() - eval_inliers.size();
+  const SensorModel before = calib::PerAxisConversion(out.model);
+  const Figures a = FiguresOver(table, eval_inliers, out.model, out.reference_used, attitudes);
+  const Figures b = FiguresOver(table, eval_inliers, before, out.reference_used, attitudes);
+  out.field_error_after_nT = a.field;
+  out.field_error_before_nT = b.field;
+  if (attitudes) {
+    out.roll_error_after_deg = a.roll;
+    out.roll_error_before_deg = b.roll;
+  }
+  if (held_out) {
+    gi.validation_evaluated = true;
+    gi.validation_ratio = validation_ratio;
+    gi.validation_samples = checked.size();
+    gi.validation_outliers = checked_outliers;
+  }
+  out.quality = EvaluateGates(gi, in.limits);
   return out;
 }
 

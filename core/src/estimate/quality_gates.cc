@@ -1,5 +1,6 @@
 #include "magcal/estimate/quality_gates.h"
 
+#include <Eigen/LU>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
@@ -32,24 +33,148 @@ Gate NotJudged(const char* name, double value, double limit, std::string reason)
   return Gate{name, true, value, limit, std::move(reason), false};
 }
 
-Gate ResidualGate(const GateInputs& in, const GateLimits& l) {
-  const bool ok = in.residual_ratio <= l.max_residual_ratio;
+std::string NoiseModelText(const GateInputs& in) {
   const char* source = in.noise_from_sweeps ? "the model-free sweep harmonics"
                                             : "the spread of the fit residuals themselves";
+  return Format("sensor noise %.3g output units (from %s) and turntable angle scatter %.3f° (%s)",
+                in.noise_estimate, source, in.angle_sigma_deg,
+                in.angle_sigma_declared ? "as declared" : "estimated from the data");
+}
+
+Gate ResidualGate(const GateInputs& in, const GateLimits& l) {
+  const bool ok = in.residual_ratio <= l.max_residual_ratio;
+  const std::string noise = NoiseModelText(in);
   if (ok) {
     return Make("residual_rms", true, in.residual_ratio, l.max_residual_ratio,
-                Format("The fit residuals are %.2f times the noise estimate of %.3g output units "
-                       "(from %s), within the limit of %.2f.",
-                       in.residual_ratio, in.noise_estimate, source, l.max_residual_ratio));
+                Format("The fit residuals are %.2f times the expected scatter (%s), within the "
+                       "limit of %.2f.",
+                       in.residual_ratio, noise.c_str(), l.max_residual_ratio));
   }
   return Make(
       "residual_rms", false, in.residual_ratio, l.max_residual_ratio,
-      Format("The fit residuals are %.2f times the noise estimate of %.3g output units (limit "
-             "%.2f): the sensor model does not explain the data. Look for a magnetised object or "
-             "steel near the turntable (interference makes the field differ from the reference "
-             "and vary over the table), turntable angles that differ from the recorded ones, or "
-             "an output that drifts during the run; then repeat the run.",
-             in.residual_ratio, in.noise_estimate, l.max_residual_ratio));
+      Format("The fit residuals are %.2f times the expected scatter (%s; limit %.2f): the "
+             "sensor model does not explain the data. Look for a magnetised object or steel "
+             "near the turntable (interference makes the field differ from the reference and "
+             "vary over the table), turntable angles that differ from the recorded ones (an "
+             "encoder scale or zero error, angle columns in the wrong order), a clipped or "
+             "drifting output; then repeat the run.",
+             in.residual_ratio, noise.c_str(), l.max_residual_ratio));
+}
+
+/// Names the likely wiring fault of a mirrored matrix: its rows, normalised,
+/// are close to a signed permutation for a sensor mounted square to the table.
+std::string MirrorCause(const Eigen::Matrix3d& m) {
+  int col[3];
+  double sign[3];
+  for (int i = 0; i < 3; ++i) {
+    Eigen::Index j = 0;
+    m.row(i).cwiseAbs().maxCoeff(&j);
+    col[i] = static_cast<int>(j);
+    sign[i] = m(i, j) < 0.0 ? -1.0 : 1.0;
+  }
+  const bool permutation = col[0] != col[1] && col[1] != col[2] && col[0] != col[2];
+  if (permutation) {
+    for (int i = 0; i < 3; ++i) {
+      for (int k = i + 1; k < 3; ++k) {
+        if (col[i] == k && col[k] == i && col[3 - i - k] == 3 - i - k && sign[i] > 0 &&
+            sign[k] > 0) {
+          return Format(
+              "the %s and %s outputs look swapped (the %s channel follows the field "
+              "along %s and the other way round)",
+              kAxisNames[i], kAxisNames[k], kAxisNames[i], kAxisNames[k]);
+        }
+      }
+    }
+    int flipped = 0, which = 0;
+    for (int i = 0; i < 3; ++i) {
+      if (col[i] == i && sign[i] < 0) {
+        ++flipped;
+        which = i;
+      }
+    }
+    if (flipped == 1 && col[0] == 0 && col[1] == 1 && col[2] == 2) {
+      return Format(
+          "the %s output looks reversed in sign (its wires or its sensing element "
+          "mounted the other way round)",
+          kAxisNames[which]);
+    }
+  }
+  return "one axis is reversed in sign or two axis outputs are swapped";
+}
+
+Gate HandednessGate(const GateInputs& in) {
+  const Eigen::Matrix3d& m = in.model.matrix;
+  const Eigen::Vector3d n = m.rowwise().norm();
+  const double v = n.prod() > 0.0 ? m.determinant() / n.prod() : 0.0;
+  const bool ok = in.right_handed_axes ? v > 0.0 : v < 0.0;
+  const char* declared = in.right_handed_axes ? "right-handed" : "left-handed";
+  if (ok) {
+    return Make("handedness", true, v, 0.0,
+                Format("The calibrated axes form a %s set, as declared.", declared));
+  }
+  return Make(
+      "handedness", false, v, 0.0,
+      Format("The calibrated axes form a %s set, but the station declared %s sensor "
+             "axes: %s. Check the axis wiring and the channel order of the data "
+             "acquisition against the sensor's drawing, or declare the sensor's axis "
+             "convention if it really is %s.",
+             in.right_handed_axes ? "left-handed" : "right-handed", declared,
+             MirrorCause(m).c_str(), in.right_handed_axes ? "left-handed" : "right-handed"));
+}
+
+Gate ConvergedGate(const GateInputs& in) {
+  const SolverSummary& s = *in.solver;
+  const double its = static_cast<double>(s.iterations);
+  if (s.converged) {
+    return Make("converged", true, its, 0.0,
+                Format("The solver converged after %d iterations (cost %.4g to %.4g).",
+                       s.iterations, s.initial_cost, s.final_cost));
+  }
+  return Make(
+      "converged", false, its, 0.0,
+      Format("The solver stopped without converging (%s after %d iterations): the "
+             "parameters are not a minimum of the fit and must not be used. The data "
+             "are far from the sensor model (wrong wiring, a wrong reference field, a "
+             "mostly broken run); check them and repeat the run.",
+             s.termination == "NO_CONVERGENCE" ? "iteration limit reached" : "the solver failed",
+             s.iterations));
+}
+
+Gate ValidationGate(const GateInputs& in, const GateLimits& l) {
+  const double v = in.validation_ratio;
+  if (v <= l.max_validation_ratio) {
+    return Make("validation", true, v, l.max_validation_ratio,
+                Format("The held-out repetition scatters %.2f times as much about the fitted "
+                       "model as its noise model predicts, within the limit of %.2f.",
+                       v, l.max_validation_ratio));
+  }
+  return Make("validation", false, v, l.max_validation_ratio,
+              Format("The held-out repetition scatters %.2f times as much about the fitted model "
+                     "as its noise model predicts (limit %.2f): the sensor did not behave the "
+                     "same in both repetitions. Look for axis outputs swapped or reversed in "
+                     "one repetition only, a gain or offset that changed or drifted between the "
+                     "repetitions (temperature, supply), or something magnetic moved near the "
+                     "turntable; then repeat the run.",
+                     v, l.max_validation_ratio));
+}
+
+Gate ValidationOutlierGate(const GateInputs& in, const GateLimits& l) {
+  const double v = in.validation_samples > 0 ? static_cast<double>(in.validation_outliers) /
+                                                   static_cast<double>(in.validation_samples)
+                                             : 0.0;
+  const double lim = l.max_validation_outlier_fraction;
+  if (v <= lim) {
+    return Make("validation_outliers", true, v, lim,
+                Format("%zu of %zu held-out samples (%.2f %%) are outliers, limit %.1f %%; the "
+                       "validation figures leave them out.",
+                       in.validation_outliers, in.validation_samples, 100.0 * v, 100.0 * lim));
+  }
+  return Make("validation_outliers", false, v, lim,
+              Format("%.1f %% of the held-out samples are outliers (%zu of %zu, limit %.1f %%): "
+                     "look for electrical spikes, a loose connector or vibration during the "
+                     "held-out repetition, or a sensor that changed between the repetitions, "
+                     "and repeat the run.",
+                     100.0 * v, in.validation_outliers, in.validation_samples, 100.0 * lim));
 }
 
 Gate ConditioningGate(const GateInputs& in, const GateLimits& l) {
@@ -234,6 +359,9 @@ Gate FieldDirectionGate(const GateInputs& in, const GateLimits& l) {
 
 QualityReport EvaluateGates(const GateInputs& in, const GateLimits& limits) {
   QualityReport report;
+  // The order is the order of the reasons: the most specific cause first.
+  if (in.solver) report.gates.push_back(ConvergedGate(in));
+  report.gates.push_back(HandednessGate(in));
   report.gates.push_back(ResidualGate(in, limits));
   report.gates.push_back(ConditioningGate(in, limits));
   if (in.parameter_std_evaluated) report.gates.push_back(ParameterStdGate(in, limits));
@@ -243,6 +371,10 @@ QualityReport EvaluateGates(const GateInputs& in, const GateLimits& limits) {
   report.gates.push_back(OffsetGate(in, limits));
   if (in.nominal_gain) report.gates.push_back(FieldMagnitudeGate(in, limits));
   if (in.field_direction_deviation_deg) report.gates.push_back(FieldDirectionGate(in, limits));
+  if (in.validation_evaluated) {
+    report.gates.push_back(ValidationGate(in, limits));
+    report.gates.push_back(ValidationOutlierGate(in, limits));
+  }
   for (const Gate& g : report.gates) {
     if (!g.passed) {
       report.passed = false;

@@ -12,63 +12,21 @@
 #include "magcal/common/angles.h"
 #include "magcal/common/error.h"
 #include "magcal/estimate/fit_data.h"
+#include "magcal/estimate/noise_model.h"
 #include "options_check.h"
 #include "robust_residuals.h"
 
 namespace magcal {
 namespace {
 
+using detail::DirectionOf;
+using detail::MakeSample;
+using detail::MakeSweep;
+using detail::ModelFrom;
+using detail::Params;
+using detail::ParamsFrom;
 using detail::SampleResidual;
 using detail::SweepResidual;
-
-struct Params {
-  double m[9];
-  double c[3];
-  double id[2];
-  double a0[1];
-};
-
-Params ParamsFrom(const SensorModel& model, double f, double incl, double decl, double a0) {
-  Params p{};
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) p.m[3 * i + j] = model.matrix(i, j) * f;
-    p.c[i] = model.offset(i);
-  }
-  p.id[0] = incl;
-  p.id[1] = decl;
-  p.a0[0] = a0;
-  return p;
-}
-
-SensorModel ModelFrom(const Params& p, double f) {
-  SensorModel model;
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) model.matrix(i, j) = p.m[3 * i + j] / f;
-    model.offset(i) = p.c[i];
-  }
-  return model;
-}
-
-SampleResidual MakeSample(const Sample& s, double inv_sigma) {
-  return {DegToRad(s.yaw_deg), DegToRad(s.pitch_deg), DegToRad(s.roll_deg), s.v, inv_sigma};
-}
-
-SweepResidual MakeSweep(const SweepSummary& w, double inv_sigma) {
-  return {w.kind,
-          DegToRad(w.yaw_deg),
-          DegToRad(w.pitch_deg),
-          DegToRad(w.roll_deg),
-          w.coefficients,
-          w.sqrt_gram,
-          inv_sigma};
-}
-
-/// Incl./decl. (radians) of a NSE field.
-void DirectionOf(const Eigen::Vector3d& b, double* incl, double* decl) {
-  const Eigen::Vector3d ned = NseToNed<double>(b);
-  *incl = std::atan2(ned(2), std::hypot(ned(0), ned(1)));
-  *decl = std::atan2(ned(1), ned(0));
-}
 
 ceres::LossFunction* MakeLoss(const RobustOptions& o) {
   switch (o.loss) {
@@ -90,6 +48,9 @@ struct Solve {
   std::size_t m = 0;
   bool converged = false;
   std::string report;
+  std::string termination;
+  int iterations = 0;
+  double initial_cost = 0.0, final_cost = 0.0;
   std::optional<Eigen::Matrix<double, 14, 14>> covariance;  // m, c, id (unscaled); rank check
   /// Cluster-robust covariance of m, c, id (see SandwichCovariance).
   std::optional<Eigen::Matrix<double, 14, 14>> sandwich;
@@ -207,6 +168,10 @@ Solve RunSolve(const SampleTable& table, const std::vector<SweepSummary>& sweeps
   ceres::Solve(so, &problem, &summary);
   out.converged = summary.termination_type == ceres::CONVERGENCE;
   out.report = summary.BriefReport();
+  out.termination = ceres::TerminationTypeToString(summary.termination_type);
+  out.iterations = static_cast<int>(summary.iterations.size());
+  out.initial_cost = summary.initial_cost;
+  out.final_cost = summary.final_cost;
 
   // Plain χ² (no loss) and the per-sample maxima, for outliers and scaling.
   std::vector<double> residuals;
@@ -245,7 +210,10 @@ Solve RunSolve(const SampleTable& table, const std::vector<SweepSummary>& sweeps
 
 bool RobustOptions::IsValid(std::string* why) const {
   return detail::LossAndOutlierValid(loss_scale, outlier_threshold, why) &&
-         detail::Require(max_iterations >= 1, "max_iterations must be at least 1", why);
+         detail::Require(max_iterations >= 1, "max_iterations must be at least 1", why) &&
+         detail::Require(!angle_sigma_rad || (*angle_sigma_rad >= 0.0 &&
+                                              *angle_sigma_rad <= kMaxAngleSigmaRad * 5.0),
+                         "the turntable angle sigma must be from 0 to 5 degrees", why);
 }
 
 RobustFit FitRobust(const SampleTable& table, std::span<const std::size_t> rows,
@@ -312,15 +280,32 @@ RobustFit FitRobust(const SampleTable& table, std::span<const std::size_t> rows,
       sigma = new_sigma;
     }
   }
-  // Reject per-sample outliers and solve again from the first solution.
+  // Reject per-sample outliers under the combined noise model (sensor noise
+  // and turntable angle scatter, noise_model.h) and solve again from the
+  // first solution.
+  ScatterModel sm;
+  sm.model = ModelFrom(s.p, f);
+  sm.b_nse_nT = FieldNseFromFid(f, s.p.id[0], s.p.id[1]);
+  sm.pitch_zero_rad = s.p.a0[0];
+  sm.sigma = sigma;
+  fit.angle_sigma_declared = options.angle_sigma_rad.has_value();
+  sm.angle_sigma_rad = fit.angle_sigma_declared
+                           ? *options.angle_sigma_rad
+                           : EstimateAngleSigma(table, summaries, sample_rows, sm);
   std::vector<std::size_t> kept;
-  for (std::size_t k = 0; k < sample_rows.size(); ++k) {
-    if (s.sample_residual_max[k] <= options.outlier_threshold) kept.push_back(sample_rows[k]);
-  }
+  SplitOutliers(sample_rows, Distances(table, summaries, sample_rows, sm).sample,
+                options.outlier_threshold, &kept, nullptr);
   const std::size_t sample_outliers = sample_rows.size() - kept.size();
   if (sample_outliers > 0 || !fit.noise_from_sweeps) {
     s = RunSolve(table, summaries.sweeps, kept, s.p, sigma, options);
   }
+  sm.model = ModelFrom(s.p, f);
+  sm.b_nse_nT = FieldNseFromFid(f, s.p.id[0], s.p.id[1]);
+  sm.pitch_zero_rad = s.p.a0[0];
+  if (!fit.angle_sigma_declared)
+    sm.angle_sigma_rad = EstimateAngleSigma(table, summaries, kept, sm);
+  fit.angle_sigma_rad = sm.angle_sigma_rad;
+  fit.scatter_ratio = CombinedResidualRatio(Distances(table, summaries, kept, sm), parameters);
 
   fit.model = ModelFrom(s.p, f);
   fit.inclination_rad = s.p.id[0];
@@ -343,6 +328,10 @@ RobustFit FitRobust(const SampleTable& table, std::span<const std::size_t> rows,
   fit.outliers = summaries.rejected_rows.size() + sample_outliers;
   fit.converged = s.converged;
   fit.solver_report = s.report;
+  fit.termination = s.termination;
+  fit.iterations = s.iterations;
+  fit.initial_cost = s.initial_cost;
+  fit.final_cost = s.final_cost;
   fit.summaries = std::move(summaries);
   if (s.sandwich && dof > 0.0) {
     const Eigen::Matrix<double, 14, 14>& cov = *s.sandwich;

@@ -4,10 +4,13 @@
 // c[3] (output units), id[2] = (I, D) radians, a0[1] = pitch zero, radians.
 
 #include <Eigen/Core>
+#include <cmath>
 
+#include "magcal/common/angles.h"
 #include "magcal/common/samples.h"
 #include "magcal/estimate/sweep_summary.h"
 #include "magcal/model/frames.h"
+#include "magcal/model/sensor_model.h"
 
 namespace magcal::detail {
 
@@ -88,5 +91,55 @@ struct SweepResidual {
     return true;
   }
 };
+
+// The parameter blocks of a model, and the residual functors of rows and sweeps.
+struct Params {
+  double m[9];
+  double c[3];
+  double id[2];
+  double a0[1];
+};
+
+inline Params ParamsFrom(const SensorModel& model, double f, double incl, double decl, double a0) {
+  Params p{};
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) p.m[3 * i + j] = model.matrix(i, j) * f;
+    p.c[i] = model.offset(i);
+  }
+  p.id[0] = incl;
+  p.id[1] = decl;
+  p.a0[0] = a0;
+  return p;
+}
+
+inline SensorModel ModelFrom(const Params& p, double f) {
+  SensorModel model;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) model.matrix(i, j) = p.m[3 * i + j] / f;
+    model.offset(i) = p.c[i];
+  }
+  return model;
+}
+
+inline SampleResidual MakeSample(const Sample& s, double inv_sigma) {
+  return {DegToRad(s.yaw_deg), DegToRad(s.pitch_deg), DegToRad(s.roll_deg), s.v, inv_sigma};
+}
+
+inline SweepResidual MakeSweep(const SweepSummary& w, double inv_sigma) {
+  return {w.kind,
+          DegToRad(w.yaw_deg),
+          DegToRad(w.pitch_deg),
+          DegToRad(w.roll_deg),
+          w.coefficients,
+          w.sqrt_gram,
+          inv_sigma};
+}
+
+/// Incl./decl. (radians) of a NSE field.
+inline void DirectionOf(const Eigen::Vector3d& b, double* incl, double* decl) {
+  const Eigen::Vector3d ned = NseToNed<double>(b);
+  *incl = std::atan2(ned(2), std::hypot(ned(0), ned(1)));
+  *decl = std::atan2(ned(1), ned(0));
+}
 
 }  // namespace magcal::detail

@@ -71,6 +71,12 @@ struct GateLimits {
   /// "field_direction": angle between the estimated field direction and the
   /// reference direction, degrees (robust method only: it estimates (I, D)).
   double max_field_direction_deviation_deg = 3.0;
+  /// "validation": rms of the held-out residuals over what the fit's noise
+  /// model predicts for them (sensor noise plus turntable angle scatter;
+  /// dimensionless, 1 = the held-out repetition agrees with the fit).
+  double max_validation_ratio = 2.0;
+  /// "validation_outliers": fraction of held-out samples that are outliers.
+  double max_validation_outlier_fraction = 0.05;
 
   /// False (and a sentence in *why) when a limit is non-finite or out of range.
   bool IsValid(std::string* why) const;
@@ -100,6 +106,17 @@ struct QualityReport {
 struct ErrorStats {
   double rms = 0.0;
   double max = 0.0;
+  double p95 = 0.0;  ///< 95th percentile of |error|
+};
+
+/// How the iterative solver of the fit ended (robust and ellipsoid methods).
+struct SolverSummary {
+  /// Ceres' termination type: "CONVERGENCE", "NO_CONVERGENCE", "FAILURE", ...
+  std::string termination;
+  int iterations = 0;
+  double initial_cost = 0.0;  ///< ½ Σ r² with the loss applied, r in noise sigmas
+  double final_cost = 0.0;
+  bool converged = false;
 };
 
 /// Everything a calibration request carries besides HTTP details.
@@ -121,6 +138,12 @@ struct CalibrationInput {
   std::optional<Eigen::Vector3d> nominal_zero;
   /// Robust method: also estimate the turntable pitch zero α0 (MODEL.md §7.3: identifiable).
   bool estimate_pitch_zero = false;
+  /// Per-setting turntable angle error σ, degrees (API.md
+  /// turntable.angle_sigma_deg); absent: estimated from the data.
+  std::optional<double> angle_sigma_deg;
+  /// The sensor's axes form a right-handed set (API.md sensor_axes; true
+  /// unless the station declares a left-handed sensor): det(M) must be > 0.
+  bool right_handed_axes = true;
 };
 
 struct CalibrationOutcome {
@@ -143,13 +166,23 @@ struct CalibrationOutcome {
   /// Noise estimate of one output sample per axis-sample, output units
   /// (robust MAD of model-free sweep residuals, or of the fit residuals).
   double noise_estimate = 0.0;
+  /// Per-setting turntable angle error σ of the noise model, degrees, and
+  /// whether the request declared it (else it was estimated from the data).
+  double angle_sigma_deg = 0.0;
+  bool angle_sigma_declared = false;
+  /// The iterative solver's end (robust and ellipsoid methods only).
+  std::optional<SolverSummary> solver;
   QualityReport quality;
   ErrorStats field_error_before_nT;  ///< per-axis scale and offset (MODEL.md §9 (2))
   ErrorStats field_error_after_nT;
   /// Roll errors need attitudes; absent for attitude-free data.
   std::optional<ErrorStats> roll_error_before_deg;
   std::optional<ErrorStats> roll_error_after_deg;
-  std::string evaluated_on;           ///< "validate" or "fit"
+  std::string evaluated_on;  ///< "validate" or "fit"
+  /// Of the evaluation samples, how many the figures cover (inliers) and how
+  /// many were left out as outliers (the figures are inlier figures).
+  std::size_t evaluation_samples = 0;
+  std::size_t evaluation_outliers = 0;
   std::size_t samples_used = 0;       ///< fit samples that entered the estimate
   std::size_t outliers_rejected = 0;  ///< of those, rejected or down-weighted as outliers
 };

@@ -37,6 +37,19 @@ struct GateInputs {
   bool total_from_scalar = false;
   /// Angle between estimated and reference field direction (robust only), degrees.
   std::optional<double> field_direction_deviation_deg;
+  /// The turntable part of the noise model (noise_model.h), degrees.
+  double angle_sigma_deg = 0.0;
+  bool angle_sigma_declared = false;
+  /// The declared axis convention (det M > 0 for right-handed axes).
+  bool right_handed_axes = true;
+  /// The iterative solver's end; absent for the direct methods.
+  std::optional<SolverSummary> solver;
+  /// Held-out repetition: the ratio of its inlier residuals to the predicted
+  /// scatter, and its outliers (evaluated only when there are held-out data).
+  bool validation_evaluated = false;
+  double validation_ratio = 0.0;
+  std::size_t validation_samples = 0;
+  std::size_t validation_outliers = 0;
 };
 
 /// Evaluates every applicable gate against `limits`.

@@ -43,6 +43,9 @@ struct RobustOptions {
   double outlier_threshold = 5.0;    ///< in noise sigmas, max over the 3 axes
   int max_iterations = 50;
   bool compute_covariance = true;
+  /// Per-setting turntable angle error σ, radians, when the station knows it;
+  /// absent: estimated from the data (noise_model.h).
+  std::optional<double> angle_sigma_rad;
 
   bool IsValid(std::string* why) const;
 };
@@ -72,8 +75,22 @@ struct RobustFit {
   std::size_t residuals = 0;     ///< m
   std::size_t samples_used = 0;  ///< inlier samples
   std::size_t outliers = 0;      ///< rejected samples
+  /// Per-setting angle error σ of the noise model (noise_model.h), radians,
+  /// and whether the request declared it (else it was estimated).
+  double angle_sigma_rad = 0.0;
+  bool angle_sigma_declared = false;
+  /// sqrt(Σ d² / dof) of the final fit under the combined noise model
+  /// (sensor noise and angle scatter; noise_model.h): 1 at the physical floor.
+  double scatter_ratio = 0.0;
   bool converged = false;
   std::string solver_report;  ///< Ceres' one-line summary
+  /// Ceres' termination of the final solve: "CONVERGENCE", "NO_CONVERGENCE",
+  /// "FAILURE", ...; its iteration count and initial / final cost (½ Σ r²
+  /// with the loss applied, r in σ).
+  std::string termination;
+  int iterations = 0;
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
 };
 
 /// Refines `initial` (normally FitLinear's result) on the given fit rows.

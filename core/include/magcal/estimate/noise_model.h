@@ -1,0 +1,75 @@
+#pragma once
+// The noise model of a turntable run (docs/estimators.md, "Noise model").
+//
+// A sample's scatter about the model has two parts: the sensor's white noise
+// σ (per axis-sample) and the turntable's per-setting angle errors σ_angle
+// (each setting of the fixed angles is off by a random few hundredths of a
+// degree). An angle error δ moves the output along the rotation direction
+// M·∂C/∂θ·b, by |M·B|·δ, so the expected covariance of a setting's residual
+// vector r (whitened by σ) is
+//
+//   Σ = I + σ_angle² J Jᵀ,     J = ∂r/∂θ over the setting's erring angles
+//
+// (the two fixed angles of a sweep, whose 9 harmonic residuals it moves; all
+// three of a static sample). Each setting's squared Mahalanobis distance
+// d² = rᵀ Σ⁻¹ r is then χ²-distributed with 9 (sweep) or 3 (static)
+// degrees of freedom. σ_angle comes from the request when the station knows
+// its turntable, else it is estimated so that the median d² of the sweeps
+// (or, without sweeps, of the statics) is the χ² median: a median, so spikes
+// do not inflate it. A residual off the rotation directions (steel near the
+// table, a wrong model, a drifting output) cannot be absorbed by σ_angle and
+// still shows in the residual ratio; a static sample with d² > threshold² is
+// an outlier.
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "magcal/common/samples.h"
+#include "magcal/estimate/sweep_summary.h"
+#include "magcal/model/sensor_model.h"
+
+namespace magcal {
+
+/// The largest per-setting angle scatter the estimate may take, radians (1°):
+/// a larger one would be a turntable fault, not scatter.
+inline constexpr double kMaxAngleSigmaRad = 0.017453292519943295;
+
+/// A model to check the data against: V = M·C(yaw, pitch + pitch_zero, roll)·b + c.
+struct ScatterModel {
+  SensorModel model;
+  Eigen::Vector3d b_nse_nT = Eigen::Vector3d::Zero();
+  double pitch_zero_rad = 0.0;
+  double sigma = 0.0;            ///< sensor noise per axis-sample, output units
+  double angle_sigma_rad = 0.0;  ///< per-setting angle error σ
+};
+
+/// The squared Mahalanobis distance d² of each sweep summary (9 dof) and
+/// each static row (3 dof) under the combined covariance.
+struct ScatterDistances {
+  std::vector<double> sweep;   ///< one per summaries.sweeps
+  std::vector<double> sample;  ///< one per `rows`
+};
+
+ScatterDistances Distances(const SampleTable& table, const SweepSummaries& summaries,
+                           std::span<const std::size_t> rows, const ScatterModel& m);
+
+/// σ_angle (radians, 0..kMaxAngleSigmaRad) for which the median d² of the
+/// sweeps (≥ 8 of them; else of the `rows`) equals the χ² median.
+double EstimateAngleSigma(const SampleTable& table, const SweepSummaries& summaries,
+                          std::span<const std::size_t> rows, ScatterModel m);
+
+/// Splits `rows` into inliers (d² ≤ threshold²) and outliers.
+void SplitOutliers(std::span<const std::size_t> rows, const std::vector<double>& d2,
+                   double threshold, std::vector<std::size_t>* inliers,
+                   std::vector<std::size_t>* outliers);
+
+/// sqrt(Σ d² / (9 per sweep + 3 per row − parameters)): 1 when the model
+/// explains the data down to the noise model. The sweeps' harmonic residuals
+/// are left out: no sensor model can change them, and their thousands of
+/// degrees of freedom would dilute a misfit.
+double CombinedResidualRatio(const ScatterDistances& d, std::size_t parameters);
+
+}  // namespace magcal
