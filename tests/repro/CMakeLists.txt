@@ -12,3 +12,12 @@ add_executable(magcal_estimator_comparison estimator_comparison.cc)
 target_link_libraries(magcal_estimator_comparison PRIVATE magcal::options magcal::core)
 add_test(NAME EstimatorComparisonRunsOnAReducedProtocol
          COMMAND magcal_estimator_comparison --seeds 2 --samples-per-turn 24 --turns 1)
+
+# The verdict-quality table of docs/estimators.md (good and faulty families,
+# verdict_families.h). Full table: magcal_verdict_quality (a few minutes).
+add_executable(magcal_verdict_quality verdict_quality.cc)
+target_link_libraries(magcal_verdict_quality PRIVATE magcal::core)
+# CI size: 20 good and 26 faulty runs (two of each fault kind); asserts false
+# reject <= 1 % (none), false accept 0, first reason right >= 90 %.
+add_test(NAME VerdictQualityOnReducedFamilies
+         COMMAND magcal_verdict_quality --good 20 --faulty 26 --check)

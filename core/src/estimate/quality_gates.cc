@@ -349,8 +349,9 @@ Gate FieldDirectionGate(const GateInputs& in, const GateLimits& l) {
   return Make("field_direction", false, v, l.max_field_direction_deviation_deg,
               Format("The field direction estimated from the data is %.2f° from the reference "
                      "(limit %.2f°): a magnetised object or steel near the turntable distorts "
-                     "the field there, or the reference (site, date, turntable yaw zero) is "
-                     "wrong. Remove the interference or measure the local field and submit it "
+                     "the field there, the reference (site and its hemisphere, date, turntable "
+                     "yaw zero) is wrong, or the turntable angle columns are in the wrong "
+                     "order. Remove the interference or measure the local field and submit it "
                      "as the reference.",
                      v, l.max_field_direction_deviation_deg));
 }
@@ -359,18 +360,21 @@ Gate FieldDirectionGate(const GateInputs& in, const GateLimits& l) {
 
 QualityReport EvaluateGates(const GateInputs& in, const GateLimits& limits) {
   QualityReport report;
-  // The order is the order of the reasons: the most specific cause first.
+  // The order is the order of the reasons: the first failed gate should name
+  // the cause. A solver that did not converge and a matrix that is nearly
+  // singular make every later figure meaningless; a misfit (residuals, field
+  // direction) can mirror the matrix, so handedness is judged after them.
   if (in.solver) report.gates.push_back(ConvergedGate(in));
-  report.gates.push_back(HandednessGate(in));
-  report.gates.push_back(ResidualGate(in, limits));
   report.gates.push_back(ConditioningGate(in, limits));
+  report.gates.push_back(ResidualGate(in, limits));
+  if (in.field_direction_deviation_deg) report.gates.push_back(FieldDirectionGate(in, limits));
+  report.gates.push_back(HandednessGate(in));
   if (in.parameter_std_evaluated) report.gates.push_back(ParameterStdGate(in, limits));
   report.gates.push_back(CoverageGate(in, limits));
   report.gates.push_back(OutlierGate(in, limits));
   report.gates.push_back(GainGate(in, limits));
   report.gates.push_back(OffsetGate(in, limits));
   if (in.nominal_gain) report.gates.push_back(FieldMagnitudeGate(in, limits));
-  if (in.field_direction_deviation_deg) report.gates.push_back(FieldDirectionGate(in, limits));
   if (in.validation_evaluated) {
     report.gates.push_back(ValidationGate(in, limits));
     report.gates.push_back(ValidationOutlierGate(in, limits));

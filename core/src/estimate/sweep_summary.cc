@@ -183,25 +183,54 @@ SweepSummaries SummariseSweeps(const SampleTable& table, std::span<const std::si
   };
   out.noise_sigma = noise();
   if (out.noise_sigma > 0.0) {
+    // A spike pulls a least-squares harmonic towards it, by ~3/n of its size
+    // on every other sample of a short sweep; one rejection pass on that fit
+    // would flag good samples with it. So: reject the worst, refit on the
+    // inliers, judge every sample again against the new fit, until the inlier
+    // set stops changing (a few passes).
+    constexpr int kMaxPasses = 16;
     const double limit = options.outlier_threshold * out.noise_sigma;
     bool any = false;
     for (Work* w : usable) {
-      std::vector<std::size_t> rejected;
+      bool changed = true;
+      for (int pass = 0; pass < kMaxPasses && changed; ++pass) {
+        // Several spikes in one short sweep can drag the fit so far that
+        // good samples exceed the limit: each pass rejects only what is also
+        // beyond half the largest residual, and leaves the samples between
+        // the limit and that as they are until the fit has settled.
+        double largest = 0.0;  // over the current inliers
+        for (std::size_t k = 0; k < w->rows.size(); ++k) {
+          if (w->inlier[k] != 0) largest = std::max(largest, w->residual[k].cwiseAbs().maxCoeff());
+        }
+        const double cut = std::max(limit, 0.5 * largest);
+        std::vector<char> next(w->rows.size(), 1);
+        std::size_t rejected = 0;
+        for (std::size_t k = 0; k < w->rows.size(); ++k) {
+          const double r = w->residual[k].cwiseAbs().maxCoeff();
+          next[k] = r > cut ? 0 : (r > limit ? w->inlier[k] : 1);
+          if (next[k] == 0) ++rejected;
+        }
+        changed = next != w->inlier;
+        if (!changed) break;
+        const std::vector<char> previous = w->inlier;
+        w->inlier = next;
+        if (rejected > 0 && !FitHarmonic(table, *w)) {
+          // A sweep the rejection would leave singular keeps its last inliers.
+          w->inlier = previous;
+          FitHarmonic(table, *w);
+          break;
+        }
+        if (rejected == 0) FitHarmonic(table, *w);
+      }
+      std::size_t outliers = 0;
       for (std::size_t k = 0; k < w->rows.size(); ++k) {
-        if (w->residual[k].cwiseAbs().maxCoeff() > limit) {
-          w->inlier[k] = 0;
-          rejected.push_back(w->rows[k]);
+        if (w->inlier[k] == 0) {
+          out.rejected_rows.push_back(w->rows[k]);
+          ++outliers;
         }
       }
-      if (rejected.empty()) continue;
-      if (FitHarmonic(table, *w)) {
-        w->summary.outliers = rejected.size();
-        out.rejected_rows.insert(out.rejected_rows.end(), rejected.begin(), rejected.end());
-        any = true;
-      } else {  // a sweep the rejection would leave singular keeps all its samples
-        std::fill(w->inlier.begin(), w->inlier.end(), 1);
-        FitHarmonic(table, *w);
-      }
+      w->summary.outliers = outliers;
+      any = any || outliers > 0;
     }
     if (any) out.noise_sigma = noise();
   }

@@ -73,8 +73,10 @@ struct GateLimits {
   double max_field_direction_deviation_deg = 3.0;
   /// "validation": rms of the held-out residuals over what the fit's noise
   /// model predicts for them (sensor noise plus turntable angle scatter;
-  /// dimensionless, 1 = the held-out repetition agrees with the fit).
-  double max_validation_ratio = 2.0;
+  /// dimensionless, 1 = the held-out repetition agrees with the fit). 2.5,
+  /// not 2: the prediction leaves out the fit's own parameter errors, which
+  /// put good runs up to ~2 (docs/estimators.md, verdict quality).
+  double max_validation_ratio = 2.5;
   /// "validation_outliers": fraction of held-out samples that are outliers.
   double max_validation_outlier_fraction = 0.05;
 

@@ -1,0 +1,266 @@
+#pragma once
+// The two families behind the verdict-quality table of docs/estimators.md:
+// good runs (sites in both hemispheres, sensor noise, turntable angle
+// errors, spikes, indoor field deviations with a surveyed scalar F) and
+// faulty runs (one injected fault each). Used by magcal_verdict_quality and
+// its CI-sized CTest run. Everything derives from the run index.
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "magcal/common/angles.h"
+#include "magcal/estimate/calibrate.h"
+#include "magcal/sim/simulator.h"
+
+namespace magcal::verdict {
+
+enum class Fault {
+  kNone,
+  kSwapXyValidate,    ///< X and Y outputs swapped in the held-out repetition only
+  kSwapXyBoth,        ///< X and Y outputs swapped throughout
+  kFlipAxisValidate,  ///< one axis reversed in the held-out repetition only
+  kFlipAxisBoth,      ///< one axis reversed throughout (a mirrored sensor)
+  kStuckAxis,         ///< one output stuck at a level
+  kClippedAxis,       ///< one output clipped at 60 % of its swing
+  kOffsetDrift,       ///< an offset drifting by 40 noise sigmas over the run
+  kSteelNearby,       ///< a field that changes with the table's yaw attitude
+  kEncoderScale,      ///< the swept-angle encoder reads 0.5 % too much
+  kEncoderOffset,     ///< the pitch encoder zero is 0.5° off
+  kGainChange,        ///< one axis gain 1 % higher in the held-out repetition
+  kWrongHemisphere,   ///< the site's latitude sign flipped: inclination negated
+  kAnglesSwapped,     ///< yaw and roll columns swapped in the records
+};
+
+inline const std::vector<Fault>& AllFaults() {
+  static const std::vector<Fault> f = {
+      Fault::kSwapXyValidate, Fault::kSwapXyBoth,  Fault::kFlipAxisValidate,
+      Fault::kFlipAxisBoth,   Fault::kStuckAxis,   Fault::kClippedAxis,
+      Fault::kOffsetDrift,    Fault::kSteelNearby, Fault::kEncoderScale,
+      Fault::kEncoderOffset,  Fault::kGainChange,  Fault::kWrongHemisphere,
+      Fault::kAnglesSwapped};
+  return f;
+}
+
+inline const char* Name(Fault f) {
+  switch (f) {
+    case Fault::kNone:
+      return "good";
+    case Fault::kSwapXyValidate:
+      return "x/y swapped, validate only";
+    case Fault::kSwapXyBoth:
+      return "x/y swapped, both";
+    case Fault::kFlipAxisValidate:
+      return "axis sign-flipped, validate only";
+    case Fault::kFlipAxisBoth:
+      return "axis sign-flipped, both";
+    case Fault::kStuckAxis:
+      return "stuck axis";
+    case Fault::kClippedAxis:
+      return "clipped axis";
+    case Fault::kOffsetDrift:
+      return "offset drift during the run";
+    case Fault::kSteelNearby:
+      return "field changes with attitude (steel)";
+    case Fault::kEncoderScale:
+      return "encoder scale error 0.5 %";
+    case Fault::kEncoderOffset:
+      return "pitch encoder zero 0.5 deg off";
+    case Fault::kGainChange:
+      return "gain +1 % between repetitions";
+    case Fault::kWrongHemisphere:
+      return "site in the wrong hemisphere";
+    case Fault::kAnglesSwapped:
+      return "yaw/roll columns swapped";
+  }
+  return "?";
+}
+
+/// The gates whose failure names the right cause of a fault.
+inline std::set<std::string> RightGates(Fault f) {
+  switch (f) {
+    case Fault::kSwapXyValidate:
+    case Fault::kFlipAxisValidate:
+    case Fault::kGainChange:
+      return {"validation"};
+    case Fault::kSwapXyBoth:
+    case Fault::kFlipAxisBoth:
+      return {"handedness"};
+    case Fault::kStuckAxis:
+      return {"conditioning", "gain_bounds"};
+    case Fault::kClippedAxis:
+      return {"residual_rms", "outlier_fraction"};
+    case Fault::kOffsetDrift:
+      return {"residual_rms", "validation"};
+    case Fault::kSteelNearby:
+    case Fault::kEncoderScale:
+    case Fault::kEncoderOffset:
+      return {"residual_rms"};
+    case Fault::kAnglesSwapped:
+      return {"residual_rms", "field_direction"};
+    case Fault::kWrongHemisphere:
+      return {"field_direction", "residual_rms"};
+    case Fault::kNone:
+      break;
+  }
+  return {};
+}
+
+struct Run {
+  CalibrationInput input;
+  sim::Simulation sim;             ///< the data before the fault, and the truth
+  sim::SimulationOptions options;  ///< of the good run
+  double angle_error_deg = 0.0;
+};
+
+/// One good run's settings, from its index: F 22–66 µT, |I| 0–80° in both
+/// hemispheres, noise 0.5–2 mV, angle errors 0–0.1°, spikes 0–3 % in both
+/// repetitions, indoor deviation 0–800 nT with the surveyed scalar F.
+inline Run MakeRun(std::uint64_t index, Fault fault, int samples_per_turn) {
+  std::mt19937_64 rng(0x9e3779b97f4a7c15ULL ^ (index * 7919 + static_cast<int>(fault)));
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const double f = 22000.0 + 44000.0 * u(rng);
+  const double incl = (u(rng) < 0.5 ? -1.0 : 1.0) * 80.0 * u(rng);
+  const double decl = -20.0 + 40.0 * u(rng);
+  const ReferenceField model = ReferenceField::FromFid(f, incl, decl);
+  Eigen::Vector3d dev(n(rng), n(rng), n(rng));
+  dev *= 800.0 * u(rng) / dev.norm();
+  ReferenceField truth;
+  truth.nse_nT = model.nse_nT + dev;
+
+  Run run;
+  sim::SimulationOptions& o = run.options;
+  o.true_field = truth;
+  o.reference_field = model;
+  o.noise_V = 0.5e-3 + 1.5e-3 * u(rng);
+  o.angle_error_deg = 0.1 * u(rng);
+  o.outlier_fraction = 0.03 * u(rng);
+  o.outlier_sigma_V = 0.05;
+  o.samples_per_turn = samples_per_turn;
+  o.turns = 1;
+  o.seed = index * 1000 + 17;
+  run.angle_error_deg = o.angle_error_deg;
+  run.sim = sim::SimulateProtocol(sim::ErrorProfile{}, o);
+  SampleTable& t = run.sim.table;
+  // The simulator puts spikes in the calibration repetition only: add the
+  // same fraction to the held-out one.
+  const double frac = o.outlier_fraction;
+  for (Sample& s : t.rows) {
+    const Segment* g = t.FindSegment(s.segment);
+    if (g->role == SegmentRole::kValidate && u(rng) < frac) {
+      for (int i = 0; i < 3; ++i) s.v(i) += o.outlier_sigma_V * n(rng);
+    }
+  }
+
+  CalibrationInput& in = run.input;
+  in.reference =
+      ReferenceField::FromFid(truth.total_nT(), model.inclination_deg(), model.declination_deg());
+  in.total_from_scalar = true;
+  in.nominal_zero = Eigen::Vector3d::Constant(2.5);
+
+  const Eigen::Vector3d zero = run.sim.truth.offset;
+  const Eigen::Matrix3d m = run.sim.truth.matrix;
+  const int axis = static_cast<int>(index % 3);
+  auto is_validate = [&](const Sample& s) {
+    return t.FindSegment(s.segment)->role == SegmentRole::kValidate;
+  };
+  const std::size_t rows = t.rows.size();
+  for (std::size_t k = 0; k < rows; ++k) {
+    Sample& s = t.rows[k];
+    const bool val = is_validate(s);
+    switch (fault) {
+      case Fault::kSwapXyValidate:
+        if (val) std::swap(s.v(0), s.v(1));
+        break;
+      case Fault::kSwapXyBoth:
+        std::swap(s.v(0), s.v(1));
+        break;
+      case Fault::kFlipAxisValidate:
+        if (val) s.v(axis) = 2.0 * zero(axis) - s.v(axis);
+        break;
+      case Fault::kFlipAxisBoth:
+        s.v(axis) = 2.0 * zero(axis) - s.v(axis);
+        break;
+      case Fault::kStuckAxis:
+        s.v(axis) = zero(axis) + o.noise_V * n(rng);
+        break;
+      case Fault::kClippedAxis: {
+        const double swing = 0.6 * m.row(axis).norm() * f;
+        s.v(axis) = std::clamp(s.v(axis), zero(axis) - swing, zero(axis) + swing);
+        break;
+      }
+      case Fault::kOffsetDrift:
+        s.v(axis) += 40.0 * o.noise_V * static_cast<double>(k) / static_cast<double>(rows);
+        break;
+      case Fault::kSteelNearby: {
+        // 300 nT along north that follows the table's yaw (steel on the table's base).
+        const double b = DegToRad(s.yaw_deg);
+        const Eigen::Vector3d extra(300.0 * std::cos(b), 0.0, 300.0 * std::sin(b));
+        s.v += m * (NavToBody(DegToRad(s.yaw_deg), DegToRad(s.pitch_deg), DegToRad(s.roll_deg)) *
+                    extra);
+        break;
+      }
+      case Fault::kEncoderScale: {
+        const SegmentKind kind = t.FindSegment(s.segment)->kind;
+        if (kind == SegmentKind::kRollSweep) s.roll_deg = std::fmod(s.roll_deg * 1.005, 360.0);
+        if (kind == SegmentKind::kYawSweep) s.yaw_deg = std::fmod(s.yaw_deg * 1.005, 360.0);
+        break;
+      }
+      case Fault::kEncoderOffset:
+        s.pitch_deg += 0.5;
+        break;
+      case Fault::kGainChange:
+        if (val) s.v(axis) = zero(axis) + 1.01 * (s.v(axis) - zero(axis));
+        break;
+      case Fault::kAnglesSwapped:
+        std::swap(s.yaw_deg, s.roll_deg);
+        break;
+      case Fault::kWrongHemisphere:
+      case Fault::kNone:
+        break;
+    }
+  }
+  if (fault == Fault::kWrongHemisphere) {
+    in.reference = ReferenceField::FromFid(truth.total_nT(), -model.inclination_deg(),
+                                           model.declination_deg());
+  }
+  in.table = t;
+  return run;
+}
+
+/// rms of |B̂| − F_true of `model` on a fresh repetition of the run's sensor
+/// and field (no angle errors, no spikes; new noise), and the same for the
+/// true model: the fit is "good" when the first is within `tolerance` of the second.
+struct Fresh {
+  double fit_rms_nT = 0.0;
+  double truth_rms_nT = 0.0;
+};
+
+inline Fresh FreshRepetition(const Run& run, const SensorModel& model, std::uint64_t index) {
+  sim::SimulationOptions o = run.options;
+  o.angle_error_deg = 0.0;
+  o.outlier_fraction = 0.0;
+  o.calibration_repetition = false;
+  o.seed = index * 1000 + 999;
+  const sim::Simulation s = sim::SimulateProtocol(sim::ErrorProfile{}, o);
+  const double f = o.true_field.total_nT();
+  const Compensator a(model), b(run.sim.truth);
+  double sa = 0.0, sb = 0.0;
+  std::size_t k = 0;
+  for (const Sample& r : s.table.rows) {
+    if (s.table.FindSegment(r.segment)->kind != SegmentKind::kStatic) continue;
+    const double ea = a.Apply(r.v).norm() - f, eb = b.Apply(r.v).norm() - f;
+    sa += ea * ea;
+    sb += eb * eb;
+    ++k;
+  }
+  return {std::sqrt(sa / static_cast<double>(k)), std::sqrt(sb / static_cast<double>(k))};
+}
+
+}  // namespace magcal::verdict

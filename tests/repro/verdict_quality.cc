@@ -1,0 +1,198 @@
+// The verdict-quality table of docs/estimators.md: a good family and a
+// faulty family of simulated runs (verdict_families.h), calibrated with one
+// method; per fault kind how many were detected, by which gate first, and
+// whether that first reason names the right cause. A good run counts as
+// correct only if accepted AND good on a fresh repetition against the truth
+// (field rms within 1.2x that of the true model). Also: the reported
+// held-out rms against the fresh truth on the good runs.
+//
+//   magcal_verdict_quality [--good N] [--faulty N] [--method auto|robust|paper|linear]
+//                          [--samples-per-turn N] [--check]
+//
+// --check exits 1 unless false reject <= 1 %, false accept 0 and first
+// reason right >= 90 % (the CTest run).
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "verdict_families.h"
+
+namespace {
+
+using namespace magcal;
+using verdict::Fault;
+
+struct Args {
+  int good = 200;
+  int faulty = 208;
+  Method method = Method::kAuto;
+  int samples_per_turn = 36;
+  bool check = false;
+  bool verbose = false;
+};
+
+[[noreturn]] void Usage() {
+  std::cerr << "usage: magcal_verdict_quality [--good N] [--faulty N] "
+               "[--method auto|robust|paper|linear] [--samples-per-turn N] [--check] "
+               "[--verbose]\n";
+  std::exit(2);
+}
+
+Args Parse(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) Usage();
+      return argv[++i];
+    };
+    if (k == "--good") {
+      a.good = std::atoi(value().c_str());
+    } else if (k == "--faulty") {
+      a.faulty = std::atoi(value().c_str());
+    } else if (k == "--method") {
+      const auto m = ParseMethod(value());
+      if (!m) Usage();
+      a.method = *m;
+    } else if (k == "--samples-per-turn") {
+      a.samples_per_turn = std::atoi(value().c_str());
+    } else if (k == "--check") {
+      a.check = true;
+    } else if (k == "--verbose") {
+      a.verbose = true;
+    } else {
+      Usage();
+    }
+  }
+  if (a.good < 0 || a.faulty < 0 || a.samples_per_turn < 12) Usage();
+  return a;
+}
+
+std::string FirstFailed(const CalibrationOutcome& o) {
+  for (const Gate& g : o.quality.gates) {
+    if (!g.passed) return g.name;
+  }
+  return "";
+}
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const auto k = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5);
+  return v[std::min(k, v.size() - 1)];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Args args = Parse(argc, argv);
+  // Good family.
+  int accepted_good = 0, false_reject = 0, accepted_not_good = 0;
+  std::map<std::string, int> reject_gates;
+  std::vector<double> rms_ratio_clean;  // reported / fresh, runs with angle errors < 0.01°
+  std::vector<double> rms_ratio_all;
+  for (int i = 0; i < args.good; ++i) {
+    verdict::Run run =
+        verdict::MakeRun(static_cast<std::uint64_t>(i), Fault::kNone, args.samples_per_turn);
+    if (i % 10 == 0) run.options.angle_error_deg = 0.0;  // some runs with exact angles
+    run.input.method = args.method;
+    const CalibrationOutcome o = Calibrate(run.input);
+    const verdict::Fresh fr = verdict::FreshRepetition(run, o.model, static_cast<std::uint64_t>(i));
+    const bool good_fit = fr.fit_rms_nT <= 1.2 * fr.truth_rms_nT;
+    const double ratio = o.field_error_after_nT.rms / fr.fit_rms_nT;
+    rms_ratio_all.push_back(std::abs(ratio - 1.0));
+    if (run.angle_error_deg < 0.02) rms_ratio_clean.push_back(std::abs(ratio - 1.0));
+    if (o.quality.passed && good_fit) ++accepted_good;
+    if (o.quality.passed && !good_fit) ++accepted_not_good;
+    if (!o.quality.passed) {
+      ++false_reject;
+      ++reject_gates[FirstFailed(o)];
+    }
+    if (args.verbose && (!o.quality.passed || !good_fit)) {
+      std::printf("good #%d: %s fresh %.1f vs truth %.1f nT; %s\n", i,
+                  o.quality.passed ? "accepted" : "rejected", fr.fit_rms_nT, fr.truth_rms_nT,
+                  o.quality.reasons.empty() ? "" : o.quality.reasons[0].c_str());
+    }
+  }
+  // Faulty family.
+  struct Row {
+    int runs = 0, detected = 0, right = 0;
+    std::map<std::string, int> first;
+  };
+  std::map<Fault, Row> table;
+  const auto& faults = verdict::AllFaults();
+  int faulty_runs = 0, faulty_detected = 0, faulty_right = 0;
+  for (int i = 0; i < args.faulty; ++i) {
+    const Fault fault = faults[static_cast<std::size_t>(i) % faults.size()];
+    verdict::Run run =
+        verdict::MakeRun(static_cast<std::uint64_t>(10000 + i), fault, args.samples_per_turn);
+    run.input.method = args.method;
+    Row& row = table[fault];
+    ++row.runs;
+    ++faulty_runs;
+    std::string first;
+    try {
+      const CalibrationOutcome o = Calibrate(run.input);
+      first = FirstFailed(o);
+      if (args.verbose) {
+        std::printf("%s #%d: %s\n", verdict::Name(fault), i,
+                    o.quality.reasons.empty() ? "ACCEPTED" : o.quality.reasons[0].c_str());
+      }
+    } catch (const std::exception& e) {
+      first = "refused";  // unusable input: detected, its sentence names the problem
+      if (args.verbose) std::printf("%s #%d: refused: %s\n", verdict::Name(fault), i, e.what());
+    }
+    if (first.empty()) continue;
+    ++row.detected;
+    ++faulty_detected;
+    ++row.first[first];
+    if (verdict::RightGates(fault).count(first) > 0) {
+      ++row.right;
+      ++faulty_right;
+    }
+  }
+
+  const double fr = args.good > 0 ? 100.0 * false_reject / args.good : 0.0;
+  const int false_accept = faulty_runs - faulty_detected + accepted_not_good;
+  const double right = faulty_detected > 0 ? 100.0 * faulty_right / faulty_runs : 100.0;
+  std::printf("method %s, %d samples per turn (%d-sample runs)\n",
+              std::string(ToString(args.method)).c_str(), args.samples_per_turn,
+              2 * ((144 + 72) * args.samples_per_turn + 288));
+  std::printf(
+      "\ngood runs: %d, accepted and good on a fresh repetition %d, false reject %d "
+      "(%.1f %%), accepted but not good on the fresh repetition %d\n",
+      args.good, accepted_good, false_reject, fr, accepted_not_good);
+  for (const auto& [g, c] : reject_gates) std::printf("  rejected first by %s: %d\n", g.c_str(), c);
+  std::printf(
+      "reported held-out rms vs fresh truth, |ratio - 1|: runs with angle errors < "
+      "0.02 deg (%zu): median %.3f, p90 %.3f; all (%zu): median %.3f, p90 %.3f\n",
+      rms_ratio_clean.size(), Percentile(rms_ratio_clean, 0.5), Percentile(rms_ratio_clean, 0.9),
+      rms_ratio_all.size(), Percentile(rms_ratio_all, 0.5), Percentile(rms_ratio_all, 0.9));
+  std::printf("\n| fault | runs | detected | first reason right | first failed gate |\n");
+  std::printf("|---|---|---|---|---|\n");
+  for (const Fault f : faults) {
+    const auto it = table.find(f);
+    if (it == table.end()) continue;
+    std::string gates;
+    for (const auto& [g, c] : it->second.first) {
+      gates += (gates.empty() ? "" : ", ") + g + " " + std::to_string(c);
+    }
+    std::printf("| %s | %d | %d | %d | %s |\n", verdict::Name(f), it->second.runs,
+                it->second.detected, it->second.right, gates.c_str());
+  }
+  std::printf(
+      "\nfaulty runs: %d, detected %d, false accept %d (incl. %d good runs accepted "
+      "but not good), first reason right %d (%.1f %%)\n",
+      faulty_runs, faulty_detected, false_accept, accepted_not_good, faulty_right, right);
+  if (args.check) {
+    const bool ok = fr <= 1.0 && false_accept == 0 && right >= 90.0;
+    std::printf("%s\n", ok ? "CHECK PASSED" : "CHECK FAILED");
+    return ok ? 0 : 1;
+  }
+  return 0;
+}
