@@ -102,7 +102,7 @@ inline std::set<std::string> RightGates(Fault f) {
     case Fault::kEncoderOffset:
       return {"residual_rms"};
     case Fault::kAnglesSwapped:
-      return {"residual_rms", "field_direction"};
+      return {"residual_rms", "field_direction", "converged"};
     case Fault::kWrongHemisphere:
       return {"field_direction", "residual_rms"};
     case Fault::kNone:

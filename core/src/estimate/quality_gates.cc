@@ -134,8 +134,9 @@ Gate ConvergedGate(const GateInputs& in) {
       "converged", false, its, 0.0,
       Format("The solver stopped without converging (%s after %d iterations): the "
              "parameters are not a minimum of the fit and must not be used. The data "
-             "are far from the sensor model (wrong wiring, a wrong reference field, a "
-             "mostly broken run); check them and repeat the run.",
+             "are far from the sensor model (wrong wiring, turntable angle columns in the "
+             "wrong order, a wrong reference field, a mostly broken run); check them and "
+             "repeat the run.",
              s.termination == "NO_CONVERGENCE" ? "iteration limit reached" : "the solver failed",
              s.iterations));
 }

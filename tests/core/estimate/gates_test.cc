@@ -210,5 +210,82 @@ TEST(Gates, TooFewNoisySamplesTripParameterStd) {
   EXPECT_THAT(g.reason, HasSubstr("poorly determined"));
 }
 
+TEST(Gates, AMirroredSensorTripsHandednessAndNamesTheAxis) {
+  auto s = Simulate(Reduced(sim::SimulationOptions::ScenarioA(), 21, 36));
+  for (Sample& r : s.table.rows) r.v(1) = 2.0 * s.truth.offset(1) - r.v(1);  // Y reversed
+  CalibrationInput in = InputFrom(s, Method::kRobust);
+  const CalibrationOutcome o = Calibrate(in);
+  const Gate& g = Find(o, "handedness");
+  EXPECT_FALSE(g.passed);
+  EXPECT_LT(g.value, 0.0);
+  EXPECT_THAT(g.reason, HasSubstr("the Y output looks reversed in sign"));
+  ASSERT_FALSE(o.quality.reasons.empty());
+  EXPECT_THAT(o.quality.reasons[0], HasSubstr("left-handed"));
+  // A station that declares a left-handed sensor gets it accepted.
+  in.right_handed_axes = false;
+  EXPECT_TRUE(Find(Calibrate(in), "handedness").passed);
+  // Swapped X and Y outputs are named as such.
+  auto w = Simulate(Reduced(sim::SimulationOptions::ScenarioA(), 22, 36));
+  for (Sample& r : w.table.rows) std::swap(r.v(0), r.v(1));
+  EXPECT_THAT(Find(Calibrate(InputFrom(w, Method::kLinear)), "handedness").reason,
+              HasSubstr("the X and Y outputs look swapped"));
+}
+
+TEST(Gates, AGainThatChangesBetweenRepetitionsTripsValidation) {
+  auto s = Simulate(Reduced(sim::SimulationOptions::ScenarioA(), 23, 36));
+  const CalibrationOutcome good = Calibrate(InputFrom(s, Method::kRobust));
+  EXPECT_TRUE(Find(good, "validation").passed);
+  EXPECT_TRUE(Find(good, "validation_outliers").passed);
+  for (Sample& r : s.table.rows) {
+    if (s.table.FindSegment(r.segment)->role == SegmentRole::kValidate) {
+      r.v(2) = s.truth.offset(2) + 1.01 * (r.v(2) - s.truth.offset(2));
+    }
+  }
+  const CalibrationOutcome o = Calibrate(InputFrom(s, Method::kRobust));
+  const Gate& g = Find(o, "validation");
+  EXPECT_FALSE(g.passed);
+  EXPECT_THAT(g.reason, HasSubstr("did not behave the same in both repetitions"));
+  EXPECT_TRUE(Find(o, "residual_rms").passed);  // the fit itself is fine
+}
+
+TEST(Gates, TheRobustSolverReportsItsTerminationAndAConvergedGate) {
+  const auto s = Simulate(Reduced(sim::SimulationOptions::ScenarioA(), 24, 36));
+  const CalibrationOutcome o = Calibrate(InputFrom(s, Method::kRobust));
+  ASSERT_TRUE(o.solver.has_value());
+  EXPECT_EQ(o.solver->termination, "CONVERGENCE");
+  EXPECT_GT(o.solver->iterations, 0);
+  EXPECT_LE(o.solver->final_cost, o.solver->initial_cost);
+  EXPECT_TRUE(Find(o, "converged").passed);
+  // The direct methods have no iterative solver and so no converged gate.
+  const CalibrationOutcome lin = Calibrate(InputFrom(s, Method::kLinear));
+  EXPECT_FALSE(lin.solver.has_value());
+  for (const Gate& g : lin.quality.gates) EXPECT_NE(g.name, "converged");
+}
+
+TEST(Gates, ADeclaredAngleSigmaIsUsedAndAnOutOfRangeLimitIsNamedAsTheRequestNamesIt) {
+  auto o = Reduced(sim::SimulationOptions::ScenarioA(), 25, 36);
+  o.angle_error_deg = 0.08;
+  const auto s = Simulate(o);
+  CalibrationInput in = InputFrom(s, Method::kRobust);
+  const CalibrationOutcome est = Calibrate(in);
+  EXPECT_FALSE(est.angle_sigma_declared);
+  EXPECT_NEAR(est.angle_sigma_deg, 0.08, 0.04);
+  EXPECT_TRUE(Find(est, "residual_rms").passed) << Find(est, "residual_rms").reason;
+  in.angle_sigma_deg = 0.08;
+  const CalibrationOutcome dec = Calibrate(in);
+  EXPECT_TRUE(dec.angle_sigma_declared);
+  EXPECT_DOUBLE_EQ(dec.angle_sigma_deg, 0.08);
+  EXPECT_TRUE(Find(dec, "residual_rms").passed);
+  in.limits.min_sphere_coverage = 1.5;
+  try {
+    Calibrate(in);
+    FAIL() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(),
+                 "quality gate limits: The limit of the \"coverage\" gate must be a fraction of "
+                 "the sphere, a number from 0 to 1; got 1.5.");
+  }
+}
+
 }  // namespace
 }  // namespace magcal
