@@ -89,6 +89,8 @@ GateLimits ApplyGateOverrides(GateLimits limits, const std::map<std::string, dou
     if (name == "offset_bounds") slot = &limits.max_offset_nT;
     if (name == "field_magnitude") slot = &limits.max_field_magnitude_deviation_nT;
     if (name == "field_direction") slot = &limits.max_field_direction_deviation_deg;
+    if (name == "validation") slot = &limits.max_validation_ratio;
+    if (name == "validation_outliers") slot = &limits.max_validation_outlier_fraction;
     if (slot == nullptr) {
       throw Error(ErrorKind::kUnprocessable, "unknown quality gate '" + name + "'",
                   "/gates/" + name);
