@@ -82,6 +82,8 @@ service::CalibrationJob JobFrom(wire::CalibrationRequest request) {
                 "/method");
   }
   job.method = *method;
+  job.angle_sigma_deg = request.angle_sigma_deg;
+  job.right_handed_axes = request.right_handed_axes;
   job.limits = service::ApplyGateOverrides(GateLimits{}, request.gate_overrides);
   // Field units and counts read zero at zero field; a voltage output's zero
   // (2.5 V for a 0-5 V part, 0 V for a bipolar one) is the sensor's own.

@@ -396,6 +396,8 @@ std::string RenderCalibrationJson(const CalibrationRequest& request) {
     ref["declination_deg"] = *request.reference.declination_deg;
   head["reference"] = ref;
   head["turntable"] = {{"yaw_zero", std::string(ToString(request.yaw_zero))}};
+  if (request.angle_sigma_deg) head["turntable"]["angle_sigma_deg"] = *request.angle_sigma_deg;
+  if (!request.right_handed_axes) head["sensor_axes"] = "left_handed";
   head["method"] = request.method;
   head["output_unit"] = request.output_unit;
   if (!request.gate_overrides.empty()) head["gates"] = request.gate_overrides;

@@ -466,7 +466,7 @@ void ReadHead(const json& root, CalibrationRequest& request, ErrorCollector& err
   Reader read(errors);
   if (!read.Object(root, "",
                    {"station_id", "site", "reference", "turntable", "method", "output_unit",
-                    "segments", "samples", "gates"})) {
+                    "segments", "samples", "gates", "sensor_axes"})) {
     return;
   }
   if (auto station = read.String(root, "", "station_id", false)) {
@@ -500,7 +500,16 @@ void ReadHead(const json& root, CalibrationRequest& request, ErrorCollector& err
     request.reference.declination_deg = read.Number(*ref, "/reference", "declination_deg", false);
   }
   if (const json* tt = read.Find(root, "", "turntable", false);
-      tt != nullptr && read.Object(*tt, "/turntable", {"yaw_zero"})) {
+      tt != nullptr && read.Object(*tt, "/turntable", {"yaw_zero", "angle_sigma_deg"})) {
+    if (auto v = read.Number(*tt, "/turntable", "angle_sigma_deg", false)) {
+      if (std::isfinite(*v) && *v >= 0.0 && *v <= 5.0) {
+        request.angle_sigma_deg = *v;
+      } else {
+        errors.Unusable("/turntable/angle_sigma_deg",
+                        "turntable.angle_sigma_deg must be the turntable's angle error (1 sigma) "
+                        "in degrees, from 0 to 5.");
+      }
+    }
     if (auto v = read.String(*tt, "/turntable", "yaw_zero", false)) {
       if (auto y = ParseYawZero(*v)) {
         request.yaw_zero = *y;
@@ -508,6 +517,14 @@ void ReadHead(const json& root, CalibrationRequest& request, ErrorCollector& err
         errors.Unusable("/turntable/yaw_zero",
                         "Unknown yaw_zero \"" + *v + "\"; use magnetic_north or geographic_north.");
       }
+    }
+  }
+  if (auto v = read.String(root, "", "sensor_axes", false)) {
+    if (*v == "right_handed" || *v == "left_handed") {
+      request.right_handed_axes = *v == "right_handed";
+    } else {
+      errors.Unusable("/sensor_axes",
+                      "Unknown sensor_axes \"" + *v + "\"; use right_handed or left_handed.");
     }
   }
   if (auto v = read.String(root, "", "method", false)) request.method = *v;

@@ -115,6 +115,8 @@ CalibrationRun RunCalibration(const FieldModel& field_model, CalibrationJob job,
   input.method = job.method;
   input.limits = job.limits;
   input.nominal_zero = job.nominal_zero;
+  input.angle_sigma_deg = job.angle_sigma_deg;
+  input.right_handed_axes = job.right_handed_axes;
   const auto t0 = std::chrono::steady_clock::now();
   run.outcome = Calibrate(input);
   run.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

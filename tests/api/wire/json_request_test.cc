@@ -207,6 +207,11 @@ INSTANTIATE_TEST_SUITE_P(
                 R"("method": "auto", "method": "robust")", "/method", true},
         BadCase{"yaw_zero_unknown", R"("yaw_zero": "magnetic_north")", R"("yaw_zero": "south")",
                 "/turntable/yaw_zero", false},
+        BadCase{"angle_sigma_negative", R"("yaw_zero": "magnetic_north")",
+                R"("yaw_zero": "magnetic_north", "angle_sigma_deg": -0.1)",
+                "/turntable/angle_sigma_deg", false},
+        BadCase{"sensor_axes_unknown", R"("method": "auto")",
+                R"("method": "auto", "sensor_axes": "mirrored")", "/sensor_axes", false},
         BadCase{"station_control_char", R"("station_id": "line2-table1")",
                 R"("station_id": "a\u0001b")", "/station_id", false},
         BadCase{"gate_unknown", R"("method": "auto")", R"("method": "auto", "gates": {"vibes": 1})",
@@ -224,6 +229,25 @@ std::string OneStaticSegment(const std::string& rows) {
     "segments": [{"id": 0, "kind": "static"}],
     "samples": {"columns": ["segment", "yaw_deg", "pitch_deg", "roll_deg", "vx", "vy", "vz"], "rows": [)" +
          rows + "]}}";
+}
+
+TEST(JsonRequest, TurntableAngleSigmaAndSensorAxesAreReadWhenGiven) {
+  const CalibrationRequest plain = ParseCalibrationJson(ValidJson());
+  EXPECT_FALSE(plain.angle_sigma_deg.has_value());
+  EXPECT_TRUE(plain.right_handed_axes);
+  std::string body = ValidJson();
+  const std::string from = R"("yaw_zero": "magnetic_north")";
+  ASSERT_NE(body.find(from), std::string::npos);
+  body.replace(body.find(from), from.size(),
+               R"("yaw_zero": "magnetic_north", "angle_sigma_deg": 0.05)");
+  const std::string method = R"("method": "auto")";
+  ASSERT_NE(body.find(method), std::string::npos);
+  body.replace(body.find(method), method.size(),
+               R"("method": "auto", "sensor_axes": "left_handed")");
+  const CalibrationRequest r = ParseCalibrationJson(body);
+  ASSERT_TRUE(r.angle_sigma_deg.has_value());
+  EXPECT_DOUBLE_EQ(*r.angle_sigma_deg, 0.05);
+  EXPECT_FALSE(r.right_handed_axes);
 }
 
 TEST(JsonRequest, TooFewRowsIsUnprocessable) {

@@ -81,6 +81,9 @@ struct CalibrationJob {
   /// zero for outputs in field units or counts; unknown for a voltage output
   /// (its offset is then not judged by the offset_bounds gate).
   std::optional<Eigen::Vector3d> nominal_zero;
+  /// API.md turntable.angle_sigma_deg and sensor_axes (CalibrationInput).
+  std::optional<double> angle_sigma_deg;
+  bool right_handed_axes = true;
 };
 
 struct CalibrationRun {
