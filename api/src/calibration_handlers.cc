@@ -91,7 +91,7 @@ service::CalibrationJob JobFrom(wire::CalibrationRequest request) {
   return job;
 }
 
-wire::ErrorFigures Figures(const ErrorStats& s) { return {s.rms, s.max}; }
+wire::ErrorFigures Figures(const ErrorStats& s) { return {s.rms, s.max, s.p95}; }
 
 /// The calibration resource of API.md from the outcome and what the store assigned.
 wire::CalibrationResource Resource(const store::NewCalibration& c, const store::Assigned& a,
@@ -126,6 +126,14 @@ wire::CalibrationResource Resource(const store::NewCalibration& c, const store::
         wire::BeforeAfter{Figures(*o.roll_error_before_deg), Figures(*o.roll_error_after_deg)};
   }
   q.evaluated_on = o.evaluated_on;
+  q.evaluation_samples = static_cast<std::int64_t>(o.evaluation_samples);
+  q.evaluation_outliers = static_cast<std::int64_t>(o.evaluation_outliers);
+  if (o.solver) {
+    q.solver = wire::SolverDoc{o.solver->termination, o.solver->iterations, o.solver->initial_cost,
+                               o.solver->final_cost, o.solver->converged};
+  }
+  q.noise_model = wire::NoiseModelDoc{o.noise_estimate, o.angle_sigma_deg,
+                                      o.angle_sigma_declared ? "declared" : "estimated"};
   if (o.matrix_std && o.offset_std)
     q.parameter_std = wire::ParameterStd{*o.matrix_std, *o.offset_std};
   q.samples_used = static_cast<std::int64_t>(o.samples_used);

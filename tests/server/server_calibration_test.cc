@@ -78,6 +78,22 @@ TEST_F(Calibrations, StationFlowEndToEnd) {
   EXPECT_EQ(cal["serial"], "SN-FLOW-1");
   EXPECT_EQ(cal["version"], 1);
   EXPECT_EQ(cal["quality"]["evaluated_on"], "validate");
+  // What core computed reaches the wire: the solver's end, the noise model
+  // (angle sigma estimated: the request declares none) and inlier figures.
+  const json& quality = cal["quality"];
+  EXPECT_EQ(quality["solver"]["termination"], "CONVERGENCE") << quality.dump();
+  EXPECT_EQ(quality["solver"]["converged"], true);
+  EXPECT_GT(quality["solver"]["iterations"].get<int>(), 0);
+  EXPECT_LE(quality["solver"]["final_cost"].get<double>(),
+            quality["solver"]["initial_cost"].get<double>());
+  EXPECT_EQ(quality["noise_model"]["angle_sigma_source"], "estimated");
+  EXPECT_GE(quality["noise_model"]["angle_sigma_deg"].get<double>(), 0.0);
+  EXPECT_GT(quality["noise_model"]["sensor_noise"].get<double>(), 0.0);
+  EXPECT_GT(quality["evaluation_samples"].get<int>(), 0);
+  EXPECT_GE(quality["evaluation_outliers"].get<int>(), 0);
+  const json& after = quality["field_error_nT"]["after"];
+  EXPECT_LE(after["p95"].get<double>(), after["max"].get<double>());
+  EXPECT_GT(after["p95"].get<double>(), 0.0);
 
   auto p = server_->Client()->Get("/v1/sensors/SN-FLOW-1/parameters");
   ASSERT_TRUE(p);
@@ -238,6 +254,23 @@ TEST_F(Calibrations, CsvAndGzipBodiesAreAccepted) {
       csv, "text/csv");
   ASSERT_TRUE(res);
   EXPECT_EQ(res->status, 201) << res->body;
+  // The CSV path takes turntable.angle_sigma_deg and sensor_axes as query
+  // parameters: a right-handed sensor declared left-handed fails handedness.
+  auto declared = server_->Client()->Post(
+      "/v1/sensors/SN-CSV-2/"
+      "calibrations?latitude_deg=30.67&longitude_deg=104.06&altitude_m=500&date=2020-01-01&model="
+      "igrf13&yaw_zero=geographic_north&method=robust&angle_sigma_deg=0.02&sensor_axes=left_"
+      "handed",
+      csv, "text/csv");
+  ASSERT_TRUE(declared);
+  ASSERT_EQ(declared->status, 201) << declared->body;
+  const json dq = json::parse(declared->body)["quality"];
+  EXPECT_EQ(dq["noise_model"]["angle_sigma_source"], "declared");
+  EXPECT_EQ(dq["noise_model"]["angle_sigma_deg"], 0.02);
+  bool handedness_failed = false;
+  for (const json& g : dq["gates"])
+    if (g["name"] == "handedness") handedness_failed = !g["passed"].get<bool>();
+  EXPECT_TRUE(handedness_failed) << dq.dump();
   const std::string gz = wire::GzipCompress(Body(*sim_, "linear"));
   auto zres = Post("SN-GZ-1", gz, {{"Content-Encoding", "gzip"}});
   ASSERT_TRUE(zres);

@@ -247,6 +247,26 @@ void ReadQuery(const QueryParams& query, CalibrationRequest& request, ErrorColle
                        false);
     }
   }
+  // turntable.angle_sigma_deg and sensor_axes of a JSON body.
+  if (auto v = Number(query, "angle_sigma_deg", false, errors)) {
+    if (*v >= 0.0 && *v <= 5.0) {
+      request.angle_sigma_deg = *v;
+    } else {
+      errors.Parameter("angle_sigma_deg",
+                       "angle_sigma_deg must be the turntable's angle error (1 sigma) in degrees, "
+                       "from 0 to 5.",
+                       false);
+    }
+  }
+  if (auto v = Single(query, "sensor_axes", errors)) {
+    if (*v == "right_handed" || *v == "left_handed") {
+      request.right_handed_axes = *v == "right_handed";
+    } else {
+      errors.Parameter("sensor_axes",
+                       "Unknown sensor_axes \"" + *v + "\"; use right_handed or left_handed.",
+                       false);
+    }
+  }
   if (auto v = Single(query, "method", errors)) request.method = *v;
   if (auto v = Single(query, "output_unit", errors)) request.output_unit = *v;
   for (const auto& [name, value] : query) {

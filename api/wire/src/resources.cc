@@ -21,7 +21,11 @@ json MatrixJson(const Matrix3& m) {
   return rows;
 }
 json VectorJson(const Vector3& v) { return json::array({v(0), v(1), v(2)}); }
-json FiguresJson(const ErrorFigures& f) { return {{"rms", f.rms}, {"max", f.max}}; }
+json FiguresJson(const ErrorFigures& f) {
+  json out = {{"rms", f.rms}, {"max", f.max}};
+  if (f.p95) out["p95"] = *f.p95;
+  return out;
+}
 json BeforeAfterJson(const BeforeAfter& b) {
   return {{"before", FiguresJson(b.before)}, {"after", FiguresJson(b.after)}};
 }
@@ -102,7 +106,11 @@ class Doc {
   std::string pointer_;
 };
 
-ErrorFigures FiguresFrom(const Doc& d) { return {d.Number("rms"), d.Number("max")}; }
+ErrorFigures FiguresFrom(const Doc& d) {
+  ErrorFigures f{d.Number("rms"), d.Number("max"), std::nullopt};
+  if (d.Has("p95")) f.p95 = d.Number("p95");
+  return f;
+}
 BeforeAfter BeforeAfterFrom(const Doc& d) {
   return {FiguresFrom(d.Object("before")), FiguresFrom(d.Object("after"))};
 }
@@ -192,6 +200,20 @@ nlohmann::json ToJson(const CalibrationResource& r) {
                   {"samples_used", q.samples_used},
                   {"outliers_rejected", q.outliers_rejected}};
   if (q.roll_error_deg) quality["roll_error_deg"] = BeforeAfterJson(*q.roll_error_deg);
+  if (q.evaluation_samples) quality["evaluation_samples"] = *q.evaluation_samples;
+  if (q.evaluation_outliers) quality["evaluation_outliers"] = *q.evaluation_outliers;
+  if (q.solver) {
+    quality["solver"] = {{"termination", q.solver->termination},
+                         {"iterations", q.solver->iterations},
+                         {"initial_cost", q.solver->initial_cost},
+                         {"final_cost", q.solver->final_cost},
+                         {"converged", q.solver->converged}};
+  }
+  if (q.noise_model) {
+    quality["noise_model"] = {{"sensor_noise", q.noise_model->sensor_noise},
+                              {"angle_sigma_deg", q.noise_model->angle_sigma_deg},
+                              {"angle_sigma_source", q.noise_model->angle_sigma_source}};
+  }
   if (q.parameter_std) {
     quality["parameter_std"] = {{"matrix", MatrixJson(q.parameter_std->matrix)},
                                 {"offset", VectorJson(q.parameter_std->offset)}};
@@ -397,6 +419,20 @@ CalibrationResource CalibrationResourceFromJson(const nlohmann::json& document) 
   if (q.Has("roll_error_deg"))
     r.quality.roll_error_deg = BeforeAfterFrom(q.Object("roll_error_deg"));
   r.quality.evaluated_on = q.String("evaluated_on");
+  if (q.Has("evaluation_samples")) r.quality.evaluation_samples = q.Integer("evaluation_samples");
+  if (q.Has("evaluation_outliers"))
+    r.quality.evaluation_outliers = q.Integer("evaluation_outliers");
+  if (q.Has("solver")) {
+    const Doc s = q.Object("solver");
+    r.quality.solver =
+        SolverDoc{s.String("termination"), s.Integer("iterations"), s.Number("initial_cost"),
+                  s.Number("final_cost"), s.Bool("converged")};
+  }
+  if (q.Has("noise_model")) {
+    const Doc n = q.Object("noise_model");
+    r.quality.noise_model = NoiseModelDoc{n.Number("sensor_noise"), n.Number("angle_sigma_deg"),
+                                          n.String("angle_sigma_source")};
+  }
   if (q.Has("parameter_std")) {
     const Doc s = q.Object("parameter_std");
     r.quality.parameter_std = ParameterStd{s.Mat("matrix"), s.Vec("offset")};

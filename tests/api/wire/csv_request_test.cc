@@ -57,7 +57,11 @@ TEST(CsvRequest, ParsesRowsAndQueryParameters) {
   q.emplace("total_nT", "50941.4");
   q.emplace("yaw_zero", "geographic_north");
   q.emplace("gate.coverage", "0.2");
+  q.emplace("angle_sigma_deg", "0.05");
+  q.emplace("sensor_axes", "left_handed");
   const CalibrationRequest r = ParseCalibrationCsv(ValidCsv(), q);
+  EXPECT_EQ(r.angle_sigma_deg, std::optional<double>(0.05));
+  EXPECT_FALSE(r.right_handed_axes);
   EXPECT_DOUBLE_EQ(r.site.longitude_deg, 104.06);
   EXPECT_EQ(r.site.date, "2020-01-01");
   EXPECT_EQ(r.method, "robust");
@@ -152,6 +156,10 @@ TEST(CsvRequest, QueryProblemsNameTheParameter) {
         Case{"segments", "0:spin:fit,1:static:validate", "segments", false},
         Case{"segments", "x:static", "segments", true},
         Case{"gate.coverage", "many", "gate.coverage", true},
+        Case{"angle_sigma_deg", "wide", "angle_sigma_deg", true},
+        Case{"angle_sigma_deg", "7", "angle_sigma_deg", false},
+        Case{"angle_sigma_deg", "-0.1", "angle_sigma_deg", false},
+        Case{"sensor_axes", "mirrored", "sensor_axes", false},
         Case{"gate.vibes", "1", "gate.vibes", false}}) {
     QueryParams q = BaseQuery();
     q.erase(c.name);

@@ -79,9 +79,13 @@ CalibrationResource SampleResource() {
                      {"coverage", false, 0.1, 0.3, "Only 10% of the sphere was covered."},
                      {"offset_bounds", true, 61000.0, 50000.0, "reported, not judged", false}};
   r.quality.reasons = {"Only 10% of the sphere was covered."};
-  r.quality.field_error_nT = {{4000.5, 5000.25}, {1000.0, 1200.0}};
-  r.quality.roll_error_deg = BeforeAfter{{6.0, 7.0}, {2.0, 2.5}};
+  r.quality.field_error_nT = {{4000.5, 5000.25, 4900.0}, {1000.0, 1200.0, 1100.5}};
+  r.quality.roll_error_deg = BeforeAfter{{6.0, 7.0, 6.5}, {2.0, 2.5, 2.25}};
   r.quality.evaluated_on = "validate";
+  r.quality.evaluation_samples = 78000;
+  r.quality.evaluation_outliers = 31;
+  r.quality.solver = SolverDoc{"CONVERGENCE", 7, 1234.5, 610.25, true};
+  r.quality.noise_model = NoiseModelDoc{0.0011, 0.043, "estimated"};
   r.quality.parameter_std = ParameterStd{Matrix3::Constant(1e-9), Vector3::Constant(1e-4)};
   r.quality.samples_used = 390000;
   r.quality.outliers_rejected = 12;
@@ -96,10 +100,41 @@ TEST(CalibrationResource, RoundTripsThroughJsonExactly) {
   no_optional.parameters.estimated_field.reset();
   no_optional.quality.roll_error_deg.reset();
   no_optional.quality.parameter_std.reset();
+  no_optional.quality.solver.reset();
+  no_optional.quality.noise_model.reset();
+  no_optional.quality.field_error_nT.after.p95.reset();
   const nlohmann::json j = ToJson(no_optional);
   EXPECT_TRUE(j.at("version").is_null());
   EXPECT_FALSE(j.at("quality").contains("roll_error_deg"));
   EXPECT_EQ(ParseCalibrationResource(j.dump()), no_optional);
+}
+
+TEST(CalibrationResource, CarriesSolverNoiseModelAndInlierFigures) {
+  const nlohmann::json q = ToJson(SampleResource()).at("quality");
+  EXPECT_EQ(q.at("solver").at("termination"), "CONVERGENCE");
+  EXPECT_EQ(q.at("solver").at("iterations"), 7);
+  EXPECT_EQ(q.at("solver").at("initial_cost"), 1234.5);
+  EXPECT_EQ(q.at("solver").at("final_cost"), 610.25);
+  EXPECT_EQ(q.at("solver").at("converged"), true);
+  EXPECT_EQ(q.at("noise_model").at("angle_sigma_deg"), 0.043);
+  EXPECT_EQ(q.at("noise_model").at("angle_sigma_source"), "estimated");
+  EXPECT_EQ(q.at("noise_model").at("sensor_noise"), 0.0011);
+  EXPECT_EQ(q.at("field_error_nT").at("after").at("p95"), 1100.5);
+  EXPECT_EQ(q.at("roll_error_deg").at("before").at("p95"), 6.5);
+  EXPECT_EQ(q.at("evaluation_samples"), 78000);
+  EXPECT_EQ(q.at("evaluation_outliers"), 31);
+  // Documents stored before these members existed still parse, without them.
+  nlohmann::json old = ToJson(SampleResource());
+  for (const char* m : {"solver", "noise_model", "evaluation_samples", "evaluation_outliers"})
+    old["quality"].erase(m);
+  old["quality"]["field_error_nT"]["after"].erase("p95");
+  const CalibrationResource parsed = ParseCalibrationResource(old.dump());
+  EXPECT_FALSE(parsed.quality.solver);
+  EXPECT_FALSE(parsed.quality.noise_model);
+  EXPECT_FALSE(parsed.quality.evaluation_outliers);
+  EXPECT_FALSE(parsed.quality.field_error_nT.after.p95);
+  old["quality"]["solver"] = {{"termination", "CONVERGENCE"}};
+  EXPECT_THROW((void)ParseCalibrationResource(old.dump()), ValidationError);
 }
 
 TEST(CalibrationResource, GatesSayWhetherTheyWereJudged) {

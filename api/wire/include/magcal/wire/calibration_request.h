@@ -94,10 +94,10 @@ struct CalibrationRequest {
   Site site;
   ReferenceSpec reference{std::string("igrf14"), {}, {}, {}};
   YawZero yaw_zero = YawZero::kMagneticNorth;
-  /// `turntable.angle_sigma_deg` (extension, JSON bodies): the turntable's
+  /// `turntable.angle_sigma_deg` (extension; CSV: ?angle_sigma_deg=): the turntable's
   /// per-setting angle error, 1 σ, degrees, 0 to 5; absent: estimated from the data.
   std::optional<double> angle_sigma_deg;
-  /// `sensor_axes` (extension, JSON bodies): "right_handed" (default) or
+  /// `sensor_axes` (extension; CSV: ?sensor_axes=): "right_handed" (default) or
   /// "left_handed"; the handedness gate holds det(M) to it.
   bool right_handed_axes = true;
   std::string method = "auto";                   ///< as sent ("auto" is resolved by the estimator)

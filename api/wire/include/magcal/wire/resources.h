@@ -102,7 +102,8 @@ struct Gate {
 
 struct ErrorFigures {
   double rms = 0.0;
-  double max = 0.0;  ///< max |error|
+  double max = 0.0;           ///< max |error|
+  std::optional<double> p95;  ///< 95th percentile of |error| (absent in older answers)
   friend bool operator==(const ErrorFigures&, const ErrorFigures&) = default;
 };
 struct BeforeAfter {
@@ -118,6 +119,25 @@ struct ParameterStd {
   bool operator==(const ParameterStd&) const = default;
 };
 
+/// `quality.solver`: how the iterative solver of the fit ended (robust and
+/// ellipsoid methods; Ceres' Summary).
+struct SolverDoc {
+  std::string termination;  ///< "CONVERGENCE", "NO_CONVERGENCE", "FAILURE", ...
+  std::int64_t iterations = 0;
+  double initial_cost = 0.0;  ///< ½ Σ r² with the loss applied, r in noise sigmas
+  double final_cost = 0.0;
+  bool converged = false;
+  friend bool operator==(const SolverDoc&, const SolverDoc&) = default;
+};
+
+/// `quality.noise_model`: the noise the gates judged the residuals against.
+struct NoiseModelDoc {
+  double sensor_noise = 0.0;       ///< one output sample, output units
+  double angle_sigma_deg = 0.0;    ///< per-setting turntable angle error, degrees
+  std::string angle_sigma_source;  ///< "declared" (request) or "estimated" (from the data)
+  friend bool operator==(const NoiseModelDoc&, const NoiseModelDoc&) = default;
+};
+
 /// `quality` of the calibration resource: the verdict.
 struct Quality {
   bool passed = false;
@@ -126,6 +146,12 @@ struct Quality {
   BeforeAfter field_error_nT;
   std::optional<BeforeAfter> roll_error_deg;  ///< absent for attitude-free data
   std::string evaluated_on;                   ///< "validate" or "fit"
+  /// Evaluation samples the figures cover (inliers) and those left out as
+  /// outliers (absent in older answers).
+  std::optional<std::int64_t> evaluation_samples;
+  std::optional<std::int64_t> evaluation_outliers;
+  std::optional<SolverDoc> solver;
+  std::optional<NoiseModelDoc> noise_model;
   std::optional<ParameterStd> parameter_std;
   std::int64_t samples_used = 0;
   std::int64_t outliers_rejected = 0;
