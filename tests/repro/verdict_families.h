@@ -94,15 +94,15 @@ inline std::set<std::string> RightGates(Fault f) {
     case Fault::kStuckAxis:
       return {"conditioning", "gain_bounds"};
     case Fault::kClippedAxis:
-      return {"residual_rms", "outlier_fraction"};
+      return {"clipping", "residual_rms", "outlier_fraction"};
     case Fault::kOffsetDrift:
       return {"residual_rms", "validation"};
     case Fault::kSteelNearby:
     case Fault::kEncoderScale:
     case Fault::kEncoderOffset:
-      return {"residual_rms"};
+      return {"residual_rms", "angle_scatter"};
     case Fault::kAnglesSwapped:
-      return {"residual_rms", "field_direction", "converged"};
+      return {"residual_rms", "angle_scatter", "field_direction", "converged"};
     case Fault::kWrongHemisphere:
       return {"field_direction", "residual_rms"};
     case Fault::kNone:
@@ -126,7 +126,15 @@ inline Run MakeRun(std::uint64_t index, Fault fault, int samples_per_turn) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::normal_distribution<double> n(0.0, 1.0);
   const double f = 22000.0 + 44000.0 * u(rng);
-  const double incl = (u(rng) < 0.5 ? -1.0 : 1.0) * 80.0 * u(rng);
+  double incl = (u(rng) < 0.5 ? -1.0 : 1.0) * 80.0 * u(rng);
+  // A site in the wrong hemisphere turns the reference field by 2|I|. Below
+  // |I| ≈ 2.5° that is less than the field_direction limit (3°) less what an
+  // 800 nT indoor deviation can turn the field (up to 2.1° at 22 µT): the
+  // protocol cannot tell the error from the deviation, and the fit (which
+  // estimates I and D) is still right. The fault is drawn where it is
+  // detectable, |I| 4–80° (docs/estimators.md, verdict quality).
+  if (fault == Fault::kWrongHemisphere)
+    incl = (incl < 0 ? -1.0 : 1.0) * (4.0 + 0.95 * std::abs(incl));
   const double decl = -20.0 + 40.0 * u(rng);
   const ReferenceField model = ReferenceField::FromFid(f, incl, decl);
   Eigen::Vector3d dev(n(rng), n(rng), n(rng));

@@ -34,12 +34,13 @@ struct Args {
   int samples_per_turn = 36;
   bool check = false;
   bool verbose = false;
+  int only_faulty = -1;  ///< run just this faulty run (its index in the family)
 };
 
 [[noreturn]] void Usage() {
   std::cerr << "usage: magcal_verdict_quality [--good N] [--faulty N] "
                "[--method auto|robust|paper|linear] [--samples-per-turn N] [--check] "
-               "[--verbose]\n";
+               "[--verbose] [--only-faulty I]\n";
   std::exit(2);
 }
 
@@ -65,6 +66,10 @@ Args Parse(int argc, char** argv) {
       a.check = true;
     } else if (k == "--verbose") {
       a.verbose = true;
+    } else if (k == "--only-faulty") {
+      a.only_faulty = std::atoi(value().c_str());
+      a.verbose = true;
+      a.good = 0;
     } else {
       Usage();
     }
@@ -128,6 +133,7 @@ int main(int argc, char** argv) {
   const auto& faults = verdict::AllFaults();
   int faulty_runs = 0, faulty_detected = 0, faulty_right = 0;
   for (int i = 0; i < args.faulty; ++i) {
+    if (args.only_faulty >= 0 && i != args.only_faulty) continue;
     const Fault fault = faults[static_cast<std::size_t>(i) % faults.size()];
     verdict::Run run =
         verdict::MakeRun(static_cast<std::uint64_t>(10000 + i), fault, args.samples_per_turn);
@@ -142,6 +148,15 @@ int main(int argc, char** argv) {
       if (args.verbose) {
         std::printf("%s #%d: %s\n", verdict::Name(fault), i,
                     o.quality.reasons.empty() ? "ACCEPTED" : o.quality.reasons[0].c_str());
+        if (o.quality.reasons.empty()) {
+          std::printf("  F %.0f nT, I %.2f deg, noise %.2f mV, angle error %.3f deg, spikes %.3f:",
+                      run.options.true_field.total_nT(),
+                      run.options.reference_field.inclination_deg(), 1e3 * run.options.noise_V,
+                      run.angle_error_deg, run.options.outlier_fraction);
+          for (const auto& g : o.quality.gates)
+            std::printf(" %s %.4g/%.4g", g.name.c_str(), g.value, g.limit);
+          std::printf("; angle sigma %.3f deg\n", o.angle_sigma_deg);
+        }
       }
     } catch (const std::exception& e) {
       first = "refused";  // unusable input: detected, its sentence names the problem

@@ -246,6 +246,8 @@ bool GateLimits::IsValid(std::string* why) const {
       {"validation", "a ratio to the predicted scatter", max_validation_ratio, 0.0, 1e9},
       {"validation_outliers", "a fraction of the held-out samples", max_validation_outlier_fraction,
        0.0, 1.0},
+      {"angle_scatter", "an angle in degrees", max_angle_sigma_deg, 0.0, 180.0},
+      {"clipping", "a fraction of the samples", max_clipped_fraction, 0.0, 1.0},
   };
   for (const Check& c : checks) {
     if (!std::isfinite(c.value) || c.value < c.lo || c.value > c.hi) {
@@ -408,7 +410,32 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
   gi.noise_estimate = out.noise_estimate;
   gi.angle_sigma_deg = out.angle_sigma_deg;
   gi.angle_sigma_declared = out.angle_sigma_declared;
+  gi.angle_scatter_judged = method != Method::kPaper;
   gi.outliers = out.outliers_rejected;
+  // A clipped output repeats its rail value: count, per axis and end, the
+  // samples within 0.001 σ of the extreme (one sample for noisy, unclipped data).
+  gi.table_samples = table.rows.size();
+  for (int axis = 0; axis < 3 && !table.rows.empty(); ++axis) {
+    double lo = table.rows.front().v(axis), hi = lo;
+    for (const Sample& s : table.rows) {
+      lo = std::min(lo, s.v(axis));
+      hi = std::max(hi, s.v(axis));
+    }
+    const double tol = 1e-3 * out.noise_estimate;
+    std::size_t n_lo = 0, n_hi = 0;
+    for (const Sample& s : table.rows) {
+      n_lo += s.v(axis) <= lo + tol ? 1U : 0U;
+      n_hi += s.v(axis) >= hi - tol ? 1U : 0U;
+    }
+    for (const bool high : {false, true}) {
+      const std::size_t n = high ? n_hi : n_lo;
+      if (n > gi.flat_extreme_samples) {
+        gi.flat_extreme_samples = n;
+        gi.flat_extreme_axis = axis;
+        gi.flat_extreme_high = high;
+      }
+    }
+  }
   gi.solver = out.solver;
 
   // Figures on held-out data when there are any (MODEL.md §9), over the

@@ -287,5 +287,32 @@ TEST(Gates, ADeclaredAngleSigmaIsUsedAndAnOutOfRangeLimitIsNamedAsTheRequestName
   }
 }
 
+TEST(Gates, AClippedOutputTripsClipping) {
+  auto s = Simulate(Reduced(sim::SimulationOptions::ScenarioA(), 26, 36));
+  const CalibrationOutcome good = Calibrate(InputFrom(s, Method::kRobust));
+  EXPECT_TRUE(Find(good, "clipping").passed) << Find(good, "clipping").reason;
+  // Z clipped at 60 % of its swing: every sample beyond sits on the rail value.
+  const double f = s.reference_field.total_nT();
+  const double rail = s.truth.offset(2) + 0.6 * s.truth.matrix.row(2).norm() * f;
+  for (Sample& r : s.table.rows) r.v(2) = std::min(r.v(2), rail);
+  const CalibrationOutcome o = Calibrate(InputFrom(s, Method::kRobust));
+  const Gate& g = Find(o, "clipping");
+  EXPECT_FALSE(g.passed);
+  EXPECT_THAT(g.reason, HasSubstr("largest value of the Z output"));
+}
+
+TEST(Gates, APitchEncoderZeroErrorTripsAngleScatterOrResiduals) {
+  auto s = Simulate(Reduced(sim::SimulationOptions::ScenarioA(), 27, 36));
+  EXPECT_TRUE(Find(Calibrate(InputFrom(s, Method::kRobust)), "angle_scatter").passed);
+  for (Sample& r : s.table.rows) r.pitch_deg += 0.5;
+  const CalibrationOutcome o = Calibrate(InputFrom(s, Method::kRobust));
+  EXPECT_FALSE(o.quality.passed);
+  EXPECT_TRUE(!Find(o, "angle_scatter").passed || !Find(o, "residual_rms").passed);
+  // A declared angle error is the station's word: reported, not judged.
+  CalibrationInput in = InputFrom(s, Method::kRobust);
+  in.angle_sigma_deg = 0.02;
+  EXPECT_FALSE(Find(Calibrate(in), "angle_scatter").judged);
+}
+
 }  // namespace
 }  // namespace magcal
