@@ -100,9 +100,9 @@ inline std::set<std::string> RightGates(Fault f) {
     case Fault::kSteelNearby:
     case Fault::kEncoderScale:
     case Fault::kEncoderOffset:
-      return {"residual_rms", "angle_scatter"};
+      return {"residual_rms"};
     case Fault::kAnglesSwapped:
-      return {"residual_rms", "angle_scatter", "field_direction", "converged"};
+      return {"residual_rms", "field_direction", "converged"};
     case Fault::kWrongHemisphere:
       return {"field_direction", "residual_rms"};
     case Fault::kNone:

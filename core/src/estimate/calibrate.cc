@@ -246,7 +246,6 @@ bool GateLimits::IsValid(std::string* why) const {
       {"validation", "a ratio to the predicted scatter", max_validation_ratio, 0.0, 1e9},
       {"validation_outliers", "a fraction of the held-out samples", max_validation_outlier_fraction,
        0.0, 1.0},
-      {"angle_scatter", "an angle in degrees", max_angle_sigma_deg, 0.0, 180.0},
       {"clipping", "a fraction of the samples", max_clipped_fraction, 0.0, 1.0},
   };
   for (const Check& c : checks) {
@@ -410,7 +409,6 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
   gi.noise_estimate = out.noise_estimate;
   gi.angle_sigma_deg = out.angle_sigma_deg;
   gi.angle_sigma_declared = out.angle_sigma_declared;
-  gi.angle_scatter_judged = method != Method::kPaper;
   gi.outliers = out.outliers_rejected;
   // A clipped output repeats its rail value: count, per axis and end, the
   // samples within 0.001 σ of the extreme (one sample for noisy, unclipped data).

@@ -178,35 +178,6 @@ Gate ValidationOutlierGate(const GateInputs& in, const GateLimits& l) {
                      100.0 * v, in.validation_outliers, in.validation_samples, 100.0 * lim));
 }
 
-Gate AngleScatterGate(const GateInputs& in, const GateLimits& l) {
-  const double lim = l.max_angle_sigma_deg;
-  if (!in.angle_scatter_judged) {
-    return NotJudged("angle_scatter", in.angle_sigma_deg, lim,
-                     Format("The staged method's residuals need a turntable angle scatter of "
-                            "%.3f°; reported, not judged (its model is not fitted to all the "
-                            "data at once, and its own misfit shows in this figure).",
-                            in.angle_sigma_deg));
-  }
-  if (in.angle_sigma_declared) {
-    return NotJudged("angle_scatter", in.angle_sigma_deg, lim,
-                     Format("The turntable angle error was declared as %.3f°; the residual gates "
-                            "hold the fit to it.",
-                            in.angle_sigma_deg));
-  }
-  if (in.angle_sigma_deg <= lim) {
-    return Make("angle_scatter", true, in.angle_sigma_deg, lim,
-                Format("The data fit with a turntable angle scatter of %.3f° per setting, within "
-                       "the %.2f° a calibration turntable keeps.",
-                       in.angle_sigma_deg, lim));
-  }
-  return Make("angle_scatter", false, in.angle_sigma_deg, lim,
-              Format("The data fit only if every turntable setting were %.2f° off (limit %.2f°): "
-                     "the recorded angles do not match the table's attitude. Check the encoder "
-                     "zero and scale of each axis (pitch included) and the order of the angle "
-                     "columns, and look for steel near the table; then repeat the run.",
-                     in.angle_sigma_deg, lim));
-}
-
 Gate ClippingGate(const GateInputs& in, const GateLimits& l) {
   const double lim = l.max_clipped_fraction;
   const double frac = in.table_samples > 0 ? static_cast<double>(in.flat_extreme_samples) /
@@ -420,7 +391,6 @@ QualityReport EvaluateGates(const GateInputs& in, const GateLimits& limits) {
   report.gates.push_back(ConditioningGate(in, limits));
   report.gates.push_back(ClippingGate(in, limits));
   report.gates.push_back(ResidualGate(in, limits));
-  if (in.attitudes_known) report.gates.push_back(AngleScatterGate(in, limits));
   if (in.field_direction_deviation_deg) report.gates.push_back(FieldDirectionGate(in, limits));
   report.gates.push_back(HandednessGate(in));
   if (in.parameter_std_evaluated) report.gates.push_back(ParameterStdGate(in, limits));

@@ -91,7 +91,6 @@ GateLimits ApplyGateOverrides(GateLimits limits, const std::map<std::string, dou
     if (name == "field_direction") slot = &limits.max_field_direction_deviation_deg;
     if (name == "validation") slot = &limits.max_validation_ratio;
     if (name == "validation_outliers") slot = &limits.max_validation_outlier_fraction;
-    if (name == "angle_scatter") slot = &limits.max_angle_sigma_deg;
     if (name == "clipping") slot = &limits.max_clipped_fraction;
     if (slot == nullptr) {
       throw Error(ErrorKind::kUnprocessable, "unknown quality gate '" + name + "'",

@@ -301,18 +301,5 @@ TEST(Gates, AClippedOutputTripsClipping) {
   EXPECT_THAT(g.reason, HasSubstr("largest value of the Z output"));
 }
 
-TEST(Gates, APitchEncoderZeroErrorTripsAngleScatterOrResiduals) {
-  auto s = Simulate(Reduced(sim::SimulationOptions::ScenarioA(), 27, 36));
-  EXPECT_TRUE(Find(Calibrate(InputFrom(s, Method::kRobust)), "angle_scatter").passed);
-  for (Sample& r : s.table.rows) r.pitch_deg += 0.5;
-  const CalibrationOutcome o = Calibrate(InputFrom(s, Method::kRobust));
-  EXPECT_FALSE(o.quality.passed);
-  EXPECT_TRUE(!Find(o, "angle_scatter").passed || !Find(o, "residual_rms").passed);
-  // A declared angle error is the station's word: reported, not judged.
-  CalibrationInput in = InputFrom(s, Method::kRobust);
-  in.angle_sigma_deg = 0.02;
-  EXPECT_FALSE(Find(Calibrate(in), "angle_scatter").judged);
-}
-
 }  // namespace
 }  // namespace magcal

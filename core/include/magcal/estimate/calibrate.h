@@ -79,11 +79,6 @@ struct GateLimits {
   double max_validation_ratio = 2.5;
   /// "validation_outliers": fraction of held-out samples that are outliers.
   double max_validation_outlier_fraction = 0.05;
-  /// "angle_scatter": the turntable angle error σ the data need when it is
-  /// estimated, degrees. A calibration turntable sets its angles to a few
-  /// hundredths of a degree; a misfit (a pitch encoder zero error, steel) that
-  /// the estimate absorbs drives it far beyond that. Not judged when declared.
-  double max_angle_sigma_deg = 0.3;
   /// "clipping": fraction of all samples (fit and held-out) that sit on a
   /// flat extreme of one output (within 0.001 σ of its largest or smallest
   /// value): a clipped or saturated axis.

@@ -40,9 +40,6 @@ struct GateInputs {
   /// The turntable part of the noise model (noise_model.h), degrees.
   double angle_sigma_deg = 0.0;
   bool angle_sigma_declared = false;
-  /// False for the staged paper method: its model is not the best fit under
-  /// the noise model, so its own misfit inflates the estimated angle scatter.
-  bool angle_scatter_judged = true;
   /// Samples on the flattest extreme of one output (fit and held-out), the
   /// axis and end (true = largest value), and all samples of the table.
   std::size_t flat_extreme_samples = 0;
