@@ -89,6 +89,9 @@ GateLimits ApplyGateOverrides(GateLimits limits, const std::map<std::string, dou
     if (name == "offset_bounds") slot = &limits.max_offset_nT;
     if (name == "field_magnitude") slot = &limits.max_field_magnitude_deviation_nT;
     if (name == "field_direction") slot = &limits.max_field_direction_deviation_deg;
+    if (name == "validation") slot = &limits.max_validation_ratio;
+    if (name == "validation_outliers") slot = &limits.max_validation_outlier_fraction;
+    if (name == "clipping") slot = &limits.max_clipped_fraction;
     if (slot == nullptr) {
       throw Error(ErrorKind::kUnprocessable, "unknown quality gate '" + name + "'",
                   "/gates/" + name);
@@ -113,6 +116,8 @@ CalibrationRun RunCalibration(const FieldModel& field_model, CalibrationJob job,
   input.method = job.method;
   input.limits = job.limits;
   input.nominal_zero = job.nominal_zero;
+  input.angle_sigma_deg = job.angle_sigma_deg;
+  input.right_handed_axes = job.right_handed_axes;
   const auto t0 = std::chrono::steady_clock::now();
   run.outcome = Calibrate(input);
   run.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
