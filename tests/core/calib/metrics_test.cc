@@ -1,4 +1,4 @@
-// MODEL.md §9: roll from the compensated field and the evaluation metrics.
+// docs/spec/model.md §9: roll from the compensated field and the evaluation metrics.
 #include "magcal/calib/metrics.h"
 
 #include <gtest/gtest.h>
