@@ -93,7 +93,7 @@ service::CalibrationJob JobFrom(wire::CalibrationRequest request) {
 
 wire::ErrorFigures Figures(const ErrorStats& s) { return {s.rms, s.max, s.p95}; }
 
-/// The calibration resource of docs/spec/api.md from the outcome and what the store assigned.
+/// The calibration resource of API.md from the outcome and what the store assigned.
 wire::CalibrationResource Resource(const store::NewCalibration& c, const store::Assigned& a,
                                    const service::CalibrationRun& run, const std::string& unit) {
   const CalibrationOutcome& o = run.outcome;

@@ -18,7 +18,7 @@
 
 namespace magcal::api::detail {
 
-/// Who may call a route (docs/spec/api.md §1.3 "Auth and roles").
+/// Who may call a route (API.md "Auth").
 enum class Permission {
   kPublic,      ///< no key needed (probes, metrics, the OpenAPI document)
   kRead,        ///< station, reader or admin

@@ -8,7 +8,7 @@
 //   (d) the compensated field's direction in the sensor frame (azimuth/elevation)
 //       and its XY/XZ/YZ projections before and after compensation;
 //   (e) the per-axis residual against sample index, by segment kind.
-// "Before" is the per-axis conversion of docs/spec/model.md §9 (2), "after" the full model,
+// "Before" is the per-axis conversion of MODEL.md §9 (2), "after" the full model,
 // as in the calibration's quality.field_error_nT / roll_error_deg.
 
 #include <algorithm>
@@ -80,7 +80,7 @@ SampleTable TableOf(const store::CalibrationRecord& record, const store::RawSamp
 }
 
 /// The reference the fit used: the stored field, with the solver's own direction
-/// when it estimated one (robust; docs/spec/model.md §7.2).
+/// when it estimated one (robust; MODEL.md §7.2).
 ReferenceField ReferenceUsed(const store::CalibrationRecord& record, const json& document) {
   const auto& ref = record.reference;
   const json* est = nullptr;

@@ -1,5 +1,5 @@
 # magcal_wire: the wire schema shared by the HTTP layer and the clients: pure
-# data conversion between the docs/spec/api.md formats (JSON, CSV, gzip) and core types.
+# data conversion between the API.md formats (JSON, CSV, gzip) and core types.
 # No HTTP here.
 add_library(magcal_wire
   src/validation.cc

@@ -4,7 +4,7 @@
 // and optionally yaw_deg,pitch_deg,roll_deg; other columns pass through.
 // Output: every input column, then bx_nT,by_nT,bz_nT (B_body = matrix⁻¹(V −
 // offset)) and, when yaw_deg and pitch_deg are present, roll_deg_measured
-// (docs/spec/model.md §9, from the compensated Y/Z and the site field).
+// (MODEL.md §9, from the compensated Y/Z and the site field).
 
 #include <charconv>
 #include <cmath>

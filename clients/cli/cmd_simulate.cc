@@ -1,4 +1,4 @@
-// magcal simulate: a synthetic turntable protocol (docs/spec/model.md §10–§11) for a
+// magcal simulate: a synthetic turntable protocol (MODEL.md §10–§11) for a
 // chosen error profile, to commission a station or exercise the service. The
 // command-line entry point of the core simulator (magcal::sim).
 //
@@ -194,7 +194,7 @@ ExitCode Run(const SimulateOptions& o, const GlobalOptions& global) {
 
 Action AddSimulateCommand(CLI::App& app, const GlobalOptions& global) {
   auto o = std::make_shared<SimulateOptions>();
-  // Chengdu, the paper's site (docs/spec/model.md §8).
+  // Chengdu, the paper's site (MODEL.md §8).
   o->site.latitude_deg = 30.67;
   o->site.longitude_deg = 104.06;
   o->site.altitude_m = 500.0;
@@ -202,14 +202,14 @@ Action AddSimulateCommand(CLI::App& app, const GlobalOptions& global) {
   CLI::App* cmd = app.add_subcommand(
       "simulate",
       "Simulate the paper's four-step turntable protocol for a sensor with a known error "
-      "profile; writes the docs/spec/api.md request body (JSON) or a CSV, plus the ground truth");
+      "profile; writes the API.md request body (JSON) or a CSV, plus the ground truth");
   cmd->add_option("--scenario", o->scenario,
                   "a: 1 mV noise, exact angles; b: paper-like (local field deviation, 0.1 deg "
                   "angle errors, 1 % outliers); noise-free")
       ->check(CLI::IsMember({"a", "b", "noise-free"}))
       ->capture_default_str();
   cmd->add_option("--profile", o->profile,
-                  "Sensor error profile: default (docs/spec/model.md §11 gains, misalignment, "
+                  "Sensor error profile: default (MODEL.md §11 gains, misalignment, "
                   "non-orthogonality, soft and hard iron) or ideal (gains and zero outputs only)")
       ->check(CLI::IsMember({"default", "ideal"}))
       ->capture_default_str();

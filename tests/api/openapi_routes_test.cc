@@ -1,5 +1,5 @@
 // The OpenAPI document served at /v1/openapi.json describes exactly the routes
-// the server registers, and the one error mapping gives docs/spec/api.md's statuses.
+// the server registers, and the one error mapping gives API.md's statuses.
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // The figures of docs/estimators.md: every estimator on scenarios A and B
-// (docs/spec/model.md §11, §14), medians over seeds of the held-out max |ΔF| and max
+// (MODEL.md §11, §14), medians over seeds of the held-out max |ΔF| and max
 // roll error (the 288 static samples of repetition 2); the accuracy cost of
 // the sweep summaries (robust on every sample vs on the summaries); and the
 // scenario-B roll floor under the two readings of where the turntable's

@@ -1,4 +1,4 @@
-// Reproduces the figures of docs/spec/model.md §14.3–§14.4 (and so the paper's Fig. 7
+// Reproduces the figures of MODEL.md §14.3–§14.4 (and so the paper's Fig. 7
 // regime) with the simulator and the staged method, and prints the tables of
 // docs/paper-reproduction.md.
 //
@@ -6,7 +6,7 @@
 //                      [--csv FILE [--scenario A|B] [--kind-role]]
 //
 // With --csv the program only writes the simulated sample table of the chosen
-// scenario (docs/spec/api.md columns) to FILE and the truth summary to stdout.
+// scenario (API.md columns) to FILE and the truth summary to stdout.
 
 #include <cstdio>
 #include <cstdlib>
@@ -139,10 +139,8 @@ void Scenario(char scenario, const Args& a) {
   std::printf("- D-fit intercept diagnostic q0 (mV): y %+.4f, z %+.4f\n",
               1e3 * sine.difference_intercept_V(0), 1e3 * sine.difference_intercept_V(1));
 
-  Table(
-      "Held-out static points (repetition 2, steps 3-4, 288 samples) — the set of "
-      "docs/spec/model.md §14:",
-      s, sine, maxmin, gen, {magcal::SegmentRole::kValidate, magcal::SegmentKind::kStatic});
+  Table("Held-out static points (repetition 2, steps 3-4, 288 samples) — the set of MODEL.md §14:",
+        s, sine, maxmin, gen, {magcal::SegmentRole::kValidate, magcal::SegmentKind::kStatic});
   Table("All held-out samples (repetition 2, every kind):", s, sine, maxmin, gen,
         {magcal::SegmentRole::kValidate, std::nullopt});
 }
@@ -164,7 +162,7 @@ int main(int argc, char** argv) {
       magcal::sim::WriteTruthSummary(std::cout, s);
       return out.good() ? 0 : 1;
     }
-    std::printf("# magcal paper reproduction (docs/spec/model.md §14.3, §14.4)\n");
+    std::printf("# magcal paper reproduction (MODEL.md §14.3, §14.4)\n");
     Scenario('A', a);
     Scenario('B', a);
   } catch (const magcal::Error& e) {

@@ -128,7 +128,7 @@ TEST_F(Calibrations, StationFlowEndToEnd) {
   std::size_t n = 0;
   for (const Sample& row : sim_->table.rows) {
     const Segment* seg = sim_->table.FindSegment(row.segment);
-    // The service reports its figures on the held-out static points (docs/spec/model.md §14).
+    // The service reports its figures on the held-out static points (MODEL.md §14).
     if (seg == nullptr || seg->role != SegmentRole::kValidate || seg->kind != SegmentKind::kStatic)
       continue;
     const Eigen::Vector3d b = m.partialPivLu().solve(row.v - c);
@@ -151,7 +151,7 @@ TEST_F(Calibrations, StationFlowEndToEnd) {
   const double roll_rms = std::sqrt(roll_sum2 / static_cast<double>(n));
   EXPECT_NEAR(roll_rms, q["roll_error_deg"]["after"]["rms"].get<double>(), 1e-6);
   EXPECT_NEAR(roll_max, q["roll_error_deg"]["after"]["max"].get<double>(), 1e-6);
-  // The figures of docs/spec/model.md §12.5 (1 mV noise): good, not merely consistent.
+  // The figures of MODEL.md §12.5 (1 mV noise): good, not merely consistent.
   EXPECT_LT(max_abs, 200.0);
   EXPECT_LT(roll_max, 1.0);
 
@@ -447,7 +447,7 @@ TEST_F(Calibrations, CatalogueOfBadRequestsIsAnswered4xxAndChangesNothing) {
 }
 
 TEST_F(Calibrations, AMalformedSerialIs400AndNamesTheSerial) {
-  // docs/spec/api.md fixes the syntax [A-Za-z0-9._-]{1,64}: breaking it is malformed input.
+  // API.md fixes the syntax [A-Za-z0-9._-]{1,64}: breaking it is malformed input.
   for (const std::string& serial :
        {std::string("SN%20BAD"), std::string("SN*BAD"), std::string(65, 'A')}) {
     for (const char* route : {"/parameters", "/calibrations"}) {

@@ -235,8 +235,7 @@ nlohmann::json ToJson(const CalibrationResource& r) {
                 {"declination_deg", f.declination_deg}}},
               {"parameters", parameters},
               {"quality", quality}};
-  // A rejected calibration has no parameter-set version (docs/spec/api.md: it never becomes
-  // current).
+  // A rejected calibration has no parameter-set version (API.md: it never becomes current).
   out["version"] = r.version ? json(*r.version) : json(nullptr);
   return out;
 }

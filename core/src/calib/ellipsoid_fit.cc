@@ -19,7 +19,7 @@ using Vector6d = Eigen::Matrix<double, 6, 1>;
   throw Error(ErrorKind::kUnprocessable, "Ellipsoid fit: " + what);
 }
 
-// The constraint matrix of kJ − I² = vᵀ C1 v for k = 4 (docs/spec/model.md §6(c) step 3).
+// The constraint matrix of kJ − I² = vᵀ C1 v for k = 4 (MODEL.md §6(c) step 3).
 Matrix6d ConstraintMatrix() {
   constexpr double k = 4.0;
   Matrix6d c = Matrix6d::Zero();

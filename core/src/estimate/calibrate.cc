@@ -94,7 +94,7 @@ ErrorStats StatsOf(std::vector<double> e) {
 }
 
 /// The evaluation rows: validate statics, else all validate rows, else the
-/// fit statics, else all fit rows (docs/spec/model.md §9: held-out data when there are any).
+/// fit statics, else all fit rows (MODEL.md §9: held-out data when there are any).
 std::vector<std::size_t> ChooseEvaluation(const SampleTable& table,
                                           const std::vector<std::size_t>& fit_rows,
                                           const std::vector<std::size_t>& validate_rows,
@@ -226,7 +226,7 @@ Method ResolveMethod(Method requested, bool attitudes_known) {
 }
 
 bool GateLimits::IsValid(std::string* why) const {
-  // Named as the request names them (docs/spec/api.md `gates`), with the range in words.
+  // Named as the request names them (API.md `gates`), with the range in words.
   struct Check {
     const char* gate;
     const char* what;
@@ -436,7 +436,7 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
   }
   gi.solver = out.solver;
 
-  // Figures on held-out data when there are any (docs/spec/model.md §9), over the
+  // Figures on held-out data when there are any (MODEL.md §9), over the
   // inliers by the fit's own outlier rule; the outliers are counted beside.
   const bool attitudes = table.attitudes_known && method != Method::kEllipsoid;
   const std::vector<std::size_t> eval_rows =

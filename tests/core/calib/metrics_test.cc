@@ -1,4 +1,4 @@
-// docs/spec/model.md §9: roll from the compensated field and the evaluation metrics.
+// MODEL.md §9: roll from the compensated field and the evaluation metrics.
 #include "magcal/calib/metrics.h"
 
 #include <gtest/gtest.h>

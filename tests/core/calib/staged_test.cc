@@ -1,4 +1,4 @@
-// docs/spec/model.md §12 items 3–6: the staged solution on simulated data with known truth.
+// MODEL.md §12 items 3–6: the staged solution on simulated data with known truth.
 #include "magcal/calib/staged.h"
 
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Issue 4 acceptance on simulated data (docs/spec/model.md §11, §14), median over 10
+// Issue 4 acceptance on simulated data (MODEL.md §11, §14), median over 10
 // seeds, on the reduced protocol of test_support.h (120 samples per turn, one
 // turn per sweep); held-out figures on the 288 static samples of repetition 2.
 #include <gtest/gtest.h>
@@ -58,7 +58,7 @@ TEST(Acceptance, ScenarioBRobustRecoversRollInclinationAndWithScalarFTheField) {
   // per-setting angle errors (sim::AngleErrorScope::kBothRepetitions), so
   // even the TRUE model and field give a median of 0.51° over these seeds
   // (0.33–0.61°; robust 0.49°): issue 4's 0.45° is below the floor of this
-  // reading, which docs/spec/model.md §14.4's one-seed 0.41° sits inside. What an
+  // reading, which MODEL.md §14.4's one-seed 0.41° sits inside. What an
   // estimator can do here is reach the floor, which robust does. The issue's
   // 0.45° is asserted under the other reading (angle errors in the
   // calibration repetition only) below; docs/estimators.md has the figures.
@@ -110,7 +110,7 @@ TEST(Acceptance, ScenarioBRobustMeetsTheIssueRollTargetWhenOnlyCalibrationAngles
 
 TEST(Identifiability, JacobianRankReproducesTheTableOfModel73) {
   const auto s = Simulate(Reduced(sim::SimulationOptions::NoiseFree(), 1, 36));
-  // The static subset of the calibration repetition suffices (docs/spec/model.md §7.3).
+  // The static subset of the calibration repetition suffices (MODEL.md §7.3).
   std::vector<std::size_t> rows;
   for (const std::size_t i : RowsWithRole(s.table, SegmentRole::kFit)) {
     if (s.table.FindSegment(s.table.rows[i].segment)->kind == SegmentKind::kStatic) {

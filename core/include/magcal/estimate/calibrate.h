@@ -1,5 +1,5 @@
 #pragma once
-// The one calibration entry point the service calls (docs/spec/model.md §6, §7).
+// The one calibration entry point the service calls (MODEL.md §6, §7).
 //
 //   CalibrationOutcome out = Calibrate(input);
 //
@@ -25,12 +25,11 @@
 
 namespace magcal {
 
-/// The estimator (docs/spec/api.md `method`).
+/// The estimator (API.md `method`).
 enum class Method {
-  kPaper,   ///< "paper": the staged method of docs/spec/model.md §6 (needs roll and yaw sweeps)
-  kLinear,  ///< "linear": one least-squares solve for all 12 parameters (docs/spec/model.md §7.1)
-  kRobust,  ///< "robust": Ceres refinement of M, c, (I, D) with a robust loss (docs/spec/model.md
-            ///< §7.2)
+  kPaper,      ///< "paper": the staged method of MODEL.md §6 (needs roll and yaw sweeps)
+  kLinear,     ///< "linear": one least-squares solve for all 12 parameters (MODEL.md §7.1)
+  kRobust,     ///< "robust": Ceres refinement of M, c, (I, D) with a robust loss (MODEL.md §7.2)
   kEllipsoid,  ///< "ellipsoid": attitude-free Li–Griffiths fit plus refinement (needs no angles)
   kAuto,       ///< "auto": robust when attitudes are known, else ellipsoid
 };
@@ -131,9 +130,9 @@ struct CalibrationInput {
   SampleTable table;         ///< move it in; rows of validate segments are never fitted
   ReferenceField reference;  ///< site field in NSE, nT (model, or measured)
   /// True when reference.total_nT() was measured at the site by a scalar
-  /// magnetometer (docs/spec/api.md reference.total_nT). Only then do the |B| figures
+  /// magnetometer (API.md reference.total_nT). Only then do the |B| figures
   /// test the gain scale: with F from a model, a wrong F silently rescales M
-  /// (docs/spec/model.md §7.3) and the sentences say so.
+  /// (MODEL.md §7.3) and the sentences say so.
   bool total_from_scalar = false;
   Method method = Method::kAuto;
   GateLimits limits;
@@ -143,13 +142,12 @@ struct CalibrationInput {
   /// Output at zero field per axis, output units (optional; 0 when absent,
   /// right for counts/nT/µT outputs; pass 2.5 for a 0–5 V analogue output).
   std::optional<Eigen::Vector3d> nominal_zero;
-  /// Robust method: also estimate the turntable pitch zero α0 (docs/spec/model.md §7.3:
-  /// identifiable).
+  /// Robust method: also estimate the turntable pitch zero α0 (MODEL.md §7.3: identifiable).
   bool estimate_pitch_zero = false;
-  /// Per-setting turntable angle error σ, degrees (docs/spec/api.md
+  /// Per-setting turntable angle error σ, degrees (API.md
   /// turntable.angle_sigma_deg); absent: estimated from the data.
   std::optional<double> angle_sigma_deg;
-  /// The sensor's axes form a right-handed set (docs/spec/api.md sensor_axes; true
+  /// The sensor's axes form a right-handed set (API.md sensor_axes; true
   /// unless the station declares a left-handed sensor): det(M) must be > 0.
   bool right_handed_axes = true;
 };
@@ -181,7 +179,7 @@ struct CalibrationOutcome {
   /// The iterative solver's end (robust and ellipsoid methods only).
   std::optional<SolverSummary> solver;
   QualityReport quality;
-  ErrorStats field_error_before_nT;  ///< per-axis scale and offset (docs/spec/model.md §9 (2))
+  ErrorStats field_error_before_nT;  ///< per-axis scale and offset (MODEL.md §9 (2))
   ErrorStats field_error_after_nT;
   /// Roll errors need attitudes; absent for attitude-free data.
   std::optional<ErrorStats> roll_error_before_deg;

@@ -1,7 +1,7 @@
 #pragma once
 // The domain workflow of a calibration submission, free of HTTP, JSON and SQL:
-// site + reference spec -> reference field (FieldModel, docs/spec/model.md §1.2, §8) ->
-// Calibrate (docs/spec/model.md §6, §7). The HTTP layer parses the request into a
+// site + reference spec -> reference field (FieldModel, MODEL.md §1.2, §8) ->
+// Calibrate (MODEL.md §6, §7). The HTTP layer parses the request into a
 // CalibrationJob, calls RunCalibration and stores the result.
 
 #include <map>
@@ -23,7 +23,7 @@ struct SiteSpec {
   std::string date;            ///< ISO 8601 date or UTC timestamp
 };
 
-/// docs/spec/api.md `reference`: a model, a model plus a measured total intensity, or a
+/// API.md `reference`: a model, a model plus a measured total intensity, or a
 /// fully measured field (no model).
 struct ReferenceSpec {
   std::optional<GeomagModelId> model = GeomagModelId::kIgrf14;
@@ -32,7 +32,7 @@ struct ReferenceSpec {
   std::optional<double> declination_deg;  ///< measured D, degrees, positive east
 };
 
-/// docs/spec/api.md `turntable.yaw_zero`.
+/// API.md `turntable.yaw_zero`.
 enum class YawZero {
   kMagneticNorth,    ///< yaw 0 points to magnetic north: the fit takes D = 0 (as the paper)
   kGeographicNorth,  ///< yaw 0 points to geographic north: the fit uses the site's D
@@ -62,8 +62,8 @@ ResolvedReference ResolveReference(const FieldModel& field_model, const SiteSpec
                                    const std::string& site_pointer = "/site",
                                    const std::string& reference_pointer = "/reference");
 
-/// `limits` with the named gate limits replaced (docs/spec/api.md §3.1 extension "gates"). Names
-/// are the Gate::name values: residual_rms, conditioning, parameter_std, coverage,
+/// `limits` with the named gate limits replaced (API.md extension "gates"). Names are
+/// the Gate::name values: residual_rms, conditioning, parameter_std, coverage,
 /// outlier_fraction, gain_bounds, offset_bounds, field_magnitude, field_direction.
 /// Throws magcal::Error(kUnprocessable, …, "/gates/<name>") for an unknown name, and
 /// for limits that GateLimits::IsValid refuses.
@@ -81,7 +81,7 @@ struct CalibrationJob {
   /// zero for outputs in field units or counts; unknown for a voltage output
   /// (its offset is then not judged by the offset_bounds gate).
   std::optional<Eigen::Vector3d> nominal_zero;
-  /// docs/spec/api.md turntable.angle_sigma_deg and sensor_axes (CalibrationInput).
+  /// API.md turntable.angle_sigma_deg and sensor_axes (CalibrationInput).
   std::optional<double> angle_sigma_deg;
   bool right_handed_axes = true;
 };

@@ -14,13 +14,13 @@
 
 namespace magcal::store {
 
-/// docs/spec/api.md "status": accepted when every quality gate passed, else rejected.
+/// API.md "status": accepted when every quality gate passed, else rejected.
 enum class CalibrationStatus { kAccepted, kRejected };
 /// "accepted" / "rejected".
 std::string_view WireName(CalibrationStatus status);
 std::optional<CalibrationStatus> CalibrationStatusFromWireName(std::string_view name);
 
-/// The site of a calibration (docs/spec/api.md "site").
+/// The site of a calibration (API.md "site").
 struct Site {
   double latitude_deg = 0.0;   ///< geodetic latitude, degrees north
   double longitude_deg = 0.0;  ///< longitude, degrees east
@@ -28,7 +28,7 @@ struct Site {
   std::string date;            ///< the field-model date as sent, ISO 8601 ("2020-01-01")
 };
 
-/// The reference field the fit used (docs/spec/api.md "reference_field"), NED frame at the site.
+/// The reference field the fit used (API.md "reference_field"), NED frame at the site.
 struct ReferenceFieldRecord {
   std::string source;            ///< "igrf14", "wmm2025", "measured", ...
   double north_nT = 0.0;         ///< northward component, nanotesla
@@ -39,7 +39,7 @@ struct ReferenceFieldRecord {
   double declination_deg = 0.0;  ///< D, degrees, positive east
 };
 
-/// The estimated model V = M·B_body + c (docs/spec/model.md §4.5) and the unit of V.
+/// The estimated model V = M·B_body + c (MODEL.md §4.5) and the unit of V.
 struct ParameterSet {
   std::string unit;   ///< output unit of V: "V", "counts", "nT", "uT", "mG", "gauss"
   SensorModel model;  ///< matrix in `unit` per nT, offset in `unit`
@@ -157,7 +157,7 @@ struct NewIdempotency {
   int answer_status = 201;
 };
 
-/// docs/spec/api.md roles.
+/// API.md roles.
 enum class Role { kStation, kReader, kAdmin };
 /// "station" / "reader" / "admin".
 std::string_view WireName(Role role);

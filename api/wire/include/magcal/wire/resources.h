@@ -1,5 +1,5 @@
 #pragma once
-// The answers of the API (docs/spec/api.md), as plain wire structs with renderers
+// The answers of the API (API.md), as plain wire structs with renderers
 // (server side) and parsers (client side). Doubles are printed in the
 // shortest form that parses back to the same double (nlohmann-json's dump),
 // so every number round-trips exactly. The adapters from core result types
@@ -28,7 +28,7 @@ struct SecularVariation {
   friend bool operator==(const SecularVariation&, const SecularVariation&) = default;
 };
 
-/// The answer of GET /v1/field (key names exactly as docs/spec/api.md).
+/// The answer of GET /v1/field (key names exactly as API.md).
 struct FieldAnswer {
   std::string model;  ///< igrf14 | igrf13 | wmm2025
   std::string date;   ///< as asked
@@ -60,7 +60,7 @@ struct ReferenceFieldDoc {
   friend bool operator==(const ReferenceFieldDoc&, const ReferenceFieldDoc&) = default;
 };
 
-/// The paper's cross-axis terms of the unit-row matrix U (docs/spec/model.md §4.5, §6).
+/// The paper's cross-axis terms of the unit-row matrix U (MODEL.md §4.5, §6).
 struct Misalignment {
   double a21 = 0.0;
   double a31 = 0.0;
@@ -68,7 +68,7 @@ struct Misalignment {
   friend bool operator==(const Misalignment&, const Misalignment&) = default;
 };
 
-/// Field direction estimated by the solver (docs/spec/model.md §7.2), when it estimated one.
+/// Field direction estimated by the solver (MODEL.md §7.2), when it estimated one.
 struct EstimatedField {
   double inclination_deg = 0.0;
   double declination_deg = 0.0;
@@ -107,7 +107,7 @@ struct ErrorFigures {
   friend bool operator==(const ErrorFigures&, const ErrorFigures&) = default;
 };
 struct BeforeAfter {
-  ErrorFigures before;  ///< per-axis scale and offset (docs/spec/model.md §9 (2))
+  ErrorFigures before;  ///< per-axis scale and offset (MODEL.md §9 (2))
   ErrorFigures after;   ///< full 12-parameter compensation
   friend bool operator==(const BeforeAfter&, const BeforeAfter&) = default;
 };
