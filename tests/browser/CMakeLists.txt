@@ -6,7 +6,7 @@ if(NOT MAGCAL_NODE)
   message(WARNING "node not found: the browser test magcal_report_browser_test is not registered")
   return()
 endif()
-add_test(NAME magcal_report_browser_test
+add_test(NAME ${MAGCAL_TEST_PREFIX}magcal_report_browser_test
   COMMAND ${MAGCAL_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/report_browser_test.mjs)
 set(magcal_browser_env
   "MAGCAL_SERVER=$<TARGET_FILE:magcal-server>"
@@ -19,5 +19,5 @@ set(magcal_browser_env
 # (MAGCAL_REPORT_BUDGET_MS=1000 ctest -R browser: ctest passes its environment on),
 # since a timing is a benchmark, not a pass/fail test on a shared machine
 # (docs/benchmarks.md).
-set_tests_properties(magcal_report_browser_test PROPERTIES
+set_tests_properties(${MAGCAL_TEST_PREFIX}magcal_report_browser_test PROPERTIES
   ENVIRONMENT "${magcal_browser_env}" TIMEOUT 300 RUN_SERIAL TRUE)

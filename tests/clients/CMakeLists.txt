@@ -22,12 +22,12 @@ endif()
 
 # `magcal --version`: the release version and the revision, one line, nothing else.
 string(REPLACE "." "\\." _magcal_version_re "${PROJECT_VERSION}")
-add_test(NAME clients_cli_version COMMAND magcal --version)
-set_tests_properties(clients_cli_version PROPERTIES
+add_test(NAME ${MAGCAL_TEST_PREFIX}clients_cli_version COMMAND magcal --version)
+set_tests_properties(${MAGCAL_TEST_PREFIX}clients_cli_version PROPERTIES
   PASS_REGULAR_EXPRESSION "^magcal ${_magcal_version_re} \\(revision [A-Za-z0-9._+~-]+\\)\n$")
 
 # The installed client library (components client and dev): headers self-contained and
 # free of Ceres/GeographicLib, the .so without them, .pc and CMake package in place.
-add_test(NAME clients_installed_library
+add_test(NAME ${MAGCAL_TEST_PREFIX}clients_installed_library
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/installed_library_check.sh ${CMAKE_BINARY_DIR}
           ${CMAKE_CXX_COMPILER})

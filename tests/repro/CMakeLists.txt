@@ -19,5 +19,5 @@ add_executable(magcal_verdict_quality verdict_quality.cc)
 target_link_libraries(magcal_verdict_quality PRIVATE magcal::core)
 # CI size: 20 good and 26 faulty runs (two of each fault kind); asserts false
 # reject <= 1 % (none), false accept 0, first reason right >= 90 %.
-add_test(NAME VerdictQualityOnReducedFamilies
+add_test(NAME ${MAGCAL_TEST_PREFIX}VerdictQualityOnReducedFamilies
          COMMAND magcal_verdict_quality --good 20 --faulty 26 --check)

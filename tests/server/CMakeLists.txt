@@ -10,8 +10,8 @@ magcal_add_test(magcal_server_smoke_test
 
 # `magcal-server --version`: the release version and the revision, one line, nothing else.
 string(REPLACE "." "\\." _magcal_version_re "${PROJECT_VERSION}")
-add_test(NAME magcal_server_version COMMAND magcal-server --version)
-set_tests_properties(magcal_server_version PROPERTIES
+add_test(NAME ${MAGCAL_TEST_PREFIX}magcal_server_version COMMAND magcal-server --version)
+set_tests_properties(${MAGCAL_TEST_PREFIX}magcal_server_version PROPERTIES
   PASS_REGULAR_EXPRESSION "^magcal-server ${_magcal_version_re} \\(revision [A-Za-z0-9._+~-]+\\)\n$")
 
 magcal_add_test(magcal_server_calibration_test
