@@ -2,7 +2,6 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-#include <Eigen/SVD>
 
 namespace magcal {
 
@@ -23,10 +22,6 @@ GeneralEigen DecomposeGeneral(const Eigen::MatrixXd& a) {
   out.values = eig.eigenvalues();
   out.vectors = eig.eigenvectors();
   return out;
-}
-
-Eigen::VectorXd SingularValues(const Eigen::MatrixXd& a) {
-  return Eigen::JacobiSVD<Eigen::MatrixXd>(a).singularValues();
 }
 
 Eigen::MatrixXd SolveSymmetric(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {

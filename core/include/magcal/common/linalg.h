@@ -30,9 +30,6 @@ struct GeneralEigen {
 };
 GeneralEigen DecomposeGeneral(const Eigen::MatrixXd& a);
 
-/// Singular values in decreasing order.
-Eigen::VectorXd SingularValues(const Eigen::MatrixXd& a);
-
 /// x solving a·x = b for a symmetric positive (semi-)definite a, by LDLᵀ with pivoting.
 Eigen::MatrixXd SolveSymmetric(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b);
 
