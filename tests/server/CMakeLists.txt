@@ -7,6 +7,7 @@ add_dependencies(magcal_server_harness magcal-server)
 magcal_add_test(magcal_server_smoke_test
   SOURCES server_smoke_test.cc
   LIBS magcal_server_harness magcal::version nlohmann_json::nlohmann_json)
+target_compile_definitions(magcal_server_smoke_test PRIVATE MAGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # `magcal-server --version`: the release version and the revision, one line, nothing else.
 string(REPLACE "." "\\." _magcal_version_re "${PROJECT_VERSION}")

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -202,6 +203,26 @@ TEST(ServerLifecycle, RejectsAMalformedListenAddress) {
   const CommandResult r = RunServerCommand({"--listen", "localhost", "--db", ":memory:"});
   EXPECT_NE(r.exit_status, 0);
   EXPECT_NE(r.err.find("HOST:PORT"), std::string::npos) << r.err;
+}
+
+// deploy/container-smoke.sh posts the request deploy/lib/smoke-fixture.awk writes (a
+// short static-only run, 144 attitudes twice) and needs it accepted; checked here too,
+// so a gate change that rejects it fails the plain suite, not only the image check.
+TEST_F(ServerSmoke, TheContainerSmokeRequestIsAccepted) {
+  const std::string cmd = "awk -f " MAGCAL_SOURCE_DIR "/deploy/lib/smoke-fixture.awk";
+  FILE* p = popen(cmd.c_str(), "r");
+  ASSERT_NE(p, nullptr) << cmd;
+  std::string body;
+  char buf[4096];
+  for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0 && body.size() < (1U << 20);) {
+    body.append(buf, n);
+  }
+  ASSERT_EQ(pclose(p), 0) << cmd;
+  auto res = server_->Client()->Post("/v1/sensors/SMOKE-1/calibrations", body, "application/json");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 201) << res->body.substr(0, 600);
+  const json r = json::parse(res->body);
+  EXPECT_EQ(r["status"], "accepted") << r["quality"]["reasons"].dump();
 }
 
 }  // namespace

@@ -179,25 +179,31 @@ Gate ValidationOutlierGate(const GateInputs& in, const GateLimits& l) {
 }
 
 Gate ClippingGate(const GateInputs& in, const GateLimits& l) {
+  // Every output has one sample on each of its extremes, the extreme itself; a
+  // clipped output repeats that value. So the figure is the repeats (samples on
+  // the extreme beyond the first), and a few repeats are not judged a clip
+  // however small the run: an ADC's quantisation can tie two noisy samples at
+  // the top of a sweep, but not kMinClippedRepeats of them.
+  constexpr std::size_t kMinClippedRepeats = 3;
   const double lim = l.max_clipped_fraction;
-  const double frac = in.table_samples > 0 ? static_cast<double>(in.flat_extreme_samples) /
-                                                 static_cast<double>(in.table_samples)
-                                           : 0.0;
+  const std::size_t repeats = in.flat_extreme_samples > 0 ? in.flat_extreme_samples - 1 : 0;
+  const double frac = in.table_samples > 0
+                          ? static_cast<double>(repeats) / static_cast<double>(in.table_samples)
+                          : 0.0;
   const char axis = "XYZ"[in.flat_extreme_axis];
-  if (frac <= lim) {
-    return Make(
-        "clipping", true, frac, lim,
-        Format("No output sits on a flat extreme (at most %zu samples share the %s "
-               "value of the %c output).",
-               in.flat_extreme_samples, in.flat_extreme_high ? "largest" : "smallest", axis));
+  const char* end = in.flat_extreme_high ? "largest" : "smallest";
+  if (frac <= lim || repeats < kMinClippedRepeats) {
+    return Make("clipping", true, frac, lim,
+                Format("No output sits on a flat extreme (at most %zu further samples repeat the "
+                       "%s value of the %c output).",
+                       repeats, end, axis));
   }
   return Make("clipping", false, frac, lim,
-              Format("%zu samples (%.1f %%) share the %s value of the %c output: it is clipped or "
-                     "saturated there. Check that output's range and gain setting (the field at "
-                     "the site must stay inside it at every attitude) and the data "
+              Format("%zu further samples (%.1f %%) repeat the %s value of the %c output: it is "
+                     "clipped or saturated there. Check that output's range and gain setting (the "
+                     "field at the site must stay inside it at every attitude) and the data "
                      "acquisition's input range; then repeat the run.",
-                     in.flat_extreme_samples, 100.0 * frac,
-                     in.flat_extreme_high ? "largest" : "smallest", axis));
+                     repeats, 100.0 * frac, end, axis));
 }
 
 Gate ConditioningGate(const GateInputs& in, const GateLimits& l) {

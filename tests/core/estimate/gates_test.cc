@@ -5,6 +5,7 @@
 
 #include "magcal/common/error.h"
 #include "magcal/estimate/calibrate.h"
+#include "magcal/estimate/quality_gates.h"
 #include "test_support.h"
 
 namespace magcal {
@@ -299,6 +300,32 @@ TEST(Gates, AClippedOutputTripsClipping) {
   const Gate& g = Find(o, "clipping");
   EXPECT_FALSE(g.passed);
   EXPECT_THAT(g.reason, HasSubstr("largest value of the Z output"));
+}
+
+// Every output has one sample on each extreme, so a short run (the container smoke's
+// 288 static samples) must not read as clipped; a few repeats neither, more do.
+TEST(Gates, ClippingCountsRepeatsOfTheExtremeNotTheExtremeItself) {
+  auto clipping = [](std::size_t on_extreme, std::size_t samples) {
+    GateInputs in;
+    in.model.matrix = Eigen::Matrix3d::Identity();
+    in.flat_extreme_samples = on_extreme;
+    in.flat_extreme_axis = 1;
+    in.flat_extreme_high = false;
+    in.table_samples = samples;
+    for (const Gate& g : EvaluateGates(in, GateLimits{}).gates) {
+      if (g.name == "clipping") return g;
+    }
+    ADD_FAILURE() << "no clipping gate";
+    return Gate{};
+  };
+  EXPECT_TRUE(clipping(1, 288).passed) << clipping(1, 288).reason;
+  EXPECT_TRUE(clipping(3, 288).passed) << "two repeats can be quantisation";
+  const Gate four = clipping(4, 288);
+  EXPECT_FALSE(four.passed);
+  EXPECT_THAT(four.reason, HasSubstr("3 further samples (1.0 %) repeat the smallest value of "
+                                     "the Y output"));
+  EXPECT_TRUE(clipping(30, 16128).passed) << "29 repeats are 0.18 % of a small protocol run";
+  EXPECT_FALSE(clipping(40, 16128).passed);
 }
 
 }  // namespace
