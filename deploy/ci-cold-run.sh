@@ -8,23 +8,31 @@
 # machine itself are left as they were. Run as root.
 #   deploy/ci-cold-run.sh            # cold
 #   MAGCAL_CI_WARM=1 deploy/ci-cold-run.sh   # the same fresh clone, with the machine's caches (warm)
+#   MAGCAL_CI_CACHE_ROOT=/var/tmp/ci-caches deploy/ci-cold-run.sh   # twice: the first run cold
+#       (the folder empty or new), the second warm on the caches the first left there (issue 12's
+#       "second CI run on the same machine"); the folder is kept, remove it when done
 set -euo pipefail
 cd "$(dirname "$0")/.."
 top=$PWD
 tmp=$(mktemp -d /tmp/magcal-ci-run.XXXXXX)
+keep=${MAGCAL_CI_CACHE_ROOT:-}
 cleanup() {
-  if [[ -n ${CONTAINERS_STORAGE_CONF:-} ]]; then podman system reset --force >/dev/null 2>&1 || true; fi
+  if [[ -n ${CONTAINERS_STORAGE_CONF:-} && -z $keep ]]; then
+    podman system reset --force >/dev/null 2>&1 || true
+  fi
   rm -rf --one-file-system "$tmp"
 }
 trap cleanup EXIT
 git clone -q --no-hardlinks "$top" "$tmp/clone"
 git -C "$tmp/clone" log -1 --format='ci-cold-run: commit %h %s'
 if [[ ${MAGCAL_CI_WARM:-0} != 1 ]]; then
-  mkdir -p "$tmp/ccache" "$tmp/smoke" "$tmp/storage" "$tmp/run"
+  root=${keep:-$tmp}
+  if [[ -n $keep && -d $keep/ccache ]]; then state="kept from an earlier run (warm)"; else state="empty (cold)"; fi
+  mkdir -p "$root/ccache" "$root/smoke" "$root/storage" "$root/run"
   printf '[storage]\ndriver = "overlay"\ngraphroot = "%s"\nrunroot = "%s"\n' \
-    "$tmp/storage" "$tmp/run" >"$tmp/storage.conf"
-  export MAGCAL_CCACHE_DIR=$tmp/ccache MAGCAL_SMOKE_CACHE=$tmp/smoke CONTAINERS_STORAGE_CONF=$tmp/storage.conf
-  echo "ci-cold-run: empty compiler cache, image store and debootstrap cache under $tmp"
+    "$root/storage" "$root/run" >"$root/storage.conf"
+  export MAGCAL_CCACHE_DIR=$root/ccache MAGCAL_SMOKE_CACHE=$root/smoke CONTAINERS_STORAGE_CONF=$root/storage.conf
+  echo "ci-cold-run: compiler cache, image store and debootstrap cache under $root: $state"
 fi
 cd "$tmp/clone"
 start=$SECONDS
