@@ -9,4 +9,5 @@ target_sources(magcal_core PRIVATE
   noise_model.cc
   quality_gates.cc
   robust.cc
+  staged_std.cc
   sweep_summary.cc)

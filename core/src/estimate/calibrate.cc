@@ -18,6 +18,7 @@
 #include "magcal/estimate/noise_model.h"
 #include "magcal/estimate/quality_gates.h"
 #include "magcal/estimate/robust.h"
+#include "magcal/estimate/staged_std.h"
 #include "magcal/estimate/sweep_summary.h"
 
 namespace magcal {
@@ -388,6 +389,37 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
         if (x <= kOutlierThreshold * kOutlierThreshold) dk.sample.push_back(x);
       }
       gi.residual_ratio = CombinedResidualRatio(dk, 12);
+      if (method == Method::kPaper) {
+        // The staged method has no covariance: resampled under the run's noise
+        // model. Its angle scatter is taken about the least-squares model, not
+        // the staged one: the staged solution's own misfit would read as
+        // turntable scatter and inflate the spread (M12 35x in scenario A).
+        ScatterModel about_lin = sm;
+        about_lin.model = lin.model;
+        const double bootstrap_angle_sigma =
+            angle_sigma_rad ? *angle_sigma_rad
+                            : EstimateAngleSigma(table, sums, sums.other_rows, about_lin);
+        StagedNoise noise{sigma, bootstrap_angle_sigma, {}, 0.0};
+        BodyFieldEvaluator body(in.reference.nse_nT);
+        const auto add_residuals = [&](const std::vector<std::size_t>& flagged) {
+          for (const std::size_t i : flagged) {
+            noise.outlier_residuals.push_back(table.rows[i].v -
+                                              out.model.Predict(body(table.rows[i])));
+          }
+        };
+        add_residuals(rejected);
+        add_residuals(sums.rejected_rows);
+        noise.outlier_rate = static_cast<double>(noise.outlier_residuals.size()) /
+                             static_cast<double>(fit_rows.size());
+        const std::optional<StagedStd> bs =
+            BootstrapStagedStd(table, in.reference, out.model, noise);
+        gi.parameter_std_evaluated = true;
+        if (bs) {
+          out.matrix_std = bs->matrix_std;
+          out.offset_std = bs->offset_std;
+          gi.relative_parameter_std = RelativeStd(bs->matrix_std, bs->offset_std, out.model, f);
+        }
+      }
       const std::size_t outliers = rejected.size() + sums.rejected_rows.size();
       out.noise_estimate = sigma;
       out.outliers_rejected = outliers;

@@ -1,0 +1,57 @@
+#pragma once
+// Standard deviations of the paper's staged method (calib::SolveStaged), which
+// has no covariance of its own: its stages (sweep extremes, regressions, an
+// ellipsoid centre, the attitude solves) feed each other, so it is resampled
+// instead. A parametric bootstrap: copies of the fit data at the same
+// commanded attitudes, made from the fitted model and the run's noise model
+// (sensor noise σ per axis-sample; a per-setting angle error σ_angle on the
+// angles each setting holds fixed, the swept angle exact; the spikes the
+// outlier rule found, at their rate), each solved again;
+// the standard deviation of each entry over the copies is the reported one
+// (docs/estimators.md, "Honest uncertainty").
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "magcal/common/samples.h"
+#include "magcal/model/frames.h"
+#include "magcal/model/sensor_model.h"
+
+namespace magcal {
+
+struct StagedStdOptions {
+  /// Copies solved. The relative error of one std from n copies is about
+  /// 1/sqrt(2(n − 1)): 11 % at 40.
+  int replicas = 40;
+  std::uint64_t seed = 0x5eed;
+  /// The standard deviations are reported only when at least this fraction
+  /// of the copies solved (a copy can fail where the data barely hold).
+  double min_solved_fraction = 0.9;
+};
+
+struct StagedStd {
+  Eigen::Matrix3d matrix_std = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d offset_std = Eigen::Vector3d::Zero();
+  int replicas = 0;  ///< copies that solved
+};
+
+/// The run's noise model as the copies reproduce it.
+struct StagedNoise {
+  double sigma = 0.0;            ///< sensor noise per axis-sample, output units
+  double angle_sigma_rad = 0.0;  ///< per-setting angle error, radians
+  /// The residuals of the samples the outlier rule flagged (output units) and
+  /// their rate among the fit samples: each copy carries spikes drawn from
+  /// them at that rate, since the staged method is not robust to them.
+  std::vector<Eigen::Vector3d> outlier_residuals;
+  double outlier_rate = 0.0;
+};
+
+/// The bootstrap of the staged solution `fitted` of the fit segments of
+/// `table` with `reference`. nullopt when too few copies solved.
+std::optional<StagedStd> BootstrapStagedStd(const SampleTable& table,
+                                            const ReferenceField& reference,
+                                            const SensorModel& fitted, const StagedNoise& noise,
+                                            const StagedStdOptions& options = {});
+
+}  // namespace magcal
