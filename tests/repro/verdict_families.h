@@ -99,8 +99,9 @@ inline std::set<std::string> RightGates(Fault f) {
       return {"residual_rms", "validation"};
     case Fault::kSteelNearby:
     case Fault::kEncoderScale:
-    case Fault::kEncoderOffset:
       return {"residual_rms"};
+    case Fault::kEncoderOffset:
+      return {"pitch_zero", "residual_rms"};
     case Fault::kAnglesSwapped:
       return {"residual_rms", "field_direction", "converged"};
     case Fault::kWrongHemisphere:

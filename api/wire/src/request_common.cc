@@ -30,10 +30,11 @@ constexpr std::array<std::string_view, 5> kMethods = {"auto", "paper", "linear",
 constexpr std::array<std::string_view, 6> kUnits = {"V", "counts", "nT", "uT", "mG", "gauss"};
 constexpr std::array<std::string_view, 3> kModels = {"igrf14", "igrf13", "wmm2025"};
 // The gate names of magcal/estimate/calibrate.h (GateLimits).
-constexpr std::array<std::string_view, 11> kGates = {
-    "residual_rms",     "conditioning", "parameter_std",      "coverage",
-    "outlier_fraction", "gain_bounds",  "offset_bounds",      "field_magnitude",
-    "field_direction",  "validation",   "validation_outliers"};
+constexpr std::array<std::string_view, 13> kGates = {
+    "residual_rms",     "conditioning", "parameter_std",       "coverage",
+    "outlier_fraction", "gain_bounds",  "offset_bounds",       "field_magnitude",
+    "field_direction",  "validation",   "validation_outliers", "clipping",
+    "pitch_zero"};
 
 template <std::size_t N>
 bool In(const std::array<std::string_view, N>& set, std::string_view value) {

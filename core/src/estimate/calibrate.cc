@@ -248,6 +248,7 @@ bool GateLimits::IsValid(std::string* why) const {
       {"validation_outliers", "a fraction of the held-out samples", max_validation_outlier_fraction,
        0.0, 1.0},
       {"clipping", "a fraction of the samples", max_clipped_fraction, 0.0, 1.0},
+      {"pitch_zero", "an angle in degrees", max_pitch_zero_deg, 0.0, 180.0},
   };
   for (const Check& c : checks) {
     if (!std::isfinite(c.value) || c.value < c.lo || c.value > c.hi) {
@@ -332,7 +333,10 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
       out.reference_used = r.field;
       out.inclination_deg = RadToDeg(r.inclination_rad);
       out.declination_deg = RadToDeg(r.declination_rad);
-      if (in.estimate_pitch_zero) out.pitch_zero_deg = RadToDeg(r.pitch_zero_rad);
+      if (in.estimate_pitch_zero) {
+        out.pitch_zero_deg = RadToDeg(r.pitch_zero_rad);
+        gi.pitch_zero_deg = out.pitch_zero_deg;
+      }
       out.matrix_std = r.matrix_std;
       out.offset_std = r.offset_std;
       out.noise_estimate = r.noise_sigma;

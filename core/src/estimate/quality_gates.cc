@@ -206,6 +206,23 @@ Gate ClippingGate(const GateInputs& in, const GateLimits& l) {
                      repeats, 100.0 * frac, end, axis));
 }
 
+Gate PitchZeroGate(const GateInputs& in, const GateLimits& l) {
+  const double a0 = *in.pitch_zero_deg;
+  const double lim = l.max_pitch_zero_deg;
+  if (std::abs(a0) <= lim) {
+    return Make("pitch_zero", true, std::abs(a0), lim,
+                Format("The turntable's pitch zero, estimated from the data, is %.3f°, within "
+                       "the limit of %.2f°.",
+                       a0, lim));
+  }
+  return Make("pitch_zero", false, std::abs(a0), lim,
+              Format("The turntable's pitch reads %.2f° off its zero (estimated from the data, "
+                     "limit %.2f°): the pitch encoder's zero is off, or the sensor sits tilted "
+                     "about the pitch axis in its mount. Re-zero the pitch encoder and check the "
+                     "mount, then repeat the run.",
+                     a0, lim));
+}
+
 Gate ConditioningGate(const GateInputs& in, const GateLimits& l) {
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(in.model.matrix);
   const auto& s = svd.singularValues();
@@ -399,6 +416,7 @@ QualityReport EvaluateGates(const GateInputs& in, const GateLimits& limits) {
   report.gates.push_back(ResidualGate(in, limits));
   if (in.field_direction_deviation_deg) report.gates.push_back(FieldDirectionGate(in, limits));
   report.gates.push_back(HandednessGate(in));
+  if (in.pitch_zero_deg) report.gates.push_back(PitchZeroGate(in, limits));
   if (in.parameter_std_evaluated) report.gates.push_back(ParameterStdGate(in, limits));
   report.gates.push_back(CoverageGate(in, limits));
   report.gates.push_back(OutlierGate(in, limits));

@@ -212,7 +212,7 @@ bool RobustOptions::IsValid(std::string* why) const {
   return detail::LossAndOutlierValid(loss_scale, outlier_threshold, why) &&
          detail::Require(max_iterations >= 1, "max_iterations must be at least 1", why) &&
          detail::Require(!angle_sigma_rad || (*angle_sigma_rad >= 0.0 &&
-                                              *angle_sigma_rad <= kMaxAngleSigmaRad * 5.0),
+                                              *angle_sigma_rad <= kMaxDeclaredAngleSigmaRad),
                          "the turntable angle sigma must be from 0 to 5 degrees", why);
 }
 

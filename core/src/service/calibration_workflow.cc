@@ -92,6 +92,7 @@ GateLimits ApplyGateOverrides(GateLimits limits, const std::map<std::string, dou
     if (name == "validation") slot = &limits.max_validation_ratio;
     if (name == "validation_outliers") slot = &limits.max_validation_outlier_fraction;
     if (name == "clipping") slot = &limits.max_clipped_fraction;
+    if (name == "pitch_zero") slot = &limits.max_pitch_zero_deg;
     if (slot == nullptr) {
       throw Error(ErrorKind::kUnprocessable, "unknown quality gate '" + name + "'",
                   "/gates/" + name);

@@ -83,6 +83,10 @@ struct GateLimits {
   /// flat extreme of one output (within 0.001 σ of its largest or smallest
   /// value): a clipped or saturated axis.
   double max_clipped_fraction = 0.002;
+  /// "pitch_zero": |turntable pitch zero α0| estimated by the robust fit,
+  /// degrees. A good run's is within ±0.022° (200 runs of the verdict family);
+  /// an encoder zero 0.5° off reads 0.50°.
+  double max_pitch_zero_deg = 0.1;
 
   /// False (and a sentence in *why) when a limit is non-finite or out of range.
   bool IsValid(std::string* why) const;
@@ -142,8 +146,10 @@ struct CalibrationInput {
   /// Output at zero field per axis, output units (optional; 0 when absent,
   /// right for counts/nT/µT outputs; pass 2.5 for a 0–5 V analogue output).
   std::optional<Eigen::Vector3d> nominal_zero;
-  /// Robust method: also estimate the turntable pitch zero α0 (MODEL.md §7.3: identifiable).
-  bool estimate_pitch_zero = false;
+  /// Robust method: also estimate the turntable pitch zero α0 (MODEL.md §7.3:
+  /// identifiable), judged by the pitch_zero gate. Held at 0 otherwise, a pitch
+  /// encoder zero error is absorbed as angle scatter and passes unseen.
+  bool estimate_pitch_zero = true;
   /// Per-setting turntable angle error σ, degrees (API.md
   /// turntable.angle_sigma_deg); absent: estimated from the data.
   std::optional<double> angle_sigma_deg;

@@ -33,9 +33,15 @@
 
 namespace magcal {
 
-/// The largest per-setting angle scatter the estimate may take, radians (1°):
-/// a larger one would be a turntable fault, not scatter.
-inline constexpr double kMaxAngleSigmaRad = 0.017453292519943295;
+/// The largest per-setting angle scatter the estimate from the data may take,
+/// radians (0.3°): three times the worst a calibration turntable is used with
+/// (0.1°). Data that scatter more are graded under 0.3°, so a turntable or
+/// model fault (an encoder zero, steel nearby) shows in the residuals instead
+/// of being absorbed as "scatter" (docs/estimators.md, verdict quality).
+inline constexpr double kMaxAngleSigmaRad = 0.005235987755982988;
+
+/// The largest σ_angle a request may declare, radians (5°).
+inline constexpr double kMaxDeclaredAngleSigmaRad = 0.08726646259971647;
 
 /// A model to check the data against: V = M·C(yaw, pitch + pitch_zero, roll)·b + c.
 struct ScatterModel {

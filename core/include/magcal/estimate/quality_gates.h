@@ -46,6 +46,8 @@ struct GateInputs {
   int flat_extreme_axis = 0;
   bool flat_extreme_high = true;
   std::size_t table_samples = 0;
+  /// The turntable pitch zero the robust fit estimated, degrees (nullopt: not estimated).
+  std::optional<double> pitch_zero_deg;
   /// The declared axis convention (det M > 0 for right-handed axes).
   bool right_handed_axes = true;
   /// The iterative solver's end; absent for the direct methods.
