@@ -302,6 +302,23 @@ TEST(Gates, AClippedOutputTripsClipping) {
   EXPECT_THAT(g.reason, HasSubstr("largest value of the Z output"));
 }
 
+// A pitch encoder whose zero is 0.5° off: the robust fit estimates the pitch
+// zero (by default) and the pitch_zero gate names the fault; a good run's sits
+// within the limit.
+TEST(Gates, APitchEncoderZeroOffTripsPitchZero) {
+  auto s = Simulate(Reduced(sim::SimulationOptions::ScenarioA(), 27, 36));
+  const CalibrationOutcome good = Calibrate(InputFrom(s, Method::kRobust));
+  EXPECT_TRUE(Find(good, "pitch_zero").passed) << Find(good, "pitch_zero").reason;
+  for (Sample& r : s.table.rows) r.pitch_deg += 0.5;  // the encoder reads 0.5° too high
+  const CalibrationOutcome o = Calibrate(InputFrom(s, Method::kRobust));
+  const Gate& g = Find(o, "pitch_zero");
+  EXPECT_FALSE(g.passed);
+  EXPECT_NEAR(g.value, 0.5, 0.05);
+  EXPECT_THAT(g.reason, HasSubstr("Re-zero the pitch encoder"));
+  ASSERT_FALSE(o.quality.reasons.empty());
+  EXPECT_EQ(o.quality.reasons.front(), g.reason) << "the first reason names the encoder";
+}
+
 // Every output has one sample on each extreme, so a short run (the container smoke's
 // 288 static samples) must not read as clipped; a few repeats neither, more do.
 TEST(Gates, ClippingCountsRepeatsOfTheExtremeNotTheExtremeItself) {
