@@ -2,13 +2,19 @@
 # tests against the real server binary, and Google Benchmark programs.
 include(GoogleTest)
 
-# magcal_add_test(NAME SOURCES... [LIBS ...]): one GoogleTest executable, registered with CTest.
+# magcal_add_test(NAME SOURCES... [LIBS ...] [COST N]): one GoogleTest executable, registered
+# with CTest. COST: CTest starts tests of a higher cost first. A fresh clone has no timing
+# history (Testing/Temporary/CTestCostData.txt), so without it the slowest tests, met last in
+# the listing, would start last and leave one core idle at the end of CI's schedule.
 function(magcal_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "COST" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE magcal::options GTest::gtest_main GTest::gmock ${ARG_LIBS})
+  if(NOT ARG_COST)
+    set(ARG_COST 0)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${MAGCAL_TEST_PREFIX}"
-    PROPERTIES ENVIRONMENT "MAGCAL_GEOMAG_DIR=${MAGCAL_GEOMAG_BUILD_DIR}")
+    PROPERTIES ENVIRONMENT "MAGCAL_GEOMAG_DIR=${MAGCAL_GEOMAG_BUILD_DIR}" COST ${ARG_COST})
 endfunction()
 
 add_subdirectory(core)

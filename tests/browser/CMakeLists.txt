@@ -18,6 +18,8 @@ set(magcal_browser_env
 # browser-test/report-interactive-ms.txt; it judges it only when asked
 # (MAGCAL_REPORT_BUDGET_MS=1000 ctest -R browser: ctest passes its environment on),
 # since a timing is a benchmark, not a pass/fail test on a shared machine
-# (docs/benchmarks.md).
+# (docs/benchmarks.md); for the figure run it alone, as that command does. In the
+# suite the two trees' browser tests only exclude each other (one chromium at a time)
+# and start early (COST), instead of running serially after everything else.
 set_tests_properties(${MAGCAL_TEST_PREFIX}magcal_report_browser_test PROPERTIES
-  ENVIRONMENT "${magcal_browser_env}" TIMEOUT 300 RUN_SERIAL TRUE)
+  ENVIRONMENT "${magcal_browser_env}" TIMEOUT 300 RESOURCE_LOCK chromium COST 90)

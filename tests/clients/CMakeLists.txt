@@ -31,3 +31,5 @@ set_tests_properties(${MAGCAL_TEST_PREFIX}clients_cli_version PROPERTIES
 add_test(NAME ${MAGCAL_TEST_PREFIX}clients_installed_library
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/installed_library_check.sh ${CMAKE_BINARY_DIR}
           ${CMAKE_CXX_COMPILER})
+# Installs and compiles two consumers: among the slowest, so it starts early (tests/CMakeLists.txt).
+set_tests_properties(${MAGCAL_TEST_PREFIX}clients_installed_library PROPERTIES COST 60)

@@ -21,3 +21,7 @@ target_link_libraries(magcal_verdict_quality PRIVATE magcal::core)
 # reject <= 1 % (none), false accept 0, first reason right >= 90 %.
 add_test(NAME ${MAGCAL_TEST_PREFIX}VerdictQualityOnReducedFamilies
          COMMAND magcal_verdict_quality --good 20 --faulty 26 --check)
+# The two slowest programs start first in a fresh clone (tests/CMakeLists.txt, COST).
+set_tests_properties(${MAGCAL_TEST_PREFIX}VerdictQualityOnReducedFamilies PROPERTIES COST 100)
+set_tests_properties(${MAGCAL_TEST_PREFIX}EstimatorComparisonRunsOnAReducedProtocol
+                     PROPERTIES COST 80)

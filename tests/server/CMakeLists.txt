@@ -26,5 +26,6 @@ magcal_add_test(magcal_server_figures_test
 # Issue 14: the hostile-input battery, directly and through deploy/nginx's config.
 magcal_add_test(magcal_hostile_input_test
   SOURCES hostile_input_test.cc
-  LIBS magcal_server_harness magcal::wire nlohmann_json::nlohmann_json)
+  LIBS magcal_server_harness magcal::wire nlohmann_json::nlohmann_json
+  COST 50)
 target_compile_definitions(magcal_hostile_input_test PRIVATE MAGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
