@@ -6,7 +6,7 @@
 // angle errors apply (sim::AngleErrorScope).
 //
 //   magcal_estimator_comparison [--seeds N] [--samples-per-turn N] [--turns N]
-//                               [--section methods|summaries|scope|all]
+//                               [--section methods|summaries|scope|precision|all]
 //
 // Defaults: 10 seeds, the full protocol (360 samples per turn, 5 turns).
 
@@ -22,6 +22,7 @@
 #include "magcal/calib/metrics.h"
 #include "magcal/calib/staged.h"
 #include "magcal/common/samples.h"
+#include "magcal/estimate/calibrate.h"
 #include "magcal/estimate/ellipsoid.h"
 #include "magcal/estimate/fit_data.h"
 #include "magcal/estimate/linear.h"
@@ -45,7 +46,7 @@ struct Args {
 
 [[noreturn]] void Usage() {
   std::cerr << "usage: magcal_estimator_comparison [--seeds N] [--samples-per-turn N] "
-               "[--turns N] [--section methods|summaries|scope|all]\n";
+               "[--turns N] [--section methods|summaries|scope|precision|all]\n";
   std::exit(2);
 }
 
@@ -66,7 +67,7 @@ Args Parse(int argc, char** argv) {
     } else if (k == "--section") {
       a.section = value();
       if (a.section != "methods" && a.section != "summaries" && a.section != "scope" &&
-          a.section != "all") {
+          a.section != "precision" && a.section != "all") {
         Usage();
       }
     } else {
@@ -234,6 +235,80 @@ void Scope(const Args& a) {
   }
 }
 
+/// Reported precision of one calibration: the largest M std relative to the
+/// mean row gain, and the largest c std as a field (nT).
+struct Precision {
+  bool solved = false;
+  double m_rel = 0.0, c_nT = 0.0;
+  std::string why;
+};
+
+Precision PrecisionOf(const magcal::sim::Simulation& s, magcal::Method method) {
+  magcal::CalibrationInput in;
+  in.table = s.table;
+  in.reference = s.reference_field;
+  in.method = method;
+  Precision p;
+  try {
+    const magcal::CalibrationOutcome o = magcal::Calibrate(in);
+    if (!o.matrix_std || !o.offset_std) {
+      p.why = "no std";
+      return p;
+    }
+    const double gain = o.model.matrix.rowwise().norm().mean();
+    p.m_rel = o.matrix_std->maxCoeff() / gain;
+    p.c_nT = o.offset_std->maxCoeff() / gain;
+    p.solved = true;
+  } catch (const std::exception& e) {
+    p.why = e.what();
+  }
+  return p;
+}
+
+void PrecisionTable(const Args& a) {
+  std::printf(
+      "\n## Reported precision by site (scenario A sensor and noise, %d seeds, %d samples per "
+      "turn, %d turn(s); medians; paper std by its bootstrap)\n\n",
+      a.seeds, a.samples_per_turn, a.turns);
+  std::printf(
+      "| F (µT) | I (°) | paper M std (rel.) | robust M std (rel.) | M ratio | paper c std "
+      "(nT) | robust c std (nT) | c ratio |\n|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  const double fields[] = {22000.0, 50000.0, 66000.0};
+  const double inclinations[] = {0.0, 10.0, 30.0, 48.0, 65.0, 75.0, 80.0, -65.0};
+  for (const double f : fields) {
+    for (const double inc : inclinations) {
+      std::vector<double> pm, pc, rm, rc;
+      std::string failed;
+      for (int seed = 1; seed <= a.seeds; ++seed) {
+        SimulationOptions o = Options('A', a, static_cast<std::uint64_t>(seed));
+        o.true_field = o.reference_field = ReferenceField::FromFid(f, inc, 0.0);
+        o.evaluation_repetition = false;
+        const auto s = Simulate(o);
+        const Precision p = PrecisionOf(s, magcal::Method::kPaper);
+        const Precision r = PrecisionOf(s, magcal::Method::kRobust);
+        if (p.solved) {
+          pm.push_back(p.m_rel);
+          pc.push_back(p.c_nT);
+        } else if (failed.empty()) {
+          failed = p.why;
+        }
+        if (r.solved) {
+          rm.push_back(r.m_rel);
+          rc.push_back(r.c_nT);
+        }
+      }
+      if (pm.empty() || rm.empty()) {
+        std::printf("| %.0f | %.0f | fails: %s | %s | | | | |\n", f / 1000.0, inc,
+                    failed.substr(0, 90).c_str(), rm.empty() ? "fails" : "");
+        continue;
+      }
+      std::printf("| %.0f | %.0f | %.2e | %.2e | %.1f | %.1f | %.1f | %.1f |\n", f / 1000.0, inc,
+                  Median(pm), Median(rm), Median(pm) / Median(rm), Median(pc), Median(rc),
+                  Median(pc) / Median(rc));
+    }
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -246,6 +321,7 @@ int main(int argc, char** argv) {
     }
     if (a.section == "summaries" || a.section == "all") Summaries(a);
     if (a.section == "scope" || a.section == "all") Scope(a);
+    if (a.section == "precision" || a.section == "all") PrecisionTable(a);
     std::printf("\n(total %.1f s)\n", Seconds(t0));
   } catch (const std::exception& e) {
     std::cerr << "magcal_estimator_comparison: " << e.what() << "\n";

@@ -77,6 +77,16 @@ FitWithStd RobustFitOf(const sim::Simulation& s) {
   return {fit.model, fit.matrix_std, fit.offset_std};
 }
 
+/// As the service runs it (Calibrate's default): the turntable pitch zero α0 estimated too.
+FitWithStd RobustWithPitchZeroFitOf(const sim::Simulation& s) {
+  const auto rows = RowsWithRole(s.table, SegmentRole::kFit);
+  const LinearFit lin = FitLinear(s.table, rows, s.reference_field.nse_nT);
+  RobustOptions ro;
+  ro.estimate_pitch_zero = true;
+  const RobustFit fit = FitRobust(s.table, rows, s.reference_field, lin.model, ro);
+  return {fit.model, fit.matrix_std, fit.offset_std};
+}
+
 /// The service's paper method (Calibrate, method=paper): its std comes from
 /// the parametric bootstrap of staged_std.h.
 FitWithStd PaperFitOf(const sim::Simulation& s) {
@@ -169,6 +179,13 @@ TEST(Uncertainty, RobustFitReportsTheEmpiricalSpreadOfMAndCInScenarioA) {
 // gave ratios of 0.42-1.80 here; the cluster-robust one must be honest too.
 TEST(Uncertainty, RobustFitReportsTheEmpiricalSpreadOfMAndCInScenarioB) {
   ExpectHonest(sim::SimulationOptions::ScenarioB(), 150, "scenario B");
+}
+
+// The service estimates the pitch zero by default (the pitch_zero gate): a
+// fifteenth parameter must not make the reported std dishonest.
+TEST(Uncertainty, RobustFitWithThePitchZeroReportsTheEmpiricalSpreadInScenarioA) {
+  ExpectHonest(sim::SimulationOptions::ScenarioA(), 200, "scenario A", RobustWithPitchZeroFitOf,
+               "robust with the pitch zero estimated (the service's default)");
 }
 
 // Issue 13: the paper's staged method reports standard deviations too, and
