@@ -21,6 +21,10 @@ target_link_libraries(magcal_verdict_quality PRIVATE magcal::core)
 # reject <= 1 % (none), false accept 0, first reason right >= 90 %.
 add_test(NAME ${MAGCAL_TEST_PREFIX}VerdictQualityOnReducedFamilies
          COMMAND magcal_verdict_quality --good 20 --faulty 26 --check)
+# Issue 13's full two-repetition run (778 176 samples: 0.08° angle errors, 1.5 % spikes,
+# 620 nT indoor deviation, scalar F): accepted, validate rms within 20 % of the truth.
+add_test(NAME ${MAGCAL_TEST_PREFIX}VerdictQualityTheIssueFullRunIsAcceptedAndHonest
+         COMMAND magcal_verdict_quality --full-run --check)
 # The two slowest programs start first in a fresh clone (tests/CMakeLists.txt, COST).
 set_tests_properties(${MAGCAL_TEST_PREFIX}VerdictQualityOnReducedFamilies PROPERTIES COST 100)
 set_tests_properties(${MAGCAL_TEST_PREFIX}EstimatorComparisonRunsOnAReducedProtocol

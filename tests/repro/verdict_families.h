@@ -243,6 +243,46 @@ inline Run MakeRun(std::uint64_t index, Fault fault, int samples_per_turn) {
   return run;
 }
 
+/// Issue 13's full two-repetition run, as its report describes it: the full
+/// protocol (360 samples a turn, 5 turns, 778 176 samples), the scenario A
+/// site and sensor, 1 mV noise, 0.08° per-setting angle errors, 1.5 % spikes of
+/// 50 mV in both repetitions, a 620 nT indoor deviation from the model field,
+/// and the surveyed scalar F as the reference total.
+inline Run MakeIssueFullRun() {
+  Run run;
+  sim::SimulationOptions& o = run.options;
+  o = sim::SimulationOptions::ScenarioA();
+  const ReferenceField model = o.reference_field;
+  Eigen::Vector3d dev(0.3, -0.8, 0.5);
+  dev *= 620.0 / dev.norm();
+  o.true_field.nse_nT = model.nse_nT + dev;
+  o.noise_V = 1e-3;
+  o.angle_error_deg = 0.08;
+  o.outlier_fraction = 0.015;
+  o.outlier_sigma_V = 0.05;
+  o.samples_per_turn = 360;
+  o.turns = 5;
+  o.seed = 20261217;
+  run.angle_error_deg = o.angle_error_deg;
+  run.sim = sim::SimulateProtocol(sim::ErrorProfile{}, o);
+  SampleTable& t = run.sim.table;
+  std::mt19937_64 rng(o.seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (Sample& s : t.rows) {  // the held-out repetition's spikes (the simulator adds the fit's)
+    if (t.FindSegment(s.segment)->role == SegmentRole::kValidate && u(rng) < o.outlier_fraction) {
+      for (int i = 0; i < 3; ++i) s.v(i) += o.outlier_sigma_V * n(rng);
+    }
+  }
+  CalibrationInput& in = run.input;
+  in.reference = ReferenceField::FromFid(o.true_field.total_nT(), model.inclination_deg(),
+                                         model.declination_deg());
+  in.total_from_scalar = true;
+  in.nominal_zero = Eigen::Vector3d::Constant(2.5);
+  in.table = t;
+  return run;
+}
+
 /// rms of |B̂| − F_true of `model` on a fresh repetition of the run's sensor
 /// and field (no angle errors, no spikes; new noise), and the same for the
 /// true model: the fit is "good" when the first is within `tolerance` of the second.

@@ -34,13 +34,14 @@ struct Args {
   int samples_per_turn = 36;
   bool check = false;
   bool verbose = false;
-  int only_faulty = -1;  ///< run just this faulty run (its index in the family)
+  int only_faulty = -1;   ///< run just this faulty run (its index in the family)
+  bool full_run = false;  ///< issue 13's full two-repetition run only
 };
 
 [[noreturn]] void Usage() {
   std::cerr << "usage: magcal_verdict_quality [--good N] [--faulty N] "
                "[--method auto|robust|paper|linear] [--samples-per-turn N] [--check] "
-               "[--verbose] [--only-faulty I]\n";
+               "[--verbose] [--only-faulty I] [--full-run]\n";
   std::exit(2);
 }
 
@@ -66,6 +67,8 @@ Args Parse(int argc, char** argv) {
       a.check = true;
     } else if (k == "--verbose") {
       a.verbose = true;
+    } else if (k == "--full-run") {
+      a.full_run = true;
     } else if (k == "--only-faulty") {
       a.only_faulty = std::atoi(value().c_str());
       a.verbose = true;
@@ -92,10 +95,43 @@ double Percentile(std::vector<double> v, double p) {
   return v[std::min(k, v.size() - 1)];
 }
 
+/// Issue 13's full two-repetition run: accepted, and its reported held-out rms
+/// within 20 % of the fit's rms on a fresh repetition against the truth.
+int FullRun(const Args& args) {
+  verdict::Run run = verdict::MakeIssueFullRun();
+  run.input.method = args.method;
+  const CalibrationOutcome o = Calibrate(run.input);
+  const verdict::Fresh fr = verdict::FreshRepetition(run, o.model, 20261217);
+  const double ratio = o.field_error_after_nT.rms / fr.fit_rms_nT;
+  std::printf(
+      "issue 13 full run (%zu samples; 0.08 deg angle errors, 1.5 %% spikes, 620 nT indoor "
+      "deviation, scalar F): %s by %s\n",
+      run.input.table.rows.size(), o.quality.passed ? "ACCEPTED" : "REJECTED",
+      std::string(ToString(o.method_used)).c_str());
+  for (const std::string& r : o.quality.reasons) std::printf("  reason: %s\n", r.c_str());
+  std::printf(
+      "  validate (inliers, %zu outliers left out): rms %.1f nT, p95 %.1f nT, max %.1f nT\n",
+      o.evaluation_outliers, o.field_error_after_nT.rms, o.field_error_after_nT.p95,
+      o.field_error_after_nT.max);
+  std::printf(
+      "  fresh repetition against the truth: fit %.1f nT rms, true model %.1f nT rms; "
+      "reported / fresh = %.3f\n",
+      fr.fit_rms_nT, fr.truth_rms_nT, ratio);
+  const bool ok = o.quality.passed && std::abs(ratio - 1.0) <= 0.2;
+  if (args.check && !ok) {
+    std::printf(
+        "check FAILED: the full run must be accepted with its validate rms within 20 %% "
+        "of the truth\n");
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const Args args = Parse(argc, argv);
+  if (args.full_run) return FullRun(args);
   // Good family.
   int accepted_good = 0, false_reject = 0, accepted_not_good = 0;
   std::map<std::string, int> reject_gates;
