@@ -125,20 +125,21 @@ Gate HandednessGate(const GateInputs& in) {
 Gate ConvergedGate(const GateInputs& in) {
   const SolverSummary& s = *in.solver;
   const double its = static_cast<double>(s.iterations);
+  const char* iterations = s.iterations == 1 ? "iteration" : "iterations";
   if (s.converged) {
     return Make("converged", true, its, 0.0,
-                Format("The solver converged after %d iterations (cost %.4g to %.4g).",
-                       s.iterations, s.initial_cost, s.final_cost));
+                Format("The solver converged after %d %s (cost %.4g to %.4g).", s.iterations,
+                       iterations, s.initial_cost, s.final_cost));
   }
   return Make(
       "converged", false, its, 0.0,
-      Format("The solver stopped without converging (%s after %d iterations): the "
+      Format("The solver stopped without converging (%s after %d %s): the "
              "parameters are not a minimum of the fit and must not be used. The data "
              "are far from the sensor model (wrong wiring, turntable angle columns in the "
              "wrong order, a wrong reference field, a mostly broken run); check them and "
              "repeat the run.",
              s.termination == "NO_CONVERGENCE" ? "iteration limit reached" : "the solver failed",
-             s.iterations));
+             s.iterations, iterations));
 }
 
 Gate ValidationGate(const GateInputs& in, const GateLimits& l) {
