@@ -11,6 +11,7 @@
 #   MAGCAL_CI_CACHE_ROOT=/var/tmp/ci-caches deploy/ci-cold-run.sh   # twice: the first run cold
 #       (the folder empty or new), the second warm on the caches the first left there (issue 12's
 #       "second CI run on the same machine"); the folder is kept, remove it when done
+#   MAGCAL_CI_COMMIT=abc123 ...   # that commit instead of HEAD
 set -euo pipefail
 cd "$(dirname "$0")/.."
 top=$PWD
@@ -24,6 +25,8 @@ cleanup() {
 }
 trap cleanup EXIT
 git clone -q --no-hardlinks "$top" "$tmp/clone"
+# MAGCAL_CI_COMMIT: run that commit instead of HEAD (the warm run of the commit the cold one ran).
+if [[ -n ${MAGCAL_CI_COMMIT:-} ]]; then git -C "$tmp/clone" checkout -q "$MAGCAL_CI_COMMIT"; fi
 git -C "$tmp/clone" log -1 --format='ci-cold-run: commit %h %s'
 if [[ ${MAGCAL_CI_WARM:-0} != 1 ]]; then
   root=${keep:-$tmp}
