@@ -395,26 +395,35 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
       gi.residual_ratio = CombinedResidualRatio(dk, 12);
       if (method == Method::kPaper) {
         // The staged method has no covariance: resampled under the run's noise
-        // model. Its angle scatter is taken about the least-squares model, not
-        // the staged one: the staged solution's own misfit would read as
-        // turntable scatter and inflate the spread (M12 35x in scenario A).
-        ScatterModel about_lin = sm;
-        about_lin.model = lin.model;
-        const double bootstrap_angle_sigma =
-            angle_sigma_rad ? *angle_sigma_rad
-                            : EstimateAngleSigma(table, sums, sums.other_rows, about_lin);
-        StagedNoise noise{sigma, bootstrap_angle_sigma, {}, 0.0};
-        BodyFieldEvaluator body(in.reference.nse_nT);
-        const auto add_residuals = [&](const std::vector<std::size_t>& flagged) {
-          for (const std::size_t i : flagged) {
-            noise.outlier_residuals.push_back(table.rows[i].v -
-                                              out.model.Predict(body(table.rows[i])));
-          }
-        };
-        add_residuals(rejected);
-        add_residuals(sums.rejected_rows);
-        noise.outlier_rate = static_cast<double>(noise.outlier_residuals.size()) /
-                             static_cast<double>(fit_rows.size());
+        // model, taken about the robust fit (which also estimates the field
+        // direction and the pitch zero): about the staged solution, its own
+        // misfit — and a reference field off the truth, which it takes as
+        // given — would read as turntable scatter and spikes and inflate the
+        // spread (M12 35x in scenario A, up to 3.4x in scenario B).
+        RobustOptions ro;
+        ro.estimate_pitch_zero = in.estimate_pitch_zero;
+        ro.outlier_threshold = kOutlierThreshold;
+        ro.angle_sigma_rad = angle_sigma_rad;
+        const RobustFit best = FitRobust(table, fit_rows, in.reference, lin.model, ro);
+        ScatterModel about_best;
+        about_best.model = best.model;
+        about_best.b_nse_nT = best.field.nse_nT;
+        about_best.pitch_zero_rad = best.pitch_zero_rad;
+        about_best.sigma = sigma;
+        about_best.angle_sigma_rad = best.angle_sigma_rad;
+        std::vector<std::size_t> spikes;
+        SplitOutliers(sums.other_rows, Distances(table, sums, sums.other_rows, about_best).sample,
+                      kOutlierThreshold, nullptr, &spikes);
+        spikes.insert(spikes.end(), sums.rejected_rows.begin(), sums.rejected_rows.end());
+        StagedNoise noise{sigma, best.angle_sigma_rad, {}, 0.0};
+        BodyFieldEvaluator body(best.field.nse_nT);
+        const double a0_deg = RadToDeg(best.pitch_zero_rad);
+        for (const std::size_t i : spikes) {
+          noise.outlier_residuals.push_back(table.rows[i].v -
+                                            best.model.Predict(body(table.rows[i], a0_deg)));
+        }
+        noise.outlier_rate =
+            static_cast<double>(spikes.size()) / static_cast<double>(fit_rows.size());
         const std::optional<StagedStd> bs =
             BootstrapStagedStd(table, in.reference, out.model, noise);
         gi.parameter_std_evaluated = true;

@@ -196,11 +196,10 @@ TEST(Uncertainty, PaperMethodReportsTheEmpiricalSpreadOfMAndCInScenarioA) {
 }
 
 // Scenario B's field is off the reference, which the staged method takes as
-// given: its residuals carry that misfit, the noise model estimated from them
-// is larger than the truth (angle scatter at its 0.3° cap, true 0.1°; 3.6 %
-// of samples flagged, true 1 %), and the bootstrap over-reports (1.1-3.4x
-// measured). Over-reporting is the safe side; under-reporting is what must
-// never happen, so here only the lower bound is held.
+// given, so its solution is biased; the bootstrap (noise model from the robust
+// fit) over-reports some entries (up to 2.7x, M12; docs/estimators.md) and
+// under-reports none. Under-reporting is what must never happen, so here only
+// the lower bound is held.
 TEST(Uncertainty, PaperMethodNeverUnderReportsItsSpreadInScenarioB) {
   ExpectHonest(sim::SimulationOptions::ScenarioB(), 60, "scenario B", PaperFitOf,
                "paper (staged, parametric bootstrap of 40 copies)", 1.0 - kTolerance, 1e9);
