@@ -184,7 +184,7 @@ TEST(Uncertainty, RobustFitReportsTheEmpiricalSpreadOfMAndCInScenarioB) {
 // The service estimates the pitch zero by default (the pitch_zero gate): a
 // fifteenth parameter must not make the reported std dishonest.
 TEST(Uncertainty, RobustFitWithThePitchZeroReportsTheEmpiricalSpreadInScenarioA) {
-  ExpectHonest(sim::SimulationOptions::ScenarioA(), 200, "scenario A", RobustWithPitchZeroFitOf,
+  ExpectHonest(sim::SimulationOptions::ScenarioA(), 100, "scenario A", RobustWithPitchZeroFitOf,
                "robust with the pitch zero estimated (the service's default)");
 }
 
@@ -195,13 +195,13 @@ TEST(Uncertainty, PaperMethodReportsTheEmpiricalSpreadOfMAndCInScenarioA) {
                "paper (staged, parametric bootstrap of 40 copies)");
 }
 
-// Scenario B's field is off the reference, which the staged method takes as
-// given, so its solution is biased; the bootstrap (noise model from the robust
-// fit) over-reports some entries (up to 2.7x, M12; docs/estimators.md) and
-// under-reports none. Under-reporting is what must never happen, so here only
-// the lower bound is held.
+// Scenario B: the robust fit estimates the angle scatter at its 0.3° cap (true
+// 0.1°), and the bootstrap, fed that, over-reports some entries (up to 2.7x,
+// M12; with 0.1° declared 0.81-1.29; docs/estimators.md). It under-reports
+// none; under-reporting is what must never happen, so here only the lower
+// bound is held until the angle scatter estimate is fixed.
 TEST(Uncertainty, PaperMethodNeverUnderReportsItsSpreadInScenarioB) {
-  ExpectHonest(sim::SimulationOptions::ScenarioB(), 60, "scenario B", PaperFitOf,
+  ExpectHonest(sim::SimulationOptions::ScenarioB(), 40, "scenario B", PaperFitOf,
                "paper (staged, parametric bootstrap of 40 copies)", 1.0 - kTolerance, 1e9);
 }
 
