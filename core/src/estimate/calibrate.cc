@@ -323,12 +323,16 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
     }
   } else {
     const LinearFit lin = FitLinear(table, fit_rows, in.reference.nse_nT);
-    if (method == Method::kRobust) {
+    // The service's robust fit: the method itself, and the paper method's noise model.
+    const auto fit_robust = [&]() {
       RobustOptions ro;
       ro.estimate_pitch_zero = in.estimate_pitch_zero;
       ro.outlier_threshold = kOutlierThreshold;
       ro.angle_sigma_rad = angle_sigma_rad;
-      const RobustFit r = FitRobust(table, fit_rows, in.reference, lin.model, ro);
+      return FitRobust(table, fit_rows, in.reference, lin.model, ro);
+    };
+    if (method == Method::kRobust) {
+      const RobustFit r = fit_robust();
       out.model = r.model;
       out.reference_used = r.field;
       out.inclination_deg = RadToDeg(r.inclination_rad);
@@ -396,15 +400,11 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
       if (method == Method::kPaper) {
         // The staged method has no covariance: resampled under the run's noise
         // model, taken about the robust fit (which also estimates the field
-        // direction and the pitch zero): about the staged solution, its own
-        // misfit — and a reference field off the truth, which it takes as
-        // given — would read as turntable scatter and spikes and inflate the
-        // spread (M12 35x in scenario A, up to 3.4x in scenario B).
-        RobustOptions ro;
-        ro.estimate_pitch_zero = in.estimate_pitch_zero;
-        ro.outlier_threshold = kOutlierThreshold;
-        ro.angle_sigma_rad = angle_sigma_rad;
-        const RobustFit best = FitRobust(table, fit_rows, in.reference, lin.model, ro);
+        // direction and the pitch zero). About the staged solution its own
+        // misfit reads as turntable scatter (M12 35x in scenario A); about the
+        // least-squares model too many samples read as spikes (scenario B,
+        // docs/estimators.md).
+        const RobustFit best = fit_robust();
         ScatterModel about_best;
         about_best.model = best.model;
         about_best.b_nse_nT = best.field.nse_nT;
