@@ -411,6 +411,8 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
         about_best.pitch_zero_rad = best.pitch_zero_rad;
         about_best.sigma = sigma;
         about_best.angle_sigma_rad = best.angle_sigma_rad;
+        about_best.refit = true;  // the robust fit of these same data
+        about_best.refit_pitch_zero = in.estimate_pitch_zero;
         std::vector<std::size_t> spikes;
         SplitOutliers(sums.other_rows, Distances(table, sums, sums.other_rows, about_best).sample,
                       kOutlierThreshold, nullptr, &spikes);

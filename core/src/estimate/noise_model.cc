@@ -20,6 +20,8 @@ constexpr double kChi2Median3 = 2.3660;
 constexpr double kStep = 1e-6;
 /// Fewer sweeps than this: σ_angle comes from the static rows.
 constexpr std::size_t kMinSweepsForAngleSigma = 8;
+/// Rows beyond this d² (5σ in one axis) are left out of a refit step.
+constexpr double kRefitSpikeD2 = 25.0;
 
 Params ParamsOf(const ScatterModel& m) {
   const double f = m.b_nse_nT.norm();
@@ -40,16 +42,48 @@ double Mahalanobis(const Eigen::Matrix<double, N, 1>& r, const Eigen::Matrix<dou
   return r.squaredNorm() - jr.dot(inner.ldlt().solve(jr));
 }
 
-/// Residual of a sweep and its Jacobian over the sweep's two fixed angles.
+/// The model parameters a refit may move: m[9], c[3], (I, D), the pitch zero.
+constexpr int kParams = 15;
+
+double* ParamSlot(Params& p, int k) {
+  if (k < 9) return &p.m[k];
+  if (k < 12) return &p.c[k - 9];
+  if (k < 14) return &p.id[k - 12];
+  return &p.a0[0];
+}
+
+/// ∂r/∂p (N × kParams) of a residual functor by forward differences; the
+/// residuals are linear in m and c, smooth in the angles.
+template <int N, typename F>
+Eigen::Matrix<double, N, kParams> ParamJacobian(const F& f, Params p,
+                                                const Eigen::Matrix<double, N, 1>& r0) {
+  Eigen::Matrix<double, N, kParams> a;
+  for (int k = 0; k < kParams; ++k) {
+    double* x = ParamSlot(p, k);
+    const double saved = *x;
+    const double h = kStep * std::max(1.0, std::abs(saved));
+    *x = saved + h;
+    Eigen::Matrix<double, N, 1> r;
+    f(p.m, p.c, p.id, p.a0, r.data());
+    *x = saved;
+    a.col(k) = (r - r0) / h;
+  }
+  return a;
+}
+
+/// Residual of a sweep, its Jacobian over the sweep's two fixed angles and
+/// (for a refit) over the parameters.
 struct SweepTerm {
   Eigen::Matrix<double, 9, 1> r;
   Eigen::Matrix<double, 9, 2> j;
+  Eigen::Matrix<double, 9, kParams> a;
 };
 
-SweepTerm SweepTermOf(const SweepSummary& w, const Params& p, double inv_sigma) {
+SweepTerm SweepTermOf(const SweepSummary& w, const Params& p, double inv_sigma, bool refit) {
   SweepTerm t;
   detail::SweepResidual f = MakeSweep(w, inv_sigma);
   f(p.m, p.c, p.id, p.a0, t.r.data());
+  if (refit) t.a = ParamJacobian<9>(f, p, t.r);
   double* fixed[2] = {nullptr, nullptr};
   switch (w.kind) {
     case SegmentKind::kRollSweep:
@@ -79,12 +113,14 @@ SweepTerm SweepTermOf(const SweepSummary& w, const Params& p, double inv_sigma) 
 struct SampleTerm {
   Eigen::Vector3d r;
   Eigen::Matrix3d j;
+  Eigen::Matrix<double, 3, kParams> a;
 };
 
-SampleTerm SampleTermOf(const Sample& s, const Params& p, double inv_sigma) {
+SampleTerm SampleTermOf(const Sample& s, const Params& p, double inv_sigma, bool refit) {
   SampleTerm t;
   detail::SampleResidual f = MakeSample(s, inv_sigma);
   f(p.m, p.c, p.id, p.a0, t.r.data());
+  if (refit) t.a = ParamJacobian<3>(f, p, t.r);
   double* angles[3] = {&f.yaw_rad, &f.pitch_rad, &f.roll_rad};
   for (int a = 0; a < 3; ++a) {
     Eigen::Vector3d r2;
@@ -94,6 +130,102 @@ SampleTerm SampleTermOf(const Sample& s, const Params& p, double inv_sigma) {
     t.j.col(a) = (r2 - t.r) / kStep;
   }
   return t;
+}
+
+/// Σ⁻¹ = (I + s² J Jᵀ)⁻¹ = I − J (Jᵀ J + I/s²)⁻¹ Jᵀ.
+template <int N, int K>
+Eigen::Matrix<double, N, N> InverseCovariance(const Eigen::Matrix<double, N, K>& j, double s) {
+  Eigen::Matrix<double, N, N> w = Eigen::Matrix<double, N, N>::Identity();
+  if (!(s > 0.0)) return w;
+  const Eigen::Matrix<double, K, K> inner =
+      j.transpose() * j + Eigen::Matrix<double, K, K>::Identity() / (s * s);
+  w -= j * inner.ldlt().solve(j.transpose());
+  return w;
+}
+
+/// The residuals of every sweep and row of a run under one model, with what
+/// a refit needs.
+struct Terms {
+  std::vector<SweepTerm> sweeps;
+  std::vector<SampleTerm> samples;
+  bool refit = false;
+  int params = 14;  ///< refitted parameters: 14, or 15 with the pitch zero
+};
+
+Terms TermsOf(const SampleTable& table, const SweepSummaries& summaries,
+              std::span<const std::size_t> rows, const ScatterModel& m, bool with_sweeps,
+              bool with_rows) {
+  const Params p = ParamsOf(m);
+  const double inv_sigma = 1.0 / m.sigma;
+  Terms t;
+  t.refit = m.refit;
+  t.params = m.refit_pitch_zero ? 15 : 14;
+  // A refit moves the parameters by all the data, whichever part is measured.
+  if (with_sweeps || m.refit) {
+    t.sweeps.reserve(summaries.sweeps.size());
+    for (const SweepSummary& w : summaries.sweeps)
+      t.sweeps.push_back(SweepTermOf(w, p, inv_sigma, m.refit));
+  }
+  if (with_rows || m.refit) {
+    t.samples.reserve(rows.size());
+    for (const std::size_t i : rows)
+      t.samples.push_back(SampleTermOf(table.rows[i], p, inv_sigma, m.refit));
+  }
+  return t;
+}
+
+/// The linearised generalised-least-squares step δ of the refitted
+/// parameters under σ_angle = s (zero without a refit, or if the normal
+/// matrix is singular).
+Eigen::Matrix<double, kParams, 1> RefitStep(const Terms& t, double s) {
+  using Normal = Eigen::Matrix<double, kParams, kParams>;
+  using Rhs = Eigen::Matrix<double, kParams, 1>;
+  Rhs delta = Rhs::Zero();
+  if (!t.refit) return delta;
+  Normal n = Normal::Zero();
+  Rhs b = Rhs::Zero();
+  for (const SweepTerm& w : t.sweeps) {
+    const Eigen::Matrix<double, 9, 9> inv = InverseCovariance<9, 2>(w.j, s);
+    const Eigen::Matrix<double, kParams, 9> aw = w.a.transpose() * inv;
+    n.noalias() += aw * w.a;
+    b.noalias() += aw * w.r;
+  }
+  for (const SampleTerm& x : t.samples) {
+    // A spike must not steer the step (the fit's own loss discounts it).
+    if (Mahalanobis<3, 3>(x.r, x.j, s) > kRefitSpikeD2) continue;
+    const Eigen::Matrix3d inv = InverseCovariance<3, 3>(x.j, s);
+    const Eigen::Matrix<double, kParams, 3> aw = x.a.transpose() * inv;
+    n.noalias() += aw * x.a;
+    b.noalias() += aw * x.r;
+  }
+  const int k = t.params;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(n.topLeftCorner(k, k));
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return delta;
+  const Eigen::VectorXd d = ldlt.solve(b.head(k));
+  if (!d.allFinite()) return delta;
+  delta.head(k) = d;
+  return delta;
+}
+
+/// d² of the measured sweeps and rows after the refit step at s.
+ScatterDistances DistancesAt(const Terms& t, double s, bool sweeps, bool rows) {
+  const Eigen::Matrix<double, kParams, 1> delta = RefitStep(t, s);
+  ScatterDistances d;
+  if (sweeps) {
+    d.sweep.reserve(t.sweeps.size());
+    for (const SweepTerm& w : t.sweeps) {
+      const Eigen::Matrix<double, 9, 1> r = t.refit ? (w.r - w.a * delta).eval() : w.r;
+      d.sweep.push_back(Mahalanobis<9, 2>(r, w.j, s));
+    }
+  }
+  if (rows) {
+    d.sample.reserve(t.samples.size());
+    for (const SampleTerm& x : t.samples) {
+      const Eigen::Vector3d r = t.refit ? (x.r - x.a * delta).eval() : x.r;
+      d.sample.push_back(Mahalanobis<3, 3>(r, x.j, s));
+    }
+  }
+  return d;
 }
 
 double MedianOf(std::vector<double> v) {
@@ -107,48 +239,33 @@ double MedianOf(std::vector<double> v) {
 
 ScatterDistances Distances(const SampleTable& table, const SweepSummaries& summaries,
                            std::span<const std::size_t> rows, const ScatterModel& m) {
-  const Params p = ParamsOf(m);
-  const double inv_sigma = 1.0 / m.sigma;
-  ScatterDistances d;
-  d.sweep.reserve(summaries.sweeps.size());
-  for (const SweepSummary& w : summaries.sweeps) {
-    const SweepTerm t = SweepTermOf(w, p, inv_sigma);
-    d.sweep.push_back(Mahalanobis<9, 2>(t.r, t.j, m.angle_sigma_rad));
-  }
-  d.sample.reserve(rows.size());
-  for (const std::size_t i : rows) {
-    const SampleTerm t = SampleTermOf(table.rows[i], p, inv_sigma);
-    d.sample.push_back(Mahalanobis<3, 3>(t.r, t.j, m.angle_sigma_rad));
-  }
-  return d;
+  const Terms t = TermsOf(table, summaries, rows, m, true, true);
+  return DistancesAt(t, m.angle_sigma_rad, true, true);
 }
 
 double EstimateAngleSigma(const SampleTable& table, const SweepSummaries& summaries,
                           std::span<const std::size_t> rows, ScatterModel m) {
-  const Params p = ParamsOf(m);
-  const double inv_sigma = 1.0 / m.sigma;
   const bool sweeps = summaries.sweeps.size() >= kMinSweepsForAngleSigma;
-  std::vector<SweepTerm> sw;
-  std::vector<SampleTerm> st;
-  if (sweeps) {
-    for (const SweepSummary& w : summaries.sweeps) sw.push_back(SweepTermOf(w, p, inv_sigma));
-  } else {
-    for (const std::size_t i : rows) st.push_back(SampleTermOf(table.rows[i], p, inv_sigma));
+  const Terms t = TermsOf(table, summaries, rows, m, sweeps, !sweeps);
+  if (t.sweeps.empty() && t.samples.empty()) return 0.0;
+  double target = sweeps ? kChi2Median9 : kChi2Median3;
+  if (t.refit) {
+    // The refit takes `params` of the data's degrees of freedom.
+    const double dof =
+        9.0 * static_cast<double>(t.sweeps.size()) + 3.0 * static_cast<double>(t.samples.size());
+    if (dof > 2.0 * t.params) target *= 1.0 - t.params / dof;
   }
-  if (sw.empty() && st.empty()) return 0.0;
-  const double target = sweeps ? kChi2Median9 : kChi2Median3;
   auto median_at = [&](double s) {
-    std::vector<double> d2;
-    for (const SweepTerm& t : sw) d2.push_back(Mahalanobis<9, 2>(t.r, t.j, s));
-    for (const SampleTerm& t : st) d2.push_back(Mahalanobis<3, 3>(t.r, t.j, s));
-    return MedianOf(std::move(d2));
+    const ScatterDistances d = DistancesAt(t, s, sweeps, !sweeps);
+    return MedianOf(sweeps ? d.sweep : d.sample);
   };
   if (median_at(0.0) <= target) return 0.0;
   if (median_at(kMaxAngleSigmaRad) >= target) return kMaxAngleSigmaRad;
-  // The median d² falls as s grows: bisect on log s between 1e-4° and the cap.
+  // The median d² falls as s grows: bisect on log s between 1e-4 of the cap
+  // and the cap (30 halvings of the 9.2-wide log interval: s to 1e-8 of itself).
   double lo = std::log(kMaxAngleSigmaRad * 1e-4), hi = std::log(kMaxAngleSigmaRad);
   if (median_at(std::exp(lo)) <= target) return std::exp(lo);
-  for (int k = 0; k < 40; ++k) {
+  for (int k = 0; k < 30; ++k) {
     const double mid = 0.5 * (lo + hi);
     (median_at(std::exp(mid)) > target ? lo : hi) = mid;
   }

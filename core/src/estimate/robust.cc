@@ -288,6 +288,8 @@ RobustFit FitRobust(const SampleTable& table, std::span<const std::size_t> rows,
   sm.b_nse_nT = FieldNseFromFid(f, s.p.id[0], s.p.id[1]);
   sm.pitch_zero_rad = s.p.a0[0];
   sm.sigma = sigma;
+  sm.refit = true;
+  sm.refit_pitch_zero = options.estimate_pitch_zero;
   fit.angle_sigma_declared = options.angle_sigma_rad.has_value();
   sm.angle_sigma_rad = fit.angle_sigma_declared
                            ? *options.angle_sigma_rad

@@ -50,6 +50,17 @@ struct ScatterModel {
   double pitch_zero_rad = 0.0;
   double sigma = 0.0;            ///< sensor noise per axis-sample, output units
   double angle_sigma_rad = 0.0;  ///< per-setting angle error σ
+  /// The model is the σ-weighted least-squares fit of these same data (the
+  /// robust method): measure the residuals after one linearised
+  /// generalised-least-squares step of its parameters (M, c, I, D and, if
+  /// `refit_pitch_zero`, the pitch zero) under the combined covariance.
+  /// Such a fit is pulled by the angle errors and carries part of them into
+  /// directions J does not span, where no σ_angle can absorb them: on 216
+  /// one-turn sweeps of 36 samples with 0.1° errors σ_angle read 0.15–0.3°
+  /// without the step, 0.09–0.11° with it (docs/estimators.md). A model
+  /// fitted otherwise (staged, linear) is judged as it is, misfit included.
+  bool refit = false;
+  bool refit_pitch_zero = false;
 };
 
 /// The squared Mahalanobis distance d² of each sweep summary (9 dof) and
@@ -63,7 +74,8 @@ ScatterDistances Distances(const SampleTable& table, const SweepSummaries& summa
                            std::span<const std::size_t> rows, const ScatterModel& m);
 
 /// σ_angle (radians, 0..kMaxAngleSigmaRad) for which the median d² of the
-/// sweeps (≥ 8 of them; else of the `rows`) equals the χ² median.
+/// sweeps (≥ 8 of them; else of the `rows`) equals the χ² median (scaled by
+/// the degrees of freedom left after the refit, if `m.refit`).
 double EstimateAngleSigma(const SampleTable& table, const SweepSummaries& summaries,
                           std::span<const std::size_t> rows, ScatterModel m);
 
