@@ -427,7 +427,7 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
         noise.outlier_rate =
             static_cast<double>(spikes.size()) / static_cast<double>(fit_rows.size());
         const std::optional<StagedStd> bs =
-            BootstrapStagedStd(table, in.reference, out.model, noise);
+            BootstrapStagedStd(table, in.reference, {best.model, best.field, a0_deg}, noise);
         gi.parameter_std_evaluated = true;
         if (bs) {
           out.matrix_std = bs->matrix_std;

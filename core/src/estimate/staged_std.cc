@@ -48,7 +48,7 @@ class SettingErrors {
 
 std::optional<StagedStd> BootstrapStagedStd(const SampleTable& table,
                                             const ReferenceField& reference,
-                                            const SensorModel& fitted, const StagedNoise& model,
+                                            const StagedSource& source, const StagedNoise& model,
                                             const StagedStdOptions& options) {
   if (options.replicas < 2 || !(model.sigma >= 0.0) || !(model.angle_sigma_rad >= 0.0) ||
       !(model.outlier_rate >= 0.0 && model.outlier_rate <= 1.0)) {
@@ -76,7 +76,7 @@ std::optional<StagedStd> BootstrapStagedStd(const SampleTable& table,
   std::uniform_int_distribution<std::size_t> which(
       0, model.outlier_residuals.empty() ? 0 : model.outlier_residuals.size() - 1);
   const double angle_sigma_deg = model.angle_sigma_rad * 180.0 / M_PI;
-  BodyFieldEvaluator body(reference.nse_nT);
+  BodyFieldEvaluator body(source.field.nse_nT);
   using Entries = Eigen::Matrix<double, 12, 1>;  // M row-major, then c
   std::vector<Entries> solutions;
   for (int r = 0; r < options.replicas; ++r) {
@@ -88,8 +88,8 @@ std::optional<StagedStd> BootstrapStagedStd(const SampleTable& table,
       at.yaw_deg += e(0);
       at.pitch_deg += e(1);
       at.roll_deg += e(2);
-      copy.rows[k].v =
-          fitted.Predict(body(at)) + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+      copy.rows[k].v = source.model.Predict(body(at, source.pitch_zero_deg)) +
+                       Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
       if (spike(rng)) copy.rows[k].v += model.outlier_residuals[which(rng)];
     }
     SensorModel m;

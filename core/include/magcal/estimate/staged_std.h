@@ -3,7 +3,8 @@
 // has no covariance of its own: its stages (sweep extremes, regressions, an
 // ellipsoid centre, the attitude solves) feed each other, so it is resampled
 // instead. A parametric bootstrap: copies of the fit data at the same
-// commanded attitudes, made from the fitted model and the run's noise model
+// commanded attitudes, made from the best description of the data (the robust
+// fit) and the run's noise model
 // (sensor noise σ per axis-sample; a per-setting angle error σ_angle on the
 // angles each setting holds fixed, the swept angle exact; the spikes the
 // outlier rule found, at their rate), each solved again;
@@ -47,11 +48,23 @@ struct StagedNoise {
   double outlier_rate = 0.0;
 };
 
-/// The bootstrap of the staged solution `fitted` of the fit segments of
-/// `table` with `reference`. nullopt when too few copies solved.
+/// What the copies are made from: the description of the data that fits
+/// them best (the robust fit's model, field direction and turntable pitch
+/// zero), not the staged solution, so each copy holds what the data hold —
+/// a local field off the reference, a pitch zero — and the staged method
+/// meets in each copy the same misfit it met in the run.
+struct StagedSource {
+  SensorModel model;
+  ReferenceField field;
+  double pitch_zero_deg = 0.0;
+};
+
+/// The bootstrap of the staged method on the fit segments of `table`, solved
+/// with `reference`, copies made from `source`. nullopt when too few copies
+/// solved.
 std::optional<StagedStd> BootstrapStagedStd(const SampleTable& table,
                                             const ReferenceField& reference,
-                                            const SensorModel& fitted, const StagedNoise& noise,
+                                            const StagedSource& source, const StagedNoise& noise,
                                             const StagedStdOptions& options = {});
 
 }  // namespace magcal
