@@ -8,9 +8,11 @@
 // fit takes milliseconds.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <iostream>
 #include <optional>
@@ -195,14 +197,26 @@ TEST(Uncertainty, PaperMethodReportsTheEmpiricalSpreadOfMAndCInScenarioA) {
                "paper (staged, parametric bootstrap of 40 copies)");
 }
 
-// Scenario B: the robust fit estimates the angle scatter at its 0.3° cap (true
-// 0.1°), and the bootstrap, fed that, over-reports some entries (up to 2.7x,
-// M12; with 0.1° declared 0.81-1.29; docs/estimators.md). It under-reports
-// none; under-reporting is what must never happen, so here only the lower
-// bound is held until the angle scatter estimate is fixed.
-TEST(Uncertainty, PaperMethodNeverUnderReportsItsSpreadInScenarioB) {
-  ExpectHonest(sim::SimulationOptions::ScenarioB(), 40, "scenario B", PaperFitOf,
-               "paper (staged, parametric bootstrap of 40 copies)", 1.0 - kTolerance, 1e9);
+// Scenario B: local field off IGRF, 0.1° per-setting angle errors, 1 % spikes.
+// The bootstrap's angle scatter comes from the robust fit; before that estimate
+// took its refit step (noise_model.h) it read 0.15-0.3° here and the bootstrap
+// over-reported up to 2.7x (docs/estimators.md).
+// 150 seeds, as the robust fit's scenario-B test: 40 estimate a std only to
+// about ±11 % (M33 read 0.785 on seeds 1-40, 0.846 on 1-200). Under
+// AddressSanitizer (about 5x slower) the same code runs on 20 seeds, bounds
+// [0.5, 2]: that suite is for memory errors; the plain suite holds the 20 %.
+// MAGCAL_UNCERTAINTY_SEEDS=N overrides the count for a one-off run.
+TEST(Uncertainty, PaperMethodReportsTheEmpiricalSpreadOfMAndCInScenarioB) {
+#if defined(__SANITIZE_ADDRESS__)
+  int seeds = 20;
+  const double lo = 0.5, hi = 2.0;
+#else
+  int seeds = 150;
+  const double lo = 1.0 - kTolerance, hi = 1.0 + kTolerance;
+#endif
+  if (const char* n = std::getenv("MAGCAL_UNCERTAINTY_SEEDS")) seeds = std::max(2, std::atoi(n));
+  ExpectHonest(sim::SimulationOptions::ScenarioB(), seeds, "scenario B", PaperFitOf,
+               "paper (staged, parametric bootstrap of 40 copies)", lo, hi);
 }
 
 }  // namespace
