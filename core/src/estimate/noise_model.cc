@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "robust_residuals.h"
 
@@ -132,15 +133,28 @@ SampleTerm SampleTermOf(const Sample& s, const Params& p, double inv_sigma, bool
   return t;
 }
 
-/// Σ⁻¹ = (I + s² J Jᵀ)⁻¹ = I − J (Jᵀ J + I/s²)⁻¹ Jᵀ.
+/// What a refit step needs of one term (N residuals, K erring angles), so
+/// that each trial σ_angle costs a K × K solve and a rank-K update:
+/// Aᵀ Σ⁻¹ A = AᵀA − (AᵀJ) G⁻¹ (JᵀA) and Aᵀ Σ⁻¹ r = Aᵀr − (AᵀJ) G⁻¹ (Jᵀr),
+/// G = JᵀJ + I/s² (Woodbury).
+template <int K>
+struct Projection {
+  Eigen::Matrix<double, kParams, K> atj;
+  Eigen::Matrix<double, K, K> jtj;
+  Eigen::Matrix<double, K, 1> jtr;
+  double rtr = 0.0;
+};
+
 template <int N, int K>
-Eigen::Matrix<double, N, N> InverseCovariance(const Eigen::Matrix<double, N, K>& j, double s) {
-  Eigen::Matrix<double, N, N> w = Eigen::Matrix<double, N, N>::Identity();
-  if (!(s > 0.0)) return w;
-  const Eigen::Matrix<double, K, K> inner =
-      j.transpose() * j + Eigen::Matrix<double, K, K>::Identity() / (s * s);
-  w -= j * inner.ldlt().solve(j.transpose());
-  return w;
+Projection<K> ProjectionOf(const Eigen::Matrix<double, N, 1>& r,
+                           const Eigen::Matrix<double, N, K>& j,
+                           const Eigen::Matrix<double, N, kParams>& a) {
+  Projection<K> p;
+  p.atj.noalias() = a.transpose().lazyProduct(j);
+  p.jtj.noalias() = j.transpose().lazyProduct(j);
+  p.jtr.noalias() = j.transpose().lazyProduct(r);
+  p.rtr = r.squaredNorm();
+  return p;
 }
 
 /// The residuals of every sweep and row of a run under one model, with what
@@ -148,6 +162,10 @@ Eigen::Matrix<double, N, N> InverseCovariance(const Eigen::Matrix<double, N, K>&
 struct Terms {
   std::vector<SweepTerm> sweeps;
   std::vector<SampleTerm> samples;
+  std::vector<Projection<2>> sweep_projections;   ///< refit only
+  std::vector<Projection<3>> sample_projections;  ///< refit only
+  Eigen::Matrix<double, kParams, kParams> ata = Eigen::Matrix<double, kParams, kParams>::Zero();
+  Eigen::Matrix<double, kParams, 1> atr = Eigen::Matrix<double, kParams, 1>::Zero();
   bool refit = false;
   int params = 14;  ///< refitted parameters: 14, or 15 with the pitch zero
 };
@@ -171,8 +189,41 @@ Terms TermsOf(const SampleTable& table, const SweepSummaries& summaries,
     for (const std::size_t i : rows)
       t.samples.push_back(SampleTermOf(table.rows[i], p, inv_sigma, m.refit));
   }
+  if (m.refit) {
+    for (const SweepTerm& w : t.sweeps) {
+      t.sweep_projections.push_back(ProjectionOf<9, 2>(w.r, w.j, w.a));
+      t.ata.noalias() += w.a.transpose().lazyProduct(w.a);
+      t.atr.noalias() += w.a.transpose().lazyProduct(w.r);
+    }
+    for (const SampleTerm& x : t.samples) {
+      t.sample_projections.push_back(ProjectionOf<3, 3>(x.r, x.j, x.a));
+      t.ata.noalias() += x.a.transpose().lazyProduct(x.a);
+      t.atr.noalias() += x.a.transpose().lazyProduct(x.r);
+    }
+  }
   return t;
 }
+
+/// One term's angle part at s > 0: G = JᵀJ + I/s² factored, G⁻¹ Jᵀr, and
+/// the term's d² = rᵀ Σ⁻¹ r before the step.
+template <int K>
+struct AngleSolve {
+  Eigen::LDLT<Eigen::Matrix<double, K, K>> g;
+  Eigen::Matrix<double, K, 1> gjr;
+  double d2 = 0.0;
+
+  AngleSolve(const Projection<K>& p, double s)
+      : g(p.jtj + Eigen::Matrix<double, K, K>::Identity() / (s * s)), gjr(g.solve(p.jtr)) {
+    d2 = p.rtr - p.jtr.dot(gjr);
+  }
+  /// n −= (AᵀJ) G⁻¹ (JᵀA), b −= (AᵀJ) G⁻¹ (Jᵀr).
+  void Subtract(const Projection<K>& p, Eigen::Matrix<double, kParams, kParams>* n,
+                Eigen::Matrix<double, kParams, 1>* b) const {
+    const Eigen::Matrix<double, K, kParams> gja = g.solve(p.atj.transpose());
+    n->noalias() -= p.atj.lazyProduct(gja);
+    b->noalias() -= p.atj.lazyProduct(gjr);
+  }
+};
 
 /// The linearised generalised-least-squares step δ of the refitted
 /// parameters under σ_angle = s (zero without a refit, or if the normal
@@ -182,21 +233,23 @@ Eigen::Matrix<double, kParams, 1> RefitStep(const Terms& t, double s) {
   using Rhs = Eigen::Matrix<double, kParams, 1>;
   Rhs delta = Rhs::Zero();
   if (!t.refit) return delta;
-  Normal n = Normal::Zero();
-  Rhs b = Rhs::Zero();
-  for (const SweepTerm& w : t.sweeps) {
-    const Eigen::Matrix<double, 9, 9> inv = InverseCovariance<9, 2>(w.j, s);
-    const Eigen::Matrix<double, kParams, 9> aw = w.a.transpose() * inv;
-    n.noalias() += aw * w.a;
-    b.noalias() += aw * w.r;
+  Normal n = t.ata;
+  Rhs b = t.atr;
+  if (s > 0.0) {
+    for (const Projection<2>& p : t.sweep_projections) AngleSolve<2>(p, s).Subtract(p, &n, &b);
   }
-  for (const SampleTerm& x : t.samples) {
-    // A spike must not steer the step (the fit's own loss discounts it).
-    if (Mahalanobis<3, 3>(x.r, x.j, s) > kRefitSpikeD2) continue;
-    const Eigen::Matrix3d inv = InverseCovariance<3, 3>(x.j, s);
-    const Eigen::Matrix<double, kParams, 3> aw = x.a.transpose() * inv;
-    n.noalias() += aw * x.a;
-    b.noalias() += aw * x.r;
+  for (std::size_t i = 0; i < t.samples.size(); ++i) {
+    const Projection<3>& p = t.sample_projections[i];
+    const std::optional<AngleSolve<3>> angles =
+        s > 0.0 ? std::optional<AngleSolve<3>>(std::in_place, p, s) : std::nullopt;
+    if ((angles ? angles->d2 : p.rtr) > kRefitSpikeD2) {
+      // A spike must not steer the step (the fit's own loss discounts it).
+      const SampleTerm& x = t.samples[i];
+      n.noalias() -= x.a.transpose().lazyProduct(x.a);
+      b.noalias() -= x.a.transpose().lazyProduct(x.r);
+    } else if (angles) {
+      angles->Subtract(p, &n, &b);
+    }
   }
   const int k = t.params;
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(n.topLeftCorner(k, k));
@@ -214,14 +267,14 @@ ScatterDistances DistancesAt(const Terms& t, double s, bool sweeps, bool rows) {
   if (sweeps) {
     d.sweep.reserve(t.sweeps.size());
     for (const SweepTerm& w : t.sweeps) {
-      const Eigen::Matrix<double, 9, 1> r = t.refit ? (w.r - w.a * delta).eval() : w.r;
+      const Eigen::Matrix<double, 9, 1> r = t.refit ? (w.r - w.a.lazyProduct(delta)).eval() : w.r;
       d.sweep.push_back(Mahalanobis<9, 2>(r, w.j, s));
     }
   }
   if (rows) {
     d.sample.reserve(t.samples.size());
     for (const SampleTerm& x : t.samples) {
-      const Eigen::Vector3d r = t.refit ? (x.r - x.a * delta).eval() : x.r;
+      const Eigen::Vector3d r = t.refit ? (x.r - x.a.lazyProduct(delta)).eval() : x.r;
       d.sample.push_back(Mahalanobis<3, 3>(r, x.j, s));
     }
   }
@@ -262,10 +315,11 @@ double EstimateAngleSigma(const SampleTable& table, const SweepSummaries& summar
   if (median_at(0.0) <= target) return 0.0;
   if (median_at(kMaxAngleSigmaRad) >= target) return kMaxAngleSigmaRad;
   // The median d² falls as s grows: bisect on log s between 1e-4 of the cap
-  // and the cap (30 halvings of the 9.2-wide log interval: s to 1e-8 of itself).
+  // and the cap (16 halvings of the 9.2-wide log interval: s to 1.4e-4 of
+  // itself, far below the estimate's own sampling error).
   double lo = std::log(kMaxAngleSigmaRad * 1e-4), hi = std::log(kMaxAngleSigmaRad);
   if (median_at(std::exp(lo)) <= target) return std::exp(lo);
-  for (int k = 0; k < 30; ++k) {
+  for (int k = 0; k < 16; ++k) {
     const double mid = 0.5 * (lo + hi);
     (median_at(std::exp(mid)) > target ? lo : hi) = mid;
   }
