@@ -24,6 +24,8 @@ endforeach()
 configure_file(src/migrations_embedded.cc.in ${CMAKE_CURRENT_BINARY_DIR}/migrations_embedded.cc @ONLY)
 
 add_library(magcal_storage
+  src/api_key_token.cc
+  src/store_rules.cc
   src/sqlite_connection.cc
   src/sqlite_store.cc
   src/sqlite_calibrations.cc

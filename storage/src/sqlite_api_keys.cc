@@ -1,16 +1,12 @@
 // SqliteStore: API keys.
 //
-// A token is "<id>.<secret>": id = 8 random bytes (16 hex digits, public, names the row),
-// secret = 32 random bytes (64 hex digits). Only SHA-256(salt || secret) is stored, with a
-// per-key random salt. A fast hash is enough here because the secret is 256 bits from the
-// OS CSPRNG, not a human password: brute force over 2^256 is out of reach however fast the
-// hash, so a slow password KDF (bcrypt, Argon2) would add milliseconds to every request and
-// no security. The salt keeps equal secrets (never expected) and precomputed tables useless.
+// The token format and hash are shared with the PostgreSQL store: api_key_token.h.
 
 #include <algorithm>
 #include <optional>
 #include <utility>
 
+#include "api_key_token.h"
 #include "magcal/common/digest.h"
 #include "magcal/storage/sqlite_store.h"
 #include "reader_lease.h"
@@ -18,10 +14,6 @@
 
 namespace magcal::storage {
 namespace {
-
-constexpr std::size_t kIdBytes = 8;
-constexpr std::size_t kSecretBytes = 32;
-constexpr std::size_t kSaltBytes = 16;
 
 constexpr const char* kInsertKey =
     "INSERT INTO api_keys (id, role, label, salt, secret_sha256, created_us) "
@@ -35,11 +27,6 @@ constexpr const char* kRevokeKey =
     "UPDATE api_keys SET revoked_us = ?2 WHERE id = ?1 AND revoked_us IS NULL";
 constexpr const char* kCountActive = "SELECT count(*) FROM api_keys WHERE revoked_us IS NULL";
 
-bool IsLowerHex(std::string_view s) {
-  return std::all_of(s.begin(), s.end(),
-                     [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
-}
-
 store::ApiKeyInfo ReadKeyInfo(const Statement& st) {
   store::ApiKeyInfo k;
   k.id = st.Text(0);
@@ -50,37 +37,18 @@ store::ApiKeyInfo ReadKeyInfo(const Statement& st) {
   return k;
 }
 
-// "<id>.<secret>" into its two parts, or nothing if it is not of that form.
-std::optional<std::pair<std::string_view, std::string_view>> SplitToken(std::string_view token) {
-  const std::size_t id_len = 2 * kIdBytes;
-  if (token.size() != id_len + 1 + 2 * kSecretBytes || token[id_len] != '.') return std::nullopt;
-  const std::string_view id = token.substr(0, id_len);
-  const std::string_view secret = token.substr(id_len + 1);
-  if (!IsLowerHex(id) || !IsLowerHex(secret)) return std::nullopt;
-  return std::pair{id, secret};
-}
-
-std::string HashSecret(std::string_view salt, std::string_view secret) {
-  std::string input;
-  input.reserve(salt.size() + secret.size());
-  input.append(salt).append(secret);
-  return Sha256Hex(input);
-}
-
 }  // namespace
 
 store::CreatedApiKey SqliteStore::CreateApiKey(store::Role role, std::string_view label) {
-  if (label.size() > 200) {
-    throw Error(ErrorKind::kInvalidArgument, "an API key label may have at most 200 characters");
-  }
+  ValidateApiKeyLabel(label);
   store::CreatedApiKey out;
-  out.info.id = RandomHex(kIdBytes);
+  out.info.id = RandomHex(kApiKeyIdBytes);
   out.info.role = role;
   out.info.label = std::string(label);
   out.info.created_at = store::Now();
-  const std::string secret = RandomHex(kSecretBytes);
-  const std::string salt = RandomHex(kSaltBytes);
-  const std::string hash = HashSecret(salt, secret);
+  const std::string secret = RandomHex(kApiKeySecretBytes);
+  const std::string salt = RandomHex(kApiKeySaltBytes);
+  const std::string hash = HashApiKeySecret(salt, secret);
   {
     std::lock_guard<std::mutex> lock(writer_mutex_);
     Transaction tx(*writer_, Transaction::Mode::kImmediate);
@@ -100,33 +68,7 @@ store::CreatedApiKey SqliteStore::CreateApiKey(store::Role role, std::string_vie
 
 store::ApiKeyImportResult SqliteStore::ImportApiKeys(
     const std::vector<store::ApiKeyToImport>& keys) {
-  struct Parsed {
-    std::string_view id, secret;
-  };
-  std::vector<Parsed> parsed;
-  parsed.reserve(keys.size());
-  for (std::size_t i = 0; i < keys.size(); ++i) {
-    const std::string where = "key " + std::to_string(i + 1) + " of " + std::to_string(keys.size());
-    const auto split = SplitToken(keys[i].token);
-    if (!split) {
-      throw Error(ErrorKind::kInvalidArgument,
-                  where + ": not a magcal API key (expected " + std::to_string(2 * kIdBytes) +
-                      " lowercase hex digits, '.', " + std::to_string(2 * kSecretBytes) +
-                      " lowercase hex digits, as 'keys create' or 'keys generate' print)");
-    }
-    if (keys[i].label.size() > 200) {
-      throw Error(ErrorKind::kInvalidArgument, where + ": a label may have at most 200 characters");
-    }
-    for (std::size_t j = 0; j < i; ++j) {
-      if (parsed[j].id == split->first) {
-        throw Error(ErrorKind::kInvalidArgument, where + ": id " + std::string(split->first) +
-                                                     " is listed twice (also key " +
-                                                     std::to_string(j + 1) + ")");
-      }
-    }
-    parsed.push_back({split->first, split->second});
-  }
-
+  const std::vector<ParsedApiKey> parsed = ParseApiKeysToImport(keys);
   store::ApiKeyImportResult result;
   std::lock_guard<std::mutex> lock(writer_mutex_);
   Transaction tx(*writer_, Transaction::Mode::kImmediate);
@@ -145,19 +87,7 @@ store::ApiKeyImportResult SqliteStore::ImportApiKeys(
     }
     if (found) {
       const store::ApiKeyInfo& stored = *found;
-      const std::string where = "key " + std::to_string(i + 1) + " (id " + id + ")";
-      if (!ConstantTimeEquals(HashSecret(salt, parsed[i].secret), stored_hash)) {
-        throw Error(ErrorKind::kInvalidArgument,
-                    where +
-                        ": this id is stored with another secret; revoke it and import a "
-                        "freshly generated key instead");
-      }
-      if (stored.role != keys[i].role) {
-        throw Error(ErrorKind::kInvalidArgument,
-                    where + ": stored with role " + std::string(store::WireName(stored.role)) +
-                        ", listed as " + std::string(store::WireName(keys[i].role)) +
-                        "; a key's role never changes");
-      }
+      CheckImportedKeyMatches(i, keys[i], parsed[i], stored, salt, stored_hash);
       if (stored.revoked_at) {
         ++result.revoked;
         result.revoked_ids.push_back(id);
@@ -166,13 +96,13 @@ store::ApiKeyImportResult SqliteStore::ImportApiKeys(
       }
       continue;
     }
-    const std::string new_salt = RandomHex(kSaltBytes);
+    const std::string new_salt = RandomHex(kApiKeySaltBytes);
     writer_->Prepare(kInsertKey)
         .BindText(1, id)
         .BindText(2, store::WireName(keys[i].role))
         .BindText(3, keys[i].label)
         .BindText(4, new_salt)
-        .BindText(5, HashSecret(new_salt, parsed[i].secret))
+        .BindText(5, HashApiKeySecret(new_salt, parsed[i].secret))
         .Bind(6, store::ToUnixMicros(store::Now()))
         .Run();
     ++result.added;
@@ -182,7 +112,7 @@ store::ApiKeyImportResult SqliteStore::ImportApiKeys(
 }
 
 std::optional<store::ApiKeyInfo> SqliteStore::Authenticate(std::string_view token) {
-  const auto split = SplitToken(token);
+  const auto split = SplitApiKeyToken(token);
   if (!split) return std::nullopt;
   const std::string_view id = split->first;
   const std::string_view secret = split->second;
@@ -201,7 +131,7 @@ std::optional<store::ApiKeyInfo> SqliteStore::Authenticate(std::string_view toke
   }
   if (!info) return std::nullopt;
   // Constant-time: the comparison time says nothing about how many leading digits matched.
-  if (!ConstantTimeEquals(HashSecret(salt, secret), stored_hash)) return std::nullopt;
+  if (!ConstantTimeEquals(HashApiKeySecret(salt, secret), stored_hash)) return std::nullopt;
   if (info->revoked_at) return std::nullopt;
   return info;
 }

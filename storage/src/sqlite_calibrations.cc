@@ -9,6 +9,7 @@
 #include "raw_codec.h"
 #include "reader_lease.h"
 #include "sqlite_connection.h"
+#include "store_rules.h"
 
 namespace magcal::storage {
 namespace {
@@ -151,91 +152,6 @@ std::optional<store::IdempotencyRecord> LoadIdempotency(Connection& c, std::stri
   return r;
 }
 
-void ValidateSerial(std::string_view serial) {
-  const bool ok = !serial.empty() && serial.size() <= 64 &&
-                  std::all_of(serial.begin(), serial.end(), [](char ch) {
-                    return (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') ||
-                           (ch >= '0' && ch <= '9') || ch == '.' || ch == '_' || ch == '-';
-                  });
-  if (!ok) {
-    throw Error(ErrorKind::kInvalidArgument,
-                "the serial number '" + std::string(serial.substr(0, 80)) +
-                    "' is not 1 to 64 characters of A-Z, a-z, 0-9, '.', '_' or '-'");
-  }
-}
-
-// SQLite stores NaN as NULL, which would surface as a confusing NOT NULL failure.
-void RequireFinite(double v, const char* what) {
-  if (!std::isfinite(v)) {
-    throw Error(ErrorKind::kInvalidArgument,
-                std::string("the calibration's ") + what +
-                    " is not a finite number; the store keeps only finite values");
-  }
-}
-
-void ValidateNumbers(const store::NewCalibration& c) {
-  RequireFinite(c.site.latitude_deg, "site latitude");
-  RequireFinite(c.site.longitude_deg, "site longitude");
-  RequireFinite(c.site.altitude_m, "site altitude");
-  const auto& f = c.reference;
-  for (double v :
-       {f.north_nT, f.east_nT, f.down_nT, f.total_nT, f.inclination_deg, f.declination_deg}) {
-    RequireFinite(v, "reference field");
-  }
-  if (!c.parameters.model.matrix.allFinite()) RequireFinite(NAN, "parameter matrix");
-  if (!c.parameters.model.offset.allFinite()) RequireFinite(NAN, "parameter offset");
-}
-
-int ValidatePageSize(int page_size) {
-  if (page_size < 1 || page_size > store::kMaxPageSize) {
-    throw Error(ErrorKind::kInvalidArgument, "page_size must be between 1 and " +
-                                                 std::to_string(store::kMaxPageSize) + ", not " +
-                                                 std::to_string(page_size));
-  }
-  return page_size;
-}
-
-[[noreturn]] void BadToken() {
-  throw Error(ErrorKind::kInvalidArgument,
-              "the page_token is not one this server issued for this listing; "
-              "start again without page_token");
-}
-
-// Parses a non-negative decimal without sign or leading junk.
-std::optional<std::int64_t> ParseInt(std::string_view s) {
-  if (s.empty() || s.size() > 19) return std::nullopt;
-  std::int64_t v = 0;
-  for (char ch : s) {
-    if (ch < '0' || ch > '9') return std::nullopt;
-    v = v * 10 + (ch - '0');
-  }
-  return v;
-}
-
-// Page tokens. "c<seq>" continues a sensor's calibrations below seq; "p<us>.<serial>"
-// continues the bulk listing after (updated_us, serial). Keyset pagination: a page never
-// repeats or skips rows because of writes between the requests.
-std::int64_t DecodeCalibrationToken(const std::string& token) {
-  if (token.empty()) return std::numeric_limits<std::int64_t>::max();
-  if (token[0] != 'c') BadToken();
-  const auto seq = ParseInt(std::string_view(token).substr(1));
-  if (!seq) BadToken();
-  return *seq;
-}
-
-// "s<serial>": the last serial of the previous page.
-std::string DecodeSensorsToken(const std::string& token) {
-  if (token.empty()) return std::string();
-  if (token[0] != 's' || token.size() < 2 || token.size() > 65) BadToken();
-  for (std::size_t i = 1; i < token.size(); ++i) {
-    const char ch = token[i];
-    const bool ok = (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') ||
-                    (ch >= '0' && ch <= '9') || ch == '.' || ch == '_' || ch == '-';
-    if (!ok) BadToken();
-  }
-  return token.substr(1);
-}
-
 store::SensorSummary ReadSensorSummary(const Statement& st) {
   store::SensorSummary s;
   s.serial = st.Text(0);
@@ -253,17 +169,6 @@ store::SensorSummary ReadSensorSummary(const Statement& st) {
                                         store::FromUnixMicros(*created)};
   }
   return s;
-}
-
-std::pair<std::int64_t, std::string> DecodeParametersToken(const std::string& token) {
-  if (token.empty()) return {std::numeric_limits<std::int64_t>::min(), std::string()};
-  const auto dot = token.find('.');
-  if (token[0] != 'p' || dot == std::string::npos) BadToken();
-  const std::string_view digits = std::string_view(token).substr(1, dot - 1);
-  const bool negative = !digits.empty() && digits[0] == '-';
-  const auto us = ParseInt(negative ? digits.substr(1) : digits);
-  if (!us) BadToken();
-  return {negative ? -*us : *us, token.substr(dot + 1)};
 }
 
 }  // namespace
@@ -435,10 +340,7 @@ store::Page<CalibrationRecord> SqliteStore::ListCalibrations(std::string_view se
   std::int64_t last_seq = 0;
   while (st.Step()) {
     if (static_cast<int>(out.items.size()) == size) {
-      // Appended, not "c" + ...: GCC 12 at -O3 warns falsely (-Wrestrict, GCC bug 105329)
-      // on operator+ of a literal and a temporary string.
-      out.next_page_token = 'c';
-      out.next_page_token += std::to_string(last_seq);
+      out.next_page_token = EncodeCalibrationToken(last_seq);
       break;
     }
     out.items.push_back(ReadCalibration(st));
@@ -478,10 +380,8 @@ store::Page<ParameterSetVersion> SqliteStore::ListCurrentParameters(
   while (st.Step()) {
     if (static_cast<int>(out.items.size()) == size) {
       const auto& last = out.items.back();
-      out.next_page_token = 'p';  // appended, see ListCalibrations
-      out.next_page_token += std::to_string(store::ToUnixMicros(last.created_at));
-      out.next_page_token += '.';
-      out.next_page_token += last.serial;
+      out.next_page_token =
+          EncodeParametersToken(store::ToUnixMicros(last.created_at), last.serial);
       break;
     }
     out.items.push_back(ReadParameterSet(st));
@@ -506,8 +406,7 @@ store::Page<store::SensorSummary> SqliteStore::ListSensors(const store::PageRequ
   st.BindText(1, after).Bind(2, std::int64_t{size} + 1);
   while (st.Step()) {
     if (static_cast<int>(out.items.size()) == size) {
-      out.next_page_token = 's';  // appended, see ListCalibrations
-      out.next_page_token += out.items.back().serial;
+      out.next_page_token = EncodeSensorsToken(out.items.back().serial);
       break;
     }
     out.items.push_back(ReadSensorSummary(st));

@@ -1,0 +1,129 @@
+#include "store_rules.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+
+#include "magcal/common/error.h"
+
+namespace magcal::storage {
+namespace {
+
+bool IsSerialChar(char ch) {
+  return (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') ||
+         ch == '.' || ch == '_' || ch == '-';
+}
+
+// A store keeps only finite numbers (SQLite would store NaN as NULL, which would surface as
+// a confusing NOT NULL failure).
+void RequireFinite(double v, const char* what) {
+  if (!std::isfinite(v)) {
+    throw Error(ErrorKind::kInvalidArgument,
+                std::string("the calibration's ") + what +
+                    " is not a finite number; the store keeps only finite values");
+  }
+}
+
+[[noreturn]] void BadToken() {
+  throw Error(ErrorKind::kInvalidArgument,
+              "the page_token is not one this server issued for this listing; "
+              "start again without page_token");
+}
+
+// Parses a non-negative decimal without sign or leading junk that fits an int64.
+std::optional<std::int64_t> ParseInt(std::string_view s) {
+  if (s.empty() || s.size() > 19) return std::nullopt;
+  constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
+  std::int64_t v = 0;
+  for (char ch : s) {
+    if (ch < '0' || ch > '9') return std::nullopt;
+    if (v > (kMax - (ch - '0')) / 10) return std::nullopt;
+    v = v * 10 + (ch - '0');
+  }
+  return v;
+}
+
+}  // namespace
+
+void ValidateSerial(std::string_view serial) {
+  const bool ok = !serial.empty() && serial.size() <= 64 &&
+                  std::all_of(serial.begin(), serial.end(), IsSerialChar);
+  if (!ok) {
+    throw Error(ErrorKind::kInvalidArgument,
+                "the serial number '" + std::string(serial.substr(0, 80)) +
+                    "' is not 1 to 64 characters of A-Z, a-z, 0-9, '.', '_' or '-'");
+  }
+}
+
+void ValidateNumbers(const store::NewCalibration& c) {
+  RequireFinite(c.site.latitude_deg, "site latitude");
+  RequireFinite(c.site.longitude_deg, "site longitude");
+  RequireFinite(c.site.altitude_m, "site altitude");
+  const auto& f = c.reference;
+  for (double v :
+       {f.north_nT, f.east_nT, f.down_nT, f.total_nT, f.inclination_deg, f.declination_deg}) {
+    RequireFinite(v, "reference field");
+  }
+  if (!c.parameters.model.matrix.allFinite()) RequireFinite(NAN, "parameter matrix");
+  if (!c.parameters.model.offset.allFinite()) RequireFinite(NAN, "parameter offset");
+}
+
+int ValidatePageSize(int page_size) {
+  if (page_size < 1 || page_size > store::kMaxPageSize) {
+    throw Error(ErrorKind::kInvalidArgument, "page_size must be between 1 and " +
+                                                 std::to_string(store::kMaxPageSize) + ", not " +
+                                                 std::to_string(page_size));
+  }
+  return page_size;
+}
+
+std::int64_t DecodeCalibrationToken(const std::string& token) {
+  if (token.empty()) return std::numeric_limits<std::int64_t>::max();
+  if (token[0] != 'c') BadToken();
+  const auto seq = ParseInt(std::string_view(token).substr(1));
+  if (!seq) BadToken();
+  return *seq;
+}
+
+std::string EncodeCalibrationToken(std::int64_t last_seq) {
+  // Appended, not "c" + ...: GCC 12 at -O3 warns falsely (-Wrestrict, GCC bug 105329) on
+  // operator+ of a literal and a temporary string.
+  std::string token = "c";
+  token += std::to_string(last_seq);
+  return token;
+}
+
+std::string DecodeSensorsToken(const std::string& token) {
+  if (token.empty()) return std::string();
+  if (token[0] != 's' || token.size() < 2 || token.size() > 65) BadToken();
+  if (!std::all_of(token.begin() + 1, token.end(), IsSerialChar)) BadToken();
+  return token.substr(1);
+}
+
+std::string EncodeSensorsToken(std::string_view last_serial) {
+  std::string token = "s";
+  token += last_serial;
+  return token;
+}
+
+std::pair<std::int64_t, std::string> DecodeParametersToken(const std::string& token) {
+  if (token.empty()) return {std::numeric_limits<std::int64_t>::min(), std::string()};
+  const auto dot = token.find('.');
+  if (token[0] != 'p' || dot == std::string::npos) BadToken();
+  const std::string_view digits = std::string_view(token).substr(1, dot - 1);
+  const bool negative = !digits.empty() && digits[0] == '-';
+  const auto us = ParseInt(negative ? digits.substr(1) : digits);
+  if (!us) BadToken();
+  return {negative ? -*us : *us, token.substr(dot + 1)};
+}
+
+std::string EncodeParametersToken(std::int64_t last_us, std::string_view last_serial) {
+  std::string token = "p";
+  token += std::to_string(last_us);
+  token += '.';
+  token += last_serial;
+  return token;
+}
+
+}  // namespace magcal::storage

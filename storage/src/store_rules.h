@@ -1,0 +1,41 @@
+#pragma once
+// Argument checks and page tokens shared by every store backend, so SQLite and PostgreSQL
+// refuse the same input with the same words and issue interchangeable page tokens.
+//
+// Page tokens (keyset pagination: a page never repeats or skips rows because of writes
+// between the requests):
+//   "c<seq>"          continues a sensor's calibrations below commit sequence number seq;
+//   "p<us>.<serial>"  continues the current-parameter listing after (updated_us, serial);
+//   "s<serial>"       continues the sensor listing after serial.
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <utility>
+
+#include "magcal/store/records.h"
+
+namespace magcal::storage {
+
+/// Throws kInvalidArgument unless `serial` is [A-Za-z0-9._-]{1,64}.
+void ValidateSerial(std::string_view serial);
+
+/// Throws kInvalidArgument naming the field if a number of `c` is not finite.
+void ValidateNumbers(const store::NewCalibration& c);
+
+/// Returns `page_size` if it is 1 … kMaxPageSize, else throws kInvalidArgument.
+int ValidatePageSize(int page_size);
+
+/// The seq below which a calibration listing continues (INT64_MAX for the first page).
+std::int64_t DecodeCalibrationToken(const std::string& token);
+std::string EncodeCalibrationToken(std::int64_t last_seq);
+
+/// The serial after which a sensor listing continues ("" for the first page).
+std::string DecodeSensorsToken(const std::string& token);
+std::string EncodeSensorsToken(std::string_view last_serial);
+
+/// The (updated_us, serial) after which a parameter listing continues.
+std::pair<std::int64_t, std::string> DecodeParametersToken(const std::string& token);
+std::string EncodeParametersToken(std::int64_t last_us, std::string_view last_serial);
+
+}  // namespace magcal::storage
