@@ -42,6 +42,10 @@ if(MAGCAL_TEST_PREFIX STREQUAL "")
            COMMAND ${MAGCAL_BASH} ${PROJECT_SOURCE_DIR}/tests/spec_citations_check.sh
                    ${PROJECT_SOURCE_DIR})
   set_tests_properties(SpecCitesOnlyExistingTests PROPERTIES LABELS docs)
+  # The container entrypoint (with a stub server) and the scale-out manifests.
+  add_test(NAME DeployFilesHoldTheirPromises
+           COMMAND ${MAGCAL_BASH} ${PROJECT_SOURCE_DIR}/tests/deploy_check.sh ${PROJECT_SOURCE_DIR})
+  set_tests_properties(DeployFilesHoldTheirPromises PROPERTIES TIMEOUT 60 LABELS docs)
 endif()
 
 option(MAGCAL_FUZZ "Build the libFuzzer targets (clang only; deploy/fuzz.sh)" OFF)
