@@ -8,19 +8,20 @@ set -euo pipefail
 build_pkgs=(
   build-essential cmake ninja-build pkg-config git ca-certificates ccache
   libeigen3-dev libceres-dev libgeographiclib-dev libcpp-httplib-dev
-  nlohmann-json3-dev libcli11-dev libsqlite3-dev zlib1g-dev libssl-dev
+  nlohmann-json3-dev libcli11-dev libsqlite3-dev libpq-dev zlib1g-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 # Only for the tests, so only in a full checkout (the image's build stage copies this
 # script alone): nginx-light (tests/server/hostile_input_test.cc runs the hostile-input
 # suite through deploy/nginx's config as well); clang-14 + libclang-rt-14-dev (libFuzzer,
-# deploy/fuzz.sh).
-test_pkgs=(nginx-light clang-14 libclang-rt-14-dev)
+# deploy/fuzz.sh); postgresql (the PostgreSQL 15 server that tests/storage/postgres_test_server.cc
+# starts for the PostgreSQL store's tests).
+test_pkgs=(nginx-light clang-14 libclang-rt-14-dev postgresql)
 # The shared libraries magcal-server links (checked with ldd in the container image by
 # deploy/container-smoke.sh); their own dependencies (glog, BLAS, SuiteSparse, brotli,
 # libstdc++) come with them. No ca-certificates: the server makes no outgoing TLS calls.
 runtime_pkgs=(
-  libceres3 libgeographiclib23 libcpp-httplib0.11 libsqlite3-0 zlib1g libssl3
+  libceres3 libgeographiclib23 libcpp-httplib0.11 libsqlite3-0 libpq5 zlib1g libssl3
 )
 
 # The report pages' browser test (tests/browser): Debian's chromium, pdftoppm and pdftotext;

@@ -15,6 +15,8 @@ class StorageError : public Error {
  public:
   /// `backend_code` is the backend's native result code: for the SQLite backend the
   /// *extended* SQLite result code (e.g. 5 = SQLITE_BUSY, 2067 = SQLITE_CONSTRAINT_UNIQUE);
+  /// for the PostgreSQL backend the SQLSTATE as the server encodes it (MAKE_SQLSTATE, 6 bits
+  /// per character; the message names the SQLSTATE as text too);
   /// 0 when the failure did not come from the database engine.
   StorageError(ErrorKind kind, const std::string& message, int backend_code)
       : Error(kind, message), backend_code_(backend_code) {}

@@ -1,6 +1,6 @@
 #pragma once
 // The storage interface of magcal. core owns it; storage/ implements it on SQLite
-// (magcal::storage::SqliteStore) and a PostgreSQL backend could implement it later.
+// (magcal::storage::SqliteStore) and on PostgreSQL (magcal::storage::PostgresStore).
 // The HTTP layer talks only to this class.
 //
 // Thread-safety: every method may be called from any number of threads at once.

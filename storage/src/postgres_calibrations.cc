@@ -1,0 +1,412 @@
+// PostgresStore: calibrations, parameter-set versions, raw samples, idempotency records.
+// The same queries as sqlite_calibrations.cc in PostgreSQL's dialect; every value is a bound
+// parameter.
+
+#include <algorithm>
+
+#include "magcal/common/digest.h"
+#include "postgres_store_internal.h"
+#include "raw_codec.h"
+#include "store_rules.h"
+
+namespace magcal::storage {
+namespace {
+
+using pg::Connection;
+using pg::Params;
+using pg::Result;
+using store::CalibrationRecord;
+using store::ParameterSetVersion;
+
+// Column lists shared by the SELECTs below; the readers index them by position.
+#define MAGCAL_PG_PARAMETER_COLUMNS \
+  "c.unit, c.m11, c.m12, c.m13, c.m21, c.m22, c.m23, c.m31, c.m32, c.m33, c.c1, c.c2, c.c3"
+#define MAGCAL_PG_CALIBRATION_COLUMNS                                                         \
+  "c.id, c.serial, c.status, c.version, c.created_us, c.station_id, c.method, "               \
+  "c.site_latitude_deg, c.site_longitude_deg, c.site_altitude_m, c.site_date, c.ref_source, " \
+  "c.ref_north_nT, c.ref_east_nT, c.ref_down_nT, c.ref_total_nT, c.ref_inclination_deg, "     \
+  "c.ref_declination_deg, c.quality_passed, c.parameter_digest, "                             \
+  "c.document, " MAGCAL_PG_PARAMETER_COLUMNS
+constexpr int kCalibrationColumnCount = 34;
+#define MAGCAL_PG_PARAMETER_SET_COLUMNS \
+  "c.serial, c.version, c.id, c.created_us, c.parameter_digest, " MAGCAL_PG_PARAMETER_COLUMNS
+
+constexpr const char* kSelectCalibrationById =
+    "SELECT " MAGCAL_PG_CALIBRATION_COLUMNS " FROM calibrations c WHERE c.id = $1";
+constexpr const char* kListCalibrations =
+    "SELECT " MAGCAL_PG_CALIBRATION_COLUMNS
+    ", c.seq FROM calibrations c "
+    "WHERE c.serial = $1 AND c.seq < $2 ORDER BY c.seq DESC LIMIT $3";
+constexpr const char* kSelectCurrent =
+    "SELECT " MAGCAL_PG_PARAMETER_SET_COLUMNS
+    " FROM sensors s JOIN calibrations c ON c.seq = s.current_seq WHERE s.serial = $1";
+constexpr const char* kSelectVersion =
+    "SELECT " MAGCAL_PG_PARAMETER_SET_COLUMNS
+    " FROM calibrations c WHERE c.serial = $1 AND c.version = $2";
+constexpr const char* kListCurrent =
+    "SELECT " MAGCAL_PG_PARAMETER_SET_COLUMNS
+    " FROM sensors s JOIN calibrations c ON c.seq = s.current_seq "
+    "WHERE s.current_version IS NOT NULL AND s.updated_us >= $1 "
+    "AND (s.updated_us, s.serial) > ($2, $3) ORDER BY s.updated_us, s.serial LIMIT $4";
+// A sensor's summary: its row, its calibration count and its newest calibration.
+#define MAGCAL_PG_SENSOR_SUMMARY                                                     \
+  "SELECT s.serial, s.first_seen_us, s.current_version, s.updated_us, "              \
+  "(SELECT count(*) FROM calibrations c WHERE c.serial = s.serial), "                \
+  "l.id, l.status, l.created_us FROM sensors s LEFT JOIN calibrations l ON l.seq = " \
+  "(SELECT max(c.seq) FROM calibrations c WHERE c.serial = s.serial) "
+constexpr const char* kSelectSensor = MAGCAL_PG_SENSOR_SUMMARY "WHERE s.serial = $1";
+constexpr const char* kListSensors =
+    MAGCAL_PG_SENSOR_SUMMARY "WHERE s.serial > $1 ORDER BY s.serial LIMIT $2";
+constexpr const char* kSelectRaw =
+    "SELECT r.content_type, r.content_encoding, r.codec, r.size_bytes, r.sha256, r.data "
+    "FROM calibrations c JOIN raw_samples r ON r.calibration_seq = c.seq WHERE c.id = $1";
+constexpr const char* kSelectIdempotency =
+    "SELECT i.scope, i.key, i.fingerprint, c.id, i.answer_status, i.answer_body, i.created_us "
+    "FROM idempotency i JOIN calibrations c ON c.seq = i.calibration_seq "
+    "WHERE i.scope = $1 AND i.key = $2";
+
+constexpr const char* kLastCreated =
+    "SELECT created_us FROM calibrations ORDER BY seq DESC LIMIT 1";
+constexpr const char* kMaxVersion = "SELECT max(version) FROM calibrations WHERE serial = $1";
+constexpr const char* kInsertSensor =
+    "INSERT INTO sensors (serial, first_seen_us) VALUES ($1, $2) ON CONFLICT (serial) DO NOTHING";
+constexpr const char* kInsertCalibration =
+    "INSERT INTO calibrations (id, serial, status, version, created_us, station_id, method, "
+    "site_latitude_deg, site_longitude_deg, site_altitude_m, site_date, ref_source, "
+    "ref_north_nT, ref_east_nT, ref_down_nT, ref_total_nT, ref_inclination_deg, "
+    "ref_declination_deg, quality_passed, parameter_digest, document, "
+    "unit, m11, m12, m13, m21, m22, m23, m31, m32, m33, c1, c2, c3) VALUES ($1, $2, $3, $4, $5, "
+    "$6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18, $19, $20, $21, $22, $23, $24, "
+    "$25, $26, $27, $28, $29, $30, $31, $32, $33, $34) RETURNING seq";
+constexpr const char* kSetCurrent =
+    "UPDATE sensors SET current_version = $2, current_seq = $3, updated_us = $4 "
+    "WHERE serial = $1";
+constexpr const char* kInsertRaw =
+    "INSERT INTO raw_samples (calibration_seq, content_type, content_encoding, codec, "
+    "size_bytes, sha256, data) VALUES ($1, $2, $3, $4, $5, $6, $7)";
+constexpr const char* kInsertIdempotency =
+    "INSERT INTO idempotency (scope, key, fingerprint, calibration_seq, answer_status, "
+    "answer_body, created_us) VALUES ($1, $2, $3, $4, $5, $6, $7)";
+
+store::ParameterSet ReadParameters(const Result& r, int row, int col) {
+  store::ParameterSet p;
+  p.unit = r.Text(row, col);
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < 3; ++k) p.model.matrix(i, k) = r.Real(row, col + 1 + 3 * i + k);
+  }
+  for (int i = 0; i < 3; ++i) p.model.offset(i) = r.Real(row, col + 10 + i);
+  return p;
+}
+
+CalibrationRecord ReadCalibration(const Result& r, int row) {
+  CalibrationRecord c;
+  c.id = r.Text(row, 0);
+  c.serial = r.Text(row, 1);
+  c.status = store::CalibrationStatusFromWireName(r.Text(row, 2))
+                 .value_or(store::CalibrationStatus::kRejected);
+  c.version = r.OptionalInt(row, 3);
+  c.created_at = store::FromUnixMicros(r.Int(row, 4));
+  c.station_id = r.Text(row, 5);
+  c.method = r.Text(row, 6);
+  c.site = {r.Real(row, 7), r.Real(row, 8), r.Real(row, 9), r.Text(row, 10)};
+  c.reference = {r.Text(row, 11), r.Real(row, 12), r.Real(row, 13), r.Real(row, 14),
+                 r.Real(row, 15), r.Real(row, 16), r.Real(row, 17)};
+  c.quality_passed = r.Bool(row, 18);
+  c.parameter_digest = r.Text(row, 19);
+  c.document = r.Text(row, 20);
+  c.parameters = ReadParameters(r, row, 21);
+  return c;
+}
+
+ParameterSetVersion ReadParameterSet(const Result& r, int row) {
+  ParameterSetVersion p;
+  p.serial = r.Text(row, 0);
+  p.version = r.Int(row, 1);
+  p.calibration_id = r.Text(row, 2);
+  p.created_at = store::FromUnixMicros(r.Int(row, 3));
+  p.digest = r.Text(row, 4);
+  p.parameters = ReadParameters(r, row, 5);
+  return p;
+}
+
+store::SensorSummary ReadSensorSummary(const Result& r, int row) {
+  store::SensorSummary s;
+  s.serial = r.Text(row, 0);
+  s.first_seen = store::FromUnixMicros(r.Int(row, 1));
+  s.current_version = r.OptionalInt(row, 2);
+  s.accepted_count = s.current_version.value_or(0);
+  if (const auto updated = r.OptionalInt(row, 3); updated && s.current_version) {
+    s.current_created_at = store::FromUnixMicros(*updated);
+  }
+  s.calibration_count = r.Int(row, 4);
+  if (const auto created = r.OptionalInt(row, 7)) {
+    s.latest = store::LatestCalibration{r.Text(row, 5),
+                                        store::CalibrationStatusFromWireName(r.Text(row, 6))
+                                            .value_or(store::CalibrationStatus::kRejected),
+                                        store::FromUnixMicros(*created)};
+  }
+  return s;
+}
+
+std::optional<CalibrationRecord> LoadCalibration(Connection& c, std::string_view id) {
+  const Result r = c.Exec(kSelectCalibrationById, Params().Text(id), "reading a calibration");
+  if (r.Rows() == 0) return std::nullopt;
+  return ReadCalibration(r, 0);
+}
+
+std::optional<store::IdempotencyRecord> LoadIdempotency(Connection& c, std::string_view scope,
+                                                        std::string_view key) {
+  const Result r =
+      c.Exec(kSelectIdempotency, Params().Text(scope).Text(key), "reading an idempotency record");
+  if (r.Rows() == 0) return std::nullopt;
+  store::IdempotencyRecord i;
+  i.scope = r.Text(0, 0);
+  i.key = r.Text(0, 1);
+  i.fingerprint = r.Text(0, 2);
+  i.calibration_id = r.Text(0, 3);
+  i.answer_status = static_cast<int>(r.Int(0, 4));
+  i.answer_body = r.Text(0, 5);
+  i.created_at = store::FromUnixMicros(r.Int(0, 6));
+  return i;
+}
+
+// Id, time and version of a new calibration, read under the write lock. created_at strictly
+// increases in commit order even if a clock steps back or replicas' clocks disagree.
+store::Assigned Assign(Connection& w, const store::NewCalibration& calibration) {
+  store::Assigned assigned;
+  assigned.id = RandomHex(16);
+  std::int64_t now_us = store::ToUnixMicros(store::Now());
+  if (const Result r = w.Exec(kLastCreated, {}, "reading the last stored time"); r.Rows() > 0) {
+    now_us = std::max(now_us, r.Int(0, 0) + 1);
+  }
+  assigned.created_at = store::FromUnixMicros(now_us);
+  if (calibration.status == store::CalibrationStatus::kAccepted) {
+    const Result r = w.Exec(kMaxVersion, Params().Text(calibration.serial),
+                            "reading the serial's latest version");
+    assigned.version = r.OptionalInt(0, 0).value_or(0) + 1;
+  }
+  return assigned;
+}
+
+// Inserts the calibration row; returns its seq.
+std::int64_t InsertCalibration(Connection& w, const store::NewCalibration& c,
+                               const store::Assigned& a, const store::RenderedCalibration& doc) {
+  Params p;
+  p.Text(a.id).Text(c.serial).Text(store::WireName(c.status)).OptionalInt(a.version);
+  p.Int(store::ToUnixMicros(a.created_at)).Text(c.station_id).Text(c.method);
+  p.Real(c.site.latitude_deg).Real(c.site.longitude_deg).Real(c.site.altitude_m);
+  p.Text(c.site.date).Text(c.reference.source);
+  p.Real(c.reference.north_nT).Real(c.reference.east_nT).Real(c.reference.down_nT);
+  p.Real(c.reference.total_nT).Real(c.reference.inclination_deg);
+  p.Real(c.reference.declination_deg);
+  p.Bool(c.quality_passed).Text(doc.parameter_digest).Text(doc.document).Text(c.parameters.unit);
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) p.Real(c.parameters.model.matrix(r, k));
+  }
+  for (int r = 0; r < 3; ++r) p.Real(c.parameters.model.offset(r));
+  return w.Exec(kInsertCalibration, p, "storing a calibration").Int(0, 0);
+}
+
+// Sensor row, calibration, current set, raw samples and idempotency record of one write.
+std::int64_t InsertAll(Connection& w, const store::NewCalibration& c, const store::Assigned& a,
+                       const store::RenderedCalibration& doc, const EncodedRaw& raw,
+                       const std::optional<store::NewIdempotency>& idempotency) {
+  const std::int64_t now_us = store::ToUnixMicros(a.created_at);
+  w.Exec(kInsertSensor, Params().Text(c.serial).Int(now_us), "storing a sensor");
+  const std::int64_t seq = InsertCalibration(w, c, a, doc);
+  if (a.version) {
+    w.Exec(kSetCurrent, Params().Text(c.serial).Int(*a.version).Int(seq).Int(now_us),
+           "updating the sensor's current parameter set");
+  }
+  const auto& s = c.samples;
+  w.Exec(
+      kInsertRaw,
+      Params()
+          .Int(seq)
+          .Text(s.content_type)
+          .Text(s.content_encoding)
+          .Text(raw.deflated ? "zlib" : "identity")
+          .Int(static_cast<std::int64_t>(s.bytes.size()))
+          .Text(raw.sha256_hex)
+          .Bytes(raw.deflated ? std::string_view(raw.deflated_bytes) : std::string_view(s.bytes)),
+      "storing raw samples");
+  if (idempotency) {
+    w.Exec(kInsertIdempotency,
+           Params()
+               .Text(idempotency->scope)
+               .Text(idempotency->key)
+               .Text(idempotency->fingerprint)
+               .Int(seq)
+               .Int(idempotency->answer_status)
+               .Text(doc.document)
+               .Int(now_us),
+           "storing an idempotency record");
+  }
+  return seq;
+}
+
+}  // namespace
+
+store::AddCalibrationResult PostgresStore::AddCalibration(
+    const store::NewCalibration& calibration, const store::CalibrationRenderer& render,
+    const std::optional<store::NewIdempotency>& idempotency) {
+  ValidateSerial(calibration.serial);
+  ValidateNumbers(calibration);
+  // The expensive parts (hashing and deflating up to tens of MB) run before the write lock.
+  const EncodedRaw raw = EncodeRaw(calibration.samples.bytes, calibration.samples.content_encoding);
+  return Write<store::AddCalibrationResult>([&](Connection& w) {
+    store::AddCalibrationResult result;
+    if (idempotency) {
+      if (auto existing = LoadIdempotency(w, idempotency->scope, idempotency->key)) {
+        auto earlier = LoadCalibration(w, existing->calibration_id);
+        if (!earlier) {
+          throw store::StorageError(ErrorKind::kInternal,
+                                    "idempotency record without its calibration", 0);
+        }
+        result.replayed = true;
+        result.calibration = std::move(*earlier);
+        result.idempotency = std::move(existing);
+        return result;
+      }
+    }
+    const store::Assigned assigned = Assign(w, calibration);
+    store::RenderedCalibration rendered;
+    if (render) rendered = render(calibration, assigned);
+    InsertAll(w, calibration, assigned, rendered, raw, idempotency);
+
+    CalibrationRecord& r = result.calibration;
+    r.id = assigned.id;
+    r.serial = calibration.serial;
+    r.status = calibration.status;
+    r.version = assigned.version;
+    r.created_at = assigned.created_at;
+    r.station_id = calibration.station_id;
+    r.method = calibration.method;
+    r.site = calibration.site;
+    r.reference = calibration.reference;
+    r.parameters = calibration.parameters;
+    r.quality_passed = calibration.quality_passed;
+    r.parameter_digest = std::move(rendered.parameter_digest);
+    r.document = std::move(rendered.document);
+    if (idempotency) {
+      result.idempotency = store::IdempotencyRecord{
+          idempotency->scope,         idempotency->key, idempotency->fingerprint, r.id,
+          idempotency->answer_status, r.document,       assigned.created_at};
+    }
+    return result;
+  });
+}
+
+std::optional<CalibrationRecord> PostgresStore::FindCalibration(std::string_view id) {
+  return Read<std::optional<CalibrationRecord>>(
+      [&](Connection& c) { return LoadCalibration(c, id); });
+}
+
+std::optional<store::RawSamples> PostgresStore::FindRawSamples(std::string_view calibration_id) {
+  return Read<std::optional<store::RawSamples>>(
+      [&](Connection& c) -> std::optional<store::RawSamples> {
+        const Result r = c.Exec(kSelectRaw, Params().Text(calibration_id), "reading raw samples");
+        if (r.Rows() == 0) return std::nullopt;
+        store::RawSamples raw;
+        raw.content_type = r.Text(0, 0);
+        raw.content_encoding = r.Text(0, 1);
+        raw.bytes = DecodeRaw(r.Text(0, 2) == "zlib", r.Bytes(0, 5),
+                              static_cast<std::size_t>(r.Int(0, 3)), r.Text(0, 4), calibration_id);
+        return raw;
+      });
+}
+
+store::Page<CalibrationRecord> PostgresStore::ListCalibrations(std::string_view serial,
+                                                               const store::PageRequest& page) {
+  const int size = ValidatePageSize(page.page_size);
+  const std::int64_t before = DecodeCalibrationToken(page.page_token);
+  return Read<store::Page<CalibrationRecord>>([&](Connection& c) {
+    const Result r = c.Exec(kListCalibrations, Params().Text(serial).Int(before).Int(size + 1),
+                            "listing calibrations");
+    store::Page<CalibrationRecord> out;
+    for (int row = 0; row < std::min(r.Rows(), size); ++row) {
+      out.items.push_back(ReadCalibration(r, row));
+    }
+    if (r.Rows() > size) {
+      out.next_page_token = EncodeCalibrationToken(r.Int(size - 1, kCalibrationColumnCount));
+    }
+    return out;
+  });
+}
+
+std::optional<ParameterSetVersion> PostgresStore::FindCurrentParameters(std::string_view serial) {
+  return Read<std::optional<ParameterSetVersion>>(
+      [&](Connection& c) -> std::optional<ParameterSetVersion> {
+        const Result r =
+            c.Exec(kSelectCurrent, Params().Text(serial), "reading the current parameter set");
+        if (r.Rows() == 0) return std::nullopt;
+        return ReadParameterSet(r, 0);
+      });
+}
+
+std::optional<ParameterSetVersion> PostgresStore::FindParameters(std::string_view serial,
+                                                                 std::int64_t version) {
+  return Read<std::optional<ParameterSetVersion>>(
+      [&](Connection& c) -> std::optional<ParameterSetVersion> {
+        const Result r = c.Exec(kSelectVersion, Params().Text(serial).Int(version),
+                                "reading a parameter set version");
+        if (r.Rows() == 0) return std::nullopt;
+        return ReadParameterSet(r, 0);
+      });
+}
+
+store::Page<ParameterSetVersion> PostgresStore::ListCurrentParameters(
+    store::Timestamp updated_since, const store::PageRequest& page) {
+  const int size = ValidatePageSize(page.page_size);
+  const auto [after_us, after_serial] = DecodeParametersToken(page.page_token);
+  return Read<store::Page<ParameterSetVersion>>([&](Connection& c) {
+    const Result r = c.Exec(kListCurrent,
+                            Params()
+                                .Int(store::ToUnixMicros(updated_since))
+                                .Int(after_us)
+                                .Text(after_serial)
+                                .Int(size + 1),
+                            "listing current parameter sets");
+    store::Page<ParameterSetVersion> out;
+    for (int row = 0; row < std::min(r.Rows(), size); ++row) {
+      out.items.push_back(ReadParameterSet(r, row));
+    }
+    if (r.Rows() > size) {
+      const auto& last = out.items.back();
+      out.next_page_token =
+          EncodeParametersToken(store::ToUnixMicros(last.created_at), last.serial);
+    }
+    return out;
+  });
+}
+
+std::optional<store::SensorSummary> PostgresStore::FindSensor(std::string_view serial) {
+  return Read<std::optional<store::SensorSummary>>(
+      [&](Connection& c) -> std::optional<store::SensorSummary> {
+        const Result r = c.Exec(kSelectSensor, Params().Text(serial), "reading a sensor");
+        if (r.Rows() == 0) return std::nullopt;
+        return ReadSensorSummary(r, 0);
+      });
+}
+
+store::Page<store::SensorSummary> PostgresStore::ListSensors(const store::PageRequest& page) {
+  const int size = ValidatePageSize(page.page_size);
+  const std::string after = DecodeSensorsToken(page.page_token);
+  return Read<store::Page<store::SensorSummary>>([&](Connection& c) {
+    const Result r = c.Exec(kListSensors, Params().Text(after).Int(size + 1), "listing sensors");
+    store::Page<store::SensorSummary> out;
+    for (int row = 0; row < std::min(r.Rows(), size); ++row) {
+      out.items.push_back(ReadSensorSummary(r, row));
+    }
+    if (r.Rows() > size) out.next_page_token = EncodeSensorsToken(out.items.back().serial);
+    return out;
+  });
+}
+
+std::optional<store::IdempotencyRecord> PostgresStore::FindIdempotency(std::string_view scope,
+                                                                       std::string_view key) {
+  return Read<std::optional<store::IdempotencyRecord>>(
+      [&](Connection& c) { return LoadIdempotency(c, scope, key); });
+}
+
+}  // namespace magcal::storage
