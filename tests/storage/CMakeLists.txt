@@ -1,6 +1,6 @@
 # tests of storage
 magcal_add_test(storage_test
-  SOURCES sqlite_store_test.cc migration_test.cc timestamp_test.cc
+  SOURCES sqlite_store_test.cc store_behaviour_test.cc migration_test.cc timestamp_test.cc
   LIBS magcal::storage SQLite::SQLite3)
 magcal_add_test(storage_concurrency_test
   SOURCES concurrency_test.cc
@@ -8,3 +8,11 @@ magcal_add_test(storage_concurrency_test
 magcal_add_test(storage_crash_test
   SOURCES crash_test.cc
   LIBS magcal::storage)
+# The PostgreSQL store against a server each test process starts for itself (initdb, a free
+# loopback port, a temporary directory: no two tests share anything). Fails, naming
+# deploy/install-deps.sh, where the PostgreSQL 15 server binaries are missing.
+magcal_add_test(storage_postgres_test
+  SOURCES postgres_store_test.cc postgres_replica_test.cc store_behaviour_test.cc
+          postgres_test_server.cc
+  LIBS magcal::storage PkgConfig::LIBPQ Threads::Threads
+  COST 20)
