@@ -1,12 +1,14 @@
 // magcal-server: loads the configuration, opens the store and the field model,
 // and wires them into the HTTP service. The one place concrete storage meets HTTP.
 //
-//   magcal-server [--listen HOST:PORT] [--db PATH] [--threads N] [--port-file PATH] ...
+//   magcal-server [--listen HOST:PORT] [--db PATH|CONNINFO] [--threads N] [--port-file PATH] ...
 //   magcal-server keys create --role station|reader|admin [--label TEXT] [--db PATH]
 //   magcal-server keys revoke ID | keys list
 //   magcal-server backup PATH
 //   magcal-server healthcheck [--listen HOST:PORT]
 // Every option has an environment twin (MAGCAL_LISTEN, MAGCAL_DB, ...); flags win.
+// --db selects the store: a PostgreSQL connection string (postgresql://…, postgres://…, or
+// key=value with dbname/host) opens PostgresStore, anything else is an SQLite file.
 
 #include <malloc.h>
 #include <signal.h>
@@ -27,6 +29,7 @@
 #include "magcal/common/error.h"
 #include "magcal/common/version.h"
 #include "magcal/geomag/field_model.h"
+#include "magcal/storage/postgres_store.h"
 #include "magcal/storage/sqlite_store.h"
 #include "magcal/store/timestamp.h"
 #include "server_commands.h"
@@ -54,7 +57,20 @@ void WriteFileAtomically(const std::filesystem::path& path, const std::string& t
   std::filesystem::rename(tmp, path);
 }
 
-std::unique_ptr<storage::SqliteStore> OpenStore(const std::string& db_path) {
+// The database as logs and messages may name it: a PostgreSQL target without its password.
+std::string DbForLog(const std::string& db) {
+  return storage::IsPostgresConninfo(db) ? "postgresql: " + storage::RedactPostgresConninfo(db)
+                                         : db;
+}
+
+std::unique_ptr<store::Store> OpenStore(const std::string& db_path, int pool_size) {
+  if (storage::IsPostgresConninfo(db_path)) {
+    // The password comes from the string itself, PGPASSWORD or PGPASSFILE (libpq reads them).
+    storage::PostgresStoreOptions options;
+    options.conninfo = db_path;
+    options.pool_size = pool_size;
+    return storage::PostgresStore::Open(options);
+  }
   if (db_path != ":memory:") {
     const auto dir = std::filesystem::path(db_path).parent_path();
     if (!dir.empty()) std::filesystem::create_directories(dir);
@@ -75,7 +91,7 @@ int Serve(const ServeConfig& config, const sigset_t& signals) {
   const FieldModel field_model = config.geomag_dir.empty()
                                      ? FieldModel::LoadDefault()
                                      : FieldModel(std::filesystem::path(config.geomag_dir));
-  auto store = OpenStore(config.db_path);
+  auto store = OpenStore(config.db_path, config.db_pool_size);
 
   const std::int64_t keys = store->CountActiveApiKeys();
   if (keys == 0 && !IsLoopback(listen.host)) {
@@ -83,7 +99,7 @@ int Serve(const ServeConfig& config, const sigset_t& signals) {
                 "refusing to listen on " + FormatListenAddress(listen) +
                     " without API keys: a server reachable from other machines must authenticate. "
                     "Create one with 'magcal-server keys create --role admin --db " +
-                    config.db_path + "', or listen on 127.0.0.1.");
+                    DbForLog(config.db_path) + "', or listen on 127.0.0.1.");
   }
   options.open_mode = keys == 0;
 
@@ -96,7 +112,7 @@ int Serve(const ServeConfig& config, const sigset_t& signals) {
            {"msg", "listening"},
            {"address", FormatListenAddress(bound)},
            {"port", bound.port},
-           {"db", config.db_path},
+           {"db", DbForLog(config.db_path)},
            {"geomag_dir", field_model.directory().string()},
            {"version", magcal::Version()},
            {"revision", magcal::SourceRevision()},
@@ -165,7 +181,9 @@ int main(int argc, char** argv) {
       case Command::Kind::kServe:
         return Serve(command.serve, signals);
       default:
-        return RunAdminCommand(command, [](const std::string& path) { return OpenStore(path); });
+        return RunAdminCommand(command, [&command](const std::string& path) {
+          return OpenStore(path, command.serve.db_pool_size);
+        });
     }
   } catch (const std::exception& e) {
     LogJson({{"level", "error"}, {"msg", "magcal-server cannot continue"}, {"error", e.what()}});

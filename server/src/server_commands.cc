@@ -18,8 +18,15 @@ void DefineCommandLine(CLI::App& app, Command& command) {
   app.option_defaults()->always_capture_default();
   app.add_option("--listen", s.listen, "HOST:PORT to listen on; port 0 binds a free port")
       ->envname("MAGCAL_LISTEN");
-  app.add_option("--db", s.db_path, "SQLite database file (its directory is created)")
+  app.add_option("--db", s.db_path,
+                 "SQLite database file (its directory is created), or a PostgreSQL connection "
+                 "string: postgresql://USER@HOST:PORT/DBNAME or 'host=HOST dbname=DBNAME "
+                 "user=USER'; its password comes from PGPASSWORD, PGPASSFILE or the URI, and is "
+                 "never logged")
       ->envname("MAGCAL_DB");
+  app.add_option("--db-pool-size", s.db_pool_size,
+                 "PostgreSQL only: connections open at most at once (1-256)")
+      ->envname("MAGCAL_DB_POOL_SIZE");
   app.add_option("--threads", h.threads,
                  "requests handled at once (idle or slow connections hold none)")
       ->envname("MAGCAL_THREADS");

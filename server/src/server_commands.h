@@ -15,7 +15,8 @@ namespace magcal::server {
 
 struct ServeConfig {
   std::string listen = "127.0.0.1:8080";
-  std::string db_path = "var/magcal.db";
+  std::string db_path = "var/magcal.db";  // an SQLite file or a PostgreSQL connection string
+  int db_pool_size = 8;                   // PostgreSQL connections at most
   std::string port_file;
   std::string geomag_dir;
   int drain_delay_ms = 0;
