@@ -139,9 +139,14 @@ Problem ProblemFromException(std::exception_ptr error, std::string* internal_mes
   } catch (const Error& e) {
     note(e.what());
     const int status = StatusForErrorKind(e.kind());
-    if (status >= 500) {
-      return Make(status, status == 503 ? kGenericUnavailable : kGenericInternal);
+    if (status == 503) {
+      // The database is unreachable or busy (StorageError kUnavailable): a station's
+      // client retries after this long, with the same Idempotency-Key.
+      Problem p = Make(status, kGenericUnavailable);
+      p.headers = {{"Retry-After", "5"}};
+      return p;
     }
+    if (status >= 500) return Make(status, kGenericInternal);
     Problem p = Make(status, e.what());
     if (!e.pointer().empty()) p.body.errors.push_back({e.pointer(), "", e.what()});
     return p;

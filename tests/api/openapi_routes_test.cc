@@ -78,6 +78,18 @@ TEST(ProblemFromException, MapsEveryErrorKindToItsStatus) {
   EXPECT_EQ(StatusOf(std::make_exception_ptr(wire::GzipError("x", false))), 400);
 }
 
+TEST(ProblemFromException, AnUnavailableStoreTellsTheClientWhenToRetry) {
+  std::string internal;
+  const Problem p = ProblemFromException(
+      std::make_exception_ptr(Error(ErrorKind::kUnavailable, "connection refused on db:5432")),
+      &internal);
+  EXPECT_EQ(p.status(), 503);
+  const std::vector<std::pair<std::string, std::string>> want = {{"Retry-After", "5"}};
+  EXPECT_EQ(p.headers, want);
+  EXPECT_EQ(RenderProblem(p, "/v1/x", "r").find("db:5432"), std::string::npos);
+  EXPECT_EQ(internal, "connection refused on db:5432");
+}
+
 TEST(ProblemFromException, NeverShowsTheTextOfAnInternalFailure) {
   std::string internal;
   const Problem p = ProblemFromException(
