@@ -38,7 +38,9 @@ class PostgresReplicaTest : public ::testing::Test {
     o.conninfo = conninfo_;
     o.pool_size = pool_size;
     o.acquire_timeout_ms = acquire_timeout_ms;
-    o.connect_timeout_s = 2;
+    // Generous: SCRAM authentication is slow under valgrind or a sanitizer, and a refused
+    // connection (the server down) fails at once anyway.
+    o.connect_timeout_s = 10;
     o.statement_timeout_ms = statement_timeout_ms;
     return PostgresStore::Open(o);
   }

@@ -7,6 +7,7 @@
 
 #include <functional>
 #include <memory>
+#include <ostream>
 #include <string>
 
 #include "magcal/store/store.h"
@@ -19,6 +20,10 @@ struct StoreBackend {
   /// Opens a new, empty store; `dir` is a scratch directory of the test.
   std::function<std::unique_ptr<store::Store>(const ScratchDir& dir)> open;
 };
+
+/// gtest prints a parameter in test listings; the backend's name says all (its bytes
+/// would include a std::function's uninitialised padding).
+inline void PrintTo(const StoreBackend& backend, std::ostream* os) { *os << backend.name; }
 
 inline std::string BackendName(const ::testing::TestParamInfo<StoreBackend>& info) {
   return info.param.name;
