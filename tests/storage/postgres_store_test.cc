@@ -81,6 +81,22 @@ class PostgresStoreTest : public ::testing::Test {
   std::string conninfo_;
 };
 
+TEST(PostgresMigrations, AreNumberedConsecutivelyFromOne) {
+  const auto all = PostgresMigrations();
+  ASSERT_FALSE(all.empty());
+  EXPECT_EQ(PostgresLatestSchemaVersion(), static_cast<int>(all.size()));
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    EXPECT_EQ(all[i].version, static_cast<int>(i + 1));
+    EXPECT_EQ(std::stoi(std::string(all[i].name.substr(0, 4))), all[i].version);
+  }
+  // The first creates every table the store uses, with the immutability triggers.
+  for (const char* part : {"CREATE TABLE sensors", "CREATE TABLE calibrations",
+                           "CREATE TABLE raw_samples", "CREATE TABLE idempotency",
+                           "CREATE TABLE api_keys", "BEFORE UPDATE OR DELETE ON calibrations"}) {
+    EXPECT_NE(all[0].sql.find(part), std::string_view::npos) << part;
+  }
+}
+
 TEST_F(PostgresStoreTest, MigratesAnEmptyDatabaseOnceAndRecordsTheVersion) {
   auto store = OpenOn(conninfo_);
   const store::StoreHealth h = store->Health();
