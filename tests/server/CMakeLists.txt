@@ -29,3 +29,11 @@ magcal_add_test(magcal_hostile_input_test
   LIBS magcal_server_harness magcal::wire nlohmann_json::nlohmann_json
   COST 50)
 target_compile_definitions(magcal_hostile_input_test PRIVATE MAGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Issue 18: three replicas on one PostgreSQL that the test starts itself (concurrent writers,
+# SIGKILLed replicas, a database outage).
+magcal_add_test(magcal_server_replicas_test
+  SOURCES server_replicas_test.cc
+  LIBS magcal_server_harness magcal_postgres_test_server magcal::wire magcal::core
+       nlohmann_json::nlohmann_json Threads::Threads
+  COST 40)

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "calibration_bodies.h"
 #include "magcal/calib/metrics.h"
 #include "magcal/common/angles.h"
 #include "magcal/sim/simulator.h"
@@ -20,35 +21,12 @@ namespace {
 
 using nlohmann::json;
 
-/// A reduced paper protocol (36 samples per turn, one turn) with both repetitions.
-sim::Simulation Reduced(std::uint64_t seed) {
-  sim::SimulationOptions o = sim::SimulationOptions::ScenarioA();
-  o.samples_per_turn = 36;
-  o.turns = 1;
-  o.seed = seed;
-  return sim::SimulateProtocol(sim::ErrorProfile{}, o);
-}
-
-std::string Body(const sim::Simulation& s, const std::string& method = "robust") {
-  wire::CalibrationRequest r;
-  r.station_id = "line2-table1";
-  r.site = {30.67, 104.06, 500.0, "2020-01-01"};
-  r.reference.model = "igrf13";
-  // The simulator's field is IGRF-13 at 2020.0 with its declination: the
-  // simulated turntable's yaw zero points to geographic north.
-  r.yaw_zero = wire::YawZero::kGeographicNorth;
-  r.method = method;
-  r.output_unit = "V";
-  r.table = s.table;
-  return wire::RenderCalibrationJson(r);
-}
-
 class Calibrations : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     server_ = new ServerProcess();
-    sim_ = new sim::Simulation(Reduced(7));
-    body_ = new std::string(Body(*sim_));
+    sim_ = new sim::Simulation(ReducedRun(7));
+    body_ = new std::string(CalibrationBody(*sim_));
   }
   static void TearDownTestSuite() {
     delete server_;
@@ -187,7 +165,7 @@ TEST_F(Calibrations, StationFlowEndToEnd) {
 }
 
 TEST_F(Calibrations, IdempotentRetryGivesTheFirstAnswerAndOneRecord) {
-  const std::string body = Body(*sim_, "linear");
+  const std::string body = CalibrationBody(*sim_, "linear");
   auto first = Post("SN-IDEM-1", body, {{"Idempotency-Key", "run-1"}});
   ASSERT_TRUE(first);
   ASSERT_EQ(first->status, 201) << first->body;
@@ -198,13 +176,14 @@ TEST_F(Calibrations, IdempotentRetryGivesTheFirstAnswerAndOneRecord) {
   auto list = server_->Client()->Get("/v1/sensors/SN-IDEM-1/calibrations");
   ASSERT_TRUE(list);
   EXPECT_EQ(json::parse(list->body)["items"].size(), 1u);
-  auto other = Post("SN-IDEM-1", Body(Reduced(8), "linear"), {{"Idempotency-Key", "run-1"}});
+  auto other =
+      Post("SN-IDEM-1", CalibrationBody(ReducedRun(8), "linear"), {{"Idempotency-Key", "run-1"}});
   ASSERT_TRUE(other);
   EXPECT_EQ(other->status, 422) << other->body;
 }
 
 TEST_F(Calibrations, ListPaginatesNewestFirstAcrossPages) {
-  const std::string body = Body(*sim_, "linear");
+  const std::string body = CalibrationBody(*sim_, "linear");
   std::vector<std::string> ids;
   for (int i = 0; i < 3; ++i) {
     auto r = Post("SN-PAGE-1", body);
@@ -271,7 +250,7 @@ TEST_F(Calibrations, CsvAndGzipBodiesAreAccepted) {
   for (const json& g : dq["gates"])
     if (g["name"] == "handedness") handedness_failed = !g["passed"].get<bool>();
   EXPECT_TRUE(handedness_failed) << dq.dump();
-  const std::string gz = wire::GzipCompress(Body(*sim_, "linear"));
+  const std::string gz = wire::GzipCompress(CalibrationBody(*sim_, "linear"));
   auto zres = Post("SN-GZ-1", gz, {{"Content-Encoding", "gzip"}});
   ASSERT_TRUE(zres);
   EXPECT_EQ(zres->status, 201) << zres->body;
@@ -293,7 +272,7 @@ std::string Mutate(const std::string& body, const std::string& from, const std::
 }
 
 TEST_F(Calibrations, CatalogueOfBadRequestsIsAnswered4xxAndChangesNothing) {
-  const std::string good = Body(*sim_, "linear");
+  const std::string good = CalibrationBody(*sim_, "linear");
   const std::string small =
       R"({"site":{"latitude_deg":30.67,"longitude_deg":104.06,"altitude_m":500,"date":"2020-01-01"},)"
       R"("segments":[{"id":0,"kind":"roll_sweep","role":"fit"}],)"

@@ -94,8 +94,10 @@ void ServerProcess::Start(const Options& options) {
   const auto port_file = directory_ / "port";
   std::filesystem::remove(port_file);
   std::vector<std::string> args = {
-      "--listen",    "127.0.0.1:0",      "--db",      db_path().string(),
-      "--port-file", port_file.string(), "--threads", "8"};
+      "--listen",    "127.0.0.1:0",
+      "--db",        options.db.empty() ? db_path().string() : options.db,
+      "--port-file", port_file.string(),
+      "--threads",   "8"};
   args.insert(args.end(), options.extra_args.begin(), options.extra_args.end());
   pid_ = Spawn(args, directory_ / "server.out", log_path_, {});
   if (!options.expect_start) return;

@@ -31,6 +31,8 @@ class ServerProcess {
     std::vector<std::string> extra_args;  ///< appended to the command line
     std::filesystem::path directory;      ///< working directory; a fresh temp dir if empty
     bool expect_start = true;             ///< false: the server is expected to exit instead
+    /// `--db` target: a PostgreSQL connection string; empty: magcal.db in `directory`.
+    std::string db;
   };
 
   ServerProcess();

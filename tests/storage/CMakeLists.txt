@@ -11,8 +11,13 @@ magcal_add_test(storage_crash_test
 # The PostgreSQL store against a server each test process starts for itself (initdb, a free
 # loopback port, a temporary directory: no two tests share anything). Fails, naming
 # deploy/install-deps.sh, where the PostgreSQL 15 server binaries are missing.
+# The private PostgreSQL server of a test process, also used by tests/server's replica tests.
+add_library(magcal_postgres_test_server STATIC postgres_test_server.cc)
+target_include_directories(magcal_postgres_test_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(magcal_postgres_test_server
+  PUBLIC GTest::gtest
+  PRIVATE magcal::options magcal::core PkgConfig::LIBPQ)
 magcal_add_test(storage_postgres_test
   SOURCES postgres_store_test.cc postgres_replica_test.cc store_behaviour_test.cc
-          postgres_test_server.cc
-  LIBS magcal::storage PkgConfig::LIBPQ Threads::Threads
+  LIBS magcal::storage magcal_postgres_test_server PkgConfig::LIBPQ Threads::Threads
   COST 20)
