@@ -49,6 +49,9 @@ add_library(magcal_storage
   src/postgres_calibrations.cc
   src/postgres_api_keys.cc
   src/raw_codec.cc
+  src/sqlite_dump.cc
+  src/postgres_dump.cc
+  src/store_migration.cc
   ${CMAKE_CURRENT_BINARY_DIR}/migrations_embedded.cc
   ${CMAKE_CURRENT_BINARY_DIR}/postgres_migrations_embedded.cc)
 add_library(magcal::storage ALIAS magcal_storage)
