@@ -6,6 +6,7 @@
 //   magcal-server keys revoke ID | keys list
 //   magcal-server backup PATH
 //   magcal-server healthcheck [--listen HOST:PORT]
+//   magcal-server migrate-store --from FILE.db --to postgresql://…
 // Every option has an environment twin (MAGCAL_LISTEN, MAGCAL_DB, ...); flags win.
 // --db selects the store: a PostgreSQL connection string (postgresql://…, postgres://…, or
 // key=value with dbname/host) opens PostgresStore, anything else is an SQLite file.
@@ -31,6 +32,7 @@
 #include "magcal/geomag/field_model.h"
 #include "magcal/storage/postgres_store.h"
 #include "magcal/storage/sqlite_store.h"
+#include "magcal/storage/store_migration.h"
 #include "magcal/store/timestamp.h"
 #include "server_commands.h"
 
@@ -78,6 +80,35 @@ std::unique_ptr<store::Store> OpenStore(const std::string& db_path, int pool_siz
   storage::SqliteStoreOptions options;
   options.path = db_path;
   return storage::SqliteStore::Open(options);
+}
+
+// migrate-store (storage/include/magcal/storage/store_migration.h): exit 0 with one summary
+// line on stdout, or 1 with a sentence naming what failed (the target is then unchanged).
+int MigrateStore(const Command& command) {
+  if (storage::IsPostgresConninfo(command.migrate_from)) {
+    throw Error(ErrorKind::kInvalidArgument,
+                "migrate-store: --from must be an SQLite file, not a PostgreSQL connection string");
+  }
+  if (!storage::IsPostgresConninfo(command.migrate_to)) {
+    throw Error(ErrorKind::kInvalidArgument,
+                "migrate-store: --to must be a PostgreSQL connection string "
+                "(postgresql://USER@HOST:PORT/DBNAME or 'host=HOST dbname=DBNAME user=USER')");
+  }
+  const std::string where = DbForLog(command.migrate_to);
+  storage::PostgresStoreOptions target;
+  target.conninfo = command.migrate_to;
+  target.pool_size = 1;
+  try {
+    const storage::StoreMigrationSummary summary =
+        storage::MigrateSqliteToPostgres(command.migrate_from, target);
+    std::cout << "migrate-store: copied and verified "
+              << storage::FormatStoreMigrationSummary(summary) << " from " << command.migrate_from
+              << " to " << where << "." << std::endl;
+  } catch (const Error& e) {
+    throw Error(e.kind(), "migrate-store from " + command.migrate_from + " to " + where +
+                              " failed: " + e.what());
+  }
+  return 0;
 }
 
 int Serve(const ServeConfig& config, const sigset_t& signals) {
@@ -180,6 +211,8 @@ int main(int argc, char** argv) {
     switch (command.kind) {
       case Command::Kind::kServe:
         return Serve(command.serve, signals);
+      case Command::Kind::kMigrateStore:
+        return MigrateStore(command);
       default:
         return RunAdminCommand(command, [&command](const std::string& path) {
           return OpenStore(path, command.serve.db_pool_size);

@@ -103,6 +103,20 @@ void DefineCommandLine(CLI::App& app, Command& command) {
   backup->callback([&command] { command.kind = Command::Kind::kBackup; });
   auto* health = app.add_subcommand("healthcheck", "exit 0 if the server's /readyz answers 200");
   health->callback([&command] { command.kind = Command::Kind::kHealthcheck; });
+  auto* migrate = app.add_subcommand(
+      "migrate-store",
+      "copy an SQLite database into an EMPTY PostgreSQL database: every calibration (ids, "
+      "versions, times, documents), raw samples byte for byte, parameter sets, idempotency "
+      "records and API keys (salted hashes, revocations); one transaction under the store's "
+      "write lock, every row verified before the commit; prints one summary line");
+  migrate->add_option("--from", command.migrate_from, "the SQLite file (read only, never changed)")
+      ->required();
+  migrate
+      ->add_option("--to", command.migrate_to,
+                   "the PostgreSQL connection string (postgresql://USER@HOST:PORT/DBNAME); "
+                   "password from PGPASSWORD, PGPASSFILE or the URI, never printed")
+      ->required();
+  migrate->callback([&command] { command.kind = Command::Kind::kMigrateStore; });
   // `magcal-server keys create --role station --db x.db`: options of the top level may
   // follow the subcommand.
   for (CLI::App* sub : {keys, create, generate, import_cmd, revoke, list, backup, health}) {
@@ -164,6 +178,7 @@ std::vector<store::ApiKeyToImport> ParseKeyFile(const std::string& text, const s
 int RunAdminCommand(const Command& command, const StoreOpener& open_store) {
   switch (command.kind) {
     case Command::Kind::kServe:
+    case Command::Kind::kMigrateStore:
       return 2;
     case Command::Kind::kHealthcheck:
       return Healthcheck(command.serve);

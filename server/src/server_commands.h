@@ -1,6 +1,6 @@
 #pragma once
 // The command line of magcal-server (CLI11): the serve options with their
-// environment twins, and the operator subcommands (keys, backup, healthcheck).
+// environment twins, and the operator subcommands (keys, backup, healthcheck, migrate-store).
 
 #include <CLI/CLI.hpp>
 #include <functional>
@@ -32,15 +32,18 @@ struct Command {
     kKeysRevoke,
     kKeysList,
     kBackup,
-    kHealthcheck
+    kHealthcheck,
+    kMigrateStore
   };
   Kind kind = Kind::kServe;
   ServeConfig serve;
-  std::string role;         // keys create
-  std::string label;        // keys create
-  std::string import_path;  // keys import
-  std::string key_id;       // keys revoke
-  std::string backup_path;  // backup
+  std::string role;          // keys create
+  std::string label;         // keys create
+  std::string import_path;   // keys import
+  std::string key_id;        // keys revoke
+  std::string backup_path;   // backup
+  std::string migrate_from;  // migrate-store: the SQLite file
+  std::string migrate_to;    // migrate-store: the PostgreSQL connection string
 };
 
 /// Registers every option and subcommand; after app.parse(), `command` says what to do.
@@ -55,7 +58,8 @@ using StoreOpener = std::function<std::unique_ptr<store::Store>(const std::strin
 std::vector<store::ApiKeyToImport> ParseKeyFile(const std::string& text, const std::string& name,
                                                 std::vector<int>* lines = nullptr);
 
-/// Runs a non-serve command; returns the process exit status.
+/// Runs a non-serve command other than migrate-store (main.cc runs that one: it needs both
+/// concrete stores); returns the process exit status.
 int RunAdminCommand(const Command& command, const StoreOpener& open_store);
 
 }  // namespace magcal::server
