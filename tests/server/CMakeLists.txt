@@ -37,3 +37,10 @@ magcal_add_test(magcal_server_replicas_test
   LIBS magcal_server_harness magcal_postgres_test_server magcal::wire magcal::core
        nlohmann_json::nlohmann_json Threads::Threads
   COST 40)
+
+# Issue 18: `magcal-server migrate-store` from SQLite to PostgreSQL, black-box round trip.
+magcal_add_test(magcal_server_migrate_store_test
+  SOURCES server_migrate_store_test.cc
+  LIBS magcal_server_harness magcal_postgres_test_server magcal::wire magcal::core
+       nlohmann_json::nlohmann_json
+  COST 15)
