@@ -181,6 +181,18 @@ TEST_F(Replicas, EightWritersOnThreeReplicasGetVersionsOneToNPerSerial) {
 
 TEST_F(Replicas, AReplicaKilledDuringItsPostsLeavesNothingPartialAndTheOthersServe) {
   const auto serving = StartReplicas(db_, 2);
+  // How long one POST takes on this build (ASan: several times the plain one): the kills
+  // land from half of it to 3.4 times it into a victim's POSTs, so some complete and some
+  // are cut.
+  // The second of two POSTs (the first also loads what a server loads once).
+  double post_ms = 0.0;
+  for (int i = 0; i < 2; ++i) {
+    const auto t0 = Clock::now();
+    auto warm = Post(*serving[0], "SN-KILL-WARMUP", Bodies()[0], "warm-up-" + std::to_string(i));
+    ASSERT_TRUE(warm);
+    ASSERT_EQ(warm->status, 201) << warm->body;
+    post_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  }
   std::set<std::string> acknowledged;  // ids answered 201
   int answered = 0, cut = 0;
   for (int round = 0; round < 20; ++round) {
@@ -206,14 +218,16 @@ TEST_F(Replicas, AReplicaKilledDuringItsPostsLeavesNothingPartialAndTheOthersSer
         }
       });
     }
-    // Kill it some 50-250 ms into its POSTs, while the others answer.
-    std::this_thread::sleep_for(std::chrono::milliseconds(50 + 10 * round));
+    // Kill it 0.5-3.35 POST times into its POSTs, while the others answer.
+    std::this_thread::sleep_for(
+        std::chrono::duration<double, std::milli>(post_ms * (0.5 + 0.15 * round)));
     ::kill(victim.pid(), SIGKILL);
     stop = true;
     for (std::thread& t : posters) t.join();
     for (const auto& r : serving) ASSERT_EQ(ReadyStatus(*r), 200) << "round " << round;
   }
-  std::printf("[kill] 20 SIGKILLs: %d POSTs acknowledged, %d cut\n", answered, cut);
+  std::printf("[kill] 20 SIGKILLs (one POST: %.0f ms): %d POSTs acknowledged, %d cut\n", post_ms,
+              answered, cut);
   EXPECT_GT(answered, 0) << "no POST completed before a kill: the test proves nothing";
   EXPECT_GT(cut, 0) << "no POST was cut by a kill: the test proves nothing";
   const std::vector<json> stored = Listed(*serving[0], "SN-KILL");
