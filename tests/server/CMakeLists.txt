@@ -42,5 +42,5 @@ magcal_add_test(magcal_server_replicas_test
 magcal_add_test(magcal_server_migrate_store_test
   SOURCES server_migrate_store_test.cc
   LIBS magcal_server_harness magcal_postgres_test_server magcal::wire magcal::core
-       nlohmann_json::nlohmann_json
+       nlohmann_json::nlohmann_json SQLite::SQLite3
   COST 15)

@@ -8,6 +8,7 @@
 // nothing. Every loop is bounded.
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <fstream>
 #include <map>
@@ -230,6 +231,37 @@ TEST_F(MigrateStore, ASecondMigrationIntoTheNowNonEmptyTargetFailsAndChangesNoth
   EXPECT_EQ(again.err.find(PostgresTestServer::Instance().password()), std::string::npos)
       << "the password was printed";
   EXPECT_EQ(Record(postgres, admin_, ids_, accepted_), migrated);
+}
+
+// All or nothing: a source whose last calibration lost its raw samples (edited by other
+// means) fails after the others were inserted, and the target keeps none of them.
+TEST_F(MigrateStore, AFailureHalfwayLeavesTheTargetEmpty) {
+  ASSERT_NO_FATAL_FAILURE(StoreOnSqlite());
+  sqlite3* handle = nullptr;
+  ASSERT_EQ(sqlite3_open(db_.c_str(), &handle), SQLITE_OK);
+  const int rc = sqlite3_exec(handle,
+                              "DROP TRIGGER raw_samples_are_never_deleted; DELETE FROM raw_samples "
+                              "WHERE calibration_seq = (SELECT max(seq) FROM calibrations)",
+                              nullptr, nullptr, nullptr);
+  sqlite3_close(handle);
+  ASSERT_EQ(rc, SQLITE_OK);
+  const CommandResult m = Migrate();
+  EXPECT_NE(m.exit_status, 0);
+  EXPECT_NE(m.err.find("has no raw samples for calibration " + ids_.back()), std::string::npos)
+      << m.err;
+  const CommandResult keys = RunServerCommand({"keys", "list", "--db", target_});
+  EXPECT_EQ(keys.exit_status, 0) << keys.err;
+  EXPECT_EQ(keys.out, "") << "keys were left in the target";
+  ServerProcess::Options o;
+  o.db = target_;
+  ServerProcess postgres(o);  // no keys: open on loopback
+  auto sensors = postgres.Client()->Get("/v1/sensors");
+  ASSERT_TRUE(sensors);
+  ASSERT_EQ(sensors->status, 200) << sensors->body;
+  EXPECT_EQ(json::parse(sensors->body)["items"], json::array()) << "sensors were left";
+  auto calibration = postgres.Client()->Get(("/v1/calibrations/" + ids_.front()).c_str());
+  ASSERT_TRUE(calibration);
+  EXPECT_EQ(calibration->status, 404) << "a calibration was left in the target";
 }
 
 TEST_F(MigrateStore, ASourceThatIsNoDatabaseFailsClearly) {
