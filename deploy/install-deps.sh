@@ -15,8 +15,9 @@ build_pkgs=(
 # script alone): nginx-light (tests/server/hostile_input_test.cc runs the hostile-input
 # suite through deploy/nginx's config as well); clang-14 + libclang-rt-14-dev (libFuzzer,
 # deploy/fuzz.sh); postgresql (the PostgreSQL 15 server that tests/storage/postgres_test_server.cc
-# starts for the PostgreSQL store's tests).
-test_pkgs=(nginx-light clang-14 libclang-rt-14-dev postgresql)
+# starts for the PostgreSQL store's tests); python3 + python3-yaml (tests/deploy_check.sh reads
+# the scale-out manifests).
+test_pkgs=(nginx-light clang-14 libclang-rt-14-dev postgresql python3 python3-yaml)
 # The shared libraries magcal-server links (checked with ldd in the container image by
 # deploy/container-smoke.sh); their own dependencies (glog, BLAS, SuiteSparse, brotli,
 # libstdc++) come with them. No ca-certificates: the server makes no outgoing TLS calls.
