@@ -34,7 +34,7 @@ class RequestSax {
       : table_(table),
         errors_(errors),
         max_rows_(MaxRowsFor(body_size, 10)),
-        max_values_(std::min(kMaxJsonValues, 1000 + body_size / 16)),
+        max_values_(std::min(kMaxJsonValues, 1000 + body_size / 18)),
         max_cells_(std::min(kMaxBufferedCells, body_size / 3 + 64)) {}
 
   // ---- nlohmann SAX interface ----

@@ -125,7 +125,7 @@ inline constexpr std::size_t kMaxSampleRows = 1'000'000;
 inline constexpr std::size_t kMaxColumns = 32;
 /// Bytes of one CSV line.
 inline constexpr std::size_t kMaxCsvLineBytes = 4096;
-/// JSON: nesting depth, values outside samples.rows (at most 1000 + one per 16 body
+/// JSON: nesting depth, values outside samples.rows (at most 1000 + one per 18 body
 /// bytes), bytes of a string or member name outside samples.rows, and cells buffered when
 /// rows come before columns (at most one per 3 body bytes).
 inline constexpr std::size_t kMaxJsonDepth = 32;
