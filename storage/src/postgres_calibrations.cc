@@ -274,25 +274,8 @@ store::AddCalibrationResult PostgresStore::AddCalibration(
     if (render) rendered = render(calibration, assigned);
     InsertAll(w, calibration, assigned, rendered, raw, idempotency);
 
-    CalibrationRecord& r = result.calibration;
-    r.id = assigned.id;
-    r.serial = calibration.serial;
-    r.status = calibration.status;
-    r.version = assigned.version;
-    r.created_at = assigned.created_at;
-    r.station_id = calibration.station_id;
-    r.method = calibration.method;
-    r.site = calibration.site;
-    r.reference = calibration.reference;
-    r.parameters = calibration.parameters;
-    r.quality_passed = calibration.quality_passed;
-    r.parameter_digest = std::move(rendered.parameter_digest);
-    r.document = std::move(rendered.document);
-    if (idempotency) {
-      result.idempotency = store::IdempotencyRecord{
-          idempotency->scope,         idempotency->key, idempotency->fingerprint, r.id,
-          idempotency->answer_status, r.document,       assigned.created_at};
-    }
+    result.calibration = StoredCalibration(calibration, assigned, std::move(rendered));
+    result.idempotency = StoredIdempotency(idempotency, result.calibration);
     return result;
   });
 }

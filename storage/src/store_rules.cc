@@ -126,4 +126,33 @@ std::string EncodeParametersToken(std::int64_t last_us, std::string_view last_se
   return token;
 }
 
+store::CalibrationRecord StoredCalibration(const store::NewCalibration& calibration,
+                                           const store::Assigned& assigned,
+                                           store::RenderedCalibration&& rendered) {
+  store::CalibrationRecord r;
+  r.id = assigned.id;
+  r.serial = calibration.serial;
+  r.status = calibration.status;
+  r.version = assigned.version;
+  r.created_at = assigned.created_at;
+  r.station_id = calibration.station_id;
+  r.method = calibration.method;
+  r.site = calibration.site;
+  r.reference = calibration.reference;
+  r.parameters = calibration.parameters;
+  r.quality_passed = calibration.quality_passed;
+  r.parameter_digest = std::move(rendered.parameter_digest);
+  r.document = std::move(rendered.document);
+  return r;
+}
+
+std::optional<store::IdempotencyRecord> StoredIdempotency(
+    const std::optional<store::NewIdempotency>& idempotency,
+    const store::CalibrationRecord& stored) {
+  if (!idempotency) return std::nullopt;
+  return store::IdempotencyRecord{
+      idempotency->scope,         idempotency->key, idempotency->fingerprint, stored.id,
+      idempotency->answer_status, stored.document,  stored.created_at};
+}
+
 }  // namespace magcal::storage

@@ -9,11 +9,13 @@
 //   "s<serial>"       continues the sensor listing after serial.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
 
 #include "magcal/store/records.h"
+#include "magcal/store/store.h"
 
 namespace magcal::storage {
 
@@ -37,5 +39,17 @@ std::string EncodeSensorsToken(std::string_view last_serial);
 /// The (updated_us, serial) after which a parameter listing continues.
 std::pair<std::int64_t, std::string> DecodeParametersToken(const std::string& token);
 std::string EncodeParametersToken(std::int64_t last_us, std::string_view last_serial);
+
+/// The record AddCalibration returns: what was asked, what the store assigned, what the
+/// renderer made of it.
+store::CalibrationRecord StoredCalibration(const store::NewCalibration& calibration,
+                                           const store::Assigned& assigned,
+                                           store::RenderedCalibration&& rendered);
+
+/// The idempotency record stored with `stored` (its answer is the rendered document), if a
+/// key was given.
+std::optional<store::IdempotencyRecord> StoredIdempotency(
+    const std::optional<store::NewIdempotency>& idempotency,
+    const store::CalibrationRecord& stored);
 
 }  // namespace magcal::storage
