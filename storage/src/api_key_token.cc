@@ -86,4 +86,16 @@ void CheckImportedKeyMatches(std::size_t index, const store::ApiKeyToImport& key
   }
 }
 
+store::CreatedApiKey NewApiKey(store::Role role, std::string_view label, std::string* secret) {
+  ValidateApiKeyLabel(label);
+  store::CreatedApiKey out;
+  out.info.id = RandomHex(kApiKeyIdBytes);
+  out.info.role = role;
+  out.info.label = std::string(label);
+  out.info.created_at = store::Now();
+  *secret = RandomHex(kApiKeySecretBytes);
+  out.token = out.info.id + "." + *secret;
+  return out;
+}
+
 }  // namespace magcal::storage

@@ -35,6 +35,10 @@ std::string HashApiKeySecret(std::string_view salt, std::string_view secret);
 /// Throws kInvalidArgument if `label` is longer than kApiKeyMaxLabel.
 void ValidateApiKeyLabel(std::string_view label);
 
+/// A new key of `role` (label checked): a fresh id, created now, its token "<id>.<secret>";
+/// `*secret` is the part the store hashes. Nothing is stored.
+store::CreatedApiKey NewApiKey(store::Role role, std::string_view label, std::string* secret);
+
 /// A key of an import list, split into id and secret (views into the list's tokens).
 struct ParsedApiKey {
   std::string_view id, secret;

@@ -62,18 +62,12 @@ void InsertKey(Connection& c, std::string_view id, store::Role role, std::string
 }  // namespace
 
 store::CreatedApiKey PostgresStore::CreateApiKey(store::Role role, std::string_view label) {
-  ValidateApiKeyLabel(label);
-  store::CreatedApiKey out;
-  out.info.id = RandomHex(kApiKeyIdBytes);
-  out.info.role = role;
-  out.info.label = std::string(label);
-  out.info.created_at = store::Now();
-  const std::string secret = RandomHex(kApiKeySecretBytes);
+  std::string secret;
+  store::CreatedApiKey out = NewApiKey(role, label, &secret);
   Write<bool>([&](Connection& w) {
     InsertKey(w, out.info.id, role, label, secret, out.info.created_at);
     return true;
   });
-  out.token = out.info.id + "." + secret;
   return out;
 }
 

@@ -5,6 +5,7 @@
 
 #include "magcal/storage/migrations.h"
 #include "postgres_store_internal.h"
+#include "store_rules.h"
 
 namespace magcal::storage {
 namespace {
@@ -111,26 +112,7 @@ int PostgresStore::SchemaVersion() {
 }
 
 store::StoreHealth PostgresStore::Health() noexcept {
-  store::StoreHealth h;
-  h.expected_schema_version = PostgresLatestSchemaVersion();
-  try {
-    h.schema_version = SchemaVersion();
-    h.open = true;
-    h.migrated = h.schema_version == h.expected_schema_version;
-    if (!h.migrated) {
-      h.detail = "the database has schema version " + std::to_string(h.schema_version) +
-                 ", expected " + std::to_string(h.expected_schema_version);
-    }
-  } catch (const std::exception& e) {
-    h.open = false;
-    try {
-      h.detail = e.what();
-    } catch (...) {
-    }
-  } catch (...) {
-    h.open = false;
-  }
-  return h;
+  return HealthOf(PostgresLatestSchemaVersion(), [this] { return SchemaVersion(); });
 }
 
 void PostgresStore::Backup(const std::string& path) {

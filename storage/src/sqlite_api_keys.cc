@@ -40,13 +40,8 @@ store::ApiKeyInfo ReadKeyInfo(const Statement& st) {
 }  // namespace
 
 store::CreatedApiKey SqliteStore::CreateApiKey(store::Role role, std::string_view label) {
-  ValidateApiKeyLabel(label);
-  store::CreatedApiKey out;
-  out.info.id = RandomHex(kApiKeyIdBytes);
-  out.info.role = role;
-  out.info.label = std::string(label);
-  out.info.created_at = store::Now();
-  const std::string secret = RandomHex(kApiKeySecretBytes);
+  std::string secret;
+  store::CreatedApiKey out = NewApiKey(role, label, &secret);
   const std::string salt = RandomHex(kApiKeySaltBytes);
   const std::string hash = HashApiKeySecret(salt, secret);
   {
@@ -62,7 +57,6 @@ store::CreatedApiKey SqliteStore::CreateApiKey(store::Role role, std::string_vie
         .Run();
     tx.Commit();
   }
-  out.token = out.info.id + "." + secret;
   return out;
 }
 

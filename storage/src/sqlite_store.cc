@@ -11,6 +11,7 @@
 #include "magcal/storage/migrations.h"
 #include "reader_lease.h"
 #include "sqlite_connection.h"
+#include "store_rules.h"
 
 namespace magcal::storage {
 namespace {
@@ -129,26 +130,7 @@ std::string SqliteStore::IntegrityCheck() {
 }
 
 store::StoreHealth SqliteStore::Health() noexcept {
-  store::StoreHealth h;
-  h.expected_schema_version = LatestSchemaVersion();
-  try {
-    h.schema_version = SchemaVersion();
-    h.open = true;
-    h.migrated = h.schema_version == h.expected_schema_version;
-    if (!h.migrated) {
-      h.detail = "the database has schema version " + std::to_string(h.schema_version) +
-                 ", expected " + std::to_string(h.expected_schema_version);
-    }
-  } catch (const std::exception& e) {
-    h.open = false;
-    try {
-      h.detail = e.what();
-    } catch (...) {
-    }
-  } catch (...) {
-    h.open = false;
-  }
-  return h;
+  return HealthOf(LatestSchemaVersion(), [this] { return SchemaVersion(); });
 }
 
 void SqliteStore::Backup(const std::string& path) {

@@ -155,4 +155,27 @@ std::optional<store::IdempotencyRecord> StoredIdempotency(
       idempotency->answer_status, stored.document,  stored.created_at};
 }
 
+store::StoreHealth HealthOf(int expected, const std::function<int()>& schema_version) noexcept {
+  store::StoreHealth h;
+  h.expected_schema_version = expected;
+  try {
+    h.schema_version = schema_version();
+    h.open = true;
+    h.migrated = h.schema_version == h.expected_schema_version;
+    if (!h.migrated) {
+      h.detail = "the database has schema version " + std::to_string(h.schema_version) +
+                 ", expected " + std::to_string(h.expected_schema_version);
+    }
+  } catch (const std::exception& e) {
+    h.open = false;
+    try {
+      h.detail = e.what();
+    } catch (...) {
+    }
+  } catch (...) {
+    h.open = false;
+  }
+  return h;
+}
+
 }  // namespace magcal::storage

@@ -9,6 +9,7 @@
 //   "s<serial>"       continues the sensor listing after serial.
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -39,6 +40,10 @@ std::string EncodeSensorsToken(std::string_view last_serial);
 /// The (updated_us, serial) after which a parameter listing continues.
 std::pair<std::int64_t, std::string> DecodeParametersToken(const std::string& token);
 std::string EncodeParametersToken(std::int64_t last_us, std::string_view last_serial);
+
+/// Store::Health of a store at `expected` schema version whose `schema_version` reads the
+/// database's (throwing when it cannot): open, migrated, or why not. Never throws.
+store::StoreHealth HealthOf(int expected, const std::function<int()>& schema_version) noexcept;
 
 /// The record AddCalibration returns: what was asked, what the store assigned, what the
 /// renderer made of it.
