@@ -121,14 +121,11 @@ int ReadyStatus(const ServerProcess& s) {
   return res ? res->status : -1;
 }
 
-class Replicas : public ::testing::Test {
- protected:
-  void SetUp() override { db_ = PostgresTestServer::Instance().CreateDatabase(); }
-  std::string db_;
-};
+/// Each test: its own database on the process's PostgreSQL (`conninfo_`).
+class Replicas : public storage::testing::PostgresDatabaseTest {};
 
 TEST_F(Replicas, EightWritersOnThreeReplicasGetVersionsOneToNPerSerial) {
-  const auto replicas = StartReplicas(db_, kReplicas);
+  const auto replicas = StartReplicas(conninfo_, kReplicas);
   const std::vector<std::string> serials = {"SN-R-1", "SN-R-2", "SN-R-3"};
   constexpr int kWriters = 8, kPostsEach = 6;
   std::mutex mu;
@@ -180,7 +177,7 @@ TEST_F(Replicas, EightWritersOnThreeReplicasGetVersionsOneToNPerSerial) {
 }
 
 TEST_F(Replicas, AReplicaKilledDuringItsPostsLeavesNothingPartialAndTheOthersServe) {
-  const auto serving = StartReplicas(db_, 2);
+  const auto serving = StartReplicas(conninfo_, 2);
   // How long one POST takes on this build (ASan: several times the plain one): the kills
   // land from half of it to 3.4 times it into a victim's POSTs, so some complete and some
   // are cut.
@@ -197,7 +194,7 @@ TEST_F(Replicas, AReplicaKilledDuringItsPostsLeavesNothingPartialAndTheOthersSer
   int answered = 0, cut = 0;
   for (int round = 0; round < 20; ++round) {
     ServerProcess::Options o;
-    o.db = db_;
+    o.db = conninfo_;
     ServerProcess victim(o);
     std::atomic<bool> stop{false};
     std::mutex mu;
@@ -245,7 +242,7 @@ TEST_F(Replicas, AReplicaKilledDuringItsPostsLeavesNothingPartialAndTheOthersSer
 }
 
 TEST_F(Replicas, APostgresOutageGivesOnly503AndTheyRecoverWithNothingLost) {
-  const auto replicas = StartReplicas(db_, kReplicas);
+  const auto replicas = StartReplicas(conninfo_, kReplicas);
   std::atomic<bool> outage{false}, stop{false};
   std::mutex mu;
   std::vector<std::string> unexpected;

@@ -23,15 +23,8 @@ namespace {
 using std::chrono::milliseconds;
 using std::chrono::steady_clock;
 
-class PostgresReplicaTest : public ::testing::Test {
+class PostgresReplicaTest : public PostgresDatabaseTest {
  protected:
-  void SetUp() override {
-    try {
-      conninfo_ = PostgresTestServer::Instance().CreateDatabase();
-    } catch (const std::exception& e) {
-      FAIL() << e.what();
-    }
-  }
   std::unique_ptr<PostgresStore> Open(int pool_size = 4, int acquire_timeout_ms = 5000,
                                       int statement_timeout_ms = 30000) const {
     PostgresStoreOptions o;
@@ -44,7 +37,6 @@ class PostgresReplicaTest : public ::testing::Test {
     o.statement_timeout_ms = statement_timeout_ms;
     return PostgresStore::Open(o);
   }
-  std::string conninfo_;
 };
 
 TEST_F(PostgresReplicaTest, EightWritersAndEightReadersKeepVersionsGaplessAndReadsWhole) {

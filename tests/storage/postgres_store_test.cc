@@ -69,17 +69,7 @@ RawAnswer RawExec(const std::string& conninfo, const char* sql,
   return a;
 }
 
-class PostgresStoreTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    try {
-      conninfo_ = PostgresTestServer::Instance().CreateDatabase();
-    } catch (const std::exception& e) {
-      FAIL() << e.what();
-    }
-  }
-  std::string conninfo_;
-};
+class PostgresStoreTest : public PostgresDatabaseTest {};
 
 TEST(PostgresMigrations, AreNumberedConsecutivelyFromOne) {
   const auto all = PostgresMigrations();

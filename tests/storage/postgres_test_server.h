@@ -55,6 +55,20 @@ class PostgresTestServer {
   bool running_ = false;
 };
 
+/// A test with a fresh database of its own on the process's server (`conninfo_`); a server
+/// that cannot start fails the test with the reason.
+class PostgresDatabaseTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    try {
+      conninfo_ = PostgresTestServer::Instance().CreateDatabase();
+    } catch (const std::exception& e) {
+      FAIL() << e.what();
+    }
+  }
+  std::string conninfo_;
+};
+
 /// Stops the server after the last test of the process (registered by the test's main file).
 class PostgresEnvironment : public ::testing::Environment {
  public:
