@@ -12,6 +12,7 @@
 #include "magcal/api/problem.h"
 #include "magcal/common/digest.h"
 #include "magcal/common/error.h"
+#include "magcal/common/number_format.h"
 #include "magcal/store/store.h"
 #include "magcal/store/timestamp.h"
 
@@ -335,10 +336,7 @@ struct HttpServer::Impl {
     line += ",\"route\":" + JsonString(state.route);
     line += ",\"path\":" + JsonString(req.path);
     line += ",\"status\":" + std::to_string(res.status);
-    char latency[32];
-    std::snprintf(latency, sizeof latency, "%.3f", seconds * 1e3);
-    line += ",\"latency_ms\":";
-    line += latency;
+    line += ",\"latency_ms\":" + FormatFixed(seconds * 1e3, 3);
     line +=
         ",\"serial\":" + (state.serial.empty() ? std::string("null") : JsonString(state.serial));
     line += ",\"bytes_in\":" + std::to_string(state.body_bytes);

@@ -2,7 +2,6 @@
 
 #include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -145,18 +144,6 @@ void AddYawZeroOption(CLI::App& app, std::string& yaw_zero) {
 client::YawZero ParseYawZeroFlag(const std::string& text) {
   return text == "geographic_north" ? client::YawZero::kGeographicNorth
                                     : client::YawZero::kMagneticNorth;
-}
-
-std::string Fixed(double value, int decimals) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
-  return buffer;
-}
-
-std::string RoundTrip(double value) {
-  char buffer[64];
-  const auto [ptr, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
-  return ec == std::errc() ? std::string(buffer, ptr) : std::string("nan");
 }
 
 }  // namespace magcal::cli

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "magcal/client/client.h"
+#include "magcal/common/number_format.h"  // every subcommand prints numbers
 
 namespace magcal::cli {
 
@@ -88,10 +89,5 @@ struct SiteOptions {
 void AddYawZeroOption(CLI::App& app, std::string& yaw_zero);
 /// "magnetic_north" | "geographic_north" -> YawZero (checked by the option).
 client::YawZero ParseYawZeroFlag(const std::string& text);
-
-/// Number formatting shared by the human-readable outputs.
-std::string Fixed(double value, int decimals);
-/// Shortest text that parses back to the same double.
-std::string RoundTrip(double value);
 
 }  // namespace magcal::cli

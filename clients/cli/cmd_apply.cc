@@ -158,13 +158,14 @@ ExitCode Run(const ApplyOptions& o, const GlobalOptions& global) {
                             ParseCell(cells, vy, "vy", line_number),
                             ParseCell(cells, vz, "vz", line_number));
     const Eigen::Vector3d b = compensator.FieldBody_nT(v);
-    out << line << ',' << RoundTrip(b(0)) << ',' << RoundTrip(b(1)) << ',' << RoundTrip(b(2));
+    out << line << ',' << FormatShortest(b(0)) << ',' << FormatShortest(b(1)) << ','
+        << FormatShortest(b(2));
     if (site) field_error.Add(b.norm() - site->total_nT());
     if (attitude) {
       const double roll_deg =
           client::Compensator::RollDeg(b, ParseCell(cells, yaw, "yaw_deg", line_number),
                                        ParseCell(cells, pitch, "pitch_deg", line_number), *site);
-      out << ',' << RoundTrip(roll_deg);
+      out << ',' << FormatShortest(roll_deg);
       if (roll >= 0) {
         const double true_roll_deg = ParseCell(cells, roll, "roll_deg", line_number);
         roll_error.Add(RadToDeg(WrapPi(DegToRad(roll_deg) - DegToRad(true_roll_deg))));
@@ -181,12 +182,13 @@ ExitCode Run(const ApplyOptions& o, const GlobalOptions& global) {
                        " to " + std::to_string(rows) + " rows";
     if (site) {
       const calib::ErrorStats f = field_error.Stats();
-      text += "; |B|-F (F = " + Fixed(site->total_nT(), 1) + " nT): rms " + Fixed(f.rms, 3) +
-              " max " + Fixed(f.max_abs, 3) + " nT";
+      text += "; |B|-F (F = " + FormatFixed(site->total_nT(), 1) + " nT): rms " +
+              FormatFixed(f.rms, 3) + " max " + FormatFixed(f.max_abs, 3) + " nT";
     }
     if (roll_error.Stats().count > 0) {
       const calib::ErrorStats r = roll_error.Stats();
-      text += "; roll error: rms " + Fixed(r.rms, 4) + " max " + Fixed(r.max_abs, 4) + " deg";
+      text += "; roll error: rms " + FormatFixed(r.rms, 4) + " max " + FormatFixed(r.max_abs, 4) +
+              " deg";
     }
     std::cerr << "magcal: " << text << '\n';
   }

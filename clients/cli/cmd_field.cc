@@ -14,21 +14,22 @@ struct FieldOptions {
 };
 
 std::string Signed(double value, int decimals) {
-  return (value >= 0.0 ? "+" : "") + Fixed(value, decimals);
+  return (value >= 0.0 ? "+" : "") + FormatFixed(value, decimals);
 }
 
 std::string Render(const wire::FieldAnswer& f) {
   std::string out;
-  out += "Site field, " + f.model + " at " + f.date + " (decimal year " + Fixed(f.decimal_year, 3) +
-         "): latitude " + Fixed(f.latitude_deg, 4) + " deg, longitude " +
-         Fixed(f.longitude_deg, 4) + " deg, altitude " + Fixed(f.altitude_m, 1) + " m\n";
-  out += "  north (X)    " + Fixed(f.north_nT, 1) + " nT\n";
-  out += "  east (Y)     " + Fixed(f.east_nT, 1) + " nT\n";
-  out += "  down (Z)     " + Fixed(f.down_nT, 1) + " nT\n";
-  out += "  horizontal   " + Fixed(f.horizontal_nT, 1) + " nT\n";
-  out += "  total (F)    " + Fixed(f.total_nT, 1) + " nT\n";
-  out += "  inclination  " + Fixed(f.inclination_deg, 3) + " deg (positive down)\n";
-  out += "  declination  " + Fixed(f.declination_deg, 3) + " deg (positive east)\n";
+  out += "Site field, " + f.model + " at " + f.date + " (decimal year " +
+         FormatFixed(f.decimal_year, 3) + "): latitude " + FormatFixed(f.latitude_deg, 4) +
+         " deg, longitude " + FormatFixed(f.longitude_deg, 4) + " deg, altitude " +
+         FormatFixed(f.altitude_m, 1) + " m\n";
+  out += "  north (X)    " + FormatFixed(f.north_nT, 1) + " nT\n";
+  out += "  east (Y)     " + FormatFixed(f.east_nT, 1) + " nT\n";
+  out += "  down (Z)     " + FormatFixed(f.down_nT, 1) + " nT\n";
+  out += "  horizontal   " + FormatFixed(f.horizontal_nT, 1) + " nT\n";
+  out += "  total (F)    " + FormatFixed(f.total_nT, 1) + " nT\n";
+  out += "  inclination  " + FormatFixed(f.inclination_deg, 3) + " deg (positive down)\n";
+  out += "  declination  " + FormatFixed(f.declination_deg, 3) + " deg (positive east)\n";
   out += "  secular variation: north " + Signed(f.secular_variation.north_nT_per_year, 1) +
          ", east " + Signed(f.secular_variation.east_nT_per_year, 1) + ", down " +
          Signed(f.secular_variation.down_nT_per_year, 1) + " nT/year\n";

@@ -44,9 +44,9 @@ std::string DetectFormat(const SubmitOptions& o, const std::string& body) {
 
 wire::QueryParams CsvQuery(const SubmitOptions& o) {
   const client::FieldRequest site = o.site.Request();
-  wire::QueryParams query{{"latitude_deg", RoundTrip(site.latitude_deg)},
-                          {"longitude_deg", RoundTrip(site.longitude_deg)},
-                          {"altitude_m", RoundTrip(site.altitude_m)},
+  wire::QueryParams query{{"latitude_deg", FormatShortest(site.latitude_deg)},
+                          {"longitude_deg", FormatShortest(site.longitude_deg)},
+                          {"altitude_m", FormatShortest(site.altitude_m)},
                           {"date", site.date},
                           {"model", site.model},
                           {"yaw_zero", o.yaw_zero}};
@@ -67,15 +67,19 @@ client::UploadProgress ProgressBar() {
     const int filled = percent * kWidth / 100;
     std::string bar(static_cast<std::size_t>(filled), '#');
     bar.resize(kWidth, ' ');
-    std::fprintf(stderr, "\ruploading [%s] %3d%%  %.1f / %.1f MB", bar.c_str(), percent,
-                 static_cast<double>(sent) / 1e6, static_cast<double>(total) / 1e6);
-    if (sent >= total) std::fprintf(stderr, "  solving...\n");
+    std::string pct = std::to_string(percent);
+    pct.insert(0, pct.size() < 3 ? 3 - pct.size() : 0, ' ');  // right-aligned in 3 columns
+    std::string line = "\ruploading [" + bar + "] " + pct + "%  " +
+                       FormatFixed(static_cast<double>(sent) / 1e6, 1) + " / " +
+                       FormatFixed(static_cast<double>(total) / 1e6, 1) + " MB";
+    if (sent >= total) line += "  solving...\n";
+    std::fputs(line.c_str(), stderr);
     std::fflush(stderr);
   };
 }
 
 std::string Figures(const wire::ErrorFigures& f, int decimals) {
-  return "rms " + Fixed(f.rms, decimals) + "  max " + Fixed(f.max, decimals);
+  return "rms " + FormatFixed(f.rms, decimals) + "  max " + FormatFixed(f.max, decimals);
 }
 
 std::string Verdict(const client::SubmitResult& result) {
@@ -96,12 +100,12 @@ std::string Verdict(const client::SubmitResult& result) {
   for (const wire::Gate& g : c.quality.gates) {
     std::string name = g.name;
     name.resize(width, ' ');
-    char line[256];
     // A gate reported but not judged (nothing to judge it by) must not read as a pass.
     const char* mark = !g.judged ? "n/a " : g.passed ? "pass" : "FAIL";
-    std::snprintf(line, sizeof line, "  %s %s  value %-12.6g limit %.6g%s\n", mark, name.c_str(),
-                  g.value, g.limit, g.judged ? "" : "  (not judged)");
-    out += line;
+    std::string value = FormatSignificant(g.value, 6);
+    if (value.size() < 12) value.resize(12, ' ');  // a column, as printf's %-12.6g
+    out += std::string("  ") + mark + " " + name + "  value " + value + " limit " +
+           FormatSignificant(g.limit, 6) + (g.judged ? "" : "  (not judged)") + "\n";
   }
   for (const std::string& reason : c.quality.reasons) out += "  reason: " + reason + "\n";
   out += "field error |B|-F (nT):  before " + Figures(c.quality.field_error_nT.before, 1) +
@@ -111,12 +115,13 @@ std::string Verdict(const client::SubmitResult& result) {
            "   after " + Figures(c.quality.roll_error_deg->after, 3) + "\n";
   }
   const wire::ReferenceFieldDoc& r = c.reference_field;
-  out += "reference field (" + r.source + "): F " + Fixed(r.total_nT, 1) + " nT, I " +
-         Fixed(r.inclination_deg, 3) + " deg, D " + Fixed(r.declination_deg, 3) + " deg\n";
+  out += "reference field (" + r.source + "): F " + FormatFixed(r.total_nT, 1) + " nT, I " +
+         FormatFixed(r.inclination_deg, 3) + " deg, D " + FormatFixed(r.declination_deg, 3) +
+         " deg\n";
   if (c.parameters.estimated_field) {
     out += "estimated field direction: I " +
-           Fixed(c.parameters.estimated_field->inclination_deg, 3) + " deg, D " +
-           Fixed(c.parameters.estimated_field->declination_deg, 3) + " deg\n";
+           FormatFixed(c.parameters.estimated_field->inclination_deg, 3) + " deg, D " +
+           FormatFixed(c.parameters.estimated_field->declination_deg, 3) + " deg\n";
   }
   if (result.accepted) {
     out += "parameters: magcal params " + c.serial + " --version " +

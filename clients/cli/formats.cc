@@ -9,7 +9,7 @@ namespace {
 
 void AppendMatrix(std::string& out, const Eigen::Matrix3d& m) {
   for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) out += "," + RoundTrip(m(i, j));
+    for (int j = 0; j < 3; ++j) out += "," + FormatShortest(m(i, j));
   }
 }
 
@@ -17,7 +17,7 @@ std::string CMatrix(const Eigen::Matrix3d& m) {
   std::string out = "{";
   for (int i = 0; i < 3; ++i) {
     out += i == 0 ? "{" : ",\n    {";
-    for (int j = 0; j < 3; ++j) out += (j == 0 ? "" : ", ") + RoundTrip(m(i, j));
+    for (int j = 0; j < 3; ++j) out += (j == 0 ? "" : ", ") + FormatShortest(m(i, j));
     out += "}";
   }
   return out + "}";
@@ -34,7 +34,7 @@ std::string ParametersCsvRow(const wire::ParameterSet& set) {
   std::string out = set.serial + "," + std::to_string(set.version) + "," + set.calibration_id +
                     "," + set.created_at + "," + set.unit;
   AppendMatrix(out, set.matrix);
-  for (int i = 0; i < 3; ++i) out += "," + RoundTrip(set.offset(i));
+  for (int i = 0; i < 3; ++i) out += "," + FormatShortest(set.offset(i));
   AppendMatrix(out, set.compensation_matrix);
   return out + "," + set.digest + "\n";
 }
@@ -60,8 +60,9 @@ std::string ParametersCHeader(const wire::ParameterSet& set) {
   out += "#define MAGCAL_DIGEST \"" + set.digest + "\"\n\n";
   out += "/* output units per nT */\nstatic const double MAGCAL_MATRIX[3][3] = " +
          CMatrix(set.matrix) + ";\n";
-  out += "/* output units */\nstatic const double MAGCAL_OFFSET[3] = {" + RoundTrip(set.offset(0)) +
-         ", " + RoundTrip(set.offset(1)) + ", " + RoundTrip(set.offset(2)) + "};\n";
+  out += "/* output units */\nstatic const double MAGCAL_OFFSET[3] = {" +
+         FormatShortest(set.offset(0)) + ", " + FormatShortest(set.offset(1)) + ", " +
+         FormatShortest(set.offset(2)) + "};\n";
   out +=
       "/* nT per output unit: the inverse of MAGCAL_MATRIX */\n"
       "static const double MAGCAL_COMPENSATION_MATRIX[3][3] = " +

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <unordered_map>
 
+#include "magcal/common/number_format.h"
 #include "magcal/estimate/calibrate.h"
 #include "magcal/geomag/field_model.h"
 #include "request_internal.h"
@@ -328,14 +329,6 @@ bool ParseInt(std::string_view text, long long& value) {
   return ec == std::errc() && end == text.data() + text.size();
 }
 
-void AppendDouble(std::string& out, double value) {
-  std::array<char, 32> buffer{};
-  // Without a precision std::to_chars gives the shortest text that parses back exactly.
-  const auto [end, ec] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
-  out.append(buffer.data(), static_cast<std::size_t>(end - buffer.data()));
-  (void)ec;
-}
-
 }  // namespace internal
 
 // ------------------------------------------------------------------ renderers
@@ -370,12 +363,12 @@ std::string RenderSamplesCsv(const magcal::SampleTable& table) {
     if (table.attitudes_known) {
       for (double a : {row.yaw_deg, row.pitch_deg, row.roll_deg}) {
         out += ',';
-        internal::AppendDouble(out, a);
+        magcal::AppendShortest(out, a);
       }
     }
     for (int i = 0; i < 3; ++i) {
       out += ',';
-      internal::AppendDouble(out, row.v(i));
+      magcal::AppendShortest(out, row.v(i));
     }
     out += '\n';
   }
@@ -432,12 +425,12 @@ void AppendSamplesMember(std::string& out, const magcal::SampleTable& table) {
     if (table.attitudes_known) {
       for (double a : {row.yaw_deg, row.pitch_deg, row.roll_deg}) {
         out += ',';
-        internal::AppendDouble(out, a);
+        magcal::AppendShortest(out, a);
       }
     }
     for (int i = 0; i < 3; ++i) {
       out += ',';
-      internal::AppendDouble(out, row.v(i));
+      magcal::AppendShortest(out, row.v(i));
     }
     out += ']';
   }

@@ -77,7 +77,4 @@ magcal::SampleTable ParseJsonSamplesOnly(std::string_view body);
 /// other columns are handled by the parsers themselves).
 void SetSampleValue(magcal::Sample& s, Column column, double value);
 
-/// Appends the shortest round-trip text of a finite double.
-void AppendDouble(std::string& out, double value);
-
 }  // namespace magcal::wire::internal

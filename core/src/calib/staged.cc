@@ -2,25 +2,19 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <string>
 #include <vector>
 
 #include "magcal/common/angles.h"
 #include "magcal/common/error.h"
 #include "magcal/common/linalg.h"
+#include "magcal/common/number_format.h"
 
 namespace magcal::calib {
 namespace {
 
 [[noreturn]] void Refuse(const std::string& sentence) {
   throw Error(ErrorKind::kUnprocessable, sentence);
-}
-
-std::string Format(double value, int decimals) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, value);
-  return buf;
 }
 
 // Least squares through the normal equations of a small, well-scaled design;
@@ -136,12 +130,12 @@ YawStage SolveYawStage(const std::vector<const SweepExtremes*>& sweeps, const Re
   const double bs = ref.nse_nT(1), h = ref.horizontal_nT();
   if (!(std::abs(bs) >= min_vertical_fraction * total)) {
     Refuse("The reference field is almost horizontal (inclination " +
-           Format(ref.inclination_deg(), 2) +
+           FormatFixed(ref.inclination_deg(), 2) +
            "°), so yaw sweeps cannot determine the X axis cross terms; use another method.");
   }
   if (!(h >= 0.05 * total)) {
     Refuse("The reference field is almost vertical (inclination " +
-           Format(ref.inclination_deg(), 2) +
+           FormatFixed(ref.inclination_deg(), 2) +
            "°), so yaw sweeps show no X swing; use another method.");
   }
   Eigen::Matrix3d gram = Eigen::Matrix3d::Zero();
@@ -149,7 +143,7 @@ YawStage SolveYawStage(const std::vector<const SweepExtremes*>& sweeps, const Re
   for (const SweepExtremes* s : sweeps) {
     if (std::abs(s->pitch_rad) > DegToRad(1e-6)) {
       Refuse("Yaw sweep segment " + std::to_string(s->segment) + " is at pitch " +
-             Format(RadToDeg(s->pitch_rad), 3) +
+             FormatFixed(RadToDeg(s->pitch_rad), 3) +
              "°; the paper method needs its yaw sweeps at pitch 0.");
     }
     const Eigen::Vector3d basis(1.0, std::cos(s->roll_rad), std::sin(s->roll_rad));

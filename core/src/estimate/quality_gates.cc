@@ -4,25 +4,20 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
-#include <cstdarg>
-#include <cstdio>
 #include <string>
+
+#include "magcal/common/number_format.h"
 
 namespace magcal {
 namespace {
 
 constexpr const char* kAxisNames[3] = {"X", "Y", "Z"};
 
-/// printf-style formatting into a std::string (sentences only); the format
-/// attribute lets the compiler check every call's arguments.
-__attribute__((format(printf, 1, 2))) std::string Format(const char* fmt, ...) {
-  char buf[768];
-  va_list args;
-  va_start(args, fmt);
-  std::vsnprintf(buf, sizeof buf, fmt, args);
-  va_end(args);
-  return buf;
-}
+// Sentence shorthands: the numbers of a reason, in the forms the reasons have
+// always had (FormatFixed is printf's %.Nf, FormatSignificant its %.Ng).
+std::string Fix(double value, int decimals) { return FormatFixed(value, decimals); }
+std::string Sig(double value, int digits) { return FormatSignificant(value, digits); }
+std::string Percent(double fraction, int decimals) { return Fix(100.0 * fraction, decimals); }
 
 Gate Make(const char* name, bool passed, double value, double limit, std::string reason) {
   return Gate{name, passed, value, limit, std::move(reason), true};
@@ -36,9 +31,9 @@ Gate NotJudged(const char* name, double value, double limit, std::string reason)
 std::string NoiseModelText(const GateInputs& in) {
   const char* source = in.noise_from_sweeps ? "the model-free sweep harmonics"
                                             : "the spread of the fit residuals themselves";
-  return Format("sensor noise %.3g output units (from %s) and turntable angle scatter %.3f° (%s)",
-                in.noise_estimate, source, in.angle_sigma_deg,
-                in.angle_sigma_declared ? "as declared" : "estimated from the data");
+  return "sensor noise " + Sig(in.noise_estimate, 3) + " output units (from " + source +
+         ") and turntable angle scatter " + Fix(in.angle_sigma_deg, 3) + "° (" +
+         (in.angle_sigma_declared ? "as declared" : "estimated from the data") + ")";
 }
 
 Gate ResidualGate(const GateInputs& in, const GateLimits& l) {
@@ -46,19 +41,19 @@ Gate ResidualGate(const GateInputs& in, const GateLimits& l) {
   const std::string noise = NoiseModelText(in);
   if (ok) {
     return Make("residual_rms", true, in.residual_ratio, l.max_residual_ratio,
-                Format("The fit residuals are %.2f times the expected scatter (%s), within the "
-                       "limit of %.2f.",
-                       in.residual_ratio, noise.c_str(), l.max_residual_ratio));
+                "The fit residuals are " + Fix(in.residual_ratio, 2) +
+                    " times the expected scatter (" + noise + "), within the limit of " +
+                    Fix(l.max_residual_ratio, 2) + ".");
   }
   return Make(
       "residual_rms", false, in.residual_ratio, l.max_residual_ratio,
-      Format("The fit residuals are %.2f times the expected scatter (%s; limit %.2f): the "
-             "sensor model does not explain the data. Look for a magnetised object or steel "
-             "near the turntable (interference makes the field differ from the reference and "
-             "vary over the table), turntable angles that differ from the recorded ones (an "
-             "encoder scale or zero error, angle columns in the wrong order), a clipped or "
-             "drifting output; then repeat the run.",
-             in.residual_ratio, noise.c_str(), l.max_residual_ratio));
+      "The fit residuals are " + Fix(in.residual_ratio, 2) + " times the expected scatter (" +
+          noise + "; limit " + Fix(l.max_residual_ratio, 2) +
+          "): the sensor model does not explain the data. Look for a magnetised object or steel "
+          "near the turntable (interference makes the field differ from the reference and "
+          "vary over the table), turntable angles that differ from the recorded ones (an "
+          "encoder scale or zero error, angle columns in the wrong order), a clipped or "
+          "drifting output; then repeat the run.");
 }
 
 /// Names the likely wiring fault of a mirrored matrix: its rows, normalised,
@@ -78,10 +73,9 @@ std::string MirrorCause(const Eigen::Matrix3d& m) {
       for (int k = i + 1; k < 3; ++k) {
         if (col[i] == k && col[k] == i && col[3 - i - k] == 3 - i - k && sign[i] > 0 &&
             sign[k] > 0) {
-          return Format(
-              "the %s and %s outputs look swapped (the %s channel follows the field "
-              "along %s and the other way round)",
-              kAxisNames[i], kAxisNames[k], kAxisNames[i], kAxisNames[k]);
+          return std::string("the ") + kAxisNames[i] + " and " + kAxisNames[k] +
+                 " outputs look swapped (the " + kAxisNames[i] +
+                 " channel follows the field along " + kAxisNames[k] + " and the other way round)";
         }
       }
     }
@@ -93,10 +87,9 @@ std::string MirrorCause(const Eigen::Matrix3d& m) {
       }
     }
     if (flipped == 1 && col[0] == 0 && col[1] == 1 && col[2] == 2) {
-      return Format(
-          "the %s output looks reversed in sign (its wires or its sensing element "
-          "mounted the other way round)",
-          kAxisNames[which]);
+      return std::string("the ") + kAxisNames[which] +
+             " output looks reversed in sign (its wires or its sensing element mounted the "
+             "other way round)";
     }
   }
   return "one axis is reversed in sign or two axis outputs are swapped";
@@ -108,18 +101,18 @@ Gate HandednessGate(const GateInputs& in) {
   const double v = n.prod() > 0.0 ? m.determinant() / n.prod() : 0.0;
   const bool ok = in.right_handed_axes ? v > 0.0 : v < 0.0;
   const char* declared = in.right_handed_axes ? "right-handed" : "left-handed";
+  const char* found = in.right_handed_axes ? "left-handed" : "right-handed";
   if (ok) {
     return Make("handedness", true, v, 0.0,
-                Format("The calibrated axes form a %s set, as declared.", declared));
+                std::string("The calibrated axes form a ") + declared + " set, as declared.");
   }
   return Make(
       "handedness", false, v, 0.0,
-      Format("The calibrated axes form a %s set, but the station declared %s sensor "
-             "axes: %s. Check the axis wiring and the channel order of the data "
-             "acquisition against the sensor's drawing, or declare the sensor's axis "
-             "convention if it really is %s.",
-             in.right_handed_axes ? "left-handed" : "right-handed", declared,
-             MirrorCause(m).c_str(), in.right_handed_axes ? "left-handed" : "right-handed"));
+      std::string("The calibrated axes form a ") + found + " set, but the station declared " +
+          declared + " sensor axes: " + MirrorCause(m) +
+          ". Check the axis wiring and the channel order of the data acquisition against the "
+          "sensor's drawing, or declare the sensor's axis convention if it really is " +
+          found + ".");
 }
 
 Gate ConvergedGate(const GateInputs& in) {
@@ -128,36 +121,37 @@ Gate ConvergedGate(const GateInputs& in) {
   const char* iterations = s.iterations == 1 ? "iteration" : "iterations";
   if (s.converged) {
     return Make("converged", true, its, 0.0,
-                Format("The solver converged after %d %s (cost %.4g to %.4g).", s.iterations,
-                       iterations, s.initial_cost, s.final_cost));
+                "The solver converged after " + std::to_string(s.iterations) + " " + iterations +
+                    " (cost " + Sig(s.initial_cost, 4) + " to " + Sig(s.final_cost, 4) + ").");
   }
   return Make(
       "converged", false, its, 0.0,
-      Format("The solver stopped without converging (%s after %d %s): the "
-             "parameters are not a minimum of the fit and must not be used. The data "
-             "are far from the sensor model (wrong wiring, turntable angle columns in the "
-             "wrong order, a wrong reference field, a mostly broken run); check them and "
-             "repeat the run.",
-             s.termination == "NO_CONVERGENCE" ? "iteration limit reached" : "the solver failed",
-             s.iterations, iterations));
+      std::string("The solver stopped without converging (") +
+          (s.termination == "NO_CONVERGENCE" ? "iteration limit reached" : "the solver failed") +
+          " after " + std::to_string(s.iterations) + " " + iterations +
+          "): the parameters are not a minimum of the fit and must not be used. The data "
+          "are far from the sensor model (wrong wiring, turntable angle columns in the "
+          "wrong order, a wrong reference field, a mostly broken run); check them and "
+          "repeat the run.");
 }
 
 Gate ValidationGate(const GateInputs& in, const GateLimits& l) {
   const double v = in.validation_ratio;
   if (v <= l.max_validation_ratio) {
     return Make("validation", true, v, l.max_validation_ratio,
-                Format("The held-out repetition scatters %.2f times as much about the fitted "
-                       "model as its noise model predicts, within the limit of %.2f.",
-                       v, l.max_validation_ratio));
+                "The held-out repetition scatters " + Fix(v, 2) +
+                    " times as much about the fitted model as its noise model predicts, within "
+                    "the limit of " +
+                    Fix(l.max_validation_ratio, 2) + ".");
   }
   return Make("validation", false, v, l.max_validation_ratio,
-              Format("The held-out repetition scatters %.2f times as much about the fitted model "
-                     "as its noise model predicts (limit %.2f): the sensor did not behave the "
-                     "same in both repetitions. Look for axis outputs swapped or reversed in "
-                     "one repetition only, a gain or offset that changed or drifted between the "
-                     "repetitions (temperature, supply), or something magnetic moved near the "
-                     "turntable; then repeat the run.",
-                     v, l.max_validation_ratio));
+              "The held-out repetition scatters " + Fix(v, 2) +
+                  " times as much about the fitted model as its noise model predicts (limit " +
+                  Fix(l.max_validation_ratio, 2) +
+                  "): the sensor did not behave the same in both repetitions. Look for axis "
+                  "outputs swapped or reversed in one repetition only, a gain or offset that "
+                  "changed or drifted between the repetitions (temperature, supply), or "
+                  "something magnetic moved near the turntable; then repeat the run.");
 }
 
 Gate ValidationOutlierGate(const GateInputs& in, const GateLimits& l) {
@@ -167,16 +161,18 @@ Gate ValidationOutlierGate(const GateInputs& in, const GateLimits& l) {
   const double lim = l.max_validation_outlier_fraction;
   if (v <= lim) {
     return Make("validation_outliers", true, v, lim,
-                Format("%zu of %zu held-out samples (%.2f %%) are outliers, limit %.1f %%; the "
-                       "validation figures leave them out.",
-                       in.validation_outliers, in.validation_samples, 100.0 * v, 100.0 * lim));
+                std::to_string(in.validation_outliers) + " of " +
+                    std::to_string(in.validation_samples) + " held-out samples (" + Percent(v, 2) +
+                    " %) are outliers, limit " + Percent(lim, 1) +
+                    " %; the validation figures leave them out.");
   }
   return Make("validation_outliers", false, v, lim,
-              Format("%.1f %% of the held-out samples are outliers (%zu of %zu, limit %.1f %%): "
-                     "look for electrical spikes, a loose connector or vibration during the "
-                     "held-out repetition, or a sensor that changed between the repetitions, "
-                     "and repeat the run.",
-                     100.0 * v, in.validation_outliers, in.validation_samples, 100.0 * lim));
+              Percent(v, 1) + " % of the held-out samples are outliers (" +
+                  std::to_string(in.validation_outliers) + " of " +
+                  std::to_string(in.validation_samples) + ", limit " + Percent(lim, 1) +
+                  " %): look for electrical spikes, a loose connector or vibration during the "
+                  "held-out repetition, or a sensor that changed between the repetitions, and "
+                  "repeat the run.");
 }
 
 Gate ClippingGate(const GateInputs& in, const GateLimits& l) {
@@ -191,20 +187,19 @@ Gate ClippingGate(const GateInputs& in, const GateLimits& l) {
   const double frac = in.table_samples > 0
                           ? static_cast<double>(repeats) / static_cast<double>(in.table_samples)
                           : 0.0;
-  const char axis = "XYZ"[in.flat_extreme_axis];
+  const std::string axis = kAxisNames[in.flat_extreme_axis];
   const char* end = in.flat_extreme_high ? "largest" : "smallest";
   if (frac <= lim || repeats < kMinClippedRepeats) {
     return Make("clipping", true, frac, lim,
-                Format("No output sits on a flat extreme (at most %zu further samples repeat the "
-                       "%s value of the %c output).",
-                       repeats, end, axis));
+                "No output sits on a flat extreme (at most " + std::to_string(repeats) +
+                    " further samples repeat the " + end + " value of the " + axis + " output).");
   }
   return Make("clipping", false, frac, lim,
-              Format("%zu further samples (%.1f %%) repeat the %s value of the %c output: it is "
-                     "clipped or saturated there. Check that output's range and gain setting (the "
-                     "field at the site must stay inside it at every attitude) and the data "
-                     "acquisition's input range; then repeat the run.",
-                     repeats, 100.0 * frac, end, axis));
+              std::to_string(repeats) + " further samples (" + Percent(frac, 1) +
+                  " %) repeat the " + end + " value of the " + axis +
+                  " output: it is clipped or saturated there. Check that output's range and gain "
+                  "setting (the field at the site must stay inside it at every attitude) and the "
+                  "data acquisition's input range; then repeat the run.");
 }
 
 Gate PitchZeroGate(const GateInputs& in, const GateLimits& l) {
@@ -212,16 +207,15 @@ Gate PitchZeroGate(const GateInputs& in, const GateLimits& l) {
   const double lim = l.max_pitch_zero_deg;
   if (std::abs(a0) <= lim) {
     return Make("pitch_zero", true, std::abs(a0), lim,
-                Format("The turntable's pitch zero, estimated from the data, is %.3f°, within "
-                       "the limit of %.2f°.",
-                       a0, lim));
+                "The turntable's pitch zero, estimated from the data, is " + Fix(a0, 3) +
+                    "°, within the limit of " + Fix(lim, 2) + "°.");
   }
   return Make("pitch_zero", false, std::abs(a0), lim,
-              Format("The turntable's pitch reads %.2f° off its zero (estimated from the data, "
-                     "limit %.2f°): the pitch encoder's zero is off, or the sensor sits tilted "
-                     "about the pitch axis in its mount. Re-zero the pitch encoder and check the "
-                     "mount, then repeat the run.",
-                     a0, lim));
+              "The turntable's pitch reads " + Fix(a0, 2) +
+                  "° off its zero (estimated from the data, limit " + Fix(lim, 2) +
+                  "°): the pitch encoder's zero is off, or the sensor sits tilted about the pitch "
+                  "axis in its mount. Re-zero the pitch encoder and check the mount, then repeat "
+                  "the run.");
 }
 
 Gate ConditioningGate(const GateInputs& in, const GateLimits& l) {
@@ -232,15 +226,15 @@ Gate ConditioningGate(const GateInputs& in, const GateLimits& l) {
   in.model.matrix.rowwise().norm().minCoeff(&weakest);
   if (rcond >= l.min_reciprocal_condition) {
     return Make("conditioning", true, rcond, l.min_reciprocal_condition,
-                Format("The calibrated matrix is well conditioned (reciprocal condition %.3f, "
-                       "limit %.3f).",
-                       rcond, l.min_reciprocal_condition));
+                "The calibrated matrix is well conditioned (reciprocal condition " + Fix(rcond, 3) +
+                    ", limit " + Fix(l.min_reciprocal_condition, 3) + ").");
   }
   return Make("conditioning", false, rcond, l.min_reciprocal_condition,
-              Format("The calibrated matrix is nearly singular (reciprocal condition %.2g, limit "
-                     "%.3f): the %s axis barely responds to the field. Check that channel for a "
-                     "stuck, saturated or disconnected output before recalibrating.",
-                     rcond, l.min_reciprocal_condition, kAxisNames[weakest]));
+              "The calibrated matrix is nearly singular (reciprocal condition " + Sig(rcond, 2) +
+                  ", limit " + Fix(l.min_reciprocal_condition, 3) + "): the " +
+                  kAxisNames[weakest] +
+                  " axis barely responds to the field. Check that channel for a stuck, saturated "
+                  "or disconnected output before recalibrating.");
 }
 
 Gate ParameterStdGate(const GateInputs& in, const GateLimits& l) {
@@ -254,29 +248,28 @@ Gate ParameterStdGate(const GateInputs& in, const GateLimits& l) {
   const double v = *in.relative_parameter_std;
   if (v <= l.max_relative_parameter_std) {
     return Make("parameter_std", true, v, l.max_relative_parameter_std,
-                Format("The largest relative parameter standard deviation is %.2g, within the "
-                       "limit of %.2g.",
-                       v, l.max_relative_parameter_std));
+                "The largest relative parameter standard deviation is " + Sig(v, 2) +
+                    ", within the limit of " + Sig(l.max_relative_parameter_std, 2) + ".");
   }
   return Make("parameter_std", false, v, l.max_relative_parameter_std,
-              Format("The parameters are poorly determined (largest relative standard deviation "
-                     "%.2g, limit %.2g): the data do not constrain the fit. Record more of the "
-                     "protocol (more sweeps and static attitudes) or reduce the noise.",
-                     v, l.max_relative_parameter_std));
+              "The parameters are poorly determined (largest relative standard deviation " +
+                  Sig(v, 2) + ", limit " + Sig(l.max_relative_parameter_std, 2) +
+                  "): the data do not constrain the fit. Record more of the protocol (more sweeps "
+                  "and static attitudes) or reduce the noise.");
 }
 
 Gate CoverageGate(const GateInputs& in, const GateLimits& l) {
   const double v = in.sphere_coverage;
-  const std::string what =
-      in.attitudes_known
-          ? Format("%d roll sweeps, %d yaw sweeps, %d pitch sweeps and %zu static samples",
-                   in.roll_sweeps, in.yaw_sweeps, in.pitch_sweeps, in.static_samples)
-          : std::string("samples without attitudes");
+  const std::string what = in.attitudes_known
+                               ? std::to_string(in.roll_sweeps) + " roll sweeps, " +
+                                     std::to_string(in.yaw_sweeps) + " yaw sweeps, " +
+                                     std::to_string(in.pitch_sweeps) + " pitch sweeps and " +
+                                     std::to_string(in.static_samples) + " static samples"
+                               : std::string("samples without attitudes");
   if (v >= l.min_sphere_coverage) {
     return Make("coverage", true, v, l.min_sphere_coverage,
-                Format("The fit data (%s) turn the field through %.0f %% of the sphere, limit "
-                       "%.0f %%.",
-                       what.c_str(), 100.0 * v, 100.0 * l.min_sphere_coverage));
+                "The fit data (" + what + ") turn the field through " + Percent(v, 0) +
+                    " % of the sphere, limit " + Percent(l.min_sphere_coverage, 0) + " %.");
   }
   const char* todo = in.attitudes_known
                          ? "Record the missing parts of the protocol: roll sweeps at every yaw "
@@ -284,9 +277,9 @@ Gate CoverageGate(const GateInputs& in, const GateLimits& l) {
                          : "Turn the sensor through all orientations (every face up and down, and "
                            "around each axis) while recording.";
   return Make("coverage", false, v, l.min_sphere_coverage,
-              Format("The fit data (%s) turn the field through only %.0f %% of the sphere (limit "
-                     "%.0f %%), too little to separate all parameters. %s",
-                     what.c_str(), 100.0 * v, 100.0 * l.min_sphere_coverage, todo));
+              "The fit data (" + what + ") turn the field through only " + Percent(v, 0) +
+                  " % of the sphere (limit " + Percent(l.min_sphere_coverage, 0) +
+                  " %), too little to separate all parameters. " + todo);
 }
 
 Gate OutlierGate(const GateInputs& in, const GateLimits& l) {
@@ -294,15 +287,16 @@ Gate OutlierGate(const GateInputs& in, const GateLimits& l) {
       in.samples > 0 ? static_cast<double>(in.outliers) / static_cast<double>(in.samples) : 0.0;
   if (v <= l.max_outlier_fraction) {
     return Make("outlier_fraction", true, v, l.max_outlier_fraction,
-                Format("%zu of %zu fit samples (%.2f %%) were rejected as outliers, limit %.1f %%.",
-                       in.outliers, in.samples, 100.0 * v, 100.0 * l.max_outlier_fraction));
+                std::to_string(in.outliers) + " of " + std::to_string(in.samples) +
+                    " fit samples (" + Percent(v, 2) + " %) were rejected as outliers, limit " +
+                    Percent(l.max_outlier_fraction, 1) + " %.");
   }
   return Make(
       "outlier_fraction", false, v, l.max_outlier_fraction,
-      Format("%.1f %% of the fit samples are outliers (%zu of %zu, limit %.1f %%): look for "
-             "electrical spikes, a loose connector, vibration, or magnetic objects moving "
-             "near the turntable during the run, and repeat it.",
-             100.0 * v, in.outliers, in.samples, 100.0 * l.max_outlier_fraction));
+      Percent(v, 1) + " % of the fit samples are outliers (" + std::to_string(in.outliers) +
+          " of " + std::to_string(in.samples) + ", limit " + Percent(l.max_outlier_fraction, 1) +
+          " %): look for electrical spikes, a loose connector, vibration, or magnetic objects "
+          "moving near the turntable during the run, and repeat it.");
 }
 
 Gate GainGate(const GateInputs& in, const GateLimits& l) {
@@ -321,14 +315,14 @@ Gate GainGate(const GateInputs& in, const GateLimits& l) {
   const char* against = in.nominal_gain ? "its datasheet gain" : "the other axes";
   if (v <= l.max_gain_deviation) {
     return Make("gain_bounds", true, v, l.max_gain_deviation,
-                Format("Every axis gain is within %.0f %% of %s (largest deviation %.1f %%).",
-                       100.0 * l.max_gain_deviation, against, 100.0 * v));
+                "Every axis gain is within " + Percent(l.max_gain_deviation, 0) + " % of " +
+                    against + " (largest deviation " + Percent(v, 1) + " %).");
   }
   return Make("gain_bounds", false, v, l.max_gain_deviation,
-              Format("The %s axis gain deviates %.0f %% from %s (limit %.0f %%): check that "
-                     "channel's supply and amplifier gain setting, a stuck or saturated output, "
-                     "and that the declared output unit is right.",
-                     kAxisNames[axis], 100.0 * v, against, 100.0 * l.max_gain_deviation));
+              std::string("The ") + kAxisNames[axis] + " axis gain deviates " + Percent(v, 0) +
+                  " % from " + against + " (limit " + Percent(l.max_gain_deviation, 0) +
+                  " %): check that channel's supply and amplifier gain setting, a stuck or "
+                  "saturated output, and that the declared output unit is right.");
 }
 
 Gate OffsetGate(const GateInputs& in, const GateLimits& l) {
@@ -344,22 +338,22 @@ Gate OffsetGate(const GateInputs& in, const GateLimits& l) {
     // A voltage output's zero-field level is the sensor's own (2.5 V for a
     // 0-5 V part): without it an offset cannot be told from hard iron.
     return NotJudged("offset_bounds", v, l.max_offset_nT,
-                     Format("No zero-field output was declared, so the offsets (largest %.0f nT "
-                            "equivalent from 0) were reported, not judged; declare the sensor's "
-                            "zero-field output to judge them against %.0f nT.",
-                            v, l.max_offset_nT));
+                     "No zero-field output was declared, so the offsets (largest " + Fix(v, 0) +
+                         " nT equivalent from 0) were reported, not judged; declare the sensor's "
+                         "zero-field output to judge them against " +
+                         Fix(l.max_offset_nT, 0) + " nT.");
   }
   if (v <= l.max_offset_nT) {
     return Make("offset_bounds", true, v, l.max_offset_nT,
-                Format("The largest offset is equivalent to %.0f nT, within the limit of %.0f nT.",
-                       v, l.max_offset_nT));
+                "The largest offset is equivalent to " + Fix(v, 0) + " nT, within the limit of " +
+                    Fix(l.max_offset_nT, 0) + " nT.");
   }
   return Make("offset_bounds", false, v, l.max_offset_nT,
-              Format("The %s axis offset is equivalent to %.0f nT (limit %.0f nT): a magnetised "
-                     "part on or near the sensor (hard iron), or a zero-field output far from the "
-                     "declared one; the sensor may saturate. Demagnetise or move the part, and "
-                     "check the declared zero-field output.",
-                     kAxisNames[axis], v, l.max_offset_nT));
+              std::string("The ") + kAxisNames[axis] + " axis offset is equivalent to " +
+                  Fix(v, 0) + " nT (limit " + Fix(l.max_offset_nT, 0) +
+                  " nT): a magnetised part on or near the sensor (hard iron), or a zero-field "
+                  "output far from the declared one; the sensor may saturate. Demagnetise or move "
+                  "the part, and check the declared zero-field output.");
 }
 
 Gate FieldMagnitudeGate(const GateInputs& in, const GateLimits& l) {
@@ -371,36 +365,38 @@ Gate FieldMagnitudeGate(const GateInputs& in, const GateLimits& l) {
       in.total_from_scalar ? "the scalar-magnetometer value" : "the field model's value";
   if (v <= l.max_field_magnitude_deviation_nT) {
     return Make("field_magnitude", true, v, l.max_field_magnitude_deviation_nT,
-                Format("Judged from the fitted against the datasheet gains, the field at the "
-                       "turntable is about %.0f nT, %.0f nT from %s (limit %.0f nT).",
-                       measured, v, ref, l.max_field_magnitude_deviation_nT));
+                "Judged from the fitted against the datasheet gains, the field at the turntable "
+                "is about " +
+                    Fix(measured, 0) + " nT, " + Fix(v, 0) + " nT from " + ref + " (limit " +
+                    Fix(l.max_field_magnitude_deviation_nT, 0) + " nT).");
   }
   return Make("field_magnitude", false, v, l.max_field_magnitude_deviation_nT,
-              Format("Judged from the fitted against the datasheet gains, the field at the "
-                     "turntable is about %.0f nT against %.0f nT from %s (difference %.0f nT, "
-                     "limit %.0f nT): magnetic interference near the turntable (steel, magnets, "
-                     "current-carrying cables), a wrong reference, or gains far from the "
-                     "datasheet. Survey the site with a scalar magnetometer and submit its "
-                     "value as the reference total field.",
-                     measured, in.reference_total_nT, ref, v, l.max_field_magnitude_deviation_nT));
+              "Judged from the fitted against the datasheet gains, the field at the turntable is "
+              "about " +
+                  Fix(measured, 0) + " nT against " + Fix(in.reference_total_nT, 0) + " nT from " +
+                  ref + " (difference " + Fix(v, 0) + " nT, limit " +
+                  Fix(l.max_field_magnitude_deviation_nT, 0) +
+                  " nT): magnetic interference near the turntable (steel, magnets, "
+                  "current-carrying cables), a wrong reference, or gains far from the datasheet. "
+                  "Survey the site with a scalar magnetometer and submit its value as the "
+                  "reference total field.");
 }
 
 Gate FieldDirectionGate(const GateInputs& in, const GateLimits& l) {
   const double v = *in.field_direction_deviation_deg;
   if (v <= l.max_field_direction_deviation_deg) {
     return Make("field_direction", true, v, l.max_field_direction_deviation_deg,
-                Format("The field direction estimated from the data is %.2f° from the "
-                       "reference, within the limit of %.2f°.",
-                       v, l.max_field_direction_deviation_deg));
+                "The field direction estimated from the data is " + Fix(v, 2) +
+                    "° from the reference, within the limit of " +
+                    Fix(l.max_field_direction_deviation_deg, 2) + "°.");
   }
   return Make("field_direction", false, v, l.max_field_direction_deviation_deg,
-              Format("The field direction estimated from the data is %.2f° from the reference "
-                     "(limit %.2f°): a magnetised object or steel near the turntable distorts "
-                     "the field there, the reference (site and its hemisphere, date, turntable "
-                     "yaw zero) is wrong, or the turntable angle columns are in the wrong "
-                     "order. Remove the interference or measure the local field and submit it "
-                     "as the reference.",
-                     v, l.max_field_direction_deviation_deg));
+              "The field direction estimated from the data is " + Fix(v, 2) +
+                  "° from the reference (limit " + Fix(l.max_field_direction_deviation_deg, 2) +
+                  "°): a magnetised object or steel near the turntable distorts the field there, "
+                  "the reference (site and its hemisphere, date, turntable yaw zero) is wrong, or "
+                  "the turntable angle columns are in the wrong order. Remove the interference or "
+                  "measure the local field and submit it as the reference.");
 }
 
 }  // namespace

@@ -1,27 +1,11 @@
 #include "magcal/sim/sample_csv.h"
 
-#include <array>
-#include <charconv>
 #include <ostream>
 #include <string>
 
+#include "magcal/common/number_format.h"
+
 namespace magcal::sim {
-namespace {
-
-void AppendNumber(std::string& line, double value) {
-  std::array<char, 32> buf{};
-  const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), value);
-  line.append(buf.data(), res.ptr);
-}
-
-void AppendNumber(std::string& line, int value) {
-  std::array<char, 16> buf{};
-  const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), value);
-  line.append(buf.data(), res.ptr);
-}
-
-}  // namespace
-
 void WriteSampleCsv(std::ostream& out, const SampleTable& table, const CsvOptions& options) {
   out << "segment,yaw_deg,pitch_deg,roll_deg,vx,vy,vz";
   if (options.kind_and_role_columns) out << ",kind,role";
@@ -30,10 +14,10 @@ void WriteSampleCsv(std::ostream& out, const SampleTable& table, const CsvOption
   const Segment* cached = nullptr;
   for (const Sample& s : table.rows) {
     line.clear();
-    AppendNumber(line, s.segment);
+    line += std::to_string(s.segment);
     for (double x : {s.yaw_deg, s.pitch_deg, s.roll_deg, s.v(0), s.v(1), s.v(2)}) {
       line.push_back(',');
-      AppendNumber(line, x);
+      AppendShortest(line, x);
     }
     if (options.kind_and_role_columns) {
       if (cached == nullptr || cached->id != s.segment) cached = table.FindSegment(s.segment);
