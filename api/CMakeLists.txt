@@ -28,5 +28,6 @@ set_source_files_properties(src/figures.cc PROPERTIES
 target_include_directories(magcal_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(magcal_api
   PUBLIC magcal::core magcal::wire PkgConfig::HTTPLIB
-  PRIVATE magcal::options magcal::version nlohmann_json::nlohmann_json Threads::Threads)
+  PRIVATE magcal::options magcal::version nlohmann_json::nlohmann_json Threads::Threads
+          prometheus-cpp::core)
 include(${CMAKE_CURRENT_SOURCE_DIR}/web/web.cmake)

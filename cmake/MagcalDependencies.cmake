@@ -13,6 +13,10 @@ pkg_check_modules(GEOGRAPHICLIB REQUIRED IMPORTED_TARGET geographiclib)
 # Debian builds cpp-httplib as a shared library; its .pc file carries the
 # CPPHTTPLIB_*_SUPPORT defines, which change class layouts and so must match.
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# /metrics: prometheus-cpp's core library only (registry, metric types, text format; the
+# package installs no version file, so none is asked). Its config also looks for civetweb
+# and curl, which its pull and push libraries need and prometheus-cpp-dev installs with it.
+find_package(prometheus-cpp CONFIG REQUIRED)
 if(MAGCAL_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()

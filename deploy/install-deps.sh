@@ -8,7 +8,7 @@ set -euo pipefail
 build_pkgs=(
   build-essential cmake ninja-build pkg-config git ca-certificates ccache
   libeigen3-dev libceres-dev libgeographiclib-dev libcpp-httplib-dev
-  nlohmann-json3-dev libcli11-dev libsqlite3-dev libpq-dev zlib1g-dev libssl-dev
+  nlohmann-json3-dev libcli11-dev libsqlite3-dev libpq-dev zlib1g-dev libssl-dev prometheus-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 # Only for the tests, so only in a full checkout (the image's build stage copies this
@@ -23,6 +23,7 @@ test_pkgs=(nginx-light clang-14 libclang-rt-14-dev postgresql python3 python3-ya
 # libstdc++) come with them. No ca-certificates: the server makes no outgoing TLS calls.
 runtime_pkgs=(
   libceres3 libgeographiclib23 libcpp-httplib0.11 libsqlite3-0 libpq5 zlib1g libssl3
+  libprometheus-cpp-core1.0
 )
 
 # The report pages' browser test (tests/browser): Debian's chromium, pdftoppm and pdftotext;

@@ -1,130 +1,69 @@
 #include "metrics.h"
 
-#include <cstdio>
+#include <prometheus/text_serializer.h>
 
 namespace magcal::api::detail {
 namespace {
 
-void AppendDouble(std::string& out, double v) {
-  char buf[32];
-  const int n = std::snprintf(buf, sizeof buf, "%.9g", v);
-  out.append(buf, static_cast<std::size_t>(n));
+/// Upper bounds in seconds, shared by every histogram of the service (from 0.5 ms for a
+/// parameter download to 10 s for a large robust solve).
+const prometheus::Histogram::BucketBoundaries& Bounds() {
+  static const prometheus::Histogram::BucketBoundaries bounds = {
+      0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0};
+  return bounds;
 }
 
 }  // namespace
 
-std::string EscapeLabel(std::string_view value) {
-  std::string out;
-  out.reserve(value.size());
-  for (char c : value) {
-    if (c == '\\') {
-      out += "\\\\";
-    } else if (c == '"') {
-      out += "\\\"";
-    } else if (c == '\n') {
-      out += "\\n";
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
+Metrics::Metrics()
+    : requests_(prometheus::BuildCounter()
+                    .Name("magcal_http_requests_total")
+                    .Help("HTTP requests answered, by route template, method and status.")
+                    .Register(registry_)),
+      request_seconds_(prometheus::BuildHistogram()
+                           .Name("magcal_http_request_duration_seconds")
+                           .Help("Time from request headers to response written.")
+                           .Register(registry_)),
+      calibrations_(prometheus::BuildCounter()
+                        .Name("magcal_calibrations_total")
+                        .Help("Calibrations stored, by method used and status.")
+                        .Register(registry_)),
+      solve_seconds_(prometheus::BuildHistogram()
+                         .Name("magcal_solve_duration_seconds")
+                         .Help("Time spent estimating one calibration.")
+                         .Register(registry_)),
+      database_seconds_(prometheus::BuildHistogram()
+                            .Name("magcal_database_duration_seconds")
+                            .Help("Time spent in one store call, by operation.")
+                            .Register(registry_)) {}
 
-void Histogram::Observe(double seconds) {
-  for (std::size_t i = 0; i < kBounds.size(); ++i) {
-    if (seconds <= kBounds[i]) {
-      ++buckets_[i];
-      break;
-    }
-  }
-  ++count_;
-  sum_ += seconds;
-}
-
-void Histogram::Render(std::string& out, std::string_view name, std::string_view labels) const {
-  std::uint64_t cumulative = 0;
-  const std::string sep = labels.empty() ? "" : ",";
-  for (std::size_t i = 0; i < kBounds.size(); ++i) {
-    cumulative += buckets_[i];
-    out.append(name).append("_bucket{").append(labels).append(sep).append("le=\"");
-    AppendDouble(out, kBounds[i]);
-    out.append("\"} ").append(std::to_string(cumulative)).append("\n");
-  }
-  out.append(name).append("_bucket{").append(labels).append(sep).append("le=\"+Inf\"} ");
-  out.append(std::to_string(count_)).append("\n");
-  out.append(name).append("_sum");
-  if (!labels.empty()) out.append("{").append(labels).append("}");
-  out.append(" ");
-  AppendDouble(out, sum_);
-  out.append("\n");
-  out.append(name).append("_count");
-  if (!labels.empty()) out.append("{").append(labels).append("}");
-  out.append(" ").append(std::to_string(count_)).append("\n");
-}
-
+// Family::Add returns the existing series when the labels are known (the arguments after the
+// labels are used only for a new one).
 void Metrics::ObserveRequest(std::string_view route, std::string_view method, int status,
                              double seconds) {
-  auto key = std::make_tuple(std::string(route), std::string(method), status);
-  std::lock_guard lock(mutex_);
-  ++requests_[key];
-  request_seconds_[key].Observe(seconds);
+  const prometheus::Labels labels = {{"route", std::string(route)},
+                                     {"method", std::string(method)},
+                                     {"status", std::to_string(status)}};
+  requests_.Add(labels).Increment();
+  request_seconds_.Add(labels, Bounds()).Observe(seconds);
 }
 
 void Metrics::ObserveCalibration(std::string_view method, bool accepted) {
-  std::lock_guard lock(mutex_);
-  ++calibrations_[{std::string(method), accepted ? "accepted" : "rejected"}];
+  calibrations_
+      .Add({{"method", std::string(method)}, {"status", accepted ? "accepted" : "rejected"}})
+      .Increment();
 }
 
 void Metrics::ObserveSolve(std::string_view method, double seconds) {
-  std::lock_guard lock(mutex_);
-  solve_seconds_[std::string(method)].Observe(seconds);
+  solve_seconds_.Add({{"method", std::string(method)}}, Bounds()).Observe(seconds);
 }
 
 void Metrics::ObserveDatabase(std::string_view operation, double seconds) {
-  std::lock_guard lock(mutex_);
-  database_seconds_[std::string(operation)].Observe(seconds);
+  database_seconds_.Add({{"operation", std::string(operation)}}, Bounds()).Observe(seconds);
 }
 
 std::string Metrics::Render() const {
-  std::string out;
-  std::lock_guard lock(mutex_);
-  out +=
-      "# HELP magcal_http_requests_total HTTP requests answered, by route template, method and "
-      "status.\n";
-  out += "# TYPE magcal_http_requests_total counter\n";
-  for (const auto& [key, n] : requests_) {
-    const auto& [route, method, status] = key;
-    out += "magcal_http_requests_total{route=\"" + EscapeLabel(route) + "\",method=\"" +
-           EscapeLabel(method) + "\",status=\"" + std::to_string(status) + "\"} " +
-           std::to_string(n) + "\n";
-  }
-  out +=
-      "# HELP magcal_http_request_duration_seconds Time from request headers to response "
-      "written.\n";
-  out += "# TYPE magcal_http_request_duration_seconds histogram\n";
-  for (const auto& [key, h] : request_seconds_) {
-    const auto& [route, method, status] = key;
-    h.Render(out, "magcal_http_request_duration_seconds",
-             "route=\"" + EscapeLabel(route) + "\",method=\"" + EscapeLabel(method) +
-                 "\",status=\"" + std::to_string(status) + "\"");
-  }
-  out += "# HELP magcal_calibrations_total Calibrations stored, by method used and status.\n";
-  out += "# TYPE magcal_calibrations_total counter\n";
-  for (const auto& [key, n] : calibrations_) {
-    out += "magcal_calibrations_total{method=\"" + EscapeLabel(key.first) + "\",status=\"" +
-           key.second + "\"} " + std::to_string(n) + "\n";
-  }
-  out += "# HELP magcal_solve_duration_seconds Time spent estimating one calibration.\n";
-  out += "# TYPE magcal_solve_duration_seconds histogram\n";
-  for (const auto& [method, h] : solve_seconds_) {
-    h.Render(out, "magcal_solve_duration_seconds", "method=\"" + EscapeLabel(method) + "\"");
-  }
-  out += "# HELP magcal_database_duration_seconds Time spent in one store call, by operation.\n";
-  out += "# TYPE magcal_database_duration_seconds histogram\n";
-  for (const auto& [op, h] : database_seconds_) {
-    h.Render(out, "magcal_database_duration_seconds", "operation=\"" + EscapeLabel(op) + "\"");
-  }
-  return out;
+  return prometheus::TextSerializer().Serialize(registry_.Collect());
 }
 
 }  // namespace magcal::api::detail

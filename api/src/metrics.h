@@ -1,36 +1,25 @@
 #pragma once
-// Prometheus text-format metrics, hand-written (Debian 12 ships no
-// prometheus-cpp): request counts and latency histograms by route and status,
-// calibrations accepted/rejected by method, solve and database time.
-// Every member is thread-safe.
+// The service's Prometheus metrics on prometheus-cpp's core library (Registry,
+// Family, Counter, Histogram, TextSerializer): request counts and latency
+// histograms by route and status, calibrations accepted/rejected by method,
+// solve and database time. /metrics stays a route of ours on cpp-httplib, so
+// prometheus-cpp's pull library (its own civetweb server) is not used.
+// Every member is thread-safe (prometheus-cpp's families and metrics lock themselves).
 
-#include <array>
-#include <cstdint>
-#include <map>
-#include <mutex>
+#include <prometheus/counter.h>
+#include <prometheus/family.h>
+#include <prometheus/histogram.h>
+#include <prometheus/registry.h>
+
 #include <string>
 #include <string_view>
-#include <tuple>
 
 namespace magcal::api::detail {
 
-class Histogram {
- public:
-  /// Upper bounds in seconds, shared by every histogram of the service.
-  static constexpr std::array<double, 14> kBounds = {
-      0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0};
-  void Observe(double seconds);
-  /// Appends `name_bucket{labels,le=…}` lines, `_sum` and `_count`.
-  void Render(std::string& out, std::string_view name, std::string_view labels) const;
-
- private:
-  std::array<std::uint64_t, kBounds.size()> buckets_{};  // non-cumulative
-  std::uint64_t count_ = 0;
-  double sum_ = 0.0;
-};
-
 class Metrics {
  public:
+  Metrics();
+
   /// One answered request. `route` is the OpenAPI path template or "unmatched".
   void ObserveRequest(std::string_view route, std::string_view method, int status, double seconds);
   /// One stored calibration: `method` actually used, accepted or rejected.
@@ -43,15 +32,12 @@ class Metrics {
   [[nodiscard]] std::string Render() const;
 
  private:
-  mutable std::mutex mutex_;
-  std::map<std::tuple<std::string, std::string, int>, std::uint64_t> requests_;
-  std::map<std::tuple<std::string, std::string, int>, Histogram> request_seconds_;
-  std::map<std::pair<std::string, std::string>, std::uint64_t> calibrations_;
-  std::map<std::string, Histogram> solve_seconds_;
-  std::map<std::string, Histogram> database_seconds_;
+  prometheus::Registry registry_;
+  prometheus::Family<prometheus::Counter>& requests_;
+  prometheus::Family<prometheus::Histogram>& request_seconds_;
+  prometheus::Family<prometheus::Counter>& calibrations_;
+  prometheus::Family<prometheus::Histogram>& solve_seconds_;
+  prometheus::Family<prometheus::Histogram>& database_seconds_;
 };
-
-/// Escapes a label value for the text format (backslash, quote, newline).
-std::string EscapeLabel(std::string_view value);
 
 }  // namespace magcal::api::detail
