@@ -49,7 +49,7 @@ void EndState();
 struct Services {
   const ServerOptions* options = nullptr;
   const FieldModel* field_model = nullptr;
-  store::Store* store = nullptr;
+  store::Store* store = nullptr;  ///< never null: HttpServer's constructor refuses none
   Metrics* metrics = nullptr;
   std::atomic<bool>* draining = nullptr;
 };

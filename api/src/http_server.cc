@@ -5,6 +5,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <stdexcept>
 
 #include "call.h"
 #include "connection.h"
@@ -552,6 +553,12 @@ HttpServer::HttpServer(ServerOptions options, ServiceDependencies dependencies) 
   if (!options.IsValid(&why)) throw Error(ErrorKind::kInvalidArgument, why);
   if (dependencies.field_model == nullptr) {
     throw Error(ErrorKind::kInternal, "HttpServer needs a FieldModel");
+  }
+  // Checked here once, so that no handler has to ask: every route but the probes reads or
+  // writes the store, and /readyz reports its health.
+  if (dependencies.store == nullptr) {
+    throw std::invalid_argument(
+        "HttpServer: ServiceDependencies::store is required, and it is a null pointer");
   }
   impl_ = std::make_unique<Impl>(std::move(options), std::move(dependencies));
 }

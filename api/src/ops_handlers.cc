@@ -25,16 +25,14 @@ void HandleReadyz(Call& call) {
     ready = false;
     body["status"] = "draining";
   }
-  if (call.services.store != nullptr) {
-    const store::StoreHealth health = call.services.store->Health();
-    body["database"] = {{"open", health.open},
-                        {"migrated", health.migrated},
-                        {"schema_version", health.schema_version}};
-    if (!health.ready()) {
-      ready = false;
-      body["database"]["detail"] = health.detail;
-      if (!body.contains("status")) body["status"] = "database not ready";
-    }
+  const store::StoreHealth health = call.services.store->Health();
+  body["database"] = {{"open", health.open},
+                      {"migrated", health.migrated},
+                      {"schema_version", health.schema_version}};
+  if (!health.ready()) {
+    ready = false;
+    body["database"]["detail"] = health.detail;
+    if (!body.contains("status")) body["status"] = "database not ready";
   }
   if (ready) body["status"] = "ready";
   SendJson(call.res, ready ? 200 : 503, body.dump());

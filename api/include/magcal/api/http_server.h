@@ -58,7 +58,8 @@ struct ServerOptions {
 /// What the service uses; it owns none of it. Both must outlive the HttpServer.
 struct ServiceDependencies {
   const FieldModel* field_model = nullptr;  ///< required
-  store::Store* store = nullptr;            ///< required
+  /// Required: the constructor throws std::invalid_argument without it, so no handler checks.
+  store::Store* store = nullptr;
   /// Receives one JSON access-log line per request (and error reports), without newline.
   /// Default: a line on stderr. Called from worker threads; must be thread-safe.
   std::function<void(std::string_view line)> log;
