@@ -100,7 +100,7 @@ wire::CalibrationResource Resource(const store::NewCalibration& c, const store::
   wire::CalibrationResource r;
   r.id = a.id;
   r.serial = c.serial;
-  r.version = a.version.value_or(0);
+  r.version = a.version;  // none (JSON null) for a rejected calibration: it issues no set
   r.status = std::string(store::WireName(c.status));
   r.created_at = store::FormatTimestamp(a.created_at);
   r.station_id = c.station_id;

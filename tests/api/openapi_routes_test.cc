@@ -55,5 +55,17 @@ TEST(OpenApiDocument, EveryReferenceResolves) {
   }
 }
 
+// A rejected calibration has no parameter-set version: the schema allows null (OpenAPI 3.1
+// writes "nullable" as a type list) and says so.
+TEST(OpenApiDocument, ACalibrationsVersionIsNullableForARejectedOne) {
+  const auto doc = nlohmann::json::parse(HttpServer::OpenApiDocument());
+  const auto& version =
+      doc["components"]["schemas"]["CalibrationResource"]["properties"]["version"];
+  EXPECT_EQ(version["type"], nlohmann::json::array({"integer", "null"}));
+  EXPECT_NE(version["description"].get<std::string>().find("null for a rejected"),
+            std::string::npos)
+      << version["description"];
+}
+
 }  // namespace
 }  // namespace magcal::api

@@ -271,6 +271,33 @@ std::string Mutate(const std::string& body, const std::string& from, const std::
   return out;
 }
 
+// A rejected calibration issues no parameter set, so it has no version: JSON null (never 0)
+// in the 201 answer, when read back, and in the sensor's list (API.md §3.5).
+TEST_F(Calibrations, ARejectedCalibrationHasANullVersionWhereverItIsShown) {
+  json body = json::parse(*body_);
+  body["gates"] = {{"coverage", 0.999}};  // more than the reduced run covers
+  auto res = Post("SN-REJ-1", body.dump());
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 201) << res->body;
+  const json answer = json::parse(res->body);
+  ASSERT_EQ(answer["status"], "rejected") << answer["quality"].dump();
+  ASSERT_TRUE(answer.contains("version"));
+  EXPECT_TRUE(answer["version"].is_null()) << answer["version"];
+  auto read =
+      server_->Client()->Get(("/v1/calibrations/" + answer["id"].get<std::string>()).c_str());
+  ASSERT_TRUE(read);
+  ASSERT_EQ(read->status, 200);
+  const json stored = json::parse(read->body);
+  ASSERT_TRUE(stored.contains("version"));
+  EXPECT_TRUE(stored["version"].is_null()) << stored["version"];
+  auto list = server_->Client()->Get("/v1/sensors/SN-REJ-1/calibrations");
+  ASSERT_TRUE(list);
+  ASSERT_EQ(list->status, 200);
+  const json items = json::parse(list->body)["items"];
+  ASSERT_EQ(items.size(), 1u);
+  EXPECT_TRUE(items[0]["version"].is_null()) << items[0]["version"];
+}
+
 TEST_F(Calibrations, CatalogueOfBadRequestsIsAnswered4xxAndChangesNothing) {
   const std::string good = CalibrationBody(*sim_, "linear");
   const std::string small =
