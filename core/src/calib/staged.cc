@@ -179,44 +179,22 @@ YawStage SolveYawStage(const std::vector<const SweepExtremes*>& sweeps, const Re
   return out;
 }
 
-}  // namespace
-
-StagedResult SolveStaged(const SampleTable& table, const ReferenceField& reference,
-                         const StagedOptions& options) {
-  if (!table.attitudes_known) {
-    Refuse(
-        "The paper method needs the turntable angles, and this sample table has none; use the "
-        "attitude-free ellipsoid method.");
-  }
-  if (!reference.nse_nT.allFinite() || !(reference.total_nT() > 0.0)) {
-    Refuse("The reference field is not a finite, non-zero vector.");
-  }
-  const std::vector<SweepExtremes> extremes =
-      ExtractSweepExtremes(table, SegmentRole::kFit, options.extremes);
-  std::vector<const SweepExtremes*> roll, yaw;
-  for (const SweepExtremes& e : extremes) {
-    if (e.kind == SegmentKind::kRollSweep) roll.push_back(&e);
-    if (e.kind == SegmentKind::kYawSweep) yaw.push_back(&e);
-  }
-  const RollStage a = SolveRollStage(roll, reference);
-  const YawStage b = SolveYawStage(yaw, reference, options.min_vertical_fraction);
-
-  // Static samples of role fit (steps 3–4).
+// The static samples of role fit (steps 3–4), in table order; refuses a
+// non-finite one, and fewer than 10.
+std::vector<const Sample*> FitStatics(const SampleTable& table) {
   std::vector<const Sample*> statics;
-  {
-    std::vector<int> static_ids;
-    for (const Segment& s : table.segments) {
-      if (s.kind == SegmentKind::kStatic && s.role == SegmentRole::kFit) static_ids.push_back(s.id);
+  std::vector<int> static_ids;
+  for (const Segment& s : table.segments) {
+    if (s.kind == SegmentKind::kStatic && s.role == SegmentRole::kFit) static_ids.push_back(s.id);
+  }
+  for (const Sample& s : table.rows) {
+    if (std::find(static_ids.begin(), static_ids.end(), s.segment) == static_ids.end()) continue;
+    if (!s.v.allFinite() || !std::isfinite(s.yaw_deg) || !std::isfinite(s.pitch_deg) ||
+        !std::isfinite(s.roll_deg)) {
+      Refuse("A static sample of segment " + std::to_string(s.segment) +
+             " contains a non-finite number.");
     }
-    for (const Sample& s : table.rows) {
-      if (std::find(static_ids.begin(), static_ids.end(), s.segment) == static_ids.end()) continue;
-      if (!s.v.allFinite() || !std::isfinite(s.yaw_deg) || !std::isfinite(s.pitch_deg) ||
-          !std::isfinite(s.roll_deg)) {
-        Refuse("A static sample of segment " + std::to_string(s.segment) +
-               " contains a non-finite number.");
-      }
-      statics.push_back(&s);
-    }
+    statics.push_back(&s);
   }
   if (statics.size() < 10) {
     Refuse(
@@ -224,33 +202,22 @@ StagedResult SolveStaged(const SampleTable& table, const ReferenceField& referen
         "for the ellipsoid fit and the attitude experiment, got " +
         std::to_string(statics.size()) + ".");
   }
+  return statics;
+}
 
-  StagedResult result;
-  result.roll_sweeps = static_cast<int>(roll.size());
-  result.yaw_sweeps = static_cast<int>(yaw.size());
-  result.static_samples = static_cast<int>(statics.size());
+struct AttitudeStage {
+  Eigen::Matrix3d unit_rows = Eigen::Matrix3d::Zero();  // U: the sweeps' a_ij and the solved ones
+  Eigen::Vector3d fit_rms_nT = Eigen::Vector3d::Zero();
+};
 
-  // Stage (c): ellipsoid centre.
-  std::vector<Eigen::Vector3d> points;
-  points.reserve(statics.size());
-  for (const Sample* s : statics) points.push_back(s->v);
-  result.ellipsoid = FitEllipsoid(points);
-  result.ellipsoid_centre_V = result.ellipsoid.centre;
-  result.intercept_offset_V = Eigen::Vector3d(b.offset, a.offset(0), a.offset(1));
-  result.offset_difference_V = result.ellipsoid_centre_V - result.intercept_offset_V;
-  result.difference_intercept_V = a.diff_intercept;
-  result.a13_from_yaw_sweeps = b.a13;
-  result.sum_fit_rms_V = Eigen::Vector3d(b.sum_rms, a.sum_rms(0), a.sum_rms(1));
-
-  const Eigen::Vector3d c = options.offset_source == OffsetSource::kEllipsoidCentre
-                                ? result.ellipsoid_centre_V
-                                : result.intercept_offset_V;
-  const Eigen::Vector3d gain(b.gain, a.gain(0), a.gain(1));
-  result.sweep_gain_V_per_nT = gain;
-
-  // Stage (d): the attitude experiment. For axis i with known cross term on
-  // body component j, solve (V_i − c_i)/L_i − a_ij B_j = a_ik B_k + a_il B_l.
-  Eigen::Matrix3d u = Eigen::Matrix3d::Zero();
+// Stage (d): the attitude experiment. For axis i with known cross term on
+// body component j, solve (V_i − c_i)/L_i − a_ij B_j = a_ik B_k + a_il B_l.
+AttitudeStage SolveAttitudeStage(const std::vector<const Sample*>& statics,
+                                 const ReferenceField& reference, const RollStage& a,
+                                 const YawStage& b, const Eigen::Vector3d& c,
+                                 const Eigen::Vector3d& gain) {
+  AttitudeStage out;
+  Eigen::Matrix3d& u = out.unit_rows;
   u(0, 1) = b.a12;
   u(1, 0) = a.a1(0);
   u(2, 0) = a.a1(1);
@@ -280,23 +247,81 @@ StagedResult SolveStaged(const SampleTable& table, const ReferenceField& referen
     u(i, free_cols[i][1]) = sol(1);
     double res = 0.0;
     for (const auto& [x, y] : rows) res += (y - x.dot(sol)) * (y - x.dot(sol));
-    result.attitude_fit_rms_nT(i) = std::sqrt(res / static_cast<double>(rows.size()));
+    out.fit_rms_nT(i) = std::sqrt(res / static_cast<double>(rows.size()));
   }
+  return out;
+}
 
-  // Stage (e): the model, optionally with unit rows re-imposed (M unchanged).
+// Stage (e): the model, optionally with unit rows re-imposed (M unchanged).
+StagedParameters ModelStage(const Eigen::Vector3d& gain, const Eigen::Matrix3d& u,
+                            const Eigen::Vector3d& c, bool renormalise_rows) {
   StagedParameters p;
   p.gain = gain;
   p.unit_rows = u;
   p.offset = c;
-  if (options.renormalise_rows) {
+  if (renormalise_rows) {
     for (int i = 0; i < 3; ++i) {
       const double norm = u.row(i).norm();
       p.unit_rows.row(i) = u.row(i) / norm;
       p.gain(i) = gain(i) * norm;
     }
   }
-  result.staged = p;
-  result.model = p.ToModel();
+  return p;
+}
+
+}  // namespace
+
+StagedResult SolveStaged(const SampleTable& table, const ReferenceField& reference,
+                         const StagedOptions& options) {
+  if (!table.attitudes_known) {
+    Refuse(
+        "The paper method needs the turntable angles, and this sample table has none; use the "
+        "attitude-free ellipsoid method.");
+  }
+  if (!reference.nse_nT.allFinite() || !(reference.total_nT() > 0.0)) {
+    Refuse("The reference field is not a finite, non-zero vector.");
+  }
+  const std::vector<SweepExtremes> extremes =
+      ExtractSweepExtremes(table, SegmentRole::kFit, options.extremes);
+  std::vector<const SweepExtremes*> roll, yaw;
+  for (const SweepExtremes& e : extremes) {
+    if (e.kind == SegmentKind::kRollSweep) roll.push_back(&e);
+    if (e.kind == SegmentKind::kYawSweep) yaw.push_back(&e);
+  }
+  const RollStage a = SolveRollStage(roll, reference);
+  const YawStage b = SolveYawStage(yaw, reference, options.min_vertical_fraction);
+
+  // Static samples of role fit (steps 3–4).
+  const std::vector<const Sample*> statics = FitStatics(table);
+
+  StagedResult result;
+  result.roll_sweeps = static_cast<int>(roll.size());
+  result.yaw_sweeps = static_cast<int>(yaw.size());
+  result.static_samples = static_cast<int>(statics.size());
+
+  // Stage (c): ellipsoid centre.
+  std::vector<Eigen::Vector3d> points;
+  points.reserve(statics.size());
+  for (const Sample* s : statics) points.push_back(s->v);
+  result.ellipsoid = FitEllipsoid(points);
+  result.ellipsoid_centre_V = result.ellipsoid.centre;
+  result.intercept_offset_V = Eigen::Vector3d(b.offset, a.offset(0), a.offset(1));
+  result.offset_difference_V = result.ellipsoid_centre_V - result.intercept_offset_V;
+  result.difference_intercept_V = a.diff_intercept;
+  result.a13_from_yaw_sweeps = b.a13;
+  result.sum_fit_rms_V = Eigen::Vector3d(b.sum_rms, a.sum_rms(0), a.sum_rms(1));
+
+  const Eigen::Vector3d c = options.offset_source == OffsetSource::kEllipsoidCentre
+                                ? result.ellipsoid_centre_V
+                                : result.intercept_offset_V;
+  const Eigen::Vector3d gain(b.gain, a.gain(0), a.gain(1));
+  result.sweep_gain_V_per_nT = gain;
+
+  // Stages (d) and (e): the attitude experiment, then the model.
+  const AttitudeStage d = SolveAttitudeStage(statics, reference, a, b, c, gain);
+  result.attitude_fit_rms_nT = d.fit_rms_nT;
+  result.staged = ModelStage(gain, d.unit_rows, c, options.renormalise_rows);
+  result.model = result.staged.ToModel();
   if (!result.model.matrix.allFinite() || !result.model.offset.allFinite() ||
       !(Compensator(result.model).ReciprocalCondition() > 1e-9)) {
     Refuse(
