@@ -5,6 +5,7 @@
 
 #include "call.h"
 #include "magcal/common/error.h"
+#include "magcal/common/iso_date.h"
 #include "magcal/geomag/field_model.h"
 #include "magcal/wire/resources.h"
 #include "query.h"
@@ -14,11 +15,7 @@ namespace {
 
 std::string TodayUtc() {
   const auto today = std::chrono::floor<std::chrono::days>(std::chrono::system_clock::now());
-  const std::chrono::year_month_day ymd{today};
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "%04d-%02u-%02u", static_cast<int>(ymd.year()),
-                static_cast<unsigned>(ymd.month()), static_cast<unsigned>(ymd.day()));
-  return buf;
+  return FormatIsoDate(std::chrono::year_month_day{today});
 }
 
 wire::FieldAnswer Answer(std::string_view model, const std::string& date, const FieldQuery& q,

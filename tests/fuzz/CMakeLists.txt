@@ -8,10 +8,13 @@
 set(core_src ${PROJECT_SOURCE_DIR}/core/src)
 set(wire_src ${PROJECT_SOURCE_DIR}/api/wire/src)
 
-add_library(fuzz_subject_date OBJECT ${core_src}/geomag/site_inputs.cc)
+# number_format.cc is the date subject's (FormatIsoDate needs it); every target with the wire
+# subject links the date subject too, so the wire subject must not compile it again.
+add_library(fuzz_subject_date OBJECT ${core_src}/geomag/site_inputs.cc
+  ${core_src}/common/iso_date.cc ${core_src}/common/number_format.cc)
 add_library(fuzz_subject_wire OBJECT
   ${wire_src}/validation.cc ${wire_src}/request_common.cc ${wire_src}/request_json.cc
-  ${wire_src}/request_csv.cc ${core_src}/common/samples.cc ${core_src}/common/number_format.cc)
+  ${wire_src}/request_csv.cc ${core_src}/common/samples.cc)
 add_library(fuzz_subject_query OBJECT ${PROJECT_SOURCE_DIR}/api/src/query.cc)
 foreach(subject date wire query)
   target_include_directories(fuzz_subject_${subject} PRIVATE

@@ -1,9 +1,10 @@
 #include "magcal/wire/validation.h"
 
-#include <array>
 #include <charconv>
 #include <cstdint>
 #include <utility>
+
+#include "magcal/common/iso_date.h"
 
 namespace magcal::wire {
 namespace {
@@ -162,43 +163,17 @@ void ValidateSerial(std::string_view serial) {
   errors.ThrowIfAny();
 }
 
-namespace {
-
-bool Digits(std::string_view text, std::size_t pos, std::size_t n, int& value) {
-  if (pos + n > text.size()) return false;
-  value = 0;
-  for (std::size_t i = pos; i < pos + n; ++i) {
-    const char c = text[i];
-    if (c < '0' || c > '9') return false;
-    value = value * 10 + (c - '0');
-  }
-  return true;
-}
-
-bool IsLeap(int year) { return (year % 4 == 0 && year % 100 != 0) || year % 400 == 0; }
-
-}  // namespace
-
 bool IsIsoDateOrTimestamp(std::string_view text) {
-  int year = 0;
-  int month = 0;
-  int day = 0;
-  if (text.size() < 10 || !Digits(text, 0, 4, year) || text[4] != '-' ||
-      !Digits(text, 5, 2, month) || text[7] != '-' || !Digits(text, 8, 2, day)) {
-    return false;
-  }
-  static constexpr std::array<int, 12> kDays = {31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
-  if (month < 1 || month > 12) return false;
-  const int max_day = kDays[static_cast<std::size_t>(month - 1)] + (month == 2 && IsLeap(year));
-  if (day < 1 || day > max_day) return false;
+  if (ReadIsoDate(text).defect != IsoDateDefect::kNone) return false;
   if (text.size() == 10) return true;
   // YYYY-MM-DDThh:mm:ss[.fff]Z
   int hour = 0;
   int minute = 0;
   int second = 0;
-  if (text.size() < 20 || (text[10] != 'T' && text[10] != 't') || !Digits(text, 11, 2, hour) ||
-      text[13] != ':' || !Digits(text, 14, 2, minute) || text[16] != ':' ||
-      !Digits(text, 17, 2, second)) {
+  if (text.size() < 20 || (text[10] != 'T' && text[10] != 't') ||
+      !ReadDecimalDigits(text, 11, 2, hour) || text[13] != ':' ||
+      !ReadDecimalDigits(text, 14, 2, minute) || text[16] != ':' ||
+      !ReadDecimalDigits(text, 17, 2, second)) {
     return false;
   }
   if (hour > 23 || minute > 59 || second > 60) return false;

@@ -1,1 +1,1 @@
-target_sources(magcal_core PRIVATE samples.cc digest.cc linalg.cc number_format.cc)
+target_sources(magcal_core PRIVATE samples.cc digest.cc linalg.cc number_format.cc iso_date.cc)

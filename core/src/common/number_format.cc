@@ -47,4 +47,12 @@ std::string FormatSignificant(double value, int digits) {
   return ToChars(value, std::chars_format::general, digits);
 }
 
+std::string FormatZeroPadded(long long value, int width) {
+  std::string digits = std::to_string(value);
+  const std::size_t sign = value < 0 ? 1 : 0;
+  const auto wanted = static_cast<std::size_t>(width > 0 ? width : 0);
+  if (digits.size() < wanted) digits.insert(sign, wanted - digits.size(), '0');
+  return digits;
+}
+
 }  // namespace magcal

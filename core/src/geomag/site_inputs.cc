@@ -1,10 +1,12 @@
 // Parsing of the wire inputs of the site field: model names and ISO 8601 dates.
 
 #include <array>
+#include <chrono>
 #include <string>
 #include <string_view>
 
 #include "magcal/common/error.h"
+#include "magcal/common/iso_date.h"
 #include "magcal/geomag/field_model.h"
 
 namespace magcal {
@@ -15,13 +17,6 @@ constexpr std::array<std::string_view, 12> kMonthNames = {
     "January", "February", "March",     "April",   "May",      "June",
     "July",    "August",   "September", "October", "November", "December"};
 
-bool IsLeapYear(int year) { return (year % 4 == 0 && year % 100 != 0) || year % 400 == 0; }
-
-int DaysInMonth(int year, int month) {
-  static constexpr std::array<int, 12> kDays = {31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
-  return month == 2 && IsLeapYear(year) ? 29 : kDays[static_cast<std::size_t>(month - 1)];
-}
-
 [[noreturn]] void DateError(std::string_view text, const std::string& why) {
   throw Error(ErrorKind::kInvalidArgument, "date \"" + std::string(text) + "\" " + why, "/date");
 }
@@ -29,18 +24,6 @@ int DaysInMonth(int year, int month) {
 [[noreturn]] void Malformed(std::string_view text) {
   DateError(text,
             "is not an ISO 8601 date: write YYYY-MM-DD or a UTC timestamp YYYY-MM-DDTHH:MM:SSZ.");
-}
-
-// Reads `count` decimal digits at `pos`; false if any is not a digit.
-bool Digits(std::string_view text, std::size_t pos, std::size_t count, int* value) {
-  if (pos + count > text.size()) return false;
-  int v = 0;
-  for (std::size_t i = pos; i < pos + count; ++i) {
-    if (text[i] < '0' || text[i] > '9') return false;
-    v = v * 10 + (text[i] - '0');
-  }
-  *value = v;
-  return true;
 }
 
 }  // namespace
@@ -59,21 +42,17 @@ GeomagModelId ParseGeomagModelName(std::string_view name) {
 }
 
 double DecimalYearFromIsoDate(std::string_view text) {
-  int year = 0;
-  int month = 0;
-  int day = 0;
-  if (!Digits(text, 0, 4, &year) || text.size() < 10 || text[4] != '-' ||
-      !Digits(text, 5, 2, &month) || text[7] != '-' || !Digits(text, 8, 2, &day)) {
-    Malformed(text);
-  }
+  const IsoDate parsed = ReadIsoDate(text);
+  if (parsed.defect == IsoDateDefect::kMalformed) Malformed(text);
   double seconds_of_day = 0.0;
   if (text.size() > 10) {
     int hour = 0;
     int minute = 0;
     int second = 0;
-    if (text.size() < 19 || (text[10] != 'T' && text[10] != 't') || !Digits(text, 11, 2, &hour) ||
-        text[13] != ':' || !Digits(text, 14, 2, &minute) || text[16] != ':' ||
-        !Digits(text, 17, 2, &second)) {
+    if (text.size() < 19 || (text[10] != 'T' && text[10] != 't') ||
+        !ReadDecimalDigits(text, 11, 2, hour) || text[13] != ':' ||
+        !ReadDecimalDigits(text, 14, 2, minute) || text[16] != ':' ||
+        !ReadDecimalDigits(text, 17, 2, second)) {
       Malformed(text);
     }
     std::size_t pos = 19;
@@ -99,20 +78,23 @@ double DecimalYearFromIsoDate(std::string_view text) {
     }
     seconds_of_day = hour * 3600.0 + minute * 60.0 + second + fraction;
   }
+  const std::chrono::year_month_day& ymd = parsed.date;
+  const int year = static_cast<int>(ymd.year());
+  const unsigned month = static_cast<unsigned>(ymd.month());
   if (year < 1) DateError(text, "has year 0000; years are 0001 to 9999.");
-  if (month < 1 || month > 12) {
+  if (parsed.defect == IsoDateDefect::kMonth) {
     DateError(text, "has month " + std::to_string(month) + "; months are 01 to 12.");
   }
-  const int days = DaysInMonth(year, month);
-  if (day < 1 || day > days) {
-    DateError(text,
-              "does not exist: " + std::string(kMonthNames[static_cast<std::size_t>(month - 1)]) +
-                  " " + std::to_string(year) + " has " + std::to_string(days) + " days.");
+  if (parsed.defect == IsoDateDefect::kDay) {
+    DateError(text, "does not exist: " + std::string(kMonthNames[month - 1]) + " " +
+                        std::to_string(year) + " has " +
+                        std::to_string(DaysInMonth(ymd.year(), ymd.month())) + " days.");
   }
-  int day_of_year = day;  // 1-based
-  for (int m = 1; m < month; ++m) day_of_year += DaysInMonth(year, m);
-  const double days_in_year = IsLeapYear(year) ? 366.0 : 365.0;
-  return year + ((day_of_year - 1) + seconds_of_day / 86400.0) / days_in_year;
+  using std::chrono::sys_days;
+  const auto day_of_year =
+      static_cast<double>((sys_days{ymd} - sys_days{ymd.year() / 1 / 1}).count());  // 0-based
+  const double days_in_year = ymd.year().is_leap() ? 366.0 : 365.0;
+  return year + (day_of_year + seconds_of_day / 86400.0) / days_in_year;
 }
 
 }  // namespace magcal

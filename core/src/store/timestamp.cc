@@ -1,25 +1,13 @@
 #include "magcal/store/timestamp.h"
 
-#include <cstdio>
+#include "magcal/common/iso_date.h"
+#include "magcal/common/number_format.h"
 
 namespace magcal::store {
 namespace {
 
 using std::chrono::days;
 using std::chrono::microseconds;
-
-// Reads exactly `n` decimal digits at `pos`; false if any is not a digit.
-bool ReadDigits(std::string_view s, std::size_t pos, std::size_t n, int& out) {
-  if (pos + n > s.size()) return false;
-  int v = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const char c = s[pos + i];
-    if (c < '0' || c > '9') return false;
-    v = v * 10 + (c - '0');
-  }
-  out = v;
-  return true;
-}
 
 }  // namespace
 
@@ -29,39 +17,24 @@ std::string FormatTimestamp(Timestamp t) {
   const auto day = std::chrono::floor<days>(t);
   const std::chrono::year_month_day ymd{day};
   const std::chrono::hh_mm_ss<microseconds> hms{t - day};
-  char buf[40];
+  std::string out = FormatIsoDate(ymd) + "T" + FormatZeroPadded(hms.hours().count(), 2) + ":" +
+                    FormatZeroPadded(hms.minutes().count(), 2) + ":" +
+                    FormatZeroPadded(hms.seconds().count(), 2);
   const long long frac = hms.subseconds().count();
-  if (frac == 0) {
-    std::snprintf(buf, sizeof buf, "%04d-%02u-%02uT%02d:%02d:%02dZ", static_cast<int>(ymd.year()),
-                  static_cast<unsigned>(ymd.month()), static_cast<unsigned>(ymd.day()),
-                  static_cast<int>(hms.hours().count()), static_cast<int>(hms.minutes().count()),
-                  static_cast<int>(hms.seconds().count()));
-  } else {
-    std::snprintf(buf, sizeof buf, "%04d-%02u-%02uT%02d:%02d:%02d.%06lldZ",
-                  static_cast<int>(ymd.year()), static_cast<unsigned>(ymd.month()),
-                  static_cast<unsigned>(ymd.day()), static_cast<int>(hms.hours().count()),
-                  static_cast<int>(hms.minutes().count()), static_cast<int>(hms.seconds().count()),
-                  frac);
-  }
-  return buf;
+  if (frac != 0) out += "." + FormatZeroPadded(frac, 6);
+  return out + "Z";
 }
 
 std::optional<Timestamp> ParseTimestamp(std::string_view s) {
-  int y = 0, mo = 0, d = 0;
-  if (!ReadDigits(s, 0, 4, y) || s.size() < 10 || s[4] != '-' || !ReadDigits(s, 5, 2, mo) ||
-      s[7] != '-' || !ReadDigits(s, 8, 2, d)) {
-    return std::nullopt;
-  }
-  const std::chrono::year_month_day ymd{std::chrono::year{y},
-                                        std::chrono::month{static_cast<unsigned>(mo)},
-                                        std::chrono::day{static_cast<unsigned>(d)}};
-  if (!ymd.ok()) return std::nullopt;
-  const Timestamp midnight{std::chrono::sys_days{ymd}};
+  const IsoDate date = ReadIsoDate(s);
+  if (date.defect != IsoDateDefect::kNone) return std::nullopt;
+  const Timestamp midnight{std::chrono::sys_days{date.date}};
   if (s.size() == 10) return midnight;
 
   int h = 0, mi = 0, sec = 0;
-  if (s.size() < 20 || (s[10] != 'T' && s[10] != 't') || !ReadDigits(s, 11, 2, h) || s[13] != ':' ||
-      !ReadDigits(s, 14, 2, mi) || s[16] != ':' || !ReadDigits(s, 17, 2, sec)) {
+  if (s.size() < 20 || (s[10] != 'T' && s[10] != 't') || !ReadDecimalDigits(s, 11, 2, h) ||
+      s[13] != ':' || !ReadDecimalDigits(s, 14, 2, mi) || s[16] != ':' ||
+      !ReadDecimalDigits(s, 17, 2, sec)) {
     return std::nullopt;
   }
   if (h > 23 || mi > 59 || sec > 59) return std::nullopt;
@@ -83,7 +56,8 @@ std::optional<Timestamp> ParseTimestamp(std::string_view s) {
     offset_min = 0;
   } else if (pos + 6 == s.size() && (s[pos] == '+' || s[pos] == '-') && s[pos + 3] == ':') {
     int oh = 0, om = 0;
-    if (!ReadDigits(s, pos + 1, 2, oh) || !ReadDigits(s, pos + 4, 2, om) || oh > 23 || om > 59) {
+    if (!ReadDecimalDigits(s, pos + 1, 2, oh) || !ReadDecimalDigits(s, pos + 4, 2, om) || oh > 23 ||
+        om > 59) {
       return std::nullopt;
     }
     offset_min = (s[pos] == '+' ? 1 : -1) * (oh * 60LL + om);

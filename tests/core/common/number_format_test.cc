@@ -60,6 +60,15 @@ TEST(AppendShortest, AppendsWhatFormatShortestReturns) {
   EXPECT_EQ(line, "1,-0.1253");
 }
 
+TEST(FormatZeroPadded, PadsToTheWidthAfterTheSignAndNeverCuts) {
+  EXPECT_EQ(FormatZeroPadded(7, 2), "07");
+  EXPECT_EQ(FormatZeroPadded(2026, 4), "2026");
+  EXPECT_EQ(FormatZeroPadded(33, 4), "0033");
+  EXPECT_EQ(FormatZeroPadded(123456, 2), "123456");
+  EXPECT_EQ(FormatZeroPadded(-7, 3), "-07");
+  EXPECT_EQ(FormatZeroPadded(0, 6), "000000");
+}
+
 TEST(FormatFixed, WritesWhatPrintfPercentFWrote) {
   EXPECT_EQ(FormatFixed(48123.456, 1), "48123.5");
   EXPECT_EQ(FormatFixed(2.0, 3), "2.000");

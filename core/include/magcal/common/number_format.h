@@ -29,4 +29,8 @@ std::string FormatFixed(double value, int decimals);
 /// (0.000012345 at 3 → "1.23e-05", 1234567 at 3 → "1.23e+06").
 std::string FormatSignificant(double value, int digits);
 
+/// An integer with leading zeros to at least `width` characters, as printf
+/// "%0*lld" gives it (7 at 2 → "07", −7 at 3 → "-07"); for dates and times.
+std::string FormatZeroPadded(long long value, int width);
+
 }  // namespace magcal

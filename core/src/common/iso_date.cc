@@ -1,0 +1,45 @@
+#include "magcal/common/iso_date.h"
+
+#include "magcal/common/number_format.h"
+
+namespace magcal {
+
+bool ReadDecimalDigits(std::string_view text, std::size_t pos, std::size_t count, int& value) {
+  if (pos > text.size() || count > text.size() - pos) return false;
+  int v = 0;
+  for (std::size_t i = pos; i < pos + count; ++i) {
+    if (text[i] < '0' || text[i] > '9') return false;
+    v = v * 10 + (text[i] - '0');
+  }
+  value = v;
+  return true;
+}
+
+IsoDate ReadIsoDate(std::string_view text) {
+  int year = 0, month = 0, day = 0;
+  if (!ReadDecimalDigits(text, 0, 4, year) || text.size() < 10 || text[4] != '-' ||
+      !ReadDecimalDigits(text, 5, 2, month) || text[7] != '-' ||
+      !ReadDecimalDigits(text, 8, 2, day)) {
+    return {};
+  }
+  IsoDate out;
+  out.date = std::chrono::year{year} / std::chrono::month{static_cast<unsigned>(month)} /
+             std::chrono::day{static_cast<unsigned>(day)};
+  out.defect = !out.date.month().ok() ? IsoDateDefect::kMonth
+               : !out.date.ok()       ? IsoDateDefect::kDay
+                                      : IsoDateDefect::kNone;
+  return out;
+}
+
+std::string FormatIsoDate(std::chrono::year_month_day date) {
+  return FormatZeroPadded(static_cast<int>(date.year()), 4) + "-" +
+         FormatZeroPadded(static_cast<unsigned>(date.month()), 2) + "-" +
+         FormatZeroPadded(static_cast<unsigned>(date.day()), 2);
+}
+
+unsigned DaysInMonth(std::chrono::year year, std::chrono::month month) {
+  return static_cast<unsigned>(
+      std::chrono::year_month_day_last{year / month / std::chrono::last}.day());
+}
+
+}  // namespace magcal
