@@ -63,6 +63,103 @@ double RmsPercentOver(const std::vector<double>& r_nT, const std::vector<bool>& 
   return n > 0 ? 100.0 * std::sqrt(ss / static_cast<double>(n)) / f : 0.0;
 }
 
+using Matrix9d = Eigen::Matrix<double, 9, 9>;
+
+/// Adds one radial residual per inlier (normalised by sigma) and solves; throws
+/// when fewer than 10 inliers remain.
+void SolveRound(ceres::Problem& problem, double* w, double* c,
+                std::span<const Eigen::Vector3d> outputs, const std::vector<bool>& inlier, double f,
+                double sigma, const EllipsoidOptions& options, ceres::Solver::Summary* summary) {
+  problem.AddParameterBlock(w, 6);
+  problem.AddParameterBlock(c, 3);
+  ceres::LossFunction* loss = nullptr;
+  if (options.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options.loss_scale);
+  if (options.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale);
+  std::size_t used = 0;
+  for (std::size_t k = 0; k < outputs.size(); ++k) {
+    if (!inlier[k]) continue;
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RadialResidual, 1, 6, 3>(
+                                 new RadialResidual{outputs[k], f / sigma}),
+                             loss, w, c);
+    ++used;
+  }
+  if (used < 10) {
+    delete loss;
+    throw Error(ErrorKind::kUnprocessable,
+                "fewer than 10 samples remain after outlier rejection; the data do not lie on "
+                "one ellipsoid (a field that changes during the run, or a saturated sensor)");
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = options.max_iterations;
+  so.function_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-12;
+  so.logging_type = ceres::SILENT;
+  ceres::Solve(so, &problem, summary);
+}
+
+/// The robust σ of the inlier residuals, corrected for the 9 fitted parameters.
+double InlierSigma(const std::vector<double>& r, const std::vector<bool>& inlier, double f) {
+  std::vector<double> tmp;
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    if (inlier[k]) tmp.push_back(r[k]);
+  }
+  const double n = static_cast<double>(tmp.size());
+  double sigma = RobustSigma(tmp) * std::sqrt(n / std::max(1.0, n - 9.0));
+  if (!(sigma > 0.0)) sigma = 1e-9 * f;
+  return sigma;
+}
+
+/// Ceres' covariance of the 9 parameters (w, c), if it can be computed.
+std::optional<Matrix9d> CovarianceOf(ceres::Problem& problem, const double* w, const double* c) {
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  ceres::Covariance covariance(co);
+  const std::vector<const double*> blocks = {w, c};
+  Eigen::Matrix<double, 9, 9, Eigen::RowMajor> m;
+  if (covariance.Compute(blocks, &problem) && covariance.GetCovarianceMatrix(blocks, m.data())) {
+    return Matrix9d(m);
+  }
+  return std::nullopt;
+}
+
+/// Coverage of the sphere by the inliers' compensated directions.
+double InlierCoverage(std::span<const Eigen::Vector3d> outputs, const std::vector<bool>& inlier,
+                      const Eigen::Matrix3d& ws, const Eigen::Vector3d& cc) {
+  std::vector<Eigen::Vector3d> dirs;
+  dirs.reserve(outputs.size());
+  for (std::size_t k = 0; k < outputs.size(); ++k) {
+    if (inlier[k]) dirs.push_back(ws * (outputs[k] - cc));
+  }
+  return SphereCoverage(dirs);
+}
+
+/// matrix_std and offset_std of `out` from the covariance of (w, c).
+void SetParameterStd(const Matrix9d& cov, const std::vector<double>& r, double sigma_solve,
+                     double f, EllipsoidResult& out) {
+  // The solve normalised residuals by sigma_solve and Ceres assumed unit
+  // variance; scale by the variance those normalised residuals really have.
+  double chi2 = 0.0;
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    if (out.inlier[k]) chi2 += (r[k] / sigma_solve) * (r[k] / sigma_solve);
+  }
+  const Matrix9d scaled = cov * (chi2 / (static_cast<double>(out.samples_used) - 9.0));
+  // M = (F·W)⁻¹ ⇒ dM = −M (F dW) M; propagate the 6 W entries to the 9 of M.
+  const Eigen::Matrix3d& m = out.model.matrix;
+  Eigen::Matrix<double, 9, 6> g;
+  for (int k = 0; k < 6; ++k) {
+    double e[6] = {0, 0, 0, 0, 0, 0};
+    e[k] = 1.0;
+    const Eigen::Matrix3d dm = -m * (f * SymmetricFromBlock(e)) * m;
+    for (int i = 0; i < 9; ++i) g(i, k) = dm(i / 3, i % 3);
+  }
+  const Matrix9d cm = g * scaled.topLeftCorner<6, 6>() * g.transpose();
+  Eigen::Matrix3d ms;
+  for (int i = 0; i < 9; ++i) ms(i / 3, i % 3) = std::sqrt(std::max(0.0, cm(i, i)));
+  out.matrix_std = ms;
+  out.offset_std = scaled.bottomRightCorner<3, 3>().diagonal().cwiseMax(0.0).cwiseSqrt();
+}
+
 }  // namespace
 
 bool EllipsoidOptions::IsValid(std::string* why) const {
@@ -106,50 +203,18 @@ EllipsoidResult FitEllipsoidRefined(std::span<const Eigen::Vector3d> outputs, do
   double sigma = RobustSigma(tmp);
   if (!(sigma > 0.0)) sigma = 1e-9 * f;
 
+  // Solve, re-estimate σ, re-select the inliers; until they settle.
   ceres::Solver::Summary summary;
-  std::optional<Eigen::Matrix<double, 9, 9>> cov;
+  std::optional<Matrix9d> cov;
   double sigma_solve = sigma;
   for (int round = 0; round <= options.max_rejection_rounds; ++round) {
     sigma_solve = sigma;
     ceres::Problem::Options po;
     ceres::Problem problem(po);
-    problem.AddParameterBlock(w, 6);
-    problem.AddParameterBlock(c, 3);
-    ceres::LossFunction* loss = nullptr;
-    if (options.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options.loss_scale);
-    if (options.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale);
-    std::size_t used = 0;
-    for (std::size_t k = 0; k < outputs.size(); ++k) {
-      if (!inlier[k]) continue;
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RadialResidual, 1, 6, 3>(
-                                   new RadialResidual{outputs[k], f / sigma}),
-                               loss, w, c);
-      ++used;
-    }
-    if (used < 10) {
-      delete loss;
-      throw Error(ErrorKind::kUnprocessable,
-                  "fewer than 10 samples remain after outlier rejection; the data do not lie on "
-                  "one ellipsoid (a field that changes during the run, or a saturated sensor)");
-    }
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_QR;
-    so.max_num_iterations = options.max_iterations;
-    so.function_tolerance = 1e-12;
-    so.parameter_tolerance = 1e-12;
-    so.logging_type = ceres::SILENT;
-    ceres::Solve(so, &problem, &summary);
+    SolveRound(problem, w, c, outputs, inlier, f, sigma, options, &summary);
 
-    const Eigen::Matrix3d ws = SymmetricFromBlock(w);
-    const Eigen::Vector3d cc(c[0], c[1], c[2]);
-    r = RadialNt(outputs, ws, cc, f);
-    tmp.clear();
-    for (std::size_t k = 0; k < r.size(); ++k) {
-      if (inlier[k]) tmp.push_back(r[k]);
-    }
-    const double n = static_cast<double>(tmp.size());
-    sigma = RobustSigma(tmp) * std::sqrt(n / std::max(1.0, n - 9.0));
-    if (!(sigma > 0.0)) sigma = 1e-9 * f;
+    r = RadialNt(outputs, SymmetricFromBlock(w), Eigen::Vector3d(c[0], c[1], c[2]), f);
+    sigma = InlierSigma(r, inlier, f);
     std::vector<bool> next(outputs.size());
     bool changed = false;
     for (std::size_t k = 0; k < r.size(); ++k) {
@@ -157,17 +222,7 @@ EllipsoidResult FitEllipsoidRefined(std::span<const Eigen::Vector3d> outputs, do
       changed = changed || next[k] != inlier[k];
     }
     const bool last = !changed || round == options.max_rejection_rounds;
-    if (last && options.compute_covariance) {
-      ceres::Covariance::Options co;
-      co.algorithm_type = ceres::DENSE_SVD;
-      ceres::Covariance covariance(co);
-      const std::vector<const double*> blocks = {w, c};
-      Eigen::Matrix<double, 9, 9, Eigen::RowMajor> m;
-      if (covariance.Compute(blocks, &problem) &&
-          covariance.GetCovarianceMatrix(blocks, m.data())) {
-        cov = m;
-      }
-    }
+    if (last && options.compute_covariance) cov = CovarianceOf(problem, w, c);
     if (last) break;
     inlier = next;
   }
@@ -185,38 +240,8 @@ EllipsoidResult FitEllipsoidRefined(std::span<const Eigen::Vector3d> outputs, do
   out.li_griffiths_rms_percent = RmsPercentOver(r_lg, inlier, f);
   out.refined_rms_percent = RmsPercentOver(r, inlier, f);
   out.residual_ratio = out.refined_rms_percent * f / 100.0 / sigma;
-
-  std::vector<Eigen::Vector3d> dirs;
-  dirs.reserve(outputs.size());
-  for (std::size_t k = 0; k < outputs.size(); ++k) {
-    if (inlier[k]) dirs.push_back(ws * (outputs[k] - cc));
-  }
-  out.sphere_coverage = SphereCoverage(dirs);
-
-  if (cov && out.samples_used > 9) {
-    // The solve normalised residuals by sigma_solve and Ceres assumed unit
-    // variance; scale by the variance those normalised residuals really have.
-    double chi2 = 0.0;
-    for (std::size_t k = 0; k < r.size(); ++k) {
-      if (inlier[k]) chi2 += (r[k] / sigma_solve) * (r[k] / sigma_solve);
-    }
-    const Eigen::Matrix<double, 9, 9> scaled =
-        *cov * (chi2 / (static_cast<double>(out.samples_used) - 9.0));
-    // M = (F·W)⁻¹ ⇒ dM = −M (F dW) M; propagate the 6 W entries to the 9 of M.
-    const Eigen::Matrix3d& m = out.model.matrix;
-    Eigen::Matrix<double, 9, 6> g;
-    for (int k = 0; k < 6; ++k) {
-      double e[6] = {0, 0, 0, 0, 0, 0};
-      e[k] = 1.0;
-      const Eigen::Matrix3d dm = -m * (f * SymmetricFromBlock(e)) * m;
-      for (int i = 0; i < 9; ++i) g(i, k) = dm(i / 3, i % 3);
-    }
-    const Eigen::Matrix<double, 9, 9> cm = g * scaled.topLeftCorner<6, 6>() * g.transpose();
-    Eigen::Matrix3d ms;
-    for (int i = 0; i < 9; ++i) ms(i / 3, i % 3) = std::sqrt(std::max(0.0, cm(i, i)));
-    out.matrix_std = ms;
-    out.offset_std = scaled.bottomRightCorner<3, 3>().diagonal().cwiseMax(0.0).cwiseSqrt();
-  }
+  out.sphere_coverage = InlierCoverage(outputs, inlier, ws, cc);
+  if (cov && out.samples_used > 9) SetParameterStd(*cov, r, sigma_solve, f, out);
   return out;
 }
 
