@@ -1,7 +1,12 @@
 # The reproduction program behind docs/paper-reproduction.md (also a CSV
 # generator for the simulated protocol: --csv FILE).
 add_executable(magcal_paper_repro paper_repro.cc)
-target_link_libraries(magcal_paper_repro PRIVATE magcal::options magcal::core)
+target_link_libraries(magcal_paper_repro PRIVATE magcal::options magcal::core CLI11::CLI11)
+# GCC 12 reports a false -Wnull-dereference inside CLI11 2.1.2's App::parse (as for
+# clients/cli/main.cc); the code is third-party. (magcal_verdict_quality does not take
+# magcal::options' warnings.)
+set_source_files_properties(paper_repro.cc estimator_comparison.cc
+                            PROPERTIES COMPILE_OPTIONS -Wno-null-dereference)
 # Smoke test: a reduced-size run must succeed (the full run takes a few seconds).
 add_test(NAME ${MAGCAL_TEST_PREFIX}PaperReproRunsOnAReducedProtocol
          COMMAND magcal_paper_repro --samples-per-turn 24)
@@ -9,14 +14,14 @@ add_test(NAME ${MAGCAL_TEST_PREFIX}PaperReproRunsOnAReducedProtocol
 # The comparison behind docs/estimators.md (every estimator, sweep summaries,
 # the scenario-B angle-error scope). The full run takes a few minutes.
 add_executable(magcal_estimator_comparison estimator_comparison.cc)
-target_link_libraries(magcal_estimator_comparison PRIVATE magcal::options magcal::core)
+target_link_libraries(magcal_estimator_comparison PRIVATE magcal::options magcal::core CLI11::CLI11)
 add_test(NAME ${MAGCAL_TEST_PREFIX}EstimatorComparisonRunsOnAReducedProtocol
          COMMAND magcal_estimator_comparison --seeds 2 --samples-per-turn 24 --turns 1)
 
 # The verdict-quality table of docs/estimators.md (good and faulty families,
 # verdict_families.h). Full table: magcal_verdict_quality (a few minutes).
 add_executable(magcal_verdict_quality verdict_quality.cc)
-target_link_libraries(magcal_verdict_quality PRIVATE magcal::core)
+target_link_libraries(magcal_verdict_quality PRIVATE magcal::core CLI11::CLI11)
 # CI size: 20 good and 26 faulty runs (two of each fault kind); asserts false
 # reject <= 1 % (none), false accept 0, first reason right >= 90 %.
 add_test(NAME ${MAGCAL_TEST_PREFIX}VerdictQualityOnReducedFamilies

@@ -14,7 +14,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -28,6 +27,7 @@
 #include "magcal/estimate/linear.h"
 #include "magcal/estimate/robust.h"
 #include "magcal/sim/simulator.h"
+#include "repro_cli.h"
 
 namespace {
 
@@ -44,38 +44,17 @@ struct Args {
   std::string section = "all";
 };
 
-[[noreturn]] void Usage() {
-  std::cerr << "usage: magcal_estimator_comparison [--seeds N] [--samples-per-turn N] "
-               "[--turns N] [--section methods|summaries|scope|precision|all]\n";
-  std::exit(2);
-}
-
-Args Parse(int argc, char** argv) {
-  Args a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string k = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) Usage();
-      return argv[++i];
-    };
-    if (k == "--seeds") {
-      a.seeds = std::stoi(value());
-    } else if (k == "--samples-per-turn") {
-      a.samples_per_turn = std::stoi(value());
-    } else if (k == "--turns") {
-      a.turns = std::stoi(value());
-    } else if (k == "--section") {
-      a.section = value();
-      if (a.section != "methods" && a.section != "summaries" && a.section != "scope" &&
-          a.section != "precision" && a.section != "all") {
-        Usage();
-      }
-    } else {
-      Usage();
-    }
-  }
-  if (a.seeds < 1 || a.samples_per_turn < 3 || a.turns < 1) Usage();
-  return a;
+void AddOptions(CLI::App& app, Args& a) {
+  app.add_option("--seeds", a.seeds, "Seeds 1..N; the tables give medians over them")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  repro::AddSamplesPerTurn(app, a.samples_per_turn, 3);
+  app.add_option("--turns", a.turns, "Turns per sweep")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  app.add_option("--section", a.section, "The table(s) to print")
+      ->check(CLI::IsMember({"methods", "summaries", "scope", "precision", "all"}))
+      ->capture_default_str();
 }
 
 double Median(std::vector<double> v) {
@@ -312,7 +291,10 @@ void PrecisionTable(const Args& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Args a = Parse(argc, argv);
+  Args a;
+  CLI::App app{"The estimator comparison of docs/estimators.md", "magcal_estimator_comparison"};
+  AddOptions(app, a);
+  if (const int code = repro::Parse(app, argc, argv); code >= 0) return code;
   try {
     const auto t0 = std::chrono::steady_clock::now();
     if (a.section == "methods" || a.section == "all") {

@@ -9,7 +9,6 @@
 // scenario (API.md columns) to FILE and the truth summary to stdout.
 
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <string>
@@ -19,6 +18,7 @@
 #include "magcal/common/error.h"
 #include "magcal/sim/sample_csv.h"
 #include "magcal/sim/simulator.h"
+#include "repro_cli.h"
 
 namespace {
 
@@ -32,41 +32,21 @@ struct Args {
   std::uint64_t seed = 1;
   int samples_per_turn = 360;
   std::string csv;
-  char scenario = 'A';
+  std::string scenario = "A";
   bool kind_role = false;
 };
 
-[[noreturn]] void Usage() {
-  std::cerr << "usage: magcal_paper_repro [--seed N] [--samples-per-turn N] "
-               "[--csv FILE [--scenario A|B] [--kind-role]]\n";
-  std::exit(2);
-}
-
-Args Parse(int argc, char** argv) {
-  Args a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string k = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) Usage();
-      return argv[++i];
-    };
-    if (k == "--seed") {
-      a.seed = std::stoull(value());
-    } else if (k == "--samples-per-turn") {
-      a.samples_per_turn = std::stoi(value());
-    } else if (k == "--csv") {
-      a.csv = value();
-    } else if (k == "--scenario") {
-      const std::string s = value();
-      if (s != "A" && s != "B") Usage();
-      a.scenario = s[0];
-    } else if (k == "--kind-role") {
-      a.kind_role = true;
-    } else {
-      Usage();
-    }
-  }
-  return a;
+void AddOptions(CLI::App& app, Args& a) {
+  app.add_option("--seed", a.seed, "Seed of the simulated runs")->capture_default_str();
+  repro::AddSamplesPerTurn(app, a.samples_per_turn, 3);
+  auto* csv = app.add_option("--csv", a.csv,
+                             "Only write the simulated sample table (API.md columns) to FILE and "
+                             "the truth summary to stdout");
+  app.add_option("--scenario", a.scenario, "The scenario --csv writes")
+      ->check(CLI::IsMember({"A", "B"}))
+      ->needs(csv)
+      ->capture_default_str();
+  app.add_flag("--kind-role", a.kind_role, "Add the kind and role columns to --csv")->needs(csv);
 }
 
 magcal::sim::SimulationOptions Options(char scenario, const Args& a) {
@@ -148,11 +128,15 @@ void Scenario(char scenario, const Args& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Args a = Parse(argc, argv);
+  Args a;
+  CLI::App app{"Reproduces the figures of docs/paper-reproduction.md (MODEL.md §14.3, §14.4)",
+               "magcal_paper_repro"};
+  AddOptions(app, a);
+  if (const int code = repro::Parse(app, argc, argv); code >= 0) return code;
   try {
     if (!a.csv.empty()) {
       const auto s =
-          magcal::sim::SimulateProtocol(magcal::sim::ErrorProfile{}, Options(a.scenario, a));
+          magcal::sim::SimulateProtocol(magcal::sim::ErrorProfile{}, Options(a.scenario[0], a));
       std::ofstream out(a.csv);
       if (!out) {
         std::cerr << "cannot write " << a.csv << "\n";

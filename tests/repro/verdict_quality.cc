@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "repro_cli.h"
 #include "verdict_families.h"
 
 namespace {
@@ -38,47 +39,27 @@ struct Args {
   bool full_run = false;  ///< issue 13's full two-repetition run only
 };
 
-[[noreturn]] void Usage() {
-  std::cerr << "usage: magcal_verdict_quality [--good N] [--faulty N] "
-               "[--method auto|robust|paper|linear] [--samples-per-turn N] [--check] "
-               "[--verbose] [--only-faulty I] [--full-run]\n";
-  std::exit(2);
-}
-
-Args Parse(int argc, char** argv) {
-  Args a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string k = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) Usage();
-      return argv[++i];
-    };
-    if (k == "--good") {
-      a.good = std::atoi(value().c_str());
-    } else if (k == "--faulty") {
-      a.faulty = std::atoi(value().c_str());
-    } else if (k == "--method") {
-      const auto m = ParseMethod(value());
-      if (!m) Usage();
-      a.method = *m;
-    } else if (k == "--samples-per-turn") {
-      a.samples_per_turn = std::atoi(value().c_str());
-    } else if (k == "--check") {
-      a.check = true;
-    } else if (k == "--verbose") {
-      a.verbose = true;
-    } else if (k == "--full-run") {
-      a.full_run = true;
-    } else if (k == "--only-faulty") {
-      a.only_faulty = std::atoi(value().c_str());
-      a.verbose = true;
-      a.good = 0;
-    } else {
-      Usage();
-    }
-  }
-  if (a.good < 0 || a.faulty < 0 || a.samples_per_turn < 12) Usage();
-  return a;
+void AddOptions(CLI::App& app, Args& a, std::string& method) {
+  app.add_option("--good", a.good, "Runs of the good family")
+      ->check(CLI::Range(0, 1000000))
+      ->capture_default_str();
+  app.add_option("--faulty", a.faulty, "Runs of the faulty family")
+      ->check(CLI::Range(0, 1000000))
+      ->capture_default_str();
+  app.add_option("--method", method, "The method every run is calibrated with")
+      ->check([](const std::string& m) {
+        return ParseMethod(m) ? std::string() : "unknown method \"" + m + "\"";
+      })
+      ->capture_default_str();
+  repro::AddSamplesPerTurn(app, a.samples_per_turn, 12);
+  repro::AddCheck(app, a.check,
+                  "false reject <= 1 %, false accept 0 and first reason right >= 90 % (with "
+                  "--full-run: the full run accepted, validate rms within 20 % of the truth)");
+  app.add_flag("--verbose", a.verbose, "Print every run");
+  app.add_option("--only-faulty", a.only_faulty,
+                 "Run just this faulty run (its index in the family), verbosely")
+      ->check(CLI::Range(0, 1000000));
+  app.add_flag("--full-run", a.full_run, "Issue 13's full two-repetition run only");
 }
 
 std::string FirstFailed(const CalibrationOutcome& o) {
@@ -130,7 +111,16 @@ int FullRun(const Args& args) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const Args args = Parse(argc, argv);
+  Args args;
+  std::string method = "auto";
+  CLI::App app{"The verdict-quality table of docs/estimators.md", "magcal_verdict_quality"};
+  AddOptions(app, args, method);
+  if (const int code = repro::Parse(app, argc, argv); code >= 0) return code;
+  args.method = *ParseMethod(method);
+  if (args.only_faulty >= 0) {
+    args.verbose = true;
+    args.good = 0;
+  }
   if (args.full_run) return FullRun(args);
   // Good family.
   int accepted_good = 0, false_reject = 0, accepted_not_good = 0;
