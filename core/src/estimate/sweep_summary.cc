@@ -75,30 +75,14 @@ bool FitHarmonic(const SampleTable& table, Work& w) {
   return true;
 }
 
-}  // namespace
-
-double RobustSigma(std::vector<double>& values) {
-  if (values.empty()) return 0.0;
-  std::vector<double> picked;
-  std::vector<double>* v = &values;
-  if (values.size() > kMaxMadValues) {
-    const std::size_t stride = values.size() / kMaxMadValues + 1;
-    for (std::size_t i = 0; i < values.size(); i += stride) picked.push_back(values[i]);
-    v = &picked;
-  }
-  for (double& x : *v) x = std::abs(x);
-  const auto mid = v->begin() + static_cast<std::ptrdiff_t>(v->size() / 2);
-  std::nth_element(v->begin(), mid, v->end());
-  return 1.4826 * *mid;
-}
-
-SweepSummaries SummariseSweeps(const SampleTable& table, std::span<const std::size_t> rows,
-                               const SweepSummaryOptions& options) {
+/// The sweep rows grouped by segment (rows of a segment are normally
+/// contiguous); static rows go to `other_rows`.
+std::vector<Work> GroupSweepRows(const SampleTable& table, std::span<const std::size_t> rows,
+                                 std::vector<std::size_t>& other_rows) {
   std::unordered_map<int, SegmentKind> kinds;
   for (const Segment& s : table.segments) kinds[s.id] = s.kind;
   std::unordered_map<int, std::size_t> index;
   std::vector<Work> works;
-  SweepSummaries out;
   int last_id = 0;
   SegmentKind last_kind = SegmentKind::kStatic;
   Work* last_work = nullptr;
@@ -121,12 +105,19 @@ SweepSummaries SummariseSweeps(const SampleTable& table, std::span<const std::si
       }
     }
     if (last_work == nullptr) {
-      out.other_rows.push_back(i);
+      other_rows.push_back(i);
     } else {
       last_work->rows.push_back(i);
     }
   }
+  return works;
+}
 
+/// The sweeps with enough samples, fixed angles that stay fixed and a
+/// regular harmonic fit; the rows of the others go to `other_rows`.
+std::vector<Work*> FitUsableSweeps(const SampleTable& table, std::vector<Work>& works,
+                                   const SweepSummaryOptions& options,
+                                   std::vector<std::size_t>& other_rows) {
   std::vector<Work*> usable;
   for (Work& w : works) {
     const Sample& first = table.rows[w.rows.front()];
@@ -142,7 +133,7 @@ SweepSummaries SummariseSweeps(const SampleTable& table, std::span<const std::si
     w.inlier.assign(w.rows.size(), 1);
     if (ok) ok = FitHarmonic(table, w);
     if (!ok) {
-      out.other_rows.insert(out.other_rows.end(), w.rows.begin(), w.rows.end());
+      other_rows.insert(other_rows.end(), w.rows.begin(), w.rows.end());
       continue;
     }
     w.summary.yaw_deg = w.summary.kind == SegmentKind::kYawSweep ? 0.0 : first.yaw_deg;
@@ -150,78 +141,110 @@ SweepSummaries SummariseSweeps(const SampleTable& table, std::span<const std::si
     w.summary.roll_deg = w.summary.kind == SegmentKind::kRollSweep ? 0.0 : first.roll_deg;
     usable.push_back(&w);
   }
+  return usable;
+}
 
-  // Noise from the harmonic residuals (an even stride of them when there are
-  // many), then one rejection pass and a refit.
-  auto noise = [&]() {
-    std::size_t total = 0, fitted = 0;
-    for (const Work* w : usable) {
-      total += 3 * w->summary.samples;
-      fitted += 9;
-    }
-    const std::size_t stride = total / kMaxMadValues + 1;
-    std::vector<double> r;
-    r.reserve(total / stride + 3);
-    std::size_t counter = 0;
-    double ss = 0.0;
-    for (const Work* w : usable) {
-      for (std::size_t k = 0; k < w->rows.size(); ++k) {
-        if (w->inlier[k] == 0) continue;
-        ss += w->residual[k].squaredNorm();
-        for (int a = 0; a < 3; ++a) {
-          if (counter++ % stride == 0) r.push_back(w->residual[k](a));
-        }
+/// Noise from the harmonic residuals of the inliers (an even stride of them
+/// when there are many); also sets the residual sum, dof and sample count.
+double HarmonicNoise(const std::vector<Work*>& usable, SweepSummaries& out) {
+  std::size_t total = 0, fitted = 0;
+  for (const Work* w : usable) {
+    total += 3 * w->summary.samples;
+    fitted += 9;
+  }
+  const std::size_t stride = total / kMaxMadValues + 1;
+  std::vector<double> r;
+  r.reserve(total / stride + 3);
+  std::size_t counter = 0;
+  double ss = 0.0;
+  for (const Work* w : usable) {
+    for (std::size_t k = 0; k < w->rows.size(); ++k) {
+      if (w->inlier[k] == 0) continue;
+      ss += w->residual[k].squaredNorm();
+      for (int a = 0; a < 3; ++a) {
+        if (counter++ % stride == 0) r.push_back(w->residual[k](a));
       }
     }
-    out.harmonic_residual_ss = ss;
-    out.harmonic_dof = total > fitted ? total - fitted : 0;
-    const double n = static_cast<double>(total);
-    const double dof_ratio =
-        n > static_cast<double>(fitted) ? n / (n - static_cast<double>(fitted)) : 1.0;
-    out.noise_samples = total;
-    return RobustSigma(r) * std::sqrt(dof_ratio);
-  };
-  out.noise_sigma = noise();
+  }
+  out.harmonic_residual_ss = ss;
+  out.harmonic_dof = total > fitted ? total - fitted : 0;
+  const double n = static_cast<double>(total);
+  const double dof_ratio =
+      n > static_cast<double>(fitted) ? n / (n - static_cast<double>(fitted)) : 1.0;
+  out.noise_samples = total;
+  return RobustSigma(r) * std::sqrt(dof_ratio);
+}
+
+/// A spike pulls a least-squares harmonic towards it, by ~3/n of its size
+/// on every other sample of a short sweep; one rejection pass on that fit
+/// would flag good samples with it. So: reject the worst, refit on the
+/// inliers, judge every sample again against the new fit, until the inlier
+/// set stops changing (a few passes).
+void RejectSpikes(const SampleTable& table, double limit, Work& w) {
+  constexpr int kMaxPasses = 16;
+  bool changed = true;
+  for (int pass = 0; pass < kMaxPasses && changed; ++pass) {
+    // Several spikes in one short sweep can drag the fit so far that
+    // good samples exceed the limit: each pass rejects only what is also
+    // beyond half the largest residual, and leaves the samples between
+    // the limit and that as they are until the fit has settled.
+    double largest = 0.0;  // over the current inliers
+    for (std::size_t k = 0; k < w.rows.size(); ++k) {
+      if (w.inlier[k] != 0) largest = std::max(largest, w.residual[k].cwiseAbs().maxCoeff());
+    }
+    const double cut = std::max(limit, 0.5 * largest);
+    std::vector<char> next(w.rows.size(), 1);
+    std::size_t rejected = 0;
+    for (std::size_t k = 0; k < w.rows.size(); ++k) {
+      const double r = w.residual[k].cwiseAbs().maxCoeff();
+      next[k] = r > cut ? 0 : (r > limit ? w.inlier[k] : 1);
+      if (next[k] == 0) ++rejected;
+    }
+    changed = next != w.inlier;
+    if (!changed) break;
+    const std::vector<char> previous = w.inlier;
+    w.inlier = next;
+    if (rejected > 0 && !FitHarmonic(table, w)) {
+      // A sweep the rejection would leave singular keeps its last inliers.
+      w.inlier = previous;
+      FitHarmonic(table, w);
+      break;
+    }
+    if (rejected == 0) FitHarmonic(table, w);
+  }
+}
+
+}  // namespace
+
+double RobustSigma(std::vector<double>& values) {
+  if (values.empty()) return 0.0;
+  std::vector<double> picked;
+  std::vector<double>* v = &values;
+  if (values.size() > kMaxMadValues) {
+    const std::size_t stride = values.size() / kMaxMadValues + 1;
+    for (std::size_t i = 0; i < values.size(); i += stride) picked.push_back(values[i]);
+    v = &picked;
+  }
+  for (double& x : *v) x = std::abs(x);
+  const auto mid = v->begin() + static_cast<std::ptrdiff_t>(v->size() / 2);
+  std::nth_element(v->begin(), mid, v->end());
+  return 1.4826 * *mid;
+}
+
+SweepSummaries SummariseSweeps(const SampleTable& table, std::span<const std::size_t> rows,
+                               const SweepSummaryOptions& options) {
+  SweepSummaries out;
+  std::vector<Work> works = GroupSweepRows(table, rows, out.other_rows);
+  const std::vector<Work*> usable = FitUsableSweeps(table, works, options, out.other_rows);
+
+  // Noise from the harmonic residuals, then the rejection of spikes per sweep
+  // and, when there were any, the noise again.
+  out.noise_sigma = HarmonicNoise(usable, out);
   if (out.noise_sigma > 0.0) {
-    // A spike pulls a least-squares harmonic towards it, by ~3/n of its size
-    // on every other sample of a short sweep; one rejection pass on that fit
-    // would flag good samples with it. So: reject the worst, refit on the
-    // inliers, judge every sample again against the new fit, until the inlier
-    // set stops changing (a few passes).
-    constexpr int kMaxPasses = 16;
     const double limit = options.outlier_threshold * out.noise_sigma;
     bool any = false;
     for (Work* w : usable) {
-      bool changed = true;
-      for (int pass = 0; pass < kMaxPasses && changed; ++pass) {
-        // Several spikes in one short sweep can drag the fit so far that
-        // good samples exceed the limit: each pass rejects only what is also
-        // beyond half the largest residual, and leaves the samples between
-        // the limit and that as they are until the fit has settled.
-        double largest = 0.0;  // over the current inliers
-        for (std::size_t k = 0; k < w->rows.size(); ++k) {
-          if (w->inlier[k] != 0) largest = std::max(largest, w->residual[k].cwiseAbs().maxCoeff());
-        }
-        const double cut = std::max(limit, 0.5 * largest);
-        std::vector<char> next(w->rows.size(), 1);
-        std::size_t rejected = 0;
-        for (std::size_t k = 0; k < w->rows.size(); ++k) {
-          const double r = w->residual[k].cwiseAbs().maxCoeff();
-          next[k] = r > cut ? 0 : (r > limit ? w->inlier[k] : 1);
-          if (next[k] == 0) ++rejected;
-        }
-        changed = next != w->inlier;
-        if (!changed) break;
-        const std::vector<char> previous = w->inlier;
-        w->inlier = next;
-        if (rejected > 0 && !FitHarmonic(table, *w)) {
-          // A sweep the rejection would leave singular keeps its last inliers.
-          w->inlier = previous;
-          FitHarmonic(table, *w);
-          break;
-        }
-        if (rejected == 0) FitHarmonic(table, *w);
-      }
+      RejectSpikes(table, limit, *w);
       std::size_t outliers = 0;
       for (std::size_t k = 0; k < w->rows.size(); ++k) {
         if (w->inlier[k] == 0) {
@@ -232,7 +255,7 @@ SweepSummaries SummariseSweeps(const SampleTable& table, std::span<const std::si
       w->summary.outliers = outliers;
       any = any || outliers > 0;
     }
-    if (any) out.noise_sigma = noise();
+    if (any) out.noise_sigma = HarmonicNoise(usable, out);
   }
   for (const Work* w : usable) out.sweeps.push_back(w->summary);
   return out;
