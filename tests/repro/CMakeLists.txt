@@ -7,16 +7,20 @@ target_link_libraries(magcal_paper_repro PRIVATE magcal::options magcal::core CL
 # magcal::options' warnings.)
 set_source_files_properties(paper_repro.cc estimator_comparison.cc
                             PROPERTIES COMPILE_OPTIONS -Wno-null-dereference)
-# Smoke test: a reduced-size run must succeed (the full run takes a few seconds).
+# A reduced-size run (the full run takes a few seconds) must keep the claims of
+# docs/paper-reproduction.md: the bounds and their sources are in paper_repro.cc (Check).
 add_test(NAME ${MAGCAL_TEST_PREFIX}PaperReproRunsOnAReducedProtocol
-         COMMAND magcal_paper_repro --samples-per-turn 24)
+         COMMAND magcal_paper_repro --samples-per-turn 24 --check)
 
 # The comparison behind docs/estimators.md (every estimator, sweep summaries,
 # the scenario-B angle-error scope). The full run takes a few minutes.
 add_executable(magcal_estimator_comparison estimator_comparison.cc)
 target_link_libraries(magcal_estimator_comparison PRIVATE magcal::options magcal::core CLI11::CLI11)
+# Reduced size (about 55 s): every section's claims of docs/estimators.md (robust at the
+# truth's floor and <= staged / 3 in scenario B, summaries as accurate as every sample, the
+# precision ratios...), each bound with its source in estimator_comparison.cc.
 add_test(NAME ${MAGCAL_TEST_PREFIX}EstimatorComparisonRunsOnAReducedProtocol
-         COMMAND magcal_estimator_comparison --seeds 2 --samples-per-turn 24 --turns 1)
+         COMMAND magcal_estimator_comparison --seeds 2 --samples-per-turn 24 --turns 1 --check)
 
 # The verdict-quality table of docs/estimators.md (good and faulty families,
 # verdict_families.h). Full table: magcal_verdict_quality (a few minutes).

@@ -6,9 +6,12 @@
 // angle errors apply (sim::AngleErrorScope).
 //
 //   magcal_estimator_comparison [--seeds N] [--samples-per-turn N] [--turns N]
-//                               [--section methods|summaries|scope|precision|all]
+//                               [--section methods|summaries|scope|precision|all] [--check]
 //
 // Defaults: 10 seeds, the full protocol (360 samples per turn, 5 turns).
+// --check exits 1 unless every section run keeps the claims docs/estimators.md
+// makes of its table (the CTest run: 2 seeds, 24 samples per turn, 1 turn).
+// Each claim's comment gives the document's figure and that run's.
 
 #include <algorithm>
 #include <chrono>
@@ -16,6 +19,7 @@
 #include <cstdio>
 #include <iostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "magcal/calib/metrics.h"
@@ -42,7 +46,18 @@ struct Args {
   int samples_per_turn = 360;
   int turns = 5;
   std::string section = "all";
+  bool check = false;
 };
+
+/// The claims of docs/estimators.md the sections test as they print, for --check.
+struct Claims {
+  std::vector<std::pair<std::string, bool>> list;
+  void Add(std::string claim, bool ok) { list.emplace_back(std::move(claim), ok); }
+};
+
+bool Near(double value, double reference, double relative) {
+  return std::abs(value - reference) <= relative * std::abs(reference);
+}
 
 void AddOptions(CLI::App& app, Args& a) {
   app.add_option("--seeds", a.seeds, "Seeds 1..N; the tables give medians over them")
@@ -55,6 +70,7 @@ void AddOptions(CLI::App& app, Args& a) {
   app.add_option("--section", a.section, "The table(s) to print")
       ->check(CLI::IsMember({"methods", "summaries", "scope", "precision", "all"}))
       ->capture_default_str();
+  repro::AddCheck(app, a.check, "the tables keep the claims of docs/estimators.md");
 }
 
 double Median(std::vector<double> v) {
@@ -85,7 +101,7 @@ struct Column {
   std::vector<double> f, roll, seconds;
 };
 
-void Methods(const Args& a, char scenario) {
+void Methods(const Args& a, char scenario, Claims& claims) {
   Column staged{"staged (paper)", {}, {}, {}}, linear{"linear", {}, {}, {}},
       robust{"robust", {}, {}, {}}, ellipsoid{"ellipsoid", {}, {}, {}},
       truth{"true model and field", {}, {}, {}};
@@ -128,9 +144,31 @@ void Methods(const Args& a, char scenario) {
     std::printf("| %s | %.1f | %.3f | %s |\n", c->name, Median(c->f), Median(c->roll),
                 c == &truth ? "-" : std::to_string(Median(c->seconds)).substr(0, 6).c_str());
   }
+  const double tf = Median(truth.f), tr = Median(truth.roll);
+  if (scenario == 'A') {
+    // Document: linear and robust 73.5 nT / 0.162° = the truth, staged 75.4 / 0.165; the CTest
+    // run: 96.6 / 0.152 against 96.8 / 0.151, staged 97.1 / 0.147.
+    claims.Add("A: linear and robust at the true model's max |dF| and max roll (within 3 %)",
+               Near(Median(linear.f), tf, 0.03) && Near(Median(linear.roll), tr, 0.03) &&
+                   Near(Median(robust.f), tf, 0.03) && Near(Median(robust.roll), tr, 0.03));
+    claims.Add("A: staged within 10 % of the true model's max |dF| and max roll",
+               Near(Median(staged.f), tf, 0.10) && Near(Median(staged.roll), tr, 0.10));
+    return;
+  }
+  // Document: robust 80.7 nT / 0.482° against the truth's 80.9 / 0.506, staged 455.7 / 2.932,
+  // linear 706.9 / 2.764; the CTest run: robust 88.3 / 0.451, truth 87.4 / 0.468, staged
+  // 440.8 / 2.785, linear 673.7 / 2.596.
+  claims.Add("B: robust lands on the true model's floor (max |dF| within 10 %, roll <= +0.05 deg)",
+             Near(Median(robust.f), tf, 0.10) && Median(robust.roll) <= tr + 0.05);
+  claims.Add(
+      "B: robust <= staged / 3 in max |dF| and in max roll",
+      3 * Median(robust.f) <= Median(staged.f) && 3 * Median(robust.roll) <= Median(staged.roll));
+  claims.Add("B: staged and linear, given IGRF's direction, keep >= 300 nT and >= 1.5 deg",
+             Median(staged.f) >= 300 && Median(staged.roll) >= 1.5 && Median(linear.f) >= 300 &&
+                 Median(linear.roll) >= 1.5);
 }
 
-void Summaries(const Args& a) {
+void Summaries(const Args& a, Claims& claims) {
   std::printf(
       "\nSweep summaries vs every sample (robust), scenario A and B, %d seeds, %d samples/turn, "
       "%d turn(s)\n",
@@ -179,11 +217,19 @@ void Summaries(const Args& a) {
                   Median(f_sum), Median(r_sum), Median(t_sum));
       std::printf("| %c | %s | every sample | %.2f | %.4f | %.3g | %.3g | %.4f |\n", scenario, name,
                   Median(f_all), Median(r_all), dm, dc, Median(t_all));
+      // Document (full size): within 0.1 nT, 0.0004° and 0.154 std; the CTest run differs most
+      // in B with Huber: 1.07 nT (1.2 %), 0.0033°, 0.372 std. A summary that lost information
+      // would move the fit by many std.
+      claims.Add(std::string(1, scenario) + ", " + name +
+                     ": sweep summaries cost no accuracy (max |dF| within 2 %, roll within "
+                     "0.01 deg, M and c within 1 reported std of the every-sample fit)",
+                 Near(Median(f_sum), Median(f_all), 0.02) &&
+                     std::abs(Median(r_sum) - Median(r_all)) <= 0.01 && dm <= 1.0 && dc <= 1.0);
     }
   }
 }
 
-void Scope(const Args& a) {
+void Scope(const Args& a, Claims& claims) {
   std::printf(
       "\nScenario B roll floor: median over %d seeds of the held-out max roll error (deg), %d "
       "samples/turn, %d turn(s)\n",
@@ -211,6 +257,13 @@ void Scope(const Args& a) {
                 *std::max_element(truth.begin(), truth.end()), Median(robust),
                 *std::min_element(robust.begin(), robust.end()),
                 *std::max_element(robust.begin(), robust.end()), Median(diff));
+    // MODEL.md §14.4 and the Acceptance tests: robust reaches the true model's roll floor
+    // (within 0.02° there); the CTest run: -0.017° and +0.023°.
+    claims.Add(std::string("B roll floor, angle errors in ") +
+                   (scope == AngleErrorScope::kBothRepetitions ? "both repetitions"
+                                                               : "the calibration repetition") +
+                   ": robust within 0.05 deg of the true model",
+               std::abs(Median(diff)) <= 0.05);
   }
 }
 
@@ -244,7 +297,7 @@ Precision PrecisionOf(const magcal::sim::Simulation& s, magcal::Method method) {
   return p;
 }
 
-void PrecisionTable(const Args& a) {
+void PrecisionTable(const Args& a, Claims& claims) {
   std::printf(
       "\n## Reported precision by site (scenario A sensor and noise, %d seeds, %d samples per "
       "turn, %d turn(s); medians; paper std by its bootstrap)\n\n",
@@ -276,6 +329,18 @@ void PrecisionTable(const Args& a) {
           rc.push_back(r.c_nT);
         }
       }
+      // Document: staged cannot solve a flat field; elsewhere robust reports 6-300x smaller M
+      // std and 13-140x smaller c std. The CTest run: at least 4.6x and 10.5x.
+      if (inc == 0.0) {
+        claims.Add("precision, F " + std::to_string(static_cast<int>(f / 1000)) +
+                       " uT, I 0: staged refuses, robust solves",
+                   pm.empty() && !rm.empty());
+      } else if (!pm.empty() && !rm.empty()) {
+        claims.Add("precision, F " + std::to_string(static_cast<int>(f / 1000)) + " uT, I " +
+                       std::to_string(static_cast<int>(inc)) +
+                       ": robust's M std >= 3x and c std >= 5x smaller than staged's",
+                   Median(pm) >= 3 * Median(rm) && Median(pc) >= 5 * Median(rc));
+      }
       if (pm.empty() || rm.empty()) {
         std::printf("| %.0f | %.0f | fails: %s | %s | | | | |\n", f / 1000.0, inc,
                     failed.substr(0, 90).c_str(), rm.empty() ? "fails" : "");
@@ -296,15 +361,24 @@ int main(int argc, char** argv) {
   AddOptions(app, a);
   if (const int code = repro::Parse(app, argc, argv); code >= 0) return code;
   try {
+    Claims claims;
     const auto t0 = std::chrono::steady_clock::now();
     if (a.section == "methods" || a.section == "all") {
-      Methods(a, 'A');
-      Methods(a, 'B');
+      Methods(a, 'A', claims);
+      Methods(a, 'B', claims);
     }
-    if (a.section == "summaries" || a.section == "all") Summaries(a);
-    if (a.section == "scope" || a.section == "all") Scope(a);
-    if (a.section == "precision" || a.section == "all") PrecisionTable(a);
+    if (a.section == "summaries" || a.section == "all") Summaries(a, claims);
+    if (a.section == "scope" || a.section == "all") Scope(a, claims);
+    if (a.section == "precision" || a.section == "all") PrecisionTable(a, claims);
     std::printf("\n(total %.1f s)\n", Seconds(t0));
+    if (a.check) {
+      int failed = 0;
+      for (const auto& [claim, ok] : claims.list) {
+        std::printf("check %s: %s\n", ok ? "ok" : "FAILED", claim.c_str());
+        failed += ok ? 0 : 1;
+      }
+      return failed == 0 ? 0 : 1;
+    }
   } catch (const std::exception& e) {
     std::cerr << "magcal_estimator_comparison: " << e.what() << "\n";
     return 1;

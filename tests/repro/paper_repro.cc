@@ -2,16 +2,19 @@
 // regime) with the simulator and the staged method, and prints the tables of
 // docs/paper-reproduction.md.
 //
-//   magcal_paper_repro [--seed N] [--samples-per-turn N]
+//   magcal_paper_repro [--seed N] [--samples-per-turn N] [--check]
 //                      [--csv FILE [--scenario A|B] [--kind-role]]
 //
 // With --csv the program only writes the simulated sample table of the chosen
-// scenario (API.md columns) to FILE and the truth summary to stdout.
+// scenario (API.md columns) to FILE and the truth summary to stdout. --check
+// exits 1 unless the held-out static figures keep the claims of
+// docs/paper-reproduction.md (Check below; the CTest run).
 
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <utility>
 
 #include "magcal/calib/metrics.h"
 #include "magcal/calib/staged.h"
@@ -34,6 +37,12 @@ struct Args {
   std::string csv;
   std::string scenario = "A";
   bool kind_role = false;
+  bool check = false;
+};
+
+/// The rows of one table that --check judges.
+struct Rows {
+  Evaluation nominal, sine, maxmin, truth;
 };
 
 void AddOptions(CLI::App& app, Args& a) {
@@ -47,6 +56,7 @@ void AddOptions(CLI::App& app, Args& a) {
       ->needs(csv)
       ->capture_default_str();
   app.add_flag("--kind-role", a.kind_role, "Add the kind and role columns to --csv")->needs(csv);
+  repro::AddCheck(app, a.check, "the figures keep the claims of docs/paper-reproduction.md");
 }
 
 magcal::sim::SimulationOptions Options(char scenario, const Args& a) {
@@ -62,7 +72,7 @@ void Row(const char* name, const Evaluation& e) {
               e.field_nT.rms, e.roll_deg.max_abs, e.roll_deg.rms);
 }
 
-void Table(const char* title, const magcal::sim::Simulation& s,
+Rows Table(const char* title, const magcal::sim::Simulation& s,
            const magcal::calib::StagedResult& sine, const magcal::calib::StagedResult& maxmin,
            const magcal::calib::GeneralisedSweepResult& gen, const EvaluationSelection& sel) {
   const auto& ref = s.reference_field;
@@ -70,22 +80,28 @@ void Table(const char* title, const magcal::sim::Simulation& s,
   std::printf("\n%s\n\n", title);
   std::printf("| %-38s | max|dF| | rms dF  | max roll | rms roll |\n", "model");
   std::printf("|%s|---------:|--------:|--------:|-------:|\n", std::string(40, '-').c_str());
-  Row("before, nominal (V-2.5 V)/L_datasheet",
-      Evaluate(table, magcal::calib::NominalConversion(s.profile.NominalGain_V_per_nT()), ref,
-               sel));
+  Rows rows;
+  rows.nominal =
+      Evaluate(table, magcal::calib::NominalConversion(s.profile.NominalGain_V_per_nT()), ref, sel);
+  rows.sine = Evaluate(table, sine.model, ref, sel);
+  rows.maxmin = Evaluate(table, maxmin.model, ref, sel);
+  rows.truth = Evaluate(table, s.truth, ref, sel);
+  Row("before, nominal (V-2.5 V)/L_datasheet", rows.nominal);
   Row("before, per-axis (V-c)/L (staged c, L)",
       Evaluate(table, magcal::calib::PerAxisConversion(sine.model), ref, sel));
-  Row("after, staged, sinusoid extremes", Evaluate(table, sine.model, ref, sel));
-  Row("after, staged, max/min extremes (paper)", Evaluate(table, maxmin.model, ref, sel));
+  Row("after, staged, sinusoid extremes", rows.sine);
+  Row("after, staged, max/min extremes (paper)", rows.maxmin);
   Row("after, generalised sweeps (sinusoid)", Evaluate(table, gen.model, ref, sel));
-  Row("after, true model (noise floor)", Evaluate(table, s.truth, ref, sel));
+  Row("after, true model (noise floor)", rows.truth);
+  return rows;
 }
 
 double RelErr(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return (a - b).norm() / b.norm();
 }
 
-void Scenario(char scenario, const Args& a) {
+/// Prints one scenario; returns the rows of its held-out static table.
+Rows Scenario(char scenario, const Args& a) {
   const auto s = magcal::sim::SimulateProtocol(magcal::sim::ErrorProfile{}, Options(scenario, a));
   std::printf("\n## Scenario %c%s (seed %llu, %d samples/turn, %zu samples)\n\n", scenario,
               scenario == 'A' ? ": IGRF 2020.0 field, 1 mV noise"
@@ -119,10 +135,58 @@ void Scenario(char scenario, const Args& a) {
   std::printf("- D-fit intercept diagnostic q0 (mV): y %+.4f, z %+.4f\n",
               1e3 * sine.difference_intercept_V(0), 1e3 * sine.difference_intercept_V(1));
 
-  Table("Held-out static points (repetition 2, steps 3-4, 288 samples) — the set of MODEL.md §14:",
-        s, sine, maxmin, gen, {magcal::SegmentRole::kValidate, magcal::SegmentKind::kStatic});
+  const Rows statics = Table(
+      "Held-out static points (repetition 2, steps 3-4, 288 samples) — the set of MODEL.md §14:", s,
+      sine, maxmin, gen, {magcal::SegmentRole::kValidate, magcal::SegmentKind::kStatic});
   Table("All held-out samples (repetition 2, every kind):", s, sine, maxmin, gen,
         {magcal::SegmentRole::kValidate, std::nullopt});
+  return statics;
+}
+
+bool Within(double value, double lo, double hi) { return value >= lo && value <= hi; }
+
+/// --check: the claims of docs/paper-reproduction.md on the held-out statics
+/// (max |ΔF| nT, max roll error °). The CTest run (seed 1, 24 samples per turn)
+/// measured A: nominal 5574 / 15.03, staged 93 / 0.13 = the true model's;
+/// B: nominal 5844 / 13.30, staged 471 / 2.93, true model 397 / 2.64. Each
+/// bound comes from the document and leaves that run a margin; a staged
+/// method that lost its accuracy, or a simulator whose error chain changed,
+/// breaks at least one.
+int Check(const Rows& a, const Rows& b) {
+  auto staged_near_truth = [&a](const Evaluation& e) {  // "reaches the noise floor" (A)
+    return e.field_nT.max_abs <= 1.1 * a.truth.field_nT.max_abs &&
+           e.roll_deg.max_abs <= 1.1 * a.truth.roll_deg.max_abs;
+  };
+  const std::pair<const char*, bool> claims[] = {
+      // §14.3's check gives 5627 nT / 14.9° before; ours 5610 nT / 14.86° at full size.
+      {"A, before (nominal): max |dF| 5000-6300 nT, max roll 13-17 deg",
+       Within(a.nominal.field_nT.max_abs, 5000, 6300) &&
+           Within(a.nominal.roll_deg.max_abs, 13, 17)},
+      {"A, after: both staged variants within 10 % of the true model (the noise floor)",
+       staged_near_truth(a.sine) && staged_near_truth(a.maxmin)},
+      // Full size: 5610 / 79 = 71x and 14.86 / 0.16 = 93x.
+      {"A, staged improves max |dF| and max roll at least 30x over nominal",
+       a.nominal.field_nT.max_abs >= 30 * a.sine.field_nT.max_abs &&
+           a.nominal.roll_deg.max_abs >= 30 * a.sine.roll_deg.max_abs},
+      // "our tests check the regime (300-1000 nT, 1.5-4.5°), not the digits".
+      {"B, after (staged, both variants): max |dF| 300-1000 nT, max roll 1.5-4.5 deg",
+       Within(b.sine.field_nT.max_abs, 300, 1000) && Within(b.sine.roll_deg.max_abs, 1.5, 4.5) &&
+           Within(b.maxmin.field_nT.max_abs, 300, 1000) &&
+           Within(b.maxmin.roll_deg.max_abs, 1.5, 4.5)},
+      // The paper: "4-5x better" in |dF|, roll ±6° before and ±2° after (3x).
+      {"B, staged improves max |dF| at least 4x and max roll at least 3x over nominal",
+       b.nominal.field_nT.max_abs >= 4 * b.sine.field_nT.max_abs &&
+           b.nominal.roll_deg.max_abs >= 3 * b.sine.roll_deg.max_abs},
+      // "even the true sensor model shows 395 nT (F_IGRF - F_loc = 319 nT plus noise) and 2.9°".
+      {"B, the true model itself shows >= 300 nT and >= 2 deg (the reference field's fault)",
+       b.truth.field_nT.max_abs >= 300 && b.truth.roll_deg.max_abs >= 2.0},
+  };
+  int failed = 0;
+  for (const auto& [claim, ok] : claims) {
+    std::printf("check %s: %s\n", ok ? "ok" : "FAILED", claim);
+    failed += ok ? 0 : 1;
+  }
+  return failed == 0 ? 0 : 1;
 }
 
 }  // namespace
@@ -147,8 +211,9 @@ int main(int argc, char** argv) {
       return out.good() ? 0 : 1;
     }
     std::printf("# magcal paper reproduction (MODEL.md §14.3, §14.4)\n");
-    Scenario('A', a);
-    Scenario('B', a);
+    const Rows rows_a = Scenario('A', a);
+    const Rows rows_b = Scenario('B', a);
+    if (a.check) return Check(rows_a, rows_b);
   } catch (const magcal::Error& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 1;
