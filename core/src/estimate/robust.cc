@@ -111,22 +111,18 @@ std::optional<Eigen::Matrix<double, 14, 14>> SandwichCovariance(
   return Eigen::Matrix<double, 14, 14>(cov.topLeftCorner(14, 14));
 }
 
-Solve RunSolve(const SampleTable& table, const std::vector<SweepSummary>& sweeps,
-               const std::vector<std::size_t>& rows, Params start, double sigma,
-               const RobustOptions& o) {
-  Solve out;
-  out.p = start;
-  const double inv_sigma = 1.0 / sigma;
-  ceres::Problem::Options po;
-  po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
-  ceres::Problem problem(po);
-  problem.AddParameterBlock(out.p.m, 9);
-  problem.AddParameterBlock(out.p.c, 3);
-  problem.AddParameterBlock(out.p.id, 2);
-  problem.AddParameterBlock(out.p.a0, 1);
-  if (!o.estimate_pitch_zero) problem.SetParameterBlockConstant(out.p.a0);
-  // One cluster per turntable setting (SandwichCovariance).
-  std::vector<int> block_sizes, block_cluster;
+/// The residual blocks of one solve, and per block its size and cluster:
+/// one cluster per turntable setting (SandwichCovariance).
+struct Blocks {
+  std::vector<int> sizes, cluster;
+};
+
+Blocks AddResidualBlocks(const SampleTable& table, const std::vector<SweepSummary>& sweeps,
+                         const std::vector<std::size_t>& rows, double inv_sigma,
+                         const RobustOptions& o, Params& p, ceres::Problem& problem) {
+  Blocks blocks;
+  std::vector<int>& block_sizes = blocks.sizes;
+  std::vector<int>& block_cluster = blocks.cluster;
   std::unordered_map<int, int> sweep_cluster;  // segment id -> cluster, per-sample sweeps
   std::unordered_map<int, bool> is_sweep;
   for (const Segment& seg : table.segments) is_sweep[seg.id] = seg.kind != SegmentKind::kStatic;
@@ -138,7 +134,7 @@ Solve RunSolve(const SampleTable& table, const std::vector<SweepSummary>& sweeps
     // 9-vector's squared norm is ~9 for a perfectly good sweep.
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SweepResidual, 9, 9, 3, 2, 1>(
                                  new SweepResidual(MakeSweep(w, inv_sigma))),
-                             nullptr, out.p.m, out.p.c, out.p.id, out.p.a0);
+                             nullptr, p.m, p.c, p.id, p.a0);
   }
   // One loss shared by the sample blocks; the problem deletes it once.
   ceres::LossFunction* loss = rows.empty() ? nullptr : MakeLoss(o);
@@ -154,8 +150,61 @@ Solve RunSolve(const SampleTable& table, const std::vector<SweepSummary>& sweeps
     }
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SampleResidual, 3, 9, 3, 2, 1>(
                                  new SampleResidual(MakeSample(table.rows[i], inv_sigma))),
-                             loss, out.p.m, out.p.c, out.p.id, out.p.a0);
+                             loss, p.m, p.c, p.id, p.a0);
   }
+  return blocks;
+}
+
+/// Plain χ² (no loss) and the per-sample maxima, for outliers and scaling.
+void EvaluatePlain(ceres::Problem& problem, std::size_t sweeps, std::size_t rows, Solve& out) {
+  std::vector<double> residuals;
+  ceres::Problem::EvaluateOptions eo;
+  eo.apply_loss_function = false;
+  problem.Evaluate(eo, nullptr, &residuals, nullptr, nullptr);
+  out.m = residuals.size();
+  for (const double r : residuals) out.chi2 += r * r;
+  const std::size_t first = 9 * sweeps;
+  out.sample_residual_max.resize(rows);
+  for (std::size_t k = 0; k < rows; ++k) {
+    const double* r = &residuals[first + 3 * k];
+    out.sample_residual_max[k] = std::max({std::abs(r[0]), std::abs(r[1]), std::abs(r[2])});
+  }
+}
+
+/// Ceres' covariance of m, c, id (the rank check) and, when it exists, the sandwich.
+void ComputeCovariance(ceres::Problem& problem, const Blocks& blocks, const RobustOptions& o,
+                       Solve& out) {
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.num_threads = 1;
+  ceres::Covariance cov(co);
+  const std::vector<const double*> parameters = {out.p.m, out.p.c, out.p.id};
+  if (cov.Compute(parameters, &problem)) {
+    Eigen::Matrix<double, 14, 14, Eigen::RowMajor> c;
+    if (cov.GetCovarianceMatrix(parameters, c.data())) {
+      out.covariance = c;
+      std::vector<double*> variable = {out.p.m, out.p.c, out.p.id};
+      if (o.estimate_pitch_zero) variable.push_back(out.p.a0);
+      out.sandwich = SandwichCovariance(problem, variable, blocks.sizes, blocks.cluster);
+    }
+  }
+}
+
+Solve RunSolve(const SampleTable& table, const std::vector<SweepSummary>& sweeps,
+               const std::vector<std::size_t>& rows, Params start, double sigma,
+               const RobustOptions& o) {
+  Solve out;
+  out.p = start;
+  const double inv_sigma = 1.0 / sigma;
+  ceres::Problem::Options po;
+  po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  problem.AddParameterBlock(out.p.m, 9);
+  problem.AddParameterBlock(out.p.c, 3);
+  problem.AddParameterBlock(out.p.id, 2);
+  problem.AddParameterBlock(out.p.a0, 1);
+  if (!o.estimate_pitch_zero) problem.SetParameterBlockConstant(out.p.a0);
+  const Blocks blocks = AddResidualBlocks(table, sweeps, rows, inv_sigma, o, out.p, problem);
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
   so.max_num_iterations = o.max_iterations;
@@ -173,37 +222,95 @@ Solve RunSolve(const SampleTable& table, const std::vector<SweepSummary>& sweeps
   out.initial_cost = summary.initial_cost;
   out.final_cost = summary.final_cost;
 
-  // Plain χ² (no loss) and the per-sample maxima, for outliers and scaling.
-  std::vector<double> residuals;
-  ceres::Problem::EvaluateOptions eo;
-  eo.apply_loss_function = false;
-  problem.Evaluate(eo, nullptr, &residuals, nullptr, nullptr);
-  out.m = residuals.size();
-  for (const double r : residuals) out.chi2 += r * r;
-  const std::size_t first = 9 * sweeps.size();
-  out.sample_residual_max.resize(rows.size());
-  for (std::size_t k = 0; k < rows.size(); ++k) {
-    const double* r = &residuals[first + 3 * k];
-    out.sample_residual_max[k] = std::max({std::abs(r[0]), std::abs(r[1]), std::abs(r[2])});
-  }
-
-  if (o.compute_covariance) {
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    co.num_threads = 1;
-    ceres::Covariance cov(co);
-    const std::vector<const double*> blocks = {out.p.m, out.p.c, out.p.id};
-    if (cov.Compute(blocks, &problem)) {
-      Eigen::Matrix<double, 14, 14, Eigen::RowMajor> c;
-      if (cov.GetCovarianceMatrix(blocks, c.data())) {
-        out.covariance = c;
-        std::vector<double*> variable = {out.p.m, out.p.c, out.p.id};
-        if (o.estimate_pitch_zero) variable.push_back(out.p.a0);
-        out.sandwich = SandwichCovariance(problem, variable, block_sizes, block_cluster);
-      }
-    }
-  }
+  EvaluatePlain(problem, sweeps.size(), rows.size(), out);
+  if (o.compute_covariance) ComputeCovariance(problem, blocks, o, out);
   return out;
+}
+
+/// The sweep summaries of the rows, or (without summaries) every row a sample.
+SweepSummaries SummariesFor(const SampleTable& table, std::span<const std::size_t> rows,
+                            const RobustOptions& options) {
+  SweepSummaries summaries;
+  if (options.use_sweep_summaries) {
+    SweepSummaryOptions so;
+    so.outlier_threshold = options.outlier_threshold;
+    summaries = SummariseSweeps(table, rows, so);
+  } else {
+    summaries.other_rows.assign(rows.begin(), rows.end());
+  }
+  return summaries;
+}
+
+/// σ from the per-axis residuals of the initial model.
+double InitialModelSigma(const SampleTable& table, const std::vector<std::size_t>& sample_rows,
+                         const ReferenceField& reference, const SensorModel& initial) {
+  std::vector<double> r;
+  BodyFieldEvaluator body(reference.nse_nT);
+  for (const std::size_t i : sample_rows) {
+    const Eigen::Vector3d e = table.rows[i].v - initial.Predict(body(table.rows[i]));
+    r.insert(r.end(), {e(0), e(1), e(2)});
+  }
+  return RobustSigma(r);
+}
+
+/// Re-estimates σ from the per-axis residuals of the refined model, and
+/// rescales the solve's per-sample maxima to it.
+void RefineSigma(const SampleTable& table, const std::vector<std::size_t>& sample_rows, double f,
+                 std::size_t parameters, Solve& s, double& sigma) {
+  std::vector<double> r(s.sample_residual_max.size());
+  const SensorModel refined = ModelFrom(s.p, f);
+  BodyFieldEvaluator body(FieldNseFromFid(f, s.p.id[0], s.p.id[1]));
+  r.clear();
+  for (const std::size_t i : sample_rows) {
+    const Eigen::Vector3d e =
+        table.rows[i].v - refined.Predict(body(table.rows[i], RadToDeg(s.p.a0[0])));
+    r.insert(r.end(), {e(0), e(1), e(2)});
+  }
+  const double n = static_cast<double>(r.size());
+  const double new_sigma =
+      RobustSigma(r) * std::sqrt(n / std::max(1.0, n - static_cast<double>(parameters)));
+  if (new_sigma > 0.0) {
+    for (double& x : s.sample_residual_max) x *= sigma / new_sigma;
+    sigma = new_sigma;
+  }
+}
+
+/// The fit's model, field, ratios, solver report and standard deviations from
+/// the final solve.
+void SetFromSolve(const Solve& s, const SweepSummaries& summaries, double f, double sigma,
+                  std::size_t parameters, RobustFit& fit) {
+  fit.model = ModelFrom(s.p, f);
+  fit.inclination_rad = s.p.id[0];
+  fit.declination_rad = WrapPi(s.p.id[1]);
+  fit.pitch_zero_rad = s.p.a0[0];
+  fit.field.nse_nT = FieldNseFromFid(f, fit.inclination_rad, fit.declination_rad);
+  fit.noise_sigma = sigma;
+  fit.residuals = s.m;
+  const double dof = static_cast<double>(s.m) - static_cast<double>(parameters);
+  const double reduced = dof > 0.0 ? s.chi2 / dof : 0.0;
+  fit.residual_ratio = std::sqrt(reduced);
+  const double dof_all = static_cast<double>(summaries.harmonic_dof) + dof;
+  fit.sample_residual_ratio =
+      dof_all > 0.0
+          ? std::sqrt((summaries.harmonic_residual_ss / (sigma * sigma) + s.chi2) / dof_all)
+          : 0.0;
+  fit.converged = s.converged;
+  fit.solver_report = s.report;
+  fit.termination = s.termination;
+  fit.iterations = s.iterations;
+  fit.initial_cost = s.initial_cost;
+  fit.final_cost = s.final_cost;
+  if (s.sandwich && dof > 0.0) {
+    const Eigen::Matrix<double, 14, 14>& cov = *s.sandwich;
+    Eigen::Matrix3d ms;
+    Eigen::Vector3d cs;
+    for (int i = 0; i < 9; ++i) ms(i / 3, i % 3) = std::sqrt(std::max(0.0, cov(i, i))) / f;
+    for (int i = 0; i < 3; ++i) cs(i) = std::sqrt(std::max(0.0, cov(9 + i, 9 + i)));
+    fit.matrix_std = ms;
+    fit.offset_std = cs;
+    fit.inclination_std_rad = std::sqrt(std::max(0.0, cov(12, 12)));
+    fit.declination_std_rad = std::sqrt(std::max(0.0, cov(13, 13)));
+  }
 }
 
 }  // namespace
@@ -231,14 +338,7 @@ RobustFit FitRobust(const SampleTable& table, std::span<const std::size_t> rows,
   RobustFit fit;
   fit.outliers = 0;
 
-  SweepSummaries summaries;
-  if (options.use_sweep_summaries) {
-    SweepSummaryOptions so;
-    so.outlier_threshold = options.outlier_threshold;
-    summaries = SummariseSweeps(table, rows, so);
-  } else {
-    summaries.other_rows.assign(rows.begin(), rows.end());
-  }
+  SweepSummaries summaries = SummariesFor(table, rows, options);
   std::vector<std::size_t> sample_rows = summaries.other_rows;
 
   double incl = 0.0, decl = 0.0;
@@ -249,36 +349,12 @@ RobustFit FitRobust(const SampleTable& table, std::span<const std::size_t> rows,
   // residuals of the initial model (re-estimated after the first solve).
   double sigma = summaries.noise_sigma;
   fit.noise_from_sweeps = sigma > 0.0;
-  if (!fit.noise_from_sweeps) {
-    std::vector<double> r;
-    BodyFieldEvaluator body(reference.nse_nT);
-    for (const std::size_t i : sample_rows) {
-      const Eigen::Vector3d e = table.rows[i].v - initial.Predict(body(table.rows[i]));
-      r.insert(r.end(), {e(0), e(1), e(2)});
-    }
-    sigma = RobustSigma(r);
-  }
+  if (!fit.noise_from_sweeps) sigma = InitialModelSigma(table, sample_rows, reference, initial);
   if (!(sigma > 0.0)) sigma = 1e-12 * std::max(1.0, initial.offset.cwiseAbs().maxCoeff());
 
   Solve s = RunSolve(table, summaries.sweeps, sample_rows, start, sigma, options);
   if (!fit.noise_from_sweeps && !sample_rows.empty()) {
-    std::vector<double> r(s.sample_residual_max.size());
-    // Re-estimate σ from the per-axis residuals of the refined model.
-    const SensorModel refined = ModelFrom(s.p, f);
-    BodyFieldEvaluator body(FieldNseFromFid(f, s.p.id[0], s.p.id[1]));
-    r.clear();
-    for (const std::size_t i : sample_rows) {
-      const Eigen::Vector3d e =
-          table.rows[i].v - refined.Predict(body(table.rows[i], RadToDeg(s.p.a0[0])));
-      r.insert(r.end(), {e(0), e(1), e(2)});
-    }
-    const double n = static_cast<double>(r.size());
-    const double new_sigma =
-        RobustSigma(r) * std::sqrt(n / std::max(1.0, n - static_cast<double>(parameters)));
-    if (new_sigma > 0.0) {
-      for (double& x : s.sample_residual_max) x *= sigma / new_sigma;
-      sigma = new_sigma;
-    }
+    RefineSigma(table, sample_rows, f, parameters, s, sigma);
   }
   // Reject per-sample outliers under the combined noise model (sensor noise
   // and turntable angle scatter, noise_model.h) and solve again from the
@@ -309,43 +385,12 @@ RobustFit FitRobust(const SampleTable& table, std::span<const std::size_t> rows,
   fit.angle_sigma_rad = sm.angle_sigma_rad;
   fit.scatter_ratio = CombinedResidualRatio(Distances(table, summaries, kept, sm), parameters);
 
-  fit.model = ModelFrom(s.p, f);
-  fit.inclination_rad = s.p.id[0];
-  fit.declination_rad = WrapPi(s.p.id[1]);
-  fit.pitch_zero_rad = s.p.a0[0];
-  fit.field.nse_nT = FieldNseFromFid(f, fit.inclination_rad, fit.declination_rad);
-  fit.noise_sigma = sigma;
-  fit.residuals = s.m;
-  const double dof = static_cast<double>(s.m) - static_cast<double>(parameters);
-  const double reduced = dof > 0.0 ? s.chi2 / dof : 0.0;
-  fit.residual_ratio = std::sqrt(reduced);
-  const double dof_all = static_cast<double>(summaries.harmonic_dof) + dof;
-  fit.sample_residual_ratio =
-      dof_all > 0.0
-          ? std::sqrt((summaries.harmonic_residual_ss / (sigma * sigma) + s.chi2) / dof_all)
-          : 0.0;
+  SetFromSolve(s, summaries, f, sigma, parameters, fit);
   std::size_t summarised = 0;
   for (const SweepSummary& w : summaries.sweeps) summarised += w.samples;
   fit.samples_used = summarised + kept.size();
   fit.outliers = summaries.rejected_rows.size() + sample_outliers;
-  fit.converged = s.converged;
-  fit.solver_report = s.report;
-  fit.termination = s.termination;
-  fit.iterations = s.iterations;
-  fit.initial_cost = s.initial_cost;
-  fit.final_cost = s.final_cost;
   fit.summaries = std::move(summaries);
-  if (s.sandwich && dof > 0.0) {
-    const Eigen::Matrix<double, 14, 14>& cov = *s.sandwich;
-    Eigen::Matrix3d ms;
-    Eigen::Vector3d cs;
-    for (int i = 0; i < 9; ++i) ms(i / 3, i % 3) = std::sqrt(std::max(0.0, cov(i, i))) / f;
-    for (int i = 0; i < 3; ++i) cs(i) = std::sqrt(std::max(0.0, cov(9 + i, 9 + i)));
-    fit.matrix_std = ms;
-    fit.offset_std = cs;
-    fit.inclination_std_rad = std::sqrt(std::max(0.0, cov(12, 12)));
-    fit.declination_std_rad = std::sqrt(std::max(0.0, cov(13, 13)));
-  }
   return fit;
 }
 
