@@ -16,8 +16,10 @@ build_pkgs=(
 # suite through deploy/nginx's config as well); clang-14 + libclang-rt-14-dev (libFuzzer,
 # deploy/fuzz.sh); postgresql (the PostgreSQL 15 server that tests/storage/postgres_test_server.cc
 # starts for the PostgreSQL store's tests); python3 + python3-yaml (tests/deploy_check.sh reads
-# the scale-out manifests).
-test_pkgs=(nginx-light clang-14 libclang-rt-14-dev postgresql python3 python3-yaml)
+# the scale-out manifests); python3-prometheus-client (tests/server/server_metrics_test.cc parses
+# a /metrics scrape with Prometheus' own text parser).
+test_pkgs=(nginx-light clang-14 libclang-rt-14-dev postgresql python3 python3-yaml
+  python3-prometheus-client)
 # The shared libraries magcal-server links (checked with ldd in the container image by
 # deploy/container-smoke.sh); their own dependencies (glog, BLAS, SuiteSparse, brotli,
 # libstdc++) come with them. No ca-certificates: the server makes no outgoing TLS calls.

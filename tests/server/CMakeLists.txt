@@ -44,3 +44,14 @@ magcal_add_test(magcal_server_migrate_store_test
   LIBS magcal_server_harness magcal_postgres_test_server magcal::wire magcal::core
        nlohmann_json::nlohmann_json SQLite::SQLite3
   COST 15)
+
+# Issue 15: a /metrics scrape parsed by Prometheus' own text parser. python3-prometheus-client
+# installs the parser for Debian's interpreter, so that one is used (a python3 earlier on PATH,
+# from pyenv or a virtual environment, need not see it).
+find_program(MAGCAL_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+magcal_add_test(magcal_server_metrics_test
+  SOURCES server_metrics_test.cc
+  LIBS magcal_test_support magcal::wire magcal::core nlohmann_json::nlohmann_json)
+target_compile_definitions(magcal_server_metrics_test PRIVATE
+  MAGCAL_PYTHON3="${MAGCAL_SYSTEM_PYTHON3}"
+  MAGCAL_PARSE_METRICS="${CMAKE_CURRENT_SOURCE_DIR}/parse_metrics.py")
