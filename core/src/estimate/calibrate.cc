@@ -33,29 +33,23 @@ constexpr double kOutlierThreshold = 5.0;
   throw Error(ErrorKind::kUnprocessable, sentence);
 }
 
-struct Counts {
-  int roll = 0, yaw = 0, pitch = 0;
-  std::size_t statics = 0;
-};
-
-Counts CountSegments(const SampleTable& table, const std::vector<std::size_t>& rows) {
+/// The sweeps of each kind and the static samples among the rows.
+void CountSegments(const SampleTable& table, const std::vector<std::size_t>& rows, GateInputs& gi) {
   std::unordered_map<int, SegmentKind> kinds;
   for (const Segment& s : table.segments) kinds[s.id] = s.kind;
-  Counts c;
   std::unordered_map<int, bool> seen;
   for (const std::size_t i : rows) {
     const int id = table.rows[i].segment;
     const SegmentKind k = kinds.at(id);
     if (k == SegmentKind::kStatic) {
-      ++c.statics;
+      ++gi.static_samples;
       continue;
     }
     if (!seen.emplace(id, true).second) continue;
-    if (k == SegmentKind::kRollSweep) ++c.roll;
-    if (k == SegmentKind::kYawSweep) ++c.yaw;
-    if (k == SegmentKind::kPitchSweep) ++c.pitch;
+    if (k == SegmentKind::kRollSweep) ++gi.roll_sweeps;
+    if (k == SegmentKind::kYawSweep) ++gi.yaw_sweeps;
+    if (k == SegmentKind::kPitchSweep) ++gi.pitch_sweeps;
   }
-  return c;
 }
 
 double Coverage(const SampleTable& table, const std::vector<std::size_t>& rows,
@@ -195,6 +189,263 @@ void CheckInput(const CalibrationInput& in, const std::vector<std::size_t>& fit_
   }
 }
 
+/// The service's robust fit: the method itself, and the paper method's noise model.
+RobustFit ServiceRobustFit(const CalibrationInput& in, const std::vector<std::size_t>& fit_rows,
+                           const SensorModel& start, std::optional<double> angle_sigma_rad) {
+  RobustOptions ro;
+  ro.estimate_pitch_zero = in.estimate_pitch_zero;
+  ro.outlier_threshold = kOutlierThreshold;
+  ro.angle_sigma_rad = angle_sigma_rad;
+  return FitRobust(in.table, fit_rows, in.reference, start, ro);
+}
+
+/// Method ellipsoid; returns the radial noise (nT) the held-out data are judged by.
+double FitEllipsoidMethod(const CalibrationInput& in, const std::vector<std::size_t>& fit_rows,
+                          CalibrationOutcome& out, GateInputs& gi) {
+  const double f = in.reference.total_nT();
+  std::vector<Eigen::Vector3d> v;
+  v.reserve(fit_rows.size());
+  for (const std::size_t i : fit_rows) v.push_back(in.table.rows[i].v);
+  const EllipsoidResult e = FitEllipsoidRefined(v, f);
+  out.model = e.model;
+  out.matrix_std = e.matrix_std;
+  out.offset_std = e.offset_std;
+  // Radial noise in nT back to output units through the mean gain.
+  out.noise_estimate = e.noise_sigma_nT * e.model.matrix.rowwise().norm().mean();
+  out.samples_used = e.samples_used;
+  out.outliers_rejected = e.outliers;
+  out.solver =
+      SolverSummary{e.converged ? "CONVERGENCE" : "NO_CONVERGENCE", 0, 0.0, 0.0, e.converged};
+  gi.residual_ratio = e.residual_ratio;
+  gi.noise_from_sweeps = false;
+  gi.sphere_coverage = e.sphere_coverage;
+  gi.parameter_std_evaluated = true;
+  if (e.matrix_std && e.offset_std) {
+    gi.relative_parameter_std = RelativeStd(*e.matrix_std, *e.offset_std, e.model, f);
+  }
+  return e.noise_sigma_nT;
+}
+
+/// The paper method's parameter std: the staged method has no covariance, so
+/// resampled under the run's noise model, taken about the robust fit (which also
+/// estimates the field direction and the pitch zero). About the staged solution
+/// its own misfit reads as turntable scatter (M12 35x in scenario A); about the
+/// least-squares model too many samples read as spikes (scenario B,
+/// docs/estimators.md).
+void BootstrapPaperStd(const CalibrationInput& in, const std::vector<std::size_t>& fit_rows,
+                       const RobustFit& best, const SweepSummaries& sums, double sigma,
+                       CalibrationOutcome& out, GateInputs& gi) {
+  const SampleTable& table = in.table;
+  ScatterModel about_best;
+  about_best.model = best.model;
+  about_best.b_nse_nT = best.field.nse_nT;
+  about_best.pitch_zero_rad = best.pitch_zero_rad;
+  about_best.sigma = sigma;
+  about_best.angle_sigma_rad = best.angle_sigma_rad;
+  about_best.refit = true;  // the robust fit of these same data
+  about_best.refit_pitch_zero = in.estimate_pitch_zero;
+  std::vector<std::size_t> spikes;
+  SplitOutliers(sums.other_rows, Distances(table, sums, sums.other_rows, about_best).sample,
+                kOutlierThreshold, nullptr, &spikes);
+  spikes.insert(spikes.end(), sums.rejected_rows.begin(), sums.rejected_rows.end());
+  StagedNoise noise{sigma, best.angle_sigma_rad, {}, 0.0};
+  BodyFieldEvaluator body(best.field.nse_nT);
+  const double a0_deg = RadToDeg(best.pitch_zero_rad);
+  for (const std::size_t i : spikes) {
+    noise.outlier_residuals.push_back(table.rows[i].v -
+                                      best.model.Predict(body(table.rows[i], a0_deg)));
+  }
+  noise.outlier_rate = static_cast<double>(spikes.size()) / static_cast<double>(fit_rows.size());
+  const std::optional<StagedStd> bs =
+      BootstrapStagedStd(table, in.reference, {best.model, best.field, a0_deg}, noise);
+  gi.parameter_std_evaluated = true;
+  if (bs) {
+    out.matrix_std = bs->matrix_std;
+    out.offset_std = bs->offset_std;
+    gi.relative_parameter_std =
+        RelativeStd(bs->matrix_std, bs->offset_std, out.model, in.reference.total_nT());
+  }
+}
+
+/// Methods paper and linear (out.model set): graded against the same model-free
+/// noise and the same combined noise model the robust method uses.
+void GradeLinearOrPaper(const CalibrationInput& in, const std::vector<std::size_t>& fit_rows,
+                        Method method, const LinearFit& lin, std::optional<double> angle_sigma_rad,
+                        CalibrationOutcome& out, GateInputs& gi, ScatterModel& sm) {
+  const SampleTable& table = in.table;
+  SweepSummaryOptions so;
+  so.outlier_threshold = kOutlierThreshold;
+  const SweepSummaries sums = SummariseSweeps(table, fit_rows, so);
+  double sigma = sums.noise_sigma;
+  gi.noise_from_sweeps = sigma > 0.0;
+  if (!(sigma > 0.0)) {
+    std::vector<double> r;
+    BodyFieldEvaluator body(in.reference.nse_nT);
+    for (const std::size_t i : sums.other_rows) {
+      const Eigen::Vector3d e = table.rows[i].v - out.model.Predict(body(table.rows[i]));
+      r.insert(r.end(), {e(0), e(1), e(2)});
+    }
+    sigma = std::max(RobustSigma(r), 1e-15);
+  }
+  sm.model = out.model;
+  sm.b_nse_nT = in.reference.nse_nT;
+  sm.sigma = sigma;
+  sm.angle_sigma_rad =
+      angle_sigma_rad ? *angle_sigma_rad : EstimateAngleSigma(table, sums, sums.other_rows, sm);
+  const ScatterDistances d = Distances(table, sums, sums.other_rows, sm);
+  std::vector<std::size_t> kept, rejected;
+  SplitOutliers(sums.other_rows, d.sample, kOutlierThreshold, &kept, &rejected);
+  ScatterDistances dk;
+  dk.sweep = d.sweep;
+  for (const double x : d.sample) {
+    if (x <= kOutlierThreshold * kOutlierThreshold) dk.sample.push_back(x);
+  }
+  gi.residual_ratio = CombinedResidualRatio(dk, 12);
+  if (method == Method::kPaper) {
+    const RobustFit best = ServiceRobustFit(in, fit_rows, lin.model, angle_sigma_rad);
+    BootstrapPaperStd(in, fit_rows, best, sums, sigma, out, gi);
+  }
+  const std::size_t outliers = rejected.size() + sums.rejected_rows.size();
+  out.noise_estimate = sigma;
+  out.outliers_rejected = outliers;
+  out.samples_used = fit_rows.size() - outliers;
+}
+
+/// The attitude methods (robust, paper, linear) and their coverage and counts.
+void FitAttitudeMethod(const CalibrationInput& in, const std::vector<std::size_t>& fit_rows,
+                       Method method, std::optional<double> angle_sigma_rad,
+                       CalibrationOutcome& out, GateInputs& gi, ScatterModel& sm) {
+  const SampleTable& table = in.table;
+  const double f = in.reference.total_nT();
+  const LinearFit lin = FitLinear(table, fit_rows, in.reference.nse_nT);
+  if (method == Method::kRobust) {
+    const RobustFit r = ServiceRobustFit(in, fit_rows, lin.model, angle_sigma_rad);
+    out.model = r.model;
+    out.reference_used = r.field;
+    out.inclination_deg = RadToDeg(r.inclination_rad);
+    out.declination_deg = RadToDeg(r.declination_rad);
+    if (in.estimate_pitch_zero) {
+      out.pitch_zero_deg = RadToDeg(r.pitch_zero_rad);
+      gi.pitch_zero_deg = out.pitch_zero_deg;
+    }
+    out.matrix_std = r.matrix_std;
+    out.offset_std = r.offset_std;
+    out.noise_estimate = r.noise_sigma;
+    out.samples_used = r.samples_used;
+    out.outliers_rejected = r.outliers;
+    out.solver =
+        SolverSummary{r.termination, r.iterations, r.initial_cost, r.final_cost, r.converged};
+    gi.residual_ratio = r.scatter_ratio;
+    gi.noise_from_sweeps = r.noise_from_sweeps;
+    gi.parameter_std_evaluated = true;
+    if (r.matrix_std && r.offset_std) {
+      gi.relative_parameter_std = RelativeStd(*r.matrix_std, *r.offset_std, r.model, f);
+    }
+    gi.field_direction_deviation_deg = AngleDeg(r.field.nse_nT, in.reference.nse_nT);
+    sm.pitch_zero_rad = r.pitch_zero_rad;
+    sm.angle_sigma_rad = r.angle_sigma_rad;
+  } else {
+    if (method == Method::kPaper) {
+      out.model = calib::SolveStaged(table, in.reference).model;
+    } else {
+      out.model = lin.model;
+      out.matrix_std = lin.matrix_std;
+      out.offset_std = lin.offset_std;
+      gi.parameter_std_evaluated = true;
+      gi.relative_parameter_std = RelativeStd(lin.matrix_std, lin.offset_std, lin.model, f);
+    }
+    GradeLinearOrPaper(in, fit_rows, method, lin, angle_sigma_rad, out, gi, sm);
+  }
+  gi.sphere_coverage = Coverage(table, fit_rows, out.reference_used.nse_nT);
+  CountSegments(table, fit_rows, gi);
+  sm.model = out.model;
+  sm.b_nse_nT = out.reference_used.nse_nT;
+  sm.sigma = out.noise_estimate;
+}
+
+/// A clipped output repeats its rail value: count, per axis and end, the
+/// samples within 0.001 σ of the extreme (one sample for noisy, unclipped data).
+void FindFlatExtremes(const SampleTable& table, double noise_estimate, GateInputs& gi) {
+  for (int axis = 0; axis < 3 && !table.rows.empty(); ++axis) {
+    double lo = table.rows.front().v(axis), hi = lo;
+    for (const Sample& s : table.rows) {
+      lo = std::min(lo, s.v(axis));
+      hi = std::max(hi, s.v(axis));
+    }
+    const double tol = 1e-3 * noise_estimate;
+    std::size_t n_lo = 0, n_hi = 0;
+    for (const Sample& s : table.rows) {
+      n_lo += s.v(axis) <= lo + tol ? 1U : 0U;
+      n_hi += s.v(axis) >= hi - tol ? 1U : 0U;
+    }
+    for (const bool high : {false, true}) {
+      const std::size_t n = high ? n_hi : n_lo;
+      if (n > gi.flat_extreme_samples) {
+        gi.flat_extreme_samples = n;
+        gi.flat_extreme_axis = axis;
+        gi.flat_extreme_high = high;
+      }
+    }
+  }
+}
+
+/// Figures on held-out data when there are any (MODEL.md §9), over the inliers
+/// by the fit's own outlier rule; the outliers are counted beside.
+void Evaluate(const CalibrationInput& in, const std::vector<std::size_t>& fit_rows,
+              const std::vector<std::size_t>& validate_rows, Method method, const ScatterModel& sm,
+              double ellipsoid_sigma_nT, CalibrationOutcome& out, GateInputs& gi) {
+  const SampleTable& table = in.table;
+  const double f = in.reference.total_nT();
+  const bool attitudes = table.attitudes_known && method != Method::kEllipsoid;
+  const std::vector<std::size_t> eval_rows =
+      ChooseEvaluation(table, fit_rows, validate_rows, attitudes, &out.evaluated_on);
+  const bool held_out = !validate_rows.empty();
+  const std::vector<std::size_t>& checked = held_out ? validate_rows : fit_rows;
+  HeldOut h;
+  if (attitudes) {
+    h = CheckHeldOut(table, checked, sm, kOutlierThreshold);
+  } else {
+    // Attitude-free: radial errors against the ellipsoid's radial noise.
+    h.outlier.assign(table.rows.size(), 0);
+    const Compensator comp(out.model);
+    const double sigma_nT = ellipsoid_sigma_nT > 0.0 ? ellipsoid_sigma_nT : 1e-12;
+    double ss = 0.0;
+    std::size_t n = 0;
+    for (const std::size_t i : checked) {
+      const double e = comp.Apply(table.rows[i].v).norm() - f;
+      if (std::abs(e) > kOutlierThreshold * sigma_nT) {
+        h.outlier[i] = 1;
+        ++h.outliers;
+        continue;
+      }
+      ss += e * e;
+      ++n;
+    }
+    h.ratio = n > 0 ? std::sqrt(ss / static_cast<double>(n)) / sigma_nT : 0.0;
+  }
+  std::vector<std::size_t> eval_inliers;
+  for (const std::size_t i : eval_rows) {
+    if (h.outlier[i] == 0) eval_inliers.push_back(i);
+  }
+  out.evaluation_samples = eval_inliers.size();
+  out.evaluation_outliers = eval_rows.size() - eval_inliers.size();
+  const SensorModel before = calib::PerAxisConversion(out.model);
+  const Figures a = FiguresOver(table, eval_inliers, out.model, out.reference_used, attitudes);
+  const Figures b = FiguresOver(table, eval_inliers, before, out.reference_used, attitudes);
+  out.field_error_after_nT = a.field;
+  out.field_error_before_nT = b.field;
+  if (attitudes) {
+    out.roll_error_after_deg = a.roll;
+    out.roll_error_before_deg = b.roll;
+  }
+  if (held_out) {
+    gi.validation_evaluated = true;
+    gi.validation_ratio = h.ratio;
+    gi.validation_samples = checked.size();
+    gi.validation_outliers = h.outliers;
+  }
+}
+
 }  // namespace
 
 std::string_view ToString(Method method) {
@@ -279,7 +530,6 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
   RequireFinite(table, fit_rows);
   const std::vector<std::size_t> validate_rows = RowsWithRole(table, SegmentRole::kValidate);
   RequireFinite(table, validate_rows);
-  const double f = in.reference.total_nT();
 
   CalibrationOutcome out;
   out.method_used = method;
@@ -288,7 +538,7 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
   gi.attitudes_known = table.attitudes_known;
   gi.nominal_gain = in.nominal_gain;
   gi.nominal_zero = in.nominal_zero;
-  gi.reference_total_nT = f;
+  gi.reference_total_nT = in.reference.total_nT();
   gi.total_from_scalar = in.total_from_scalar;
   gi.samples = fit_rows.size();
   gi.right_handed_axes = in.right_handed_axes;
@@ -298,157 +548,10 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
   // The noise model the held-out data are judged by (attitude methods).
   ScatterModel sm;
   double ellipsoid_sigma_nT = 0.0;
-
   if (method == Method::kEllipsoid) {
-    std::vector<Eigen::Vector3d> v;
-    v.reserve(fit_rows.size());
-    for (const std::size_t i : fit_rows) v.push_back(table.rows[i].v);
-    const EllipsoidResult e = FitEllipsoidRefined(v, f);
-    out.model = e.model;
-    out.matrix_std = e.matrix_std;
-    out.offset_std = e.offset_std;
-    // Radial noise in nT back to output units through the mean gain.
-    out.noise_estimate = e.noise_sigma_nT * e.model.matrix.rowwise().norm().mean();
-    ellipsoid_sigma_nT = e.noise_sigma_nT;
-    out.samples_used = e.samples_used;
-    out.outliers_rejected = e.outliers;
-    out.solver =
-        SolverSummary{e.converged ? "CONVERGENCE" : "NO_CONVERGENCE", 0, 0.0, 0.0, e.converged};
-    gi.residual_ratio = e.residual_ratio;
-    gi.noise_from_sweeps = false;
-    gi.sphere_coverage = e.sphere_coverage;
-    gi.parameter_std_evaluated = true;
-    if (e.matrix_std && e.offset_std) {
-      gi.relative_parameter_std = RelativeStd(*e.matrix_std, *e.offset_std, e.model, f);
-    }
+    ellipsoid_sigma_nT = FitEllipsoidMethod(in, fit_rows, out, gi);
   } else {
-    const LinearFit lin = FitLinear(table, fit_rows, in.reference.nse_nT);
-    // The service's robust fit: the method itself, and the paper method's noise model.
-    const auto fit_robust = [&]() {
-      RobustOptions ro;
-      ro.estimate_pitch_zero = in.estimate_pitch_zero;
-      ro.outlier_threshold = kOutlierThreshold;
-      ro.angle_sigma_rad = angle_sigma_rad;
-      return FitRobust(table, fit_rows, in.reference, lin.model, ro);
-    };
-    if (method == Method::kRobust) {
-      const RobustFit r = fit_robust();
-      out.model = r.model;
-      out.reference_used = r.field;
-      out.inclination_deg = RadToDeg(r.inclination_rad);
-      out.declination_deg = RadToDeg(r.declination_rad);
-      if (in.estimate_pitch_zero) {
-        out.pitch_zero_deg = RadToDeg(r.pitch_zero_rad);
-        gi.pitch_zero_deg = out.pitch_zero_deg;
-      }
-      out.matrix_std = r.matrix_std;
-      out.offset_std = r.offset_std;
-      out.noise_estimate = r.noise_sigma;
-      out.samples_used = r.samples_used;
-      out.outliers_rejected = r.outliers;
-      out.solver =
-          SolverSummary{r.termination, r.iterations, r.initial_cost, r.final_cost, r.converged};
-      gi.residual_ratio = r.scatter_ratio;
-      gi.noise_from_sweeps = r.noise_from_sweeps;
-      gi.parameter_std_evaluated = true;
-      if (r.matrix_std && r.offset_std) {
-        gi.relative_parameter_std = RelativeStd(*r.matrix_std, *r.offset_std, r.model, f);
-      }
-      gi.field_direction_deviation_deg = AngleDeg(r.field.nse_nT, in.reference.nse_nT);
-      sm.pitch_zero_rad = r.pitch_zero_rad;
-      sm.angle_sigma_rad = r.angle_sigma_rad;
-    } else {
-      if (method == Method::kPaper) {
-        out.model = calib::SolveStaged(table, in.reference).model;
-      } else {
-        out.model = lin.model;
-        out.matrix_std = lin.matrix_std;
-        out.offset_std = lin.offset_std;
-        gi.parameter_std_evaluated = true;
-        gi.relative_parameter_std = RelativeStd(lin.matrix_std, lin.offset_std, lin.model, f);
-      }
-      // Grade against the same model-free noise and the same combined noise
-      // model the robust method uses.
-      SweepSummaryOptions so;
-      so.outlier_threshold = kOutlierThreshold;
-      const SweepSummaries sums = SummariseSweeps(table, fit_rows, so);
-      double sigma = sums.noise_sigma;
-      gi.noise_from_sweeps = sigma > 0.0;
-      if (!(sigma > 0.0)) {
-        std::vector<double> r;
-        BodyFieldEvaluator body(in.reference.nse_nT);
-        for (const std::size_t i : sums.other_rows) {
-          const Eigen::Vector3d e = table.rows[i].v - out.model.Predict(body(table.rows[i]));
-          r.insert(r.end(), {e(0), e(1), e(2)});
-        }
-        sigma = std::max(RobustSigma(r), 1e-15);
-      }
-      sm.model = out.model;
-      sm.b_nse_nT = in.reference.nse_nT;
-      sm.sigma = sigma;
-      sm.angle_sigma_rad =
-          angle_sigma_rad ? *angle_sigma_rad : EstimateAngleSigma(table, sums, sums.other_rows, sm);
-      const ScatterDistances d = Distances(table, sums, sums.other_rows, sm);
-      std::vector<std::size_t> kept, rejected;
-      SplitOutliers(sums.other_rows, d.sample, kOutlierThreshold, &kept, &rejected);
-      ScatterDistances dk;
-      dk.sweep = d.sweep;
-      for (const double x : d.sample) {
-        if (x <= kOutlierThreshold * kOutlierThreshold) dk.sample.push_back(x);
-      }
-      gi.residual_ratio = CombinedResidualRatio(dk, 12);
-      if (method == Method::kPaper) {
-        // The staged method has no covariance: resampled under the run's noise
-        // model, taken about the robust fit (which also estimates the field
-        // direction and the pitch zero). About the staged solution its own
-        // misfit reads as turntable scatter (M12 35x in scenario A); about the
-        // least-squares model too many samples read as spikes (scenario B,
-        // docs/estimators.md).
-        const RobustFit best = fit_robust();
-        ScatterModel about_best;
-        about_best.model = best.model;
-        about_best.b_nse_nT = best.field.nse_nT;
-        about_best.pitch_zero_rad = best.pitch_zero_rad;
-        about_best.sigma = sigma;
-        about_best.angle_sigma_rad = best.angle_sigma_rad;
-        about_best.refit = true;  // the robust fit of these same data
-        about_best.refit_pitch_zero = in.estimate_pitch_zero;
-        std::vector<std::size_t> spikes;
-        SplitOutliers(sums.other_rows, Distances(table, sums, sums.other_rows, about_best).sample,
-                      kOutlierThreshold, nullptr, &spikes);
-        spikes.insert(spikes.end(), sums.rejected_rows.begin(), sums.rejected_rows.end());
-        StagedNoise noise{sigma, best.angle_sigma_rad, {}, 0.0};
-        BodyFieldEvaluator body(best.field.nse_nT);
-        const double a0_deg = RadToDeg(best.pitch_zero_rad);
-        for (const std::size_t i : spikes) {
-          noise.outlier_residuals.push_back(table.rows[i].v -
-                                            best.model.Predict(body(table.rows[i], a0_deg)));
-        }
-        noise.outlier_rate =
-            static_cast<double>(spikes.size()) / static_cast<double>(fit_rows.size());
-        const std::optional<StagedStd> bs =
-            BootstrapStagedStd(table, in.reference, {best.model, best.field, a0_deg}, noise);
-        gi.parameter_std_evaluated = true;
-        if (bs) {
-          out.matrix_std = bs->matrix_std;
-          out.offset_std = bs->offset_std;
-          gi.relative_parameter_std = RelativeStd(bs->matrix_std, bs->offset_std, out.model, f);
-        }
-      }
-      const std::size_t outliers = rejected.size() + sums.rejected_rows.size();
-      out.noise_estimate = sigma;
-      out.outliers_rejected = outliers;
-      out.samples_used = fit_rows.size() - outliers;
-    }
-    gi.sphere_coverage = Coverage(table, fit_rows, out.reference_used.nse_nT);
-    const Counts counts = CountSegments(table, fit_rows);
-    gi.roll_sweeps = counts.roll;
-    gi.yaw_sweeps = counts.yaw;
-    gi.pitch_sweeps = counts.pitch;
-    gi.static_samples = counts.statics;
-    sm.model = out.model;
-    sm.b_nse_nT = out.reference_used.nse_nT;
-    sm.sigma = out.noise_estimate;
+    FitAttitudeMethod(in, fit_rows, method, angle_sigma_rad, out, gi, sm);
   }
   out.angle_sigma_deg = RadToDeg(sm.angle_sigma_rad);
   out.staged = StagedParameters::FromModel(out.model);
@@ -457,86 +560,10 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
   gi.angle_sigma_deg = out.angle_sigma_deg;
   gi.angle_sigma_declared = out.angle_sigma_declared;
   gi.outliers = out.outliers_rejected;
-  // A clipped output repeats its rail value: count, per axis and end, the
-  // samples within 0.001 σ of the extreme (one sample for noisy, unclipped data).
   gi.table_samples = table.rows.size();
-  for (int axis = 0; axis < 3 && !table.rows.empty(); ++axis) {
-    double lo = table.rows.front().v(axis), hi = lo;
-    for (const Sample& s : table.rows) {
-      lo = std::min(lo, s.v(axis));
-      hi = std::max(hi, s.v(axis));
-    }
-    const double tol = 1e-3 * out.noise_estimate;
-    std::size_t n_lo = 0, n_hi = 0;
-    for (const Sample& s : table.rows) {
-      n_lo += s.v(axis) <= lo + tol ? 1U : 0U;
-      n_hi += s.v(axis) >= hi - tol ? 1U : 0U;
-    }
-    for (const bool high : {false, true}) {
-      const std::size_t n = high ? n_hi : n_lo;
-      if (n > gi.flat_extreme_samples) {
-        gi.flat_extreme_samples = n;
-        gi.flat_extreme_axis = axis;
-        gi.flat_extreme_high = high;
-      }
-    }
-  }
+  FindFlatExtremes(table, out.noise_estimate, gi);
   gi.solver = out.solver;
-
-  // Figures on held-out data when there are any (MODEL.md §9), over the
-  // inliers by the fit's own outlier rule; the outliers are counted beside.
-  const bool attitudes = table.attitudes_known && method != Method::kEllipsoid;
-  const std::vector<std::size_t> eval_rows =
-      ChooseEvaluation(table, fit_rows, validate_rows, attitudes, &out.evaluated_on);
-  const bool held_out = !validate_rows.empty();
-  const std::vector<std::size_t>& checked = held_out ? validate_rows : fit_rows;
-  std::vector<char> outlier(table.rows.size(), 0);
-  std::size_t checked_outliers = 0;
-  double validation_ratio = 0.0;
-  if (attitudes) {
-    const HeldOut h = CheckHeldOut(table, checked, sm, kOutlierThreshold);
-    outlier = h.outlier;
-    checked_outliers = h.outliers;
-    validation_ratio = h.ratio;
-  } else {
-    // Attitude-free: radial errors against the ellipsoid's radial noise.
-    const Compensator comp(out.model);
-    const double sigma_nT = ellipsoid_sigma_nT > 0.0 ? ellipsoid_sigma_nT : 1e-12;
-    double ss = 0.0;
-    std::size_t n = 0;
-    for (const std::size_t i : checked) {
-      const double e = comp.Apply(table.rows[i].v).norm() - f;
-      if (std::abs(e) > kOutlierThreshold * sigma_nT) {
-        outlier[i] = 1;
-        ++checked_outliers;
-        continue;
-      }
-      ss += e * e;
-      ++n;
-    }
-    validation_ratio = n > 0 ? std::sqrt(ss / static_cast<double>(n)) / sigma_nT : 0.0;
-  }
-  std::vector<std::size_t> eval_inliers;
-  for (const std::size_t i : eval_rows) {
-    if (outlier[i] == 0) eval_inliers.push_back(i);
-  }
-  out.evaluation_samples = eval_inliers.size();
-  out.evaluation_outliers = eval_rows.size() - eval_inliers.size();
-  const SensorModel before = calib::PerAxisConversion(out.model);
-  const Figures a = FiguresOver(table, eval_inliers, out.model, out.reference_used, attitudes);
-  const Figures b = FiguresOver(table, eval_inliers, before, out.reference_used, attitudes);
-  out.field_error_after_nT = a.field;
-  out.field_error_before_nT = b.field;
-  if (attitudes) {
-    out.roll_error_after_deg = a.roll;
-    out.roll_error_before_deg = b.roll;
-  }
-  if (held_out) {
-    gi.validation_evaluated = true;
-    gi.validation_ratio = validation_ratio;
-    gi.validation_samples = checked.size();
-    gi.validation_outliers = checked_outliers;
-  }
+  Evaluate(in, fit_rows, validate_rows, method, sm, ellipsoid_sigma_nT, out, gi);
   out.quality = EvaluateGates(gi, in.limits);
   return out;
 }
