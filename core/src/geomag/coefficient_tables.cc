@@ -141,72 +141,94 @@ std::size_t CoefficientSet::Index(int n, int m) const {
   return static_cast<std::size_t>(n * (degree + 1) + m);
 }
 
-ConvertedModel ParseIgrfTable(std::string_view text, std::string_view file_name) {
-  const std::vector<std::string_view> lines = SplitLines(text);
+// What an IGRF table's lines hold, as they are read.
+struct IgrfTable {
   int generation = 0;
   std::vector<double> epochs;
   std::string sv_label;
   std::map<std::tuple<char, int, int>, std::vector<double>> rows;
   int max_n = 0;
+};
+
+// A title, comment, column-name or epoch line; false for a coefficient line.
+bool ReadIgrfHeaderLine(const std::vector<std::string_view>& f, std::string_view file_name,
+                        std::size_t line_no, IgrfTable& t) {
+  if (f[0].starts_with("#")) {
+    // "# 14th Generation International Geomagnetic Reference Field ..."
+    if (t.generation == 0 && f.size() >= 3 && f[2] == "Generation") {
+      std::string_view ord = f[1];
+      std::size_t digits = 0;
+      while (digits < ord.size() && ord[digits] >= '0' && ord[digits] <= '9') ++digits;
+      if (digits == 0 || !ParseInt(ord.substr(0, digits), &t.generation)) {
+        Fail(file_name, line_no,
+             "cannot read the IGRF generation from \"" + std::string(ord) + "\"");
+      }
+    }
+    return true;
+  }
+  if (f[0] == "c/s") return true;  // "c/s deg ord IGRF DGRF ... SV"
+  if (f[0] == "g/h") {             // "g/h n m 1900.0 ... 2025.0 2025-30"
+    if (f.size() < 5) Fail(file_name, line_no, "the epoch header has no epochs");
+    for (std::size_t k = 3; k + 1 < f.size(); ++k) {
+      double e = 0.0;
+      if (!ParseDouble(f[k], &e)) {
+        Fail(file_name, line_no, "epoch \"" + std::string(f[k]) + "\" is not a number");
+      }
+      t.epochs.push_back(e);
+    }
+    t.sv_label = std::string(f.back());
+    return true;
+  }
+  return false;
+}
+
+// A coefficient line "g n m value per epoch ... SV".
+void ReadIgrfCoefficients(const std::vector<std::string_view>& f, std::string_view file_name,
+                          std::size_t line_no, IgrfTable& t) {
+  if (t.epochs.empty()) Fail(file_name, line_no, "coefficients before the g/h epoch header");
+  if (f.size() != 3 + t.epochs.size() + 1) {
+    Fail(file_name, line_no,
+         "expected " + std::to_string(3 + t.epochs.size() + 1) + " columns, found " +
+             std::to_string(f.size()));
+  }
+  if (f[0] != "g" && f[0] != "h") Fail(file_name, line_no, "the first column must be g or h");
+  int n = 0;
+  int m = 0;
+  if (!ParseInt(f[1], &n) || !ParseInt(f[2], &m) || n < 1 || n > kMaxDegree || m < 0 || m > n ||
+      (f[0] == "h" && m == 0)) {
+    Fail(file_name, line_no,
+         "invalid degree/order \"" + std::string(f[1]) + " " + std::string(f[2]) + "\"");
+  }
+  std::vector<double> values;
+  for (std::size_t k = 3; k < f.size(); ++k) {
+    double v = 0.0;
+    if (!ParseDouble(f[k], &v)) {
+      Fail(file_name, line_no, "coefficient \"" + std::string(f[k]) + "\" is not a number");
+    }
+    values.push_back(v);
+  }
+  if (!t.rows.emplace(std::make_tuple(f[0][0], n, m), std::move(values)).second) {
+    Fail(file_name, line_no,
+         "duplicate coefficient " + std::string(f[0]) + "(" + std::to_string(n) + "," +
+             std::to_string(m) + ")");
+  }
+  t.max_n = std::max(t.max_n, n);
+}
+
+ConvertedModel ParseIgrfTable(std::string_view text, std::string_view file_name) {
+  const std::vector<std::string_view> lines = SplitLines(text);
+  IgrfTable t;
   for (std::size_t i = 0; i < lines.size(); ++i) {
     const std::size_t line_no = i + 1;
     const std::vector<std::string_view> f = SplitFields(lines[i]);
     if (f.empty()) continue;
-    if (f[0].starts_with("#")) {
-      // "# 14th Generation International Geomagnetic Reference Field ..."
-      if (generation == 0 && f.size() >= 3 && f[2] == "Generation") {
-        std::string_view ord = f[1];
-        std::size_t digits = 0;
-        while (digits < ord.size() && ord[digits] >= '0' && ord[digits] <= '9') ++digits;
-        if (digits == 0 || !ParseInt(ord.substr(0, digits), &generation)) {
-          Fail(file_name, line_no,
-               "cannot read the IGRF generation from \"" + std::string(ord) + "\"");
-        }
-      }
-      continue;
-    }
-    if (f[0] == "c/s") continue;  // "c/s deg ord IGRF DGRF ... SV"
-    if (f[0] == "g/h") {          // "g/h n m 1900.0 ... 2025.0 2025-30"
-      if (f.size() < 5) Fail(file_name, line_no, "the epoch header has no epochs");
-      for (std::size_t k = 3; k + 1 < f.size(); ++k) {
-        double e = 0.0;
-        if (!ParseDouble(f[k], &e)) {
-          Fail(file_name, line_no, "epoch \"" + std::string(f[k]) + "\" is not a number");
-        }
-        epochs.push_back(e);
-      }
-      sv_label = std::string(f.back());
-      continue;
-    }
-    if (epochs.empty()) Fail(file_name, line_no, "coefficients before the g/h epoch header");
-    if (f.size() != 3 + epochs.size() + 1) {
-      Fail(file_name, line_no,
-           "expected " + std::to_string(3 + epochs.size() + 1) + " columns, found " +
-               std::to_string(f.size()));
-    }
-    if (f[0] != "g" && f[0] != "h") Fail(file_name, line_no, "the first column must be g or h");
-    int n = 0;
-    int m = 0;
-    if (!ParseInt(f[1], &n) || !ParseInt(f[2], &m) || n < 1 || n > kMaxDegree || m < 0 || m > n ||
-        (f[0] == "h" && m == 0)) {
-      Fail(file_name, line_no,
-           "invalid degree/order \"" + std::string(f[1]) + " " + std::string(f[2]) + "\"");
-    }
-    std::vector<double> values;
-    for (std::size_t k = 3; k < f.size(); ++k) {
-      double v = 0.0;
-      if (!ParseDouble(f[k], &v)) {
-        Fail(file_name, line_no, "coefficient \"" + std::string(f[k]) + "\" is not a number");
-      }
-      values.push_back(v);
-    }
-    if (!rows.emplace(std::make_tuple(f[0][0], n, m), std::move(values)).second) {
-      Fail(file_name, line_no,
-           "duplicate coefficient " + std::string(f[0]) + "(" + std::to_string(n) + "," +
-               std::to_string(m) + ")");
-    }
-    max_n = std::max(max_n, n);
+    if (ReadIgrfHeaderLine(f, file_name, line_no, t)) continue;
+    ReadIgrfCoefficients(f, file_name, line_no, t);
   }
+  const int generation = t.generation;
+  const std::vector<double>& epochs = t.epochs;
+  const std::string& sv_label = t.sv_label;
+  const int max_n = t.max_n;
   const std::size_t end_line = lines.size();
   if (generation == 0) Fail(file_name, end_line, "no \"# Nth Generation\" title line");
   if (epochs.size() < 1 || max_n == 0) Fail(file_name, end_line, "no coefficients");
@@ -214,7 +236,7 @@ ConvertedModel ParseIgrfTable(std::string_view text, std::string_view file_name)
     for (int m = 0; m <= n; ++m) {
       for (char c : {'g', 'h'}) {
         if (c == 'h' && m == 0) continue;
-        if (!rows.contains({c, n, m})) {
+        if (!t.rows.contains({c, n, m})) {
           Fail(file_name, end_line,
                std::string("missing coefficient ") + c + "(" + std::to_string(n) + "," +
                    std::to_string(m) + ")");
@@ -245,7 +267,7 @@ ConvertedModel ParseIgrfTable(std::string_view text, std::string_view file_name)
   const std::size_t columns = epochs.size() + 1;  // epochs + SV
   for (std::size_t k = 0; k < columns; ++k) {
     CoefficientSet full = MakeSet(max_n);
-    for (const auto& [key, values] : rows) {
+    for (const auto& [key, values] : t.rows) {
       const auto& [c, n, m] = key;
       (c == 'g' ? full.g : full.h)[full.Index(n, m)] = values[k];
     }
@@ -272,6 +294,50 @@ ConvertedModel ParseIgrfTable(std::string_view text, std::string_view file_name)
   return model;
 }
 
+// The header line "2025.0            WMM-2025     11/13/2024": epoch, model
+// name and the release date as YYYY-MM-DD.
+void ReadWmmHeader(const std::vector<std::string_view>& f, std::string_view file_name,
+                   std::size_t line_no, double* epoch, std::string* model_name,
+                   std::string* release) {
+  if (f.size() != 3 || !ParseDouble(f[0], epoch) || !f[1].starts_with("WMM-")) {
+    Fail(file_name, line_no, "expected the header \"EPOCH WMM-YYYY MM/DD/YYYY\"");
+  }
+  *model_name = std::string(f[1]);
+  const std::string_view d = f[2];
+  if (d.size() != 10 || d[2] != '/' || d[5] != '/') {
+    Fail(file_name, line_no, "release date \"" + std::string(d) + "\" is not MM/DD/YYYY");
+  }
+  *release = std::string(d.substr(6, 4)) + "-" + std::string(d.substr(0, 2)) + "-" +
+             std::string(d.substr(3, 2));
+}
+
+// A coefficient row "n m g h gdot hdot" into `rows`; returns its degree n.
+int ReadWmmRow(const std::vector<std::string_view>& f, std::string_view file_name,
+               std::size_t line_no, std::map<std::pair<int, int>, std::vector<double>>& rows) {
+  if (f.size() != 6) {
+    Fail(file_name, line_no,
+         "expected 6 columns (n m g h gdot hdot), found " + std::to_string(f.size()));
+  }
+  int n = 0;
+  int m = 0;
+  if (!ParseInt(f[0], &n) || !ParseInt(f[1], &m) || n < 1 || n > kMaxDegree || m < 0 || m > n) {
+    Fail(file_name, line_no,
+         "invalid degree/order \"" + std::string(f[0]) + " " + std::string(f[1]) + "\"");
+  }
+  std::vector<double> values;
+  for (std::size_t k = 2; k < 6; ++k) {
+    double v = 0.0;
+    if (!ParseDouble(f[k], &v)) {
+      Fail(file_name, line_no, "coefficient \"" + std::string(f[k]) + "\" is not a number");
+    }
+    values.push_back(v);
+  }
+  if (!rows.emplace(std::make_pair(n, m), std::move(values)).second) {
+    Fail(file_name, line_no, "duplicate row " + std::to_string(n) + " " + std::to_string(m));
+  }
+  return n;
+}
+
 ConvertedModel ParseWmmCof(std::string_view text, std::string_view file_name) {
   const std::vector<std::string_view> lines = SplitLines(text);
   double epoch = 0.0;
@@ -285,17 +351,8 @@ ConvertedModel ParseWmmCof(std::string_view text, std::string_view file_name) {
     const std::size_t line_no = i + 1;
     const std::vector<std::string_view> f = SplitFields(lines[i]);
     if (f.empty()) continue;
-    if (!header) {  // "2025.0            WMM-2025     11/13/2024"
-      if (f.size() != 3 || !ParseDouble(f[0], &epoch) || !f[1].starts_with("WMM-")) {
-        Fail(file_name, line_no, "expected the header \"EPOCH WMM-YYYY MM/DD/YYYY\"");
-      }
-      model_name = std::string(f[1]);
-      const std::string_view d = f[2];
-      if (d.size() != 10 || d[2] != '/' || d[5] != '/') {
-        Fail(file_name, line_no, "release date \"" + std::string(d) + "\" is not MM/DD/YYYY");
-      }
-      release = std::string(d.substr(6, 4)) + "-" + std::string(d.substr(0, 2)) + "-" +
-                std::string(d.substr(3, 2));
+    if (!header) {
+      ReadWmmHeader(f, file_name, line_no, &epoch, &model_name, &release);
       header = true;
       continue;
     }
@@ -303,28 +360,7 @@ ConvertedModel ParseWmmCof(std::string_view text, std::string_view file_name) {
       ended = true;
       continue;
     }
-    if (f.size() != 6) {
-      Fail(file_name, line_no,
-           "expected 6 columns (n m g h gdot hdot), found " + std::to_string(f.size()));
-    }
-    int n = 0;
-    int m = 0;
-    if (!ParseInt(f[0], &n) || !ParseInt(f[1], &m) || n < 1 || n > kMaxDegree || m < 0 || m > n) {
-      Fail(file_name, line_no,
-           "invalid degree/order \"" + std::string(f[0]) + " " + std::string(f[1]) + "\"");
-    }
-    std::vector<double> values;
-    for (std::size_t k = 2; k < 6; ++k) {
-      double v = 0.0;
-      if (!ParseDouble(f[k], &v)) {
-        Fail(file_name, line_no, "coefficient \"" + std::string(f[k]) + "\" is not a number");
-      }
-      values.push_back(v);
-    }
-    if (!rows.emplace(std::make_pair(n, m), std::move(values)).second) {
-      Fail(file_name, line_no, "duplicate row " + std::to_string(n) + " " + std::to_string(m));
-    }
-    max_n = std::max(max_n, n);
+    max_n = std::max(max_n, ReadWmmRow(f, file_name, line_no, rows));
   }
   const std::size_t end_line = lines.size();
   if (!header || max_n == 0) Fail(file_name, end_line, "no coefficients");
