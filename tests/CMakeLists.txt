@@ -17,6 +17,7 @@ function(magcal_add_test name)
     PROPERTIES ENVIRONMENT "MAGCAL_GEOMAG_DIR=${MAGCAL_GEOMAG_BUILD_DIR}" COST ${ARG_COST})
 endfunction()
 
+add_subdirectory(support)
 add_subdirectory(core)
 add_subdirectory(storage)
 add_subdirectory(api)
@@ -46,6 +47,13 @@ if(MAGCAL_TEST_PREFIX STREQUAL "")
   add_test(NAME DeployFilesHoldTheirPromises
            COMMAND ${MAGCAL_BASH} ${PROJECT_SOURCE_DIR}/tests/deploy_check.sh ${PROJECT_SOURCE_DIR})
   set_tests_properties(DeployFilesHoldTheirPromises PROPERTIES TIMEOUT 60 LABELS docs)
+  # Issue 15: no product file over 500 lines, no function over 80 lines without a
+  # "long because" reason in the comment above it.
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_test(NAME ProductFilesAndFunctionsStayShort
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/code_size_check.py
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(ProductFilesAndFunctionsStayShort PROPERTIES TIMEOUT 60 LABELS docs)
 endif()
 
 option(MAGCAL_FUZZ "Build the libFuzzer targets (clang only; deploy/fuzz.sh)" OFF)

@@ -1,23 +1,17 @@
 # Tests of the clients: the library's pieces, the CLI's error paths (no server
 # needed), and black-box end-to-end runs of `magcal` against the real
-# magcal-server on a free loopback port with a temporary database.
-add_library(magcal_clients_test_harness STATIC harness.cc)
-target_link_libraries(magcal_clients_test_harness PUBLIC PkgConfig::HTTPLIB GTest::gtest
-  PRIVATE magcal::options)
-add_dependencies(magcal_clients_test_harness magcal)
-target_compile_definitions(magcal_clients_test_harness PRIVATE MAGCAL_CLI_BIN="$<TARGET_FILE:magcal>")
+# magcal-server on a free loopback port with a temporary database; magcal_test_support
+# (tests/support/) runs both binaries.
 
 magcal_add_test(clients_library_test SOURCES library_test.cc
-  LIBS magcal_clients_test_harness magcal::clients)
+  LIBS magcal_test_support magcal::clients)
 
 magcal_add_test(clients_cli_errors_test SOURCES cli_errors_test.cc
-  LIBS magcal_clients_test_harness magcal::wire)
+  LIBS magcal_test_support magcal::wire)
 
 if(TARGET magcal-server)
   magcal_add_test(clients_e2e_test SOURCES e2e_test.cc
-    LIBS magcal_clients_test_harness magcal::clients magcal::wire)
-  add_dependencies(clients_e2e_test magcal-server)
-  target_compile_definitions(clients_e2e_test PRIVATE MAGCAL_SERVER_BIN="$<TARGET_FILE:magcal-server>")
+    LIBS magcal_test_support magcal::clients magcal::wire)
 endif()
 
 # `magcal --version`: the release version and the revision, one line, nothing else.

@@ -5,7 +5,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "harness.h"
+#include "magcal/testing/http.h"
+#include "magcal/testing/magcal_cli.h"
+#include "magcal/testing/temp_dir.h"
 #include "magcal/wire/resources.h"
 
 namespace magcal::testing {
@@ -53,7 +55,7 @@ TEST(MagcalCli, SubmitOfAnInvalidBodyNamesThePlaceBeforeAnythingIsSent) {
     "samples": {"columns": ["segment","yaw_deg","pitch_deg","roll_deg","vx","vy","vz"],
     "rows": [[0,0,0,0,1,2,3],[0,0,0,0,"x",2,3]]}})");
   const RunResult r = Magcal({"submit", "SN-1", dir / "bad.json", "--server",
-                              "http://127.0.0.1:" + std::to_string(ClosedLoopbackPort())});
+                              "http://127.0.0.1:" + std::to_string(FreeLoopbackPort())});
   EXPECT_EQ(r.exit_code, 2);
   ExpectOneErrorLine(r, "/samples/rows/1/4");
 }
@@ -74,7 +76,7 @@ TEST(MagcalCli, AnInvalidSerialIsBadInput) {
 
 TEST(MagcalCli, AServerThatIsNotListeningIsUnreachable) {
   const TempDir dir;
-  const std::string url = "http://127.0.0.1:" + std::to_string(ClosedLoopbackPort());
+  const std::string url = "http://127.0.0.1:" + std::to_string(FreeLoopbackPort());
   RunResult r = Magcal({"field", "--latitude", "30.67", "--longitude", "104.06", "--date",
                         "2020-01-01", "--attempts", "1"},
                        {{"MAGCAL_SERVER", url}});

@@ -11,14 +11,14 @@
 #include <sstream>
 #include <thread>
 
-#include "harness.h"
 #include "magcal/client/client.h"
+#include "magcal/testing/losing_proxy.h"
+#include "magcal/testing/magcal_cli.h"
+#include "magcal/testing/server_process.h"
 #include "magcal/wire/resources.h"
 
 namespace magcal::testing {
 namespace {
-
-const std::string kServer = MAGCAL_SERVER_BIN;
 
 // A small but complete protocol: 220 segments per repetition, both repetitions.
 std::vector<std::string> SimulateArgs(const std::string& output) {
@@ -49,7 +49,9 @@ class EndToEnd : public ::testing::Test {
   std::unique_ptr<ServerProcess> server_;
   void SetUp() override {
     std::filesystem::create_directories(dir_.path() / "server");
-    server_ = std::make_unique<ServerProcess>(kServer, dir_.path() / "server");
+    ServerProcess::Options options;
+    options.directory = dir_.path() / "server";
+    server_ = std::make_unique<ServerProcess>(options);
   }
   std::map<std::string, std::string> Env() const {
     return {{"MAGCAL_SERVER", server_->url()}, {"MAGCAL_CACHE_DIR", dir_ / "cache"}};
@@ -170,7 +172,7 @@ TEST_F(EndToEnd, ParamsRevalidatesWithEtagAndAnswersFromTheCacheWhenTheServerIsD
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("static const double MAGCAL_COMPENSATION_MATRIX[3][3]"), std::string::npos);
 
-  server_->Stop();
+  server_->Terminate();
   r = Magcal({"params", "SN-E2E-2", "--attempts", "1"}, Env());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.out, first.out);
@@ -249,7 +251,8 @@ TEST_F(EndToEnd, ServerAnswersMapToTheDocumentedExitCodes) {
 }
 
 TEST_F(EndToEnd, KeysAreRequiredOnceConfigured) {
-  RunResult k = RunProcess({kServer, "keys", "create", "--role", "reader", "--db", server_->db()});
+  RunResult k =
+      RunServerCommand({"keys", "create", "--role", "reader", "--db", server_->db_path().string()});
   ASSERT_EQ(k.exit_code, 0) << k.err;
   std::string reader_key = k.out;
   while (!reader_key.empty() && std::isspace(static_cast<unsigned char>(reader_key.back()))) {

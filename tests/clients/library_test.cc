@@ -3,11 +3,11 @@
 
 #include <gtest/gtest.h>
 
-#include "harness.h"
 #include "magcal/client/cache.h"
 #include "magcal/client/compensator.h"
 #include "magcal/client/errors.h"
 #include "magcal/sim/simulator.h"
+#include "magcal/testing/temp_dir.h"
 
 namespace magcal::client {
 namespace {

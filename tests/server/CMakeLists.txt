@@ -1,12 +1,9 @@
-# Black-box tests: the real magcal-server binary on a free loopback port.
-add_library(magcal_server_harness STATIC server_harness.cc)
-target_link_libraries(magcal_server_harness PUBLIC PkgConfig::HTTPLIB Eigen3::Eigen PRIVATE magcal::options)
-target_compile_definitions(magcal_server_harness PUBLIC MAGCAL_SERVER_BINARY="$<TARGET_FILE:magcal-server>")
-add_dependencies(magcal_server_harness magcal-server)
+# Black-box tests: the real magcal-server binary on a free loopback port, started and spoken
+# to by magcal_test_support (tests/support/).
 
 magcal_add_test(magcal_server_smoke_test
   SOURCES server_smoke_test.cc
-  LIBS magcal_server_harness magcal::version nlohmann_json::nlohmann_json)
+  LIBS magcal_test_support magcal::version nlohmann_json::nlohmann_json)
 target_compile_definitions(magcal_server_smoke_test PRIVATE MAGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # `magcal-server --version`: the release version and the revision, one line, nothing else.
@@ -17,16 +14,16 @@ set_tests_properties(${MAGCAL_TEST_PREFIX}magcal_server_version PROPERTIES
 
 magcal_add_test(magcal_server_calibration_test
   SOURCES server_calibration_test.cc
-  LIBS magcal_server_harness magcal::wire magcal::core nlohmann_json::nlohmann_json)
+  LIBS magcal_test_support magcal::wire magcal::core nlohmann_json::nlohmann_json)
 
 magcal_add_test(magcal_server_figures_test
   SOURCES server_figures_test.cc
-  LIBS magcal_server_harness magcal::wire magcal::core nlohmann_json::nlohmann_json)
+  LIBS magcal_test_support magcal::wire magcal::core nlohmann_json::nlohmann_json)
 
 # Issue 14: the hostile-input battery, directly and through deploy/nginx's config.
 magcal_add_test(magcal_hostile_input_test
   SOURCES hostile_input_test.cc
-  LIBS magcal_server_harness magcal::wire nlohmann_json::nlohmann_json
+  LIBS magcal_test_support magcal::wire nlohmann_json::nlohmann_json
   COST 50)
 target_compile_definitions(magcal_hostile_input_test PRIVATE MAGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
@@ -34,14 +31,14 @@ target_compile_definitions(magcal_hostile_input_test PRIVATE MAGCAL_SOURCE_DIR="
 # SIGKILLed replicas, a database outage).
 magcal_add_test(magcal_server_replicas_test
   SOURCES server_replicas_test.cc
-  LIBS magcal_server_harness magcal_postgres_test_server magcal::wire magcal::core
+  LIBS magcal_test_support magcal_postgres_test_server magcal::wire magcal::core
        nlohmann_json::nlohmann_json Threads::Threads
   COST 40)
 
 # Issue 18: `magcal-server migrate-store` from SQLite to PostgreSQL, black-box round trip.
 magcal_add_test(magcal_server_migrate_store_test
   SOURCES server_migrate_store_test.cc
-  LIBS magcal_server_harness magcal_postgres_test_server magcal::wire magcal::core
+  LIBS magcal_test_support magcal_postgres_test_server magcal::wire magcal::core
        nlohmann_json::nlohmann_json SQLite::SQLite3
   COST 15)
 

@@ -12,7 +12,6 @@
 #include <poll.h>
 #include <signal.h>
 #include <sys/socket.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -21,6 +20,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <regex>
@@ -28,8 +28,8 @@
 #include <thread>
 #include <vector>
 
+#include "magcal/testing/server_process.h"
 #include "magcal/wire/gzip.h"
-#include "server_harness.h"
 
 namespace magcal::testing {
 namespace {
@@ -241,7 +241,7 @@ long PeakAboveIdleKib(pid_t pid, const std::string& name, const std::function<vo
   return above;
 }
 
-std::string Token(const CommandResult& r) {
+std::string Token(const RunResult& r) {
   std::string token = r.out;
   while (!token.empty() && (token.back() == '\n' || token.back() == '\r')) token.pop_back();
   return token;
@@ -255,10 +255,10 @@ class Nginx {
   Nginx(const std::filesystem::path& dir, int upstream_port) : dir_(dir) {
     const std::filesystem::path src = MAGCAL_SOURCE_DIR "/deploy/nginx";
     std::filesystem::create_directories(dir_ / "site");
-    std::string conf = Read(src / "nginx.conf");
-    std::string site = Read(src / "magcal.d/http.conf");
-    std::string locations = Read(src / "magcal-locations.inc");
-    port_ = FreePort();
+    std::string conf = ReadFile(src / "nginx.conf");
+    std::string site = ReadFile(src / "magcal.d/http.conf");
+    std::string locations = ReadFile(src / "magcal-locations.inc");
+    port_ = FreeLoopbackPort();
     auto replace = [](std::string& s, const std::string& from, const std::string& to) {
       const auto at = s.find(from);
       if (at == std::string::npos) throw std::runtime_error("nginx config lacks: " + from);
@@ -285,15 +285,11 @@ class Nginx {
     // connection limit stays as configured).
     std::regex rate("rate=[0-9]+r/s");
     conf = std::regex_replace(conf, rate, "rate=10000r/s");
-    Write(dir_ / "nginx.conf", conf);
-    Write(dir_ / "site/http.conf", site);
-    Write(dir_ / "site/locations.inc", locations);
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      ::execl(kBinary, kBinary, "-p", dir_.c_str(), "-c", (dir_ / "nginx.conf").c_str(), "-g",
-              "daemon off;", static_cast<char*>(nullptr));
-      ::_exit(127);
-    }
+    WriteFile(dir_ / "nginx.conf", conf);
+    WriteFile(dir_ / "site/http.conf", site);
+    WriteFile(dir_ / "site/locations.inc", locations);
+    process_ = std::make_unique<ChildProcess>(std::vector<std::string>{
+        kBinary, "-p", dir_.string(), "-c", (dir_ / "nginx.conf").string(), "-g", "daemon off;"});
     const auto deadline = Clock::now() + std::chrono::seconds(10);
     while (Clock::now() < deadline) {
       const int fd = Connect(port_);
@@ -301,55 +297,21 @@ class Nginx {
         ::close(fd);
         return;
       }
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) break;
+      if (process_->TryWait()) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
-    throw std::runtime_error("nginx did not start: " + Read(dir_ / "error.log"));
+    throw std::runtime_error("nginx did not start: " + ReadFile(dir_ / "error.log"));
   }
-  ~Nginx() {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGQUIT);
-      const auto deadline = Clock::now() + std::chrono::seconds(5);
-      int status = 0;
-      while (::waitpid(pid_, &status, WNOHANG) == 0 && Clock::now() < deadline) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      }
-      if (::waitpid(pid_, &status, WNOHANG) == 0) {
-        ::kill(pid_, SIGKILL);
-        ::waitpid(pid_, &status, 0);
-      }
-    }
-  }
+  // SIGQUIT: nginx's graceful stop; SIGKILL if it takes longer than 5 s.
+  ~Nginx() { process_->Stop(SIGQUIT, std::chrono::seconds(5)); }
   [[nodiscard]] int port() const { return port_; }
   static bool Available() { return ::access(kBinary, X_OK) == 0; }
 
  private:
   static constexpr const char* kBinary = "/usr/sbin/nginx";
-  static std::string Read(const std::filesystem::path& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  }
-  static void Write(const std::filesystem::path& p, const std::string& s) {
-    std::ofstream out(p);
-    out << s;
-  }
-  static int FreePort() {
-    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in addr{};
-    addr.sin_family = AF_INET;
-    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
-    socklen_t len = sizeof addr;
-    ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
-    ::close(fd);
-    return ntohs(addr.sin_port);
-  }
   std::filesystem::path dir_;
   int port_ = 0;
-  pid_t pid_ = -1;
+  std::unique_ptr<ChildProcess> process_;
 };
 
 // ---------------------------------------------------------------------------------------
@@ -357,16 +319,14 @@ class Nginx {
 class Hostile : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new std::filesystem::path(std::filesystem::temp_directory_path() /
-                                     ("magcal-hostile-" + std::to_string(::getpid())));
-    std::filesystem::create_directories(*dir_);
-    const std::string db = (*dir_ / "magcal.db").string();
+    dir_ = new TempDir("magcal-hostile");
+    const std::string db = *dir_ / "magcal.db";
     admin_ =
         new std::string(Token(RunServerCommand({"keys", "create", "--role", "admin", "--db", db})));
     station_ = new std::string(
         Token(RunServerCommand({"keys", "create", "--role", "station", "--db", db})));
     ServerProcess::Options o;
-    o.directory = *dir_;
+    o.directory = dir_->path();
     o.extra_args = {"--max-body-bytes",
                     std::to_string(kBodyLimit),
                     "--max-decompressed-bytes",
@@ -384,7 +344,7 @@ class Hostile : public ::testing::Test {
                     "--max-connections-per-client",
                     std::to_string(kPerClientCap)};
     server_ = new ServerProcess(o);
-    if (Nginx::Available()) nginx_ = new Nginx(*dir_ / "nginx", server_->port());
+    if (Nginx::Available()) nginx_ = new Nginx(dir_->path() / "nginx", server_->port());
     stored_before_ = new std::string(StoredState());
   }
   static void TearDownTestSuite() {
@@ -392,8 +352,6 @@ class Hostile : public ::testing::Test {
     nginx_ = nullptr;
     delete server_;
     server_ = nullptr;
-    std::error_code ec;
-    std::filesystem::remove_all(*dir_, ec);
     delete dir_;
     delete admin_;
     delete station_;
@@ -468,14 +426,14 @@ class Hostile : public ::testing::Test {
                                      std::string(100000, 'a') + "\r\nx\r\n0\r\n\r\n")));
   }
 
-  static std::filesystem::path* dir_;
+  static TempDir* dir_;
   static std::string* admin_;
   static std::string* station_;
   static std::string* stored_before_;
   static ServerProcess* server_;
   static Nginx* nginx_;
 };
-std::filesystem::path* Hostile::dir_ = nullptr;
+TempDir* Hostile::dir_ = nullptr;
 std::string* Hostile::admin_ = nullptr;
 std::string* Hostile::station_ = nullptr;
 std::string* Hostile::stored_before_ = nullptr;

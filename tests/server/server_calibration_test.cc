@@ -12,9 +12,9 @@
 #include "magcal/calib/metrics.h"
 #include "magcal/common/angles.h"
 #include "magcal/sim/simulator.h"
+#include "magcal/testing/server_process.h"
 #include "magcal/wire/calibration_request.h"
 #include "magcal/wire/gzip.h"
-#include "server_harness.h"
 
 namespace magcal::testing {
 namespace {
@@ -494,13 +494,11 @@ TEST_F(Calibrations, HardeningRefusesHugeChunkedAndBombBodies) {
 }
 
 TEST(ServerAuth, RolesMatrix) {
-  const auto dir =
-      std::filesystem::temp_directory_path() / ("magcal-auth-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  const std::string db = (dir / "magcal.db").string();
+  const TempDir dir("magcal-auth");
+  const std::string db = dir / "magcal.db";
   auto make = [&](const char* role) {
-    const CommandResult r = RunServerCommand({"keys", "create", "--role", role, "--db", db});
-    EXPECT_EQ(r.exit_status, 0) << r.err;
+    const RunResult r = RunServerCommand({"keys", "create", "--role", role, "--db", db});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
     std::string token = r.out;
     while (!token.empty() && (token.back() == '\n' || token.back() == '\r')) token.pop_back();
     return token;
@@ -509,7 +507,7 @@ TEST(ServerAuth, RolesMatrix) {
   const std::string reader = make("reader");
   const std::string admin = make("admin");
   ServerProcess::Options o;
-  o.directory = dir;
+  o.directory = dir.path();
   ServerProcess server(o);
   struct RouteCase {
     const char* method;
@@ -552,64 +550,60 @@ TEST(ServerAuth, RolesMatrix) {
     EXPECT_EQ(r->status, 200) << open;
   }
   EXPECT_EQ(server.Terminate(), 0);
-  std::filesystem::remove_all(dir);
 }
 
 TEST(ServerKeys, ImportFromAKeyFileIsIdempotentAndTheKeysAuthenticate) {
   // The Kubernetes way (deploy/k8s): keys generated once, kept in a Secret, imported at start.
-  const auto dir =
-      std::filesystem::temp_directory_path() / ("magcal-import-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  const std::string db = (dir / "magcal.db").string();
-  CommandResult g = RunServerCommand({"keys", "generate"});
-  ASSERT_EQ(g.exit_status, 0) << g.err;
+  const TempDir dir("magcal-import");
+  const std::string db = dir / "magcal.db";
+  RunResult g = RunServerCommand({"keys", "generate"});
+  ASSERT_EQ(g.exit_code, 0) << g.err;
   std::string token = g.out;
   while (!token.empty() && (token.back() == '\n' || token.back() == '\r')) token.pop_back();
   ASSERT_EQ(token.size(), 81u) << token;
-  const std::string file = (dir / "keys.txt").string();
+  const std::string file = dir / "keys.txt";
   {
     std::ofstream out(file);
     out << "# role token label\n\nstation " << token << " line 2 station\r\n";
   }
-  CommandResult r = RunServerCommand({"keys", "import", file, "--db", db});
-  ASSERT_EQ(r.exit_status, 0) << r.err;
+  RunResult r = RunServerCommand({"keys", "import", file, "--db", db});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("1 added, 0 already present"), std::string::npos) << r.err;
   r = RunServerCommand({"keys", "import", file, "--db", db});
-  ASSERT_EQ(r.exit_status, 0) << r.err;
+  ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("0 added, 1 already present"), std::string::npos) << r.err;
   r = RunServerCommand({"keys", "list", "--db", db});
   EXPECT_NE(r.out.find("station\t"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("line 2 station"), std::string::npos) << r.out;
 
   // A bad line names the file and the line, and nothing of the file is imported.
-  const std::string bad = (dir / "bad.txt").string();
+  const std::string bad = dir / "bad.txt";
   {
     std::ofstream out(bad);
     out << "admin " << token.substr(0, 17) << std::string(64, 'a') << "\nboss " << token << "\n";
   }
   r = RunServerCommand({"keys", "import", bad, "--db", db});
-  EXPECT_EQ(r.exit_status, 1);
+  EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("bad.txt line 2: the role 'boss'"), std::string::npos) << r.err;
   // Well-formed, but the id is stored with another secret: the line is named, nothing stored.
-  const std::string clash = (dir / "clash.txt").string();
+  const std::string clash = dir / "clash.txt";
   {
     std::ofstream out(clash);
     out << "# a comment\nstation " << token.substr(0, 17) << std::string(64, 'a') << " x\n";
   }
   r = RunServerCommand({"keys", "import", clash, "--db", db});
-  EXPECT_EQ(r.exit_status, 1);
+  EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("clash.txt line 2, key 1 (id " + token.substr(0, 16) +
                        "): this id is stored with another secret"),
             std::string::npos)
       << r.err;
   EXPECT_NE(r.err.find("nothing was imported"), std::string::npos) << r.err;
-  r = RunServerCommand({"keys", "import", (dir / "missing.txt").string(), "--db", db});
-  EXPECT_EQ(r.exit_status, 1);
+  r = RunServerCommand({"keys", "import", dir / "missing.txt", "--db", db});
+  EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("cannot read the key file"), std::string::npos) << r.err;
 
   ServerProcess::Options o;
-  o.directory = dir;
+  o.directory = dir.path();
   ServerProcess server(o);
   const char* field = "/v1/field?latitude_deg=30&longitude_deg=104&date=2020-01-01";
   auto res = server.Client()->Get(field);
@@ -619,7 +613,6 @@ TEST(ServerKeys, ImportFromAKeyFileIsIdempotentAndTheKeysAuthenticate) {
   ASSERT_TRUE(res);
   EXPECT_EQ(res->status, 200) << res->body;
   EXPECT_EQ(server.Terminate(), 0);
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

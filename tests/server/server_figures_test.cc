@@ -12,8 +12,8 @@
 #include <set>
 
 #include "magcal/sim/simulator.h"
+#include "magcal/testing/server_process.h"
 #include "magcal/wire/calibration_request.h"
-#include "server_harness.h"
 
 namespace magcal::testing {
 namespace {
@@ -206,7 +206,7 @@ TEST_F(Figures, SeriesAreDecimated) {
 // they are recomputed from the stored samples and parameters: the two must be the same
 // document, byte for byte.
 TEST(FiguresAfterRestart, RecomputedFromTheStoredSamplesEqualsTheWarmedDocument) {
-  std::filesystem::path dir;
+  const TempDir dir("magcal-fig-restart");
   std::string id, warm;
   {
     ServerProcess first;
@@ -221,8 +221,6 @@ TEST(FiguresAfterRestart, RecomputedFromTheStoredSamplesEqualsTheWarmedDocument)
     warm = fig->body;
     ASSERT_EQ(first.Terminate(), 0);
     // Keep the database for the second server: copy it out of the first's directory.
-    dir = std::filesystem::temp_directory_path() / ("magcal-fig-restart-" + id);
-    std::filesystem::create_directories(dir);
     for (const char* suffix : {"", "-wal"}) {
       const std::filesystem::path from = first.db_path().string() + suffix;
       if (!std::filesystem::exists(from)) continue;
@@ -232,15 +230,13 @@ TEST(FiguresAfterRestart, RecomputedFromTheStoredSamplesEqualsTheWarmedDocument)
   }
   {
     ServerProcess::Options o;
-    o.directory = dir;
+    o.directory = dir.path();
     ServerProcess second(o);
     auto fig = second.Client()->Get(("/v1/calibrations/" + id + "/figures").c_str());
     ASSERT_TRUE(fig);
     ASSERT_EQ(fig->status, 200) << fig->body;
     EXPECT_EQ(fig->body, warm);
   }
-  std::error_code ec;
-  std::filesystem::remove_all(dir, ec);
 }
 
 TEST_F(Figures, UnknownCalibrationIs404) {

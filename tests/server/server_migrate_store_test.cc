@@ -17,8 +17,8 @@
 #include <vector>
 
 #include "calibration_bodies.h"
+#include "magcal/testing/server_process.h"
 #include "postgres_test_server.h"
-#include "server_harness.h"
 
 namespace magcal::testing {
 namespace {
@@ -35,8 +35,8 @@ std::string Trimmed(std::string s) {
 }
 
 std::string CreateKey(const std::string& db, const std::string& role) {
-  const CommandResult r = RunServerCommand({"keys", "create", "--role", role, "--db", db});
-  EXPECT_EQ(r.exit_status, 0) << r.err;
+  const RunResult r = RunServerCommand({"keys", "create", "--role", role, "--db", db});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
   return Trimmed(r.out);
 }
 
@@ -109,13 +109,8 @@ class MigrateStore : public ::testing::Test {
  protected:
   void SetUp() override {
     target_ = PostgresTestServer::Instance().CreateDatabase();
-    dir_ =
-        std::filesystem::temp_directory_path() / ("magcal-migrate-" + std::to_string(::getpid()));
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-    db_ = (dir_ / "magcal.db").string();
+    db_ = dir_ / "magcal.db";
   }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
 
   /// Keys (one revoked) and calibrations on the SQLite file; records every resource.
   void StoreOnSqlite() {
@@ -123,9 +118,9 @@ class MigrateStore : public ::testing::Test {
     station_ = CreateKey(db_, "station");
     reader_ = CreateKey(db_, "reader");
     const std::string reader_id = reader_.substr(0, reader_.find('.'));
-    ASSERT_EQ(RunServerCommand({"keys", "revoke", reader_id, "--db", db_}).exit_status, 0);
+    ASSERT_EQ(RunServerCommand({"keys", "revoke", reader_id, "--db", db_}).exit_code, 0);
     ServerProcess::Options o;
-    o.directory = dir_;
+    o.directory = dir_.path();
     ServerProcess sqlite(o);
     json rejected = json::parse(CalibrationBody(ReducedRun(9), "linear"));
     rejected["gates"] = {{"coverage", 0.999}};
@@ -160,12 +155,12 @@ class MigrateStore : public ::testing::Test {
                             "application/json");
   }
 
-  [[nodiscard]] CommandResult Migrate() const {
+  [[nodiscard]] RunResult Migrate() const {
     return RunServerCommand({"migrate-store", "--from", db_, "--to", target_});
   }
 
   std::string target_, db_, admin_, station_, reader_;
-  std::filesystem::path dir_;
+  TempDir dir_{"magcal-migrate"};
   std::vector<Posted> posted_;
   std::vector<std::string> ids_;
   std::map<std::string, int> accepted_;
@@ -174,8 +169,8 @@ class MigrateStore : public ::testing::Test {
 
 TEST_F(MigrateStore, EveryResourceIsIdenticalOnPostgresAfterTheMigration) {
   ASSERT_NO_FATAL_FAILURE(StoreOnSqlite());
-  const CommandResult m = Migrate();
-  ASSERT_EQ(m.exit_status, 0) << m.err;
+  const RunResult m = Migrate();
+  ASSERT_EQ(m.exit_code, 0) << m.err;
   std::printf("%s", m.out.c_str());
   EXPECT_NE(m.out.find("copied and verified 6 calibrations (4 accepted"), std::string::npos)
       << m.out;
@@ -219,13 +214,13 @@ TEST_F(MigrateStore, EveryResourceIsIdenticalOnPostgresAfterTheMigration) {
 
 TEST_F(MigrateStore, ASecondMigrationIntoTheNowNonEmptyTargetFailsAndChangesNothing) {
   ASSERT_NO_FATAL_FAILURE(StoreOnSqlite());
-  ASSERT_EQ(Migrate().exit_status, 0);
+  ASSERT_EQ(Migrate().exit_code, 0);
   ServerProcess::Options o;
   o.db = target_;
   ServerProcess postgres(o);
   const std::map<std::string, std::string> migrated = Record(postgres, admin_, ids_, accepted_);
-  const CommandResult again = Migrate();
-  EXPECT_NE(again.exit_status, 0);
+  const RunResult again = Migrate();
+  EXPECT_NE(again.exit_code, 0);
   EXPECT_NE(again.err.find("is not empty: it holds 6 calibrations, 3 API keys"), std::string::npos)
       << again.err;
   EXPECT_EQ(again.err.find(PostgresTestServer::Instance().password()), std::string::npos)
@@ -245,12 +240,12 @@ TEST_F(MigrateStore, AFailureHalfwayLeavesTheTargetEmpty) {
                               nullptr, nullptr, nullptr);
   sqlite3_close(handle);
   ASSERT_EQ(rc, SQLITE_OK);
-  const CommandResult m = Migrate();
-  EXPECT_NE(m.exit_status, 0);
+  const RunResult m = Migrate();
+  EXPECT_NE(m.exit_code, 0);
   EXPECT_NE(m.err.find("has no raw samples for calibration " + ids_.back()), std::string::npos)
       << m.err;
-  const CommandResult keys = RunServerCommand({"keys", "list", "--db", target_});
-  EXPECT_EQ(keys.exit_status, 0) << keys.err;
+  const RunResult keys = RunServerCommand({"keys", "list", "--db", target_});
+  EXPECT_EQ(keys.exit_code, 0) << keys.err;
   EXPECT_EQ(keys.out, "") << "keys were left in the target";
   ServerProcess::Options o;
   o.db = target_;
@@ -265,30 +260,30 @@ TEST_F(MigrateStore, AFailureHalfwayLeavesTheTargetEmpty) {
 }
 
 TEST_F(MigrateStore, ASourceThatIsNoDatabaseFailsClearly) {
-  const std::filesystem::path& dir = dir_;
+  const std::filesystem::path& dir = dir_.path();
   const std::string& target = target_;
   const std::string text = (dir / "notes.db").string();
   std::ofstream(text) << "these are not the droids you are looking for\n";
-  CommandResult r = RunServerCommand({"migrate-store", "--from", text, "--to", target});
-  EXPECT_NE(r.exit_status, 0);
+  RunResult r = RunServerCommand({"migrate-store", "--from", text, "--to", target});
+  EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("is not a magcal SQLite database"), std::string::npos) << r.err;
 
   // An empty file is an SQLite database without magcal's schema.
   const std::string empty = (dir / "empty.db").string();
   std::ofstream{empty};
   r = RunServerCommand({"migrate-store", "--from", empty, "--to", target});
-  EXPECT_NE(r.exit_status, 0);
+  EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("it has no magcal schema"), std::string::npos) << r.err;
 
   const std::string missing = (dir / "missing.db").string();
   r = RunServerCommand({"migrate-store", "--from", missing, "--to", target});
-  EXPECT_NE(r.exit_status, 0);
+  EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("no such file"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(missing)) << "the missing source was created";
 
   // A target that is no PostgreSQL connection string is refused as well.
   r = RunServerCommand({"migrate-store", "--from", text, "--to", (dir / "x.db").string()});
-  EXPECT_NE(r.exit_status, 0);
+  EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("--to must be a PostgreSQL connection string"), std::string::npos) << r.err;
 }
 

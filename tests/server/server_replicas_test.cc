@@ -26,8 +26,8 @@
 #include <vector>
 
 #include "calibration_bodies.h"
+#include "magcal/testing/server_process.h"
 #include "postgres_test_server.h"
-#include "server_harness.h"
 
 namespace magcal::testing {
 namespace {

@@ -10,7 +10,7 @@
 #include <thread>
 
 #include "magcal/common/version.h"
-#include "server_harness.h"
+#include "magcal/testing/server_process.h"
 
 namespace magcal::testing {
 namespace {
@@ -194,14 +194,14 @@ TEST(ServerLifecycle, SigtermStopsWithExitZeroAndRemovesNothing) {
 }
 
 TEST(ServerLifecycle, RefusesToListenBeyondLoopbackWithoutKeys) {
-  const CommandResult r = RunServerCommand({"--listen", "0.0.0.0:0", "--db", ":memory:"});
-  EXPECT_EQ(r.exit_status, 1);
+  const RunResult r = RunServerCommand({"--listen", "0.0.0.0:0", "--db", ":memory:"});
+  EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("without API keys"), std::string::npos) << r.err;
 }
 
 TEST(ServerLifecycle, RejectsAMalformedListenAddress) {
-  const CommandResult r = RunServerCommand({"--listen", "localhost", "--db", ":memory:"});
-  EXPECT_NE(r.exit_status, 0);
+  const RunResult r = RunServerCommand({"--listen", "localhost", "--db", ":memory:"});
+  EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("HOST:PORT"), std::string::npos) << r.err;
 }
 

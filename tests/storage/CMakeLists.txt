@@ -1,13 +1,13 @@
 # tests of storage
 magcal_add_test(storage_test
   SOURCES sqlite_store_test.cc store_behaviour_test.cc migration_test.cc timestamp_test.cc
-  LIBS magcal::storage SQLite::SQLite3)
+  LIBS magcal::storage magcal_test_support SQLite::SQLite3)
 magcal_add_test(storage_concurrency_test
   SOURCES concurrency_test.cc
-  LIBS magcal::storage Threads::Threads)
+  LIBS magcal::storage magcal_test_support Threads::Threads)
 magcal_add_test(storage_crash_test
   SOURCES crash_test.cc
-  LIBS magcal::storage)
+  LIBS magcal::storage magcal_test_support)
 # The PostgreSQL store against a server each test process starts for itself (initdb, a free
 # loopback port, a temporary directory: no two tests share anything). Fails, naming
 # deploy/install-deps.sh, where the PostgreSQL 15 server binaries are missing.
@@ -15,7 +15,7 @@ magcal_add_test(storage_crash_test
 add_library(magcal_postgres_test_server STATIC postgres_test_server.cc)
 target_include_directories(magcal_postgres_test_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(magcal_postgres_test_server
-  PUBLIC GTest::gtest
+  PUBLIC GTest::gtest magcal_test_support
   PRIVATE magcal::options magcal::core PkgConfig::LIBPQ)
 magcal_add_test(storage_postgres_test
   SOURCES postgres_store_test.cc postgres_replica_test.cc store_behaviour_test.cc

@@ -12,8 +12,8 @@ namespace magcal::storage {
 namespace {
 
 TEST(SqliteStoreConcurrency, EightWritersAndEightReadersKeepVersionsGaplessAndReadsWhole) {
-  testing::ScratchDir dir;
-  auto store = SqliteStore::Open({dir.File("concurrent.db"), 4, 10000});
+  testing::TempDir dir;
+  auto store = SqliteStore::Open({dir / "concurrent.db", 4, 10000});
   testing::CheckConcurrentWritersAndReaders(*store);
   EXPECT_EQ(store->IntegrityCheck(), "ok");
 }

@@ -54,8 +54,8 @@ int RowsFor(int seed) { return 200 + (seed * 131) % 3000; }
 }
 
 TEST(SqliteStoreCrashSafety, AcknowledgedWritesSurviveSigkillAtRandomMoments) {
-  testing::ScratchDir dir;
-  const std::string path = dir.File("crash.db");
+  testing::TempDir dir;
+  const std::string path = dir / "crash.db";
   std::mt19937 rng(20261213);
   std::uniform_int_distribution<int> delay_us(0, 40000);
   std::map<int, Ack> acknowledged;

@@ -47,8 +47,8 @@ TEST(Migrations, AreNumberedConsecutivelyFromOne) {
 }
 
 TEST(Migrations, BringAnEmptyFileToTheLatestSchema) {
-  testing::ScratchDir dir;
-  const std::string path = dir.File("new.db");
+  testing::TempDir dir;
+  const std::string path = dir / "new.db";
   {
     auto store = SqliteStore::Open({path, 1, 1000});
     EXPECT_TRUE(store->Health().ready());
@@ -60,8 +60,8 @@ TEST(Migrations, BringAnEmptyFileToTheLatestSchema) {
 }
 
 TEST(Migrations, UpgradeAVersionOneDatabaseKeepingItsData) {
-  testing::ScratchDir dir;
-  const std::string path = dir.File("v1.db");
+  testing::TempDir dir;
+  const std::string path = dir / "v1.db";
   ExecRaw(path, std::string(Migrations()[0].sql) +
                     "; PRAGMA user_version = 1;"
                     "INSERT INTO sensors (serial, first_seen_us) VALUES ('OLD-1', 1000000);");
@@ -82,8 +82,8 @@ TEST(Migrations, UpgradeAVersionOneDatabaseKeepingItsData) {
 }
 
 TEST(Migrations, RefuseADatabaseNewerThanThisBinaryNamingBothVersions) {
-  testing::ScratchDir dir;
-  const std::string path = dir.File("future.db");
+  testing::TempDir dir;
+  const std::string path = dir / "future.db";
   const int future = LatestSchemaVersion() + 5;
   ExecRaw(path, "CREATE TABLE from_the_future (x INTEGER); PRAGMA user_version = " +
                     std::to_string(future) + ";");
@@ -101,8 +101,8 @@ TEST(Migrations, RefuseADatabaseNewerThanThisBinaryNamingBothVersions) {
 }
 
 TEST(Migrations, RefuseAFileThatIsNotADatabase) {
-  testing::ScratchDir dir;
-  const std::string path = dir.File("junk.db");
+  testing::TempDir dir;
+  const std::string path = dir / "junk.db";
   std::ofstream(path) << std::string(4096, 'x');
   try {
     SqliteStore::Open({path, 1, 1000});

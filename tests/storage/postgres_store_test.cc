@@ -36,7 +36,7 @@ std::unique_ptr<PostgresStore> OpenOn(const std::string& conninfo, int pool_size
 INSTANTIATE_TEST_SUITE_P(Postgres, StoreTest,
                          ::testing::Values(StoreBackend{
                              "Postgres",
-                             [](const ScratchDir&) {
+                             [](const TempDir&) {
                                return std::unique_ptr<store::Store>(
                                    OpenOn(PostgresTestServer::Instance().CreateDatabase()));
                              }}),

@@ -14,6 +14,8 @@
 #include <memory>
 #include <string>
 
+#include "magcal/testing/temp_dir.h"
+
 namespace magcal::storage::testing {
 
 class PostgresTestServer {
@@ -48,7 +50,11 @@ class PostgresTestServer {
   int Run(const std::vector<std::string>& args, int timeout_s) const;
   [[nodiscard]] std::string LogTail() const;
 
-  std::string dir_;  // the temporary directory: data/, server.log, commands.log
+  [[nodiscard]] std::string Dir() const { return dir_->path().string(); }
+
+  // The temporary directory: data/, server.log, commands.log. Removed after the destructor's
+  // body has stopped the server, and by itself when the constructor throws.
+  std::unique_ptr<magcal::testing::TempDir> dir_;
   std::string password_;
   int port_ = 0;
   int next_database_ = 1;

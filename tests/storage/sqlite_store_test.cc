@@ -24,7 +24,7 @@ using testing::StoreTest;
 class SqliteStoreTest : public ::testing::TestWithParam<bool> {
  protected:
   void SetUp() override {
-    path_ = GetParam() ? dir_.File("magcal.db") : std::string(":memory:");
+    path_ = GetParam() ? dir_ / "magcal.db" : std::string(":memory:");
     store_ = SqliteStore::Open({path_, 2, 10000});
   }
   store::AddCalibrationResult Add(const std::string& serial, bool accepted, int seed,
@@ -33,7 +33,7 @@ class SqliteStoreTest : public ::testing::TestWithParam<bool> {
   }
   bool OnFile() const { return GetParam(); }
 
-  testing::ScratchDir dir_;
+  testing::TempDir dir_;
   std::string path_;
   std::unique_ptr<SqliteStore> store_;
 };
@@ -51,7 +51,7 @@ TEST_P(SqliteStoreTest, OpensAnEmptyDatabaseReadyAndAtTheLatestSchema) {
 TEST_P(SqliteStoreTest, BackupWritesACompleteCopyAndRefusesToOverwrite) {
   const auto a = Add("B1", true, 1).calibration;
   store_->CreateApiKey(store::Role::kReader, "r");
-  const std::string target = dir_.File("backup.db");
+  const std::string target = dir_ / "backup.db";
   store_->Backup(target);
   auto copy = SqliteStore::Open({target, 1, 1000});
   EXPECT_EQ(copy->IntegrityCheck(), "ok");
@@ -103,13 +103,13 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         testing::StoreBackend{
             "Memory",
-            [](const testing::ScratchDir&) {
+            [](const testing::TempDir&) {
               return std::unique_ptr<store::Store>(SqliteStore::Open({":memory:", 2, 10000}));
             }},
         testing::StoreBackend{"File",
-                              [](const testing::ScratchDir& dir) {
+                              [](const testing::TempDir& dir) {
                                 return std::unique_ptr<store::Store>(
-                                    SqliteStore::Open({dir.File("magcal.db"), 2, 10000}));
+                                    SqliteStore::Open({dir / "magcal.db", 2, 10000}));
                               }}),
     testing::BackendName);
 

@@ -18,7 +18,7 @@ namespace magcal::storage::testing {
 struct StoreBackend {
   std::string name;  ///< the test name suffix: "Memory", "File", "Postgres"
   /// Opens a new, empty store; `dir` is a scratch directory of the test.
-  std::function<std::unique_ptr<store::Store>(const ScratchDir& dir)> open;
+  std::function<std::unique_ptr<store::Store>(const TempDir& dir)> open;
 };
 
 /// gtest prints a parameter in test listings; the backend's name says all (its bytes
@@ -44,7 +44,7 @@ class StoreTest : public ::testing::TestWithParam<StoreBackend> {
     return store_->AddCalibration(MakeCalibration(serial, accepted, seed), Render, idem);
   }
 
-  ScratchDir dir_;
+  TempDir dir_;
   std::unique_ptr<store::Store> store_;
 };
 

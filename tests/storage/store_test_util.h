@@ -3,35 +3,16 @@
 // content is a deterministic function of a seed, so a reader can check that what it
 // got back is whole.
 
-#include <unistd.h>
-
-#include <filesystem>
 #include <string>
 
 #include "magcal/common/digest.h"
 #include "magcal/store/store.h"
+#include "magcal/testing/temp_dir.h"
 
 namespace magcal::storage::testing {
 
-/// A fresh directory under the system temp dir, removed with everything in it.
-class ScratchDir {
- public:
-  ScratchDir() {
-    path_ = std::filesystem::temp_directory_path() /
-            ("magcal-storage-" + std::to_string(::getpid()) + "-" + RandomHex(6));
-    std::filesystem::create_directories(path_);
-  }
-  ~ScratchDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  ScratchDir(const ScratchDir&) = delete;
-  ScratchDir& operator=(const ScratchDir&) = delete;
-  [[nodiscard]] std::string File(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  std::filesystem::path path_;
-};
+/// Scratch directories come from the tests' support library.
+using magcal::testing::TempDir;
 
 /// A CSV body of `rows` sample rows, different for every seed.
 inline std::string SampleCsv(int seed, int rows) {
