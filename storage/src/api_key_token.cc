@@ -98,4 +98,13 @@ store::CreatedApiKey NewApiKey(store::Role role, std::string_view label, std::st
   return out;
 }
 
+std::optional<store::ApiKeyInfo> VerifyStoredKey(const store::ApiKeyInfo& info,
+                                                 std::string_view salt, std::string_view hash,
+                                                 std::string_view secret) {
+  // Constant-time: the comparison time says nothing about how many leading digits matched.
+  if (!ConstantTimeEquals(HashApiKeySecret(salt, secret), hash)) return std::nullopt;
+  if (info.revoked_at) return std::nullopt;
+  return info;
+}
+
 }  // namespace magcal::storage

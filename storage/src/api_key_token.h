@@ -54,4 +54,10 @@ void CheckImportedKeyMatches(std::size_t index, const store::ApiKeyToImport& key
                              const ParsedApiKey& parsed, const store::ApiKeyInfo& stored,
                              std::string_view stored_salt, std::string_view stored_hash);
 
+/// Authenticate's verdict on a stored key: its info when `secret` hashes (salted, compared in
+/// constant time) to the stored hash and the key is not revoked; std::nullopt otherwise.
+std::optional<store::ApiKeyInfo> VerifyStoredKey(const store::ApiKeyInfo& info,
+                                                 std::string_view salt, std::string_view hash,
+                                                 std::string_view secret);
+
 }  // namespace magcal::storage

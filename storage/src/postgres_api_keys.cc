@@ -3,6 +3,7 @@
 #include "api_key_token.h"
 #include "magcal/common/digest.h"
 #include "postgres_store_internal.h"
+#include "store_rows.h"
 
 namespace magcal::storage {
 namespace {
@@ -15,33 +16,19 @@ constexpr const char* kInsertKey =
     "INSERT INTO api_keys (id, role, label, salt, secret_sha256, created_us) "
     "VALUES ($1, $2, $3, $4, $5, $6)";
 constexpr const char* kSelectKey =
-    "SELECT id, role, label, created_us, revoked_us, salt, secret_sha256 FROM api_keys "
-    "WHERE id = $1";
+    "SELECT " MAGCAL_STORED_KEY_COLUMNS " FROM api_keys WHERE id = $1";
 constexpr const char* kListKeys =
-    "SELECT id, role, label, created_us, revoked_us FROM api_keys ORDER BY created_us, id";
+    "SELECT " MAGCAL_API_KEY_COLUMNS " FROM api_keys ORDER BY created_us, id";
 constexpr const char* kRevokeKey =
     "UPDATE api_keys SET revoked_us = $2 WHERE id = $1 AND revoked_us IS NULL";
 constexpr const char* kCountActive = "SELECT count(*) FROM api_keys WHERE revoked_us IS NULL";
 
-store::ApiKeyInfo ReadKeyInfo(const Result& r, int row) {
-  store::ApiKeyInfo k;
-  k.id = r.Text(row, 0);
-  k.role = store::RoleFromWireName(r.Text(row, 1)).value_or(store::Role::kReader);
-  k.label = r.Text(row, 2);
-  k.created_at = store::FromUnixMicros(r.Int(row, 3));
-  if (const auto revoked = r.OptionalInt(row, 4)) k.revoked_at = store::FromUnixMicros(*revoked);
-  return k;
-}
-
-struct StoredKey {
-  store::ApiKeyInfo info;
-  std::string salt, hash;
-};
+using rows::StoredKey;
 
 std::optional<StoredKey> LoadKey(Connection& c, std::string_view id) {
   const Result r = c.Exec(kSelectKey, Params().Text(id), "reading an API key");
   if (r.Rows() == 0) return std::nullopt;
-  return StoredKey{ReadKeyInfo(r, 0), r.Text(0, 5), r.Text(0, 6)};
+  return rows::ReadStoredKey(pg::RowView{r, 0});
 }
 
 void InsertKey(Connection& c, std::string_view id, store::Role role, std::string_view label,
@@ -100,12 +87,7 @@ std::optional<store::ApiKeyInfo> PostgresStore::Authenticate(std::string_view to
   const auto stored =
       Read<std::optional<StoredKey>>([&](Connection& c) { return LoadKey(c, split->first); });
   if (!stored) return std::nullopt;
-  // Constant-time: the comparison time says nothing about how many leading digits matched.
-  if (!ConstantTimeEquals(HashApiKeySecret(stored->salt, split->second), stored->hash)) {
-    return std::nullopt;
-  }
-  if (stored->info.revoked_at) return std::nullopt;
-  return stored->info;
+  return VerifyStoredKey(stored->info, stored->salt, stored->hash, split->second);
 }
 
 bool PostgresStore::RevokeApiKey(std::string_view key_id) {
@@ -120,7 +102,7 @@ std::vector<store::ApiKeyInfo> PostgresStore::ListApiKeys() {
   return Read<std::vector<store::ApiKeyInfo>>([](Connection& c) {
     const Result r = c.Exec(kListKeys, {}, "listing API keys");
     std::vector<store::ApiKeyInfo> out;
-    for (int row = 0; row < r.Rows(); ++row) out.push_back(ReadKeyInfo(r, row));
+    for (int row = 0; row < r.Rows(); ++row) out.push_back(rows::ReadKeyInfo(pg::RowView{r, row}));
     return out;
   });
 }

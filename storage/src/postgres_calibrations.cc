@@ -7,6 +7,7 @@
 #include "magcal/common/digest.h"
 #include "postgres_store_internal.h"
 #include "raw_codec.h"
+#include "store_rows.h"
 #include "store_rules.h"
 
 namespace magcal::storage {
@@ -18,52 +19,32 @@ using pg::Result;
 using store::CalibrationRecord;
 using store::ParameterSetVersion;
 
-// Column lists shared by the SELECTs below; the readers index them by position.
-#define MAGCAL_PG_PARAMETER_COLUMNS \
-  "c.unit, c.m11, c.m12, c.m13, c.m21, c.m22, c.m23, c.m31, c.m32, c.m33, c.c1, c.c2, c.c3"
-#define MAGCAL_PG_CALIBRATION_COLUMNS                                                         \
-  "c.id, c.serial, c.status, c.version, c.created_us, c.station_id, c.method, "               \
-  "c.site_latitude_deg, c.site_longitude_deg, c.site_altitude_m, c.site_date, c.ref_source, " \
-  "c.ref_north_nT, c.ref_east_nT, c.ref_down_nT, c.ref_total_nT, c.ref_inclination_deg, "     \
-  "c.ref_declination_deg, c.quality_passed, c.parameter_digest, "                             \
-  "c.document, " MAGCAL_PG_PARAMETER_COLUMNS
-constexpr int kCalibrationColumnCount = 34;
-#define MAGCAL_PG_PARAMETER_SET_COLUMNS \
-  "c.serial, c.version, c.id, c.created_us, c.parameter_digest, " MAGCAL_PG_PARAMETER_COLUMNS
-
+// The column lists and their readers are store_rows.h's; the SQL around them is this dialect's.
 constexpr const char* kSelectCalibrationById =
-    "SELECT " MAGCAL_PG_CALIBRATION_COLUMNS " FROM calibrations c WHERE c.id = $1";
+    "SELECT " MAGCAL_CALIBRATION_COLUMNS " FROM calibrations c WHERE c.id = $1";
 constexpr const char* kListCalibrations =
-    "SELECT " MAGCAL_PG_CALIBRATION_COLUMNS
+    "SELECT " MAGCAL_CALIBRATION_COLUMNS
     ", c.seq FROM calibrations c "
     "WHERE c.serial = $1 AND c.seq < $2 ORDER BY c.seq DESC LIMIT $3";
 constexpr const char* kSelectCurrent =
-    "SELECT " MAGCAL_PG_PARAMETER_SET_COLUMNS
+    "SELECT " MAGCAL_PARAMETER_SET_COLUMNS
     " FROM sensors s JOIN calibrations c ON c.seq = s.current_seq WHERE s.serial = $1";
 constexpr const char* kSelectVersion =
-    "SELECT " MAGCAL_PG_PARAMETER_SET_COLUMNS
+    "SELECT " MAGCAL_PARAMETER_SET_COLUMNS
     " FROM calibrations c WHERE c.serial = $1 AND c.version = $2";
 constexpr const char* kListCurrent =
-    "SELECT " MAGCAL_PG_PARAMETER_SET_COLUMNS
+    "SELECT " MAGCAL_PARAMETER_SET_COLUMNS
     " FROM sensors s JOIN calibrations c ON c.seq = s.current_seq "
     "WHERE s.current_version IS NOT NULL AND s.updated_us >= $1 "
     "AND (s.updated_us, s.serial) > ($2, $3) ORDER BY s.updated_us, s.serial LIMIT $4";
-// A sensor's summary: its row, its calibration count and its newest calibration.
-#define MAGCAL_PG_SENSOR_SUMMARY                                                     \
-  "SELECT s.serial, s.first_seen_us, s.current_version, s.updated_us, "              \
-  "(SELECT count(*) FROM calibrations c WHERE c.serial = s.serial), "                \
-  "l.id, l.status, l.created_us FROM sensors s LEFT JOIN calibrations l ON l.seq = " \
-  "(SELECT max(c.seq) FROM calibrations c WHERE c.serial = s.serial) "
-constexpr const char* kSelectSensor = MAGCAL_PG_SENSOR_SUMMARY "WHERE s.serial = $1";
+constexpr const char* kSelectSensor = MAGCAL_SENSOR_SUMMARY "WHERE s.serial = $1";
 constexpr const char* kListSensors =
-    MAGCAL_PG_SENSOR_SUMMARY "WHERE s.serial > $1 ORDER BY s.serial LIMIT $2";
+    MAGCAL_SENSOR_SUMMARY "WHERE s.serial > $1 ORDER BY s.serial LIMIT $2";
 constexpr const char* kSelectRaw =
     "SELECT r.content_type, r.content_encoding, r.codec, r.size_bytes, r.sha256, r.data "
     "FROM calibrations c JOIN raw_samples r ON r.calibration_seq = c.seq WHERE c.id = $1";
 constexpr const char* kSelectIdempotency =
-    "SELECT i.scope, i.key, i.fingerprint, c.id, i.answer_status, i.answer_body, i.created_us "
-    "FROM idempotency i JOIN calibrations c ON c.seq = i.calibration_seq "
-    "WHERE i.scope = $1 AND i.key = $2";
+    MAGCAL_IDEMPOTENCY_SELECT "WHERE i.scope = $1 AND i.key = $2";
 
 constexpr const char* kLastCreated =
     "SELECT created_us FROM calibrations ORDER BY seq DESC LIMIT 1";
@@ -88,70 +69,10 @@ constexpr const char* kInsertIdempotency =
     "INSERT INTO idempotency (scope, key, fingerprint, calibration_seq, answer_status, "
     "answer_body, created_us) VALUES ($1, $2, $3, $4, $5, $6, $7)";
 
-store::ParameterSet ReadParameters(const Result& r, int row, int col) {
-  store::ParameterSet p;
-  p.unit = r.Text(row, col);
-  for (int i = 0; i < 3; ++i) {
-    for (int k = 0; k < 3; ++k) p.model.matrix(i, k) = r.Real(row, col + 1 + 3 * i + k);
-  }
-  for (int i = 0; i < 3; ++i) p.model.offset(i) = r.Real(row, col + 10 + i);
-  return p;
-}
-
-CalibrationRecord ReadCalibration(const Result& r, int row) {
-  CalibrationRecord c;
-  c.id = r.Text(row, 0);
-  c.serial = r.Text(row, 1);
-  c.status = store::CalibrationStatusFromWireName(r.Text(row, 2))
-                 .value_or(store::CalibrationStatus::kRejected);
-  c.version = r.OptionalInt(row, 3);
-  c.created_at = store::FromUnixMicros(r.Int(row, 4));
-  c.station_id = r.Text(row, 5);
-  c.method = r.Text(row, 6);
-  c.site = {r.Real(row, 7), r.Real(row, 8), r.Real(row, 9), r.Text(row, 10)};
-  c.reference = {r.Text(row, 11), r.Real(row, 12), r.Real(row, 13), r.Real(row, 14),
-                 r.Real(row, 15), r.Real(row, 16), r.Real(row, 17)};
-  c.quality_passed = r.Bool(row, 18);
-  c.parameter_digest = r.Text(row, 19);
-  c.document = r.Text(row, 20);
-  c.parameters = ReadParameters(r, row, 21);
-  return c;
-}
-
-ParameterSetVersion ReadParameterSet(const Result& r, int row) {
-  ParameterSetVersion p;
-  p.serial = r.Text(row, 0);
-  p.version = r.Int(row, 1);
-  p.calibration_id = r.Text(row, 2);
-  p.created_at = store::FromUnixMicros(r.Int(row, 3));
-  p.digest = r.Text(row, 4);
-  p.parameters = ReadParameters(r, row, 5);
-  return p;
-}
-
-store::SensorSummary ReadSensorSummary(const Result& r, int row) {
-  store::SensorSummary s;
-  s.serial = r.Text(row, 0);
-  s.first_seen = store::FromUnixMicros(r.Int(row, 1));
-  s.current_version = r.OptionalInt(row, 2);
-  s.accepted_count = s.current_version.value_or(0);
-  if (const auto updated = r.OptionalInt(row, 3); updated && s.current_version) {
-    s.current_created_at = store::FromUnixMicros(*updated);
-  }
-  s.calibration_count = r.Int(row, 4);
-  if (const auto created = r.OptionalInt(row, 7)) {
-    s.latest = store::LatestCalibration{r.Text(row, 5),
-                                        store::CalibrationStatusFromWireName(r.Text(row, 6))
-                                            .value_or(store::CalibrationStatus::kRejected),
-                                        store::FromUnixMicros(*created)};
-  }
-  return s;
-}
-
 std::optional<CalibrationRecord> LoadCalibration(Connection& c, std::string_view id) {
   const Result r = c.Exec(kSelectCalibrationById, Params().Text(id), "reading a calibration");
   if (r.Rows() == 0) return std::nullopt;
-  return ReadCalibration(r, 0);
+  return rows::ReadCalibration(pg::RowView{r, 0});
 }
 
 std::optional<store::IdempotencyRecord> LoadIdempotency(Connection& c, std::string_view scope,
@@ -159,15 +80,7 @@ std::optional<store::IdempotencyRecord> LoadIdempotency(Connection& c, std::stri
   const Result r =
       c.Exec(kSelectIdempotency, Params().Text(scope).Text(key), "reading an idempotency record");
   if (r.Rows() == 0) return std::nullopt;
-  store::IdempotencyRecord i;
-  i.scope = r.Text(0, 0);
-  i.key = r.Text(0, 1);
-  i.fingerprint = r.Text(0, 2);
-  i.calibration_id = r.Text(0, 3);
-  i.answer_status = static_cast<int>(r.Int(0, 4));
-  i.answer_body = r.Text(0, 5);
-  i.created_at = store::FromUnixMicros(r.Int(0, 6));
-  return i;
+  return rows::ReadIdempotency(pg::RowView{r, 0});
 }
 
 // Id, time and version of a new calibration, read under the write lock. created_at strictly
@@ -308,10 +221,10 @@ store::Page<CalibrationRecord> PostgresStore::ListCalibrations(std::string_view 
                             "listing calibrations");
     store::Page<CalibrationRecord> out;
     for (int row = 0; row < std::min(r.Rows(), size); ++row) {
-      out.items.push_back(ReadCalibration(r, row));
+      out.items.push_back(rows::ReadCalibration(pg::RowView{r, row}));
     }
     if (r.Rows() > size) {
-      out.next_page_token = EncodeCalibrationToken(r.Int(size - 1, kCalibrationColumnCount));
+      out.next_page_token = EncodeCalibrationToken(r.Int(size - 1, rows::kCalibrationColumnCount));
     }
     return out;
   });
@@ -323,7 +236,7 @@ std::optional<ParameterSetVersion> PostgresStore::FindCurrentParameters(std::str
         const Result r =
             c.Exec(kSelectCurrent, Params().Text(serial), "reading the current parameter set");
         if (r.Rows() == 0) return std::nullopt;
-        return ReadParameterSet(r, 0);
+        return rows::ReadParameterSet(pg::RowView{r, 0});
       });
 }
 
@@ -334,7 +247,7 @@ std::optional<ParameterSetVersion> PostgresStore::FindParameters(std::string_vie
         const Result r = c.Exec(kSelectVersion, Params().Text(serial).Int(version),
                                 "reading a parameter set version");
         if (r.Rows() == 0) return std::nullopt;
-        return ReadParameterSet(r, 0);
+        return rows::ReadParameterSet(pg::RowView{r, 0});
       });
 }
 
@@ -352,7 +265,7 @@ store::Page<ParameterSetVersion> PostgresStore::ListCurrentParameters(
                             "listing current parameter sets");
     store::Page<ParameterSetVersion> out;
     for (int row = 0; row < std::min(r.Rows(), size); ++row) {
-      out.items.push_back(ReadParameterSet(r, row));
+      out.items.push_back(rows::ReadParameterSet(pg::RowView{r, row}));
     }
     if (r.Rows() > size) {
       const auto& last = out.items.back();
@@ -368,7 +281,7 @@ std::optional<store::SensorSummary> PostgresStore::FindSensor(std::string_view s
       [&](Connection& c) -> std::optional<store::SensorSummary> {
         const Result r = c.Exec(kSelectSensor, Params().Text(serial), "reading a sensor");
         if (r.Rows() == 0) return std::nullopt;
-        return ReadSensorSummary(r, 0);
+        return rows::ReadSensorSummary(pg::RowView{r, 0});
       });
 }
 
@@ -379,7 +292,7 @@ store::Page<store::SensorSummary> PostgresStore::ListSensors(const store::PageRe
     const Result r = c.Exec(kListSensors, Params().Text(after).Int(size + 1), "listing sensors");
     store::Page<store::SensorSummary> out;
     for (int row = 0; row < std::min(r.Rows(), size); ++row) {
-      out.items.push_back(ReadSensorSummary(r, row));
+      out.items.push_back(rows::ReadSensorSummary(pg::RowView{r, row}));
     }
     if (r.Rows() > size) out.next_page_token = EncodeSensorsToken(out.items.back().serial);
     return out;

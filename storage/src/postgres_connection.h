@@ -76,6 +76,20 @@ class Result {
   PGresult* result_;
 };
 
+/// Row `row` of a Result, as the row readers of store_rows.h and store_dump.h read it.
+struct RowView {
+  const Result& r;
+  int row = 0;
+  [[nodiscard]] std::int64_t Int(int col) const { return r.Int(row, col); }
+  [[nodiscard]] std::optional<std::int64_t> OptionalInt(int col) const {
+    return r.OptionalInt(row, col);
+  }
+  [[nodiscard]] double Real(int col) const { return r.Real(row, col); }
+  [[nodiscard]] bool Bool(int col) const { return r.Bool(row, col); }
+  [[nodiscard]] std::string Text(int col) const { return r.Text(row, col); }
+  [[nodiscard]] std::string Bytes(int col) const { return r.Text(row, col); }
+};
+
 /// How to reach the server. `conninfo` is a libpq URI or key=value string; it may hold a
 /// password, so it is never put into a message (see RedactConninfo).
 struct ConnectSettings {

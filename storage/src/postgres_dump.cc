@@ -45,19 +45,6 @@ constexpr const char* kSelectIdempotency =
 constexpr const char* kSelectApiKey =
     "SELECT " MAGCAL_DUMP_API_KEY_COLUMNS " FROM api_keys WHERE id = $1";
 
-// The row accessor the row readers of store_dump.h expect.
-struct PgRow {
-  const Result& r;
-  [[nodiscard]] std::int64_t Int(int col) const { return r.Int(0, col); }
-  [[nodiscard]] std::optional<std::int64_t> OptionalInt(int col) const {
-    return r.OptionalInt(0, col);
-  }
-  [[nodiscard]] double Real(int col) const { return r.Real(0, col); }
-  [[nodiscard]] bool Bool(int col) const { return r.Bool(0, col); }
-  [[nodiscard]] std::string Text(int col) const { return r.Text(0, col); }
-  [[nodiscard]] std::string Bytes(int col) const { return r.Text(0, col); }
-};
-
 }  // namespace
 
 std::array<std::int64_t, 5> PostgresDumpTarget::CountRows() {
@@ -134,20 +121,20 @@ void PostgresDumpTarget::ContinueSeqAfter(std::int64_t max_seq) {
 std::optional<SensorRow> PostgresDumpTarget::FindSensor(const std::string& serial) {
   const Result r = c_.Exec(kSelectSensor, Params().Text(serial), "reading a migrated sensor");
   if (r.Rows() == 0) return std::nullopt;
-  return ReadSensorRow(PgRow{r});
+  return ReadSensorRow(pg::RowView{r, 0});
 }
 
 std::optional<CalibrationRow> PostgresDumpTarget::FindCalibration(std::int64_t seq) {
   const Result r = c_.Exec(kSelectCalibration, Params().Int(seq), "reading a migrated calibration");
   if (r.Rows() == 0) return std::nullopt;
-  return ReadCalibrationRow(PgRow{r});
+  return ReadCalibrationRow(pg::RowView{r, 0});
 }
 
 std::optional<RawRow> PostgresDumpTarget::FindRaw(std::int64_t calibration_seq) {
   const Result r =
       c_.Exec(kSelectRaw, Params().Int(calibration_seq), "reading migrated raw samples");
   if (r.Rows() == 0) return std::nullopt;
-  return ReadRawRow(PgRow{r});
+  return ReadRawRow(pg::RowView{r, 0});
 }
 
 std::optional<IdempotencyRow> PostgresDumpTarget::FindIdempotency(const std::string& scope,
@@ -155,13 +142,13 @@ std::optional<IdempotencyRow> PostgresDumpTarget::FindIdempotency(const std::str
   const Result r = c_.Exec(kSelectIdempotency, Params().Text(scope).Text(key),
                            "reading a migrated idempotency record");
   if (r.Rows() == 0) return std::nullopt;
-  return ReadIdempotencyRow(PgRow{r});
+  return ReadIdempotencyRow(pg::RowView{r, 0});
 }
 
 std::optional<ApiKeyRow> PostgresDumpTarget::FindApiKey(const std::string& id) {
   const Result r = c_.Exec(kSelectApiKey, Params().Text(id), "reading a migrated API key");
   if (r.Rows() == 0) return std::nullopt;
-  return ReadApiKeyRow(PgRow{r});
+  return ReadApiKeyRow(pg::RowView{r, 0});
 }
 
 }  // namespace magcal::storage::dump

@@ -50,12 +50,7 @@ void Migrate(const pg::ConnectSettings& settings) {
     tx.Commit();
   }
   if (const int version = CurrentVersion(c); version > latest) {
-    throw store::StorageError(
-        ErrorKind::kUnavailable,
-        "the database " + target + " has schema version " + std::to_string(version) +
-            ", but this magcal binary knows schema versions up to " + std::to_string(latest) +
-            "; run the newer magcal release that wrote it (this binary refuses to touch it)",
-        0);
+    throw NewerSchemaError(target, version, latest);
   }
 }
 

@@ -11,6 +11,7 @@
 #include "magcal/storage/sqlite_store.h"
 #include "reader_lease.h"
 #include "sqlite_connection.h"
+#include "store_rows.h"
 
 namespace magcal::storage {
 namespace {
@@ -19,22 +20,18 @@ constexpr const char* kInsertKey =
     "INSERT INTO api_keys (id, role, label, salt, secret_sha256, created_us) "
     "VALUES (?1, ?2, ?3, ?4, ?5, ?6)";
 constexpr const char* kSelectKey =
-    "SELECT id, role, label, created_us, revoked_us, salt, secret_sha256 FROM api_keys "
-    "WHERE id = ?1";
+    "SELECT " MAGCAL_STORED_KEY_COLUMNS " FROM api_keys WHERE id = ?1";
 constexpr const char* kListKeys =
-    "SELECT id, role, label, created_us, revoked_us FROM api_keys ORDER BY created_us, id";
+    "SELECT " MAGCAL_API_KEY_COLUMNS " FROM api_keys ORDER BY created_us, id";
 constexpr const char* kRevokeKey =
     "UPDATE api_keys SET revoked_us = ?2 WHERE id = ?1 AND revoked_us IS NULL";
 constexpr const char* kCountActive = "SELECT count(*) FROM api_keys WHERE revoked_us IS NULL";
 
-store::ApiKeyInfo ReadKeyInfo(const Statement& st) {
-  store::ApiKeyInfo k;
-  k.id = st.Text(0);
-  k.role = store::RoleFromWireName(st.Text(1)).value_or(store::Role::kReader);
-  k.label = st.Text(2);
-  k.created_at = store::FromUnixMicros(st.Int(3));
-  if (!st.IsNull(4)) k.revoked_at = store::FromUnixMicros(st.Int(4));
-  return k;
+std::optional<rows::StoredKey> LoadKey(Connection& c, std::string_view id) {
+  Statement st = c.Prepare(kSelectKey);
+  st.BindText(1, id);
+  if (!st.Step()) return std::nullopt;
+  return rows::ReadStoredKey(StatementRow{st});
 }
 
 }  // namespace
@@ -68,20 +65,9 @@ store::ApiKeyImportResult SqliteStore::ImportApiKeys(
   Transaction tx(*writer_, Transaction::Mode::kImmediate);
   for (std::size_t i = 0; i < keys.size(); ++i) {
     const std::string id(parsed[i].id);
-    std::optional<store::ApiKeyInfo> found;
-    std::string salt, stored_hash;
-    {
-      Statement st = writer_->Prepare(kSelectKey);
-      st.BindText(1, id);
-      if (st.Step()) {
-        found = ReadKeyInfo(st);
-        salt = st.Text(5);
-        stored_hash = st.Text(6);
-      }
-    }
-    if (found) {
-      const store::ApiKeyInfo& stored = *found;
-      CheckImportedKeyMatches(i, keys[i], parsed[i], stored, salt, stored_hash);
+    if (const auto found = LoadKey(*writer_, id)) {
+      const store::ApiKeyInfo& stored = found->info;
+      CheckImportedKeyMatches(i, keys[i], parsed[i], stored, found->salt, found->hash);
       if (stored.revoked_at) {
         ++result.revoked;
         result.revoked_ids.push_back(id);
@@ -111,23 +97,13 @@ std::optional<store::ApiKeyInfo> SqliteStore::Authenticate(std::string_view toke
   const std::string_view id = split->first;
   const std::string_view secret = split->second;
 
-  std::optional<store::ApiKeyInfo> info;
-  std::string salt, stored_hash;
+  std::optional<rows::StoredKey> stored;
   {
     ReaderLease c(*this);
-    Statement st = c->Prepare(kSelectKey);
-    st.BindText(1, id);
-    if (st.Step()) {
-      info = ReadKeyInfo(st);
-      salt = st.Text(5);
-      stored_hash = st.Text(6);
-    }
+    stored = LoadKey(*c, id);
   }
-  if (!info) return std::nullopt;
-  // Constant-time: the comparison time says nothing about how many leading digits matched.
-  if (!ConstantTimeEquals(HashApiKeySecret(salt, secret), stored_hash)) return std::nullopt;
-  if (info->revoked_at) return std::nullopt;
-  return info;
+  if (!stored) return std::nullopt;
+  return VerifyStoredKey(stored->info, stored->salt, stored->hash, secret);
 }
 
 bool SqliteStore::RevokeApiKey(std::string_view key_id) {
@@ -143,7 +119,7 @@ std::vector<store::ApiKeyInfo> SqliteStore::ListApiKeys() {
   ReaderLease c(*this);
   Statement st = c->Prepare(kListKeys);
   std::vector<store::ApiKeyInfo> out;
-  while (st.Step()) out.push_back(ReadKeyInfo(st));
+  while (st.Step()) out.push_back(rows::ReadKeyInfo(StatementRow{st}));
   return out;
 }
 

@@ -9,6 +9,7 @@
 #include "raw_codec.h"
 #include "reader_lease.h"
 #include "sqlite_connection.h"
+#include "store_rows.h"
 #include "store_rules.h"
 
 namespace magcal::storage {
@@ -17,19 +18,7 @@ namespace {
 using store::CalibrationRecord;
 using store::ParameterSetVersion;
 
-// Column lists shared by the SELECTs below; the readers index them by position.
-#define MAGCAL_PARAMETER_COLUMNS \
-  "c.unit, c.m11, c.m12, c.m13, c.m21, c.m22, c.m23, c.m31, c.m32, c.m33, c.c1, c.c2, c.c3"
-#define MAGCAL_CALIBRATION_COLUMNS                                                            \
-  "c.id, c.serial, c.status, c.version, c.created_us, c.station_id, c.method, "               \
-  "c.site_latitude_deg, c.site_longitude_deg, c.site_altitude_m, c.site_date, c.ref_source, " \
-  "c.ref_north_nT, c.ref_east_nT, c.ref_down_nT, c.ref_total_nT, c.ref_inclination_deg, "     \
-  "c.ref_declination_deg, c.quality_passed, c.parameter_digest, "                             \
-  "c.document, " MAGCAL_PARAMETER_COLUMNS
-constexpr int kCalibrationColumnCount = 34;
-#define MAGCAL_PARAMETER_SET_COLUMNS \
-  "c.serial, c.version, c.id, c.created_us, c.parameter_digest, " MAGCAL_PARAMETER_COLUMNS
-
+// The column lists and their readers are store_rows.h's; the SQL around them is this dialect's.
 constexpr const char* kSelectCalibrationById =
     "SELECT " MAGCAL_CALIBRATION_COLUMNS " FROM calibrations c WHERE c.id = ?1";
 constexpr const char* kListCalibrations =
@@ -47,13 +36,6 @@ constexpr const char* kListCurrent =
     " FROM sensors s JOIN calibrations c ON c.seq = s.current_seq "
     "WHERE s.current_version IS NOT NULL AND s.updated_us >= ?1 "
     "AND (s.updated_us, s.serial) > (?2, ?3) ORDER BY s.updated_us, s.serial LIMIT ?4";
-// A sensor's summary: its row, its calibration count and its newest calibration
-// (the largest seq of its serial, from the calibrations_by_serial index).
-#define MAGCAL_SENSOR_SUMMARY                                                        \
-  "SELECT s.serial, s.first_seen_us, s.current_version, s.updated_us, "              \
-  "(SELECT count(*) FROM calibrations c WHERE c.serial = s.serial), "                \
-  "l.id, l.status, l.created_us FROM sensors s LEFT JOIN calibrations l ON l.seq = " \
-  "(SELECT max(c.seq) FROM calibrations c WHERE c.serial = s.serial) "
 constexpr const char* kSelectSensor = MAGCAL_SENSOR_SUMMARY "WHERE s.serial = ?1";
 constexpr const char* kListSensors =
     MAGCAL_SENSOR_SUMMARY "WHERE s.serial > ?1 ORDER BY s.serial LIMIT ?2";
@@ -61,9 +43,7 @@ constexpr const char* kSelectRaw =
     "SELECT r.content_type, r.content_encoding, r.codec, r.size_bytes, r.sha256, r.data "
     "FROM calibrations c JOIN raw_samples r ON r.calibration_seq = c.seq WHERE c.id = ?1";
 constexpr const char* kSelectIdempotency =
-    "SELECT i.scope, i.key, i.fingerprint, c.id, i.answer_status, i.answer_body, i.created_us "
-    "FROM idempotency i JOIN calibrations c ON c.seq = i.calibration_seq "
-    "WHERE i.scope = ?1 AND i.key = ?2";
+    MAGCAL_IDEMPOTENCY_SELECT "WHERE i.scope = ?1 AND i.key = ?2";
 
 constexpr const char* kLastCreated =
     "SELECT created_us FROM calibrations ORDER BY seq DESC LIMIT 1";
@@ -88,52 +68,11 @@ constexpr const char* kInsertIdempotency =
     "INSERT INTO idempotency (scope, key, fingerprint, calibration_seq, answer_status, "
     "answer_body, created_us) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)";
 
-store::ParameterSet ReadParameters(const Statement& st, int col) {
-  store::ParameterSet p;
-  p.unit = st.Text(col);
-  for (int r = 0; r < 3; ++r) {
-    for (int k = 0; k < 3; ++k) p.model.matrix(r, k) = st.Real(col + 1 + 3 * r + k);
-  }
-  for (int r = 0; r < 3; ++r) p.model.offset(r) = st.Real(col + 10 + r);
-  return p;
-}
-
-CalibrationRecord ReadCalibration(const Statement& st) {
-  CalibrationRecord c;
-  c.id = st.Text(0);
-  c.serial = st.Text(1);
-  c.status = store::CalibrationStatusFromWireName(st.Text(2))
-                 .value_or(store::CalibrationStatus::kRejected);
-  c.version = st.OptionalInt(3);
-  c.created_at = store::FromUnixMicros(st.Int(4));
-  c.station_id = st.Text(5);
-  c.method = st.Text(6);
-  c.site = {st.Real(7), st.Real(8), st.Real(9), st.Text(10)};
-  c.reference = {st.Text(11), st.Real(12), st.Real(13), st.Real(14),
-                 st.Real(15), st.Real(16), st.Real(17)};
-  c.quality_passed = st.Int(18) != 0;
-  c.parameter_digest = st.Text(19);
-  c.document = st.Text(20);
-  c.parameters = ReadParameters(st, 21);
-  return c;
-}
-
-ParameterSetVersion ReadParameterSet(const Statement& st) {
-  ParameterSetVersion p;
-  p.serial = st.Text(0);
-  p.version = st.Int(1);
-  p.calibration_id = st.Text(2);
-  p.created_at = store::FromUnixMicros(st.Int(3));
-  p.digest = st.Text(4);
-  p.parameters = ReadParameters(st, 5);
-  return p;
-}
-
 std::optional<CalibrationRecord> LoadCalibration(Connection& c, std::string_view id) {
   Statement st = c.Prepare(kSelectCalibrationById);
   st.BindText(1, id);
   if (!st.Step()) return std::nullopt;
-  return ReadCalibration(st);
+  return rows::ReadCalibration(StatementRow{st});
 }
 
 std::optional<store::IdempotencyRecord> LoadIdempotency(Connection& c, std::string_view scope,
@@ -141,34 +80,7 @@ std::optional<store::IdempotencyRecord> LoadIdempotency(Connection& c, std::stri
   Statement st = c.Prepare(kSelectIdempotency);
   st.BindText(1, scope).BindText(2, key);
   if (!st.Step()) return std::nullopt;
-  store::IdempotencyRecord r;
-  r.scope = st.Text(0);
-  r.key = st.Text(1);
-  r.fingerprint = st.Text(2);
-  r.calibration_id = st.Text(3);
-  r.answer_status = static_cast<int>(st.Int(4));
-  r.answer_body = st.Text(5);
-  r.created_at = store::FromUnixMicros(st.Int(6));
-  return r;
-}
-
-store::SensorSummary ReadSensorSummary(const Statement& st) {
-  store::SensorSummary s;
-  s.serial = st.Text(0);
-  s.first_seen = store::FromUnixMicros(st.Int(1));
-  s.current_version = st.OptionalInt(2);
-  s.accepted_count = s.current_version.value_or(0);
-  if (const auto updated = st.OptionalInt(3); updated && s.current_version) {
-    s.current_created_at = store::FromUnixMicros(*updated);
-  }
-  s.calibration_count = st.Int(4);
-  if (const auto created = st.OptionalInt(7)) {
-    s.latest = store::LatestCalibration{st.Text(5),
-                                        store::CalibrationStatusFromWireName(st.Text(6))
-                                            .value_or(store::CalibrationStatus::kRejected),
-                                        store::FromUnixMicros(*created)};
-  }
-  return s;
+  return rows::ReadIdempotency(StatementRow{st});
 }
 
 }  // namespace
@@ -326,8 +238,8 @@ store::Page<CalibrationRecord> SqliteStore::ListCalibrations(std::string_view se
       out.next_page_token = EncodeCalibrationToken(last_seq);
       break;
     }
-    out.items.push_back(ReadCalibration(st));
-    last_seq = st.Int(kCalibrationColumnCount);
+    out.items.push_back(rows::ReadCalibration(StatementRow{st}));
+    last_seq = st.Int(rows::kCalibrationColumnCount);
   }
   return out;
 }
@@ -337,7 +249,7 @@ std::optional<ParameterSetVersion> SqliteStore::FindCurrentParameters(std::strin
   Statement st = c->Prepare(kSelectCurrent);
   st.BindText(1, serial);
   if (!st.Step()) return std::nullopt;
-  return ReadParameterSet(st);
+  return rows::ReadParameterSet(StatementRow{st});
 }
 
 std::optional<ParameterSetVersion> SqliteStore::FindParameters(std::string_view serial,
@@ -346,7 +258,7 @@ std::optional<ParameterSetVersion> SqliteStore::FindParameters(std::string_view 
   Statement st = c->Prepare(kSelectVersion);
   st.BindText(1, serial).Bind(2, version);
   if (!st.Step()) return std::nullopt;
-  return ReadParameterSet(st);
+  return rows::ReadParameterSet(StatementRow{st});
 }
 
 store::Page<ParameterSetVersion> SqliteStore::ListCurrentParameters(
@@ -367,7 +279,7 @@ store::Page<ParameterSetVersion> SqliteStore::ListCurrentParameters(
           EncodeParametersToken(store::ToUnixMicros(last.created_at), last.serial);
       break;
     }
-    out.items.push_back(ReadParameterSet(st));
+    out.items.push_back(rows::ReadParameterSet(StatementRow{st}));
   }
   return out;
 }
@@ -377,7 +289,7 @@ std::optional<store::SensorSummary> SqliteStore::FindSensor(std::string_view ser
   Statement st = c->Prepare(kSelectSensor);
   st.BindText(1, serial);
   if (!st.Step()) return std::nullopt;
-  return ReadSensorSummary(st);
+  return rows::ReadSensorSummary(StatementRow{st});
 }
 
 store::Page<store::SensorSummary> SqliteStore::ListSensors(const store::PageRequest& page) {
@@ -392,7 +304,7 @@ store::Page<store::SensorSummary> SqliteStore::ListSensors(const store::PageRequ
       out.next_page_token = EncodeSensorsToken(out.items.back().serial);
       break;
     }
-    out.items.push_back(ReadSensorSummary(st));
+    out.items.push_back(rows::ReadSensorSummary(StatementRow{st}));
   }
   return out;
 }

@@ -64,6 +64,20 @@ class Statement {
   sqlite3* db_;
 };
 
+/// The current row of a stepped Statement, as the row readers of store_rows.h and
+/// store_dump.h read it.
+struct StatementRow {
+  const Statement& st;
+  [[nodiscard]] std::int64_t Int(int col) const { return st.Int(col); }
+  [[nodiscard]] std::optional<std::int64_t> OptionalInt(int col) const {
+    return st.OptionalInt(col);
+  }
+  [[nodiscard]] double Real(int col) const { return st.Real(col); }
+  [[nodiscard]] bool Bool(int col) const { return st.Int(col) != 0; }
+  [[nodiscard]] std::string Text(int col) const { return st.Text(col); }
+  [[nodiscard]] std::string Bytes(int col) const { return std::string(st.Blob(col)); }
+};
+
 /// One SQLite connection. Not thread-safe: SqliteStore hands each connection to one
 /// thread at a time (the writer under a mutex, readers through a pool).
 class Connection {

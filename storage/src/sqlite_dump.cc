@@ -23,19 +23,6 @@ constexpr const char* kSelectIdempotency =
 constexpr const char* kSelectApiKeys =
     "SELECT " MAGCAL_DUMP_API_KEY_COLUMNS " FROM api_keys ORDER BY created_us, id";
 
-// The row accessor the row readers of store_dump.h expect.
-struct SqliteRow {
-  const Statement& st;
-  [[nodiscard]] std::int64_t Int(int col) const { return st.Int(col); }
-  [[nodiscard]] std::optional<std::int64_t> OptionalInt(int col) const {
-    return st.OptionalInt(col);
-  }
-  [[nodiscard]] double Real(int col) const { return st.Real(col); }
-  [[nodiscard]] bool Bool(int col) const { return st.Int(col) != 0; }
-  [[nodiscard]] std::string Text(int col) const { return st.Text(col); }
-  [[nodiscard]] std::string Bytes(int col) const { return std::string(st.Blob(col)); }
-};
-
 [[noreturn]] void NotASource(const std::string& path, const std::string& why) {
   throw Error(ErrorKind::kInvalidArgument,
               "the source '" + path + "' is not a magcal SQLite database at schema version " +
@@ -77,14 +64,14 @@ SqliteDumpSource::~SqliteDumpSource() {
 
 void SqliteDumpSource::ForEachSensor(const std::function<void(const SensorRow&)>& visit) {
   Statement st = connection_->Prepare(kSelectSensors);
-  while (st.Step()) visit(ReadSensorRow(SqliteRow{st}));
+  while (st.Step()) visit(ReadSensorRow(StatementRow{st}));
 }
 
 void SqliteDumpSource::ForEachCalibration(
     const std::function<void(const CalibrationRow&, const RawRow&)>& visit) {
   Statement st = connection_->Prepare(kSelectCalibrations);
   while (st.Step()) {
-    const CalibrationRow row = ReadCalibrationRow(SqliteRow{st});
+    const CalibrationRow row = ReadCalibrationRow(StatementRow{st});
     Statement raw = connection_->Prepare(kSelectRaw);
     raw.Bind(1, row.seq);
     if (!raw.Step()) {
@@ -93,18 +80,18 @@ void SqliteDumpSource::ForEachCalibration(
                                     row.id() + "; nothing was copied",
                                 0);
     }
-    visit(row, ReadRawRow(SqliteRow{raw}));
+    visit(row, ReadRawRow(StatementRow{raw}));
   }
 }
 
 void SqliteDumpSource::ForEachIdempotency(const std::function<void(const IdempotencyRow&)>& visit) {
   Statement st = connection_->Prepare(kSelectIdempotency);
-  while (st.Step()) visit(ReadIdempotencyRow(SqliteRow{st}));
+  while (st.Step()) visit(ReadIdempotencyRow(StatementRow{st}));
 }
 
 void SqliteDumpSource::ForEachApiKey(const std::function<void(const ApiKeyRow&)>& visit) {
   Statement st = connection_->Prepare(kSelectApiKeys);
-  while (st.Step()) visit(ReadApiKeyRow(SqliteRow{st}));
+  while (st.Step()) visit(ReadApiKeyRow(StatementRow{st}));
 }
 
 }  // namespace magcal::storage::dump

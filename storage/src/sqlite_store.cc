@@ -31,12 +31,7 @@ void Migrate(Connection& c, const std::string& path) {
     Transaction tx(c, Transaction::Mode::kImmediate);
     const auto version = static_cast<int>(c.QueryInt("PRAGMA user_version"));
     if (version > latest || version < 0) {
-      throw store::StorageError(
-          ErrorKind::kUnavailable,
-          "the database '" + path + "' has schema version " + std::to_string(version) +
-              ", but this magcal binary knows schema versions up to " + std::to_string(latest) +
-              "; run the newer magcal release that wrote it (this binary refuses to touch it)",
-          0);
+      throw NewerSchemaError("'" + path + "'", version, latest);
     }
     if (version == latest) {
       tx.Commit();

@@ -155,6 +155,15 @@ std::optional<store::IdempotencyRecord> StoredIdempotency(
       idempotency->answer_status, stored.document,  stored.created_at};
 }
 
+store::StorageError NewerSchemaError(const std::string& database, int version, int latest) {
+  return store::StorageError(
+      ErrorKind::kUnavailable,
+      "the database " + database + " has schema version " + std::to_string(version) +
+          ", but this magcal binary knows schema versions up to " + std::to_string(latest) +
+          "; run the newer magcal release that wrote it (this binary refuses to touch it)",
+      0);
+}
+
 store::StoreHealth HealthOf(int expected, const std::function<int()>& schema_version) noexcept {
   store::StoreHealth h;
   h.expected_schema_version = expected;

@@ -41,6 +41,10 @@ std::string EncodeSensorsToken(std::string_view last_serial);
 std::pair<std::int64_t, std::string> DecodeParametersToken(const std::string& token);
 std::string EncodeParametersToken(std::int64_t last_us, std::string_view last_serial);
 
+/// The error of a database whose schema `version` is newer than the `latest` this binary
+/// knows (it refuses to touch it). `database` names it as the message should show it.
+store::StorageError NewerSchemaError(const std::string& database, int version, int latest);
+
 /// Store::Health of a store at `expected` schema version whose `schema_version` reads the
 /// database's (throwing when it cannot): open, migrated, or why not. Never throws.
 store::StoreHealth HealthOf(int expected, const std::function<int()>& schema_version) noexcept;

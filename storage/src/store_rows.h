@@ -1,0 +1,149 @@
+#pragma once
+// The rows both stores read back, in one place: the column lists of the SELECTs (plain SQL,
+// the same in SQLite's and PostgreSQL's dialect) and the readers that turn a result row into
+// a store record by the columns' positions in those lists. A list and its reader change
+// together, so they live together. `Row` is the backend's row accessor (StatementRow in
+// sqlite_connection.h, pg::RowView in postgres_connection.h): Text, Real, Int, OptionalInt and
+// Bool of a column index.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "magcal/store/records.h"
+#include "magcal/store/timestamp.h"
+
+// Unit, matrix row-major, offset: 13 columns.
+#define MAGCAL_PARAMETER_COLUMNS \
+  "c.unit, c.m11, c.m12, c.m13, c.m21, c.m22, c.m23, c.m31, c.m32, c.m33, c.c1, c.c2, c.c3"
+// Every column of a calibration but its seq (ReadCalibration).
+#define MAGCAL_CALIBRATION_COLUMNS                                                            \
+  "c.id, c.serial, c.status, c.version, c.created_us, c.station_id, c.method, "               \
+  "c.site_latitude_deg, c.site_longitude_deg, c.site_altitude_m, c.site_date, c.ref_source, " \
+  "c.ref_north_nT, c.ref_east_nT, c.ref_down_nT, c.ref_total_nT, c.ref_inclination_deg, "     \
+  "c.ref_declination_deg, c.quality_passed, c.parameter_digest, "                             \
+  "c.document, " MAGCAL_PARAMETER_COLUMNS
+// A parameter-set version (ReadParameterSet).
+#define MAGCAL_PARAMETER_SET_COLUMNS \
+  "c.serial, c.version, c.id, c.created_us, c.parameter_digest, " MAGCAL_PARAMETER_COLUMNS
+// A sensor's summary: its row, its calibration count and its newest calibration (the largest
+// seq of its serial, from the calibrations_by_serial index); ReadSensorSummary. A WHERE follows.
+#define MAGCAL_SENSOR_SUMMARY                                                        \
+  "SELECT s.serial, s.first_seen_us, s.current_version, s.updated_us, "              \
+  "(SELECT count(*) FROM calibrations c WHERE c.serial = s.serial), "                \
+  "l.id, l.status, l.created_us FROM sensors s LEFT JOIN calibrations l ON l.seq = " \
+  "(SELECT max(c.seq) FROM calibrations c WHERE c.serial = s.serial) "
+// An idempotency record with its calibration's id (ReadIdempotency). A WHERE follows.
+#define MAGCAL_IDEMPOTENCY_SELECT                                                             \
+  "SELECT i.scope, i.key, i.fingerprint, c.id, i.answer_status, i.answer_body, i.created_us " \
+  "FROM idempotency i JOIN calibrations c ON c.seq = i.calibration_seq "
+// An API key's public columns (ReadKeyInfo); with MAGCAL_STORED_KEY_COLUMNS also its salt
+// and hash (ReadStoredKey).
+#define MAGCAL_API_KEY_COLUMNS "id, role, label, created_us, revoked_us"
+#define MAGCAL_STORED_KEY_COLUMNS MAGCAL_API_KEY_COLUMNS ", salt, secret_sha256"
+
+namespace magcal::storage::rows {
+
+/// The columns of MAGCAL_CALIBRATION_COLUMNS.
+inline constexpr int kCalibrationColumnCount = 34;
+
+template <typename Row>
+store::ParameterSet ReadParameters(const Row& row, int col) {
+  store::ParameterSet p;
+  p.unit = row.Text(col);
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) p.model.matrix(r, k) = row.Real(col + 1 + 3 * r + k);
+  }
+  for (int r = 0; r < 3; ++r) p.model.offset(r) = row.Real(col + 10 + r);
+  return p;
+}
+
+template <typename Row>
+store::CalibrationRecord ReadCalibration(const Row& row) {
+  store::CalibrationRecord c;
+  c.id = row.Text(0);
+  c.serial = row.Text(1);
+  c.status = store::CalibrationStatusFromWireName(row.Text(2))
+                 .value_or(store::CalibrationStatus::kRejected);
+  c.version = row.OptionalInt(3);
+  c.created_at = store::FromUnixMicros(row.Int(4));
+  c.station_id = row.Text(5);
+  c.method = row.Text(6);
+  c.site = {row.Real(7), row.Real(8), row.Real(9), row.Text(10)};
+  c.reference = {row.Text(11), row.Real(12), row.Real(13), row.Real(14),
+                 row.Real(15), row.Real(16), row.Real(17)};
+  c.quality_passed = row.Bool(18);
+  c.parameter_digest = row.Text(19);
+  c.document = row.Text(20);
+  c.parameters = ReadParameters(row, 21);
+  return c;
+}
+
+template <typename Row>
+store::ParameterSetVersion ReadParameterSet(const Row& row) {
+  store::ParameterSetVersion p;
+  p.serial = row.Text(0);
+  p.version = row.Int(1);
+  p.calibration_id = row.Text(2);
+  p.created_at = store::FromUnixMicros(row.Int(3));
+  p.digest = row.Text(4);
+  p.parameters = ReadParameters(row, 5);
+  return p;
+}
+
+template <typename Row>
+store::SensorSummary ReadSensorSummary(const Row& row) {
+  store::SensorSummary s;
+  s.serial = row.Text(0);
+  s.first_seen = store::FromUnixMicros(row.Int(1));
+  s.current_version = row.OptionalInt(2);
+  s.accepted_count = s.current_version.value_or(0);
+  if (const auto updated = row.OptionalInt(3); updated && s.current_version) {
+    s.current_created_at = store::FromUnixMicros(*updated);
+  }
+  s.calibration_count = row.Int(4);
+  if (const auto created = row.OptionalInt(7)) {
+    s.latest = store::LatestCalibration{row.Text(5),
+                                        store::CalibrationStatusFromWireName(row.Text(6))
+                                            .value_or(store::CalibrationStatus::kRejected),
+                                        store::FromUnixMicros(*created)};
+  }
+  return s;
+}
+
+template <typename Row>
+store::IdempotencyRecord ReadIdempotency(const Row& row) {
+  store::IdempotencyRecord r;
+  r.scope = row.Text(0);
+  r.key = row.Text(1);
+  r.fingerprint = row.Text(2);
+  r.calibration_id = row.Text(3);
+  r.answer_status = static_cast<int>(row.Int(4));
+  r.answer_body = row.Text(5);
+  r.created_at = store::FromUnixMicros(row.Int(6));
+  return r;
+}
+
+template <typename Row>
+store::ApiKeyInfo ReadKeyInfo(const Row& row) {
+  store::ApiKeyInfo k;
+  k.id = row.Text(0);
+  k.role = store::RoleFromWireName(row.Text(1)).value_or(store::Role::kReader);
+  k.label = row.Text(2);
+  k.created_at = store::FromUnixMicros(row.Int(3));
+  if (const auto revoked = row.OptionalInt(4)) k.revoked_at = store::FromUnixMicros(*revoked);
+  return k;
+}
+
+/// An API key as stored: what the interface serves, and the salted hash it is checked by.
+struct StoredKey {
+  store::ApiKeyInfo info;
+  std::string salt, hash;
+};
+
+template <typename Row>
+StoredKey ReadStoredKey(const Row& row) {
+  return StoredKey{ReadKeyInfo(row), row.Text(5), row.Text(6)};
+}
+
+}  // namespace magcal::storage::rows
