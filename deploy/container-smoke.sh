@@ -246,7 +246,7 @@ code=$(curl -s -o "$work/params.json" -w '%{http_code}' -H "Authorization: Beare
 [[ $code == 200 ]] || fail "GET parameters answered $code: $(head -c 600 "$work/params.json")"
 grep -q '"serial" *: *"SMOKE-1"' "$work/params.json" || fail "GET parameters names another serial"
 grep -q '"compensation_matrix"' "$work/params.json" || fail "GET parameters has no compensation_matrix"
-# The fitted gain of x (MODEL.md section 11 truth: 4.07525 V/gauss = 4.07525e-05 V/nT).
+# The fitted gain of x (docs/spec/model.md section 11 truth: 4.07525 V/gauss = 4.07525e-05 V/nT).
 m11=$(sed -n 's/.*"matrix" *: *\[ *\[ *\([-0-9.eE+]*\).*/\1/p' "$work/params.json")
 awk -v m="$m11" 'BEGIN { exit !(m > 4.07e-5 && m < 4.08e-5) }' \
   || fail "GET parameters: matrix[0][0] = '$m11', not the simulated 4.075e-05 V/nT"

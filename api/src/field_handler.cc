@@ -1,4 +1,4 @@
-// GET /v1/field: the reference field at a site (API.md "Site field").
+// GET /v1/field: the reference field at a site (docs/spec/api.md §2 "Site field").
 
 #include <chrono>
 #include <nlohmann/json.hpp>

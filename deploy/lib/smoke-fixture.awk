@@ -1,7 +1,7 @@
-# Writes a small calibration request (API.md) for deploy/container-smoke.sh:
-# the static attitudes of protocol steps 3 and 4 (MODEL.md section 10, every
+# Writes a small calibration request (docs/spec/api.md) for deploy/container-smoke.sh:
+# the static attitudes of protocol steps 3 and 4 (docs/spec/model.md section 10, every
 # 10 degrees instead of 5, 144 attitudes), taken twice: once to fit, once to validate. The
-# sensor is the truth of MODEL.md section 11 (V = M * C(beta,alpha,gamma) * b + c,
+# sensor is the truth of docs/spec/model.md section 11 (V = M * C(beta,alpha,gamma) * b + c,
 # M in V/gauss), the field the measured one below with the yaw zero on magnetic
 # north (so b = (H, -Z, 0) in NSE), plus 1 mV of deterministic noise.
 #   awk -f smoke-fixture.awk > body.json
@@ -15,7 +15,7 @@ function noise() {
 function emit(segment, b, a, g,    cb, sb, ca, sa, cg, sg, C, Bb, i, j, v) {
   cb = cos(rad(b)); sb = sin(rad(b)); ca = cos(rad(a)); sa = sin(rad(a))
   cg = cos(rad(g)); sg = sin(rad(g))
-  # C(beta, alpha, gamma), MODEL.md section 2.1 (nav NSE -> body).
+  # C(beta, alpha, gamma), docs/spec/model.md section 2.1 (nav NSE -> body).
   C[1,1] = ca*cb;            C[1,2] = sa;     C[1,3] = -ca*sb
   C[2,1] = sg*sb - cg*sa*cb; C[2,2] = cg*ca;  C[2,3] = cg*sa*sb + sg*cb
   C[3,1] = cg*sb + sg*sa*cb; C[3,2] = -sg*ca; C[3,3] = cg*cb - sg*sa*sb

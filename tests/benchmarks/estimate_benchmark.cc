@@ -1,4 +1,4 @@
-// Estimators on one full repetition of the MODEL.md §10 protocol
+// Estimators on one full repetition of the docs/spec/model.md §10 protocol
 // (389 088 samples: 216 sweeps × 5 turns × 360 samples + 288 statics).
 // Targets (issue 4): linear ≤ 20 ms, robust ≤ 300 ms.
 #include <benchmark/benchmark.h>

@@ -1,4 +1,4 @@
-// Writes one full repetition of the paper protocol (MODEL.md §10: 220 segments,
+// Writes one full repetition of the paper protocol (docs/spec/model.md §10: 220 segments,
 // 360 samples per turn, 5 turns = 396 000 samples) as a submission body, JSON or
 // CSV, for the HTTP ingest benchmark (tests/benchmarks/http_bench.sh).
 //   magcal-http-make-body json|csv OUT

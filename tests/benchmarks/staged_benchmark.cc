@@ -1,4 +1,4 @@
-// The paper's staged solve (MODEL.md §6) of one full repetition of the §10
+// The paper's staged solve (docs/spec/model.md §6) of one full repetition of the §10
 // protocol: 216 sweeps × 5 turns × 360 samples + 288 static points = 389 088
 // samples. Target ≤ 50 ms on the 2-core development machine.
 #include <benchmark/benchmark.h>

@@ -151,7 +151,7 @@ TEST_F(EndToEnd, SimulateSubmitParamsApplyReproducesTheReportedErrors) {
   EXPECT_NEAR(field.max, q.field_error_nT.after.max, 1e-6 * q.field_error_nT.after.max + 1e-9);
   EXPECT_NEAR(roll.Rms(), q.roll_error_deg->after.rms, 1e-6 * q.roll_error_deg->after.rms + 1e-12);
   EXPECT_NEAR(roll.max, q.roll_error_deg->after.max, 1e-6 * q.roll_error_deg->after.max + 1e-12);
-  // And these figures are the good ones (MODEL.md §12.5 regime, 1 mV noise).
+  // And these figures are the good ones (docs/spec/model.md §12.5 regime, 1 mV noise).
   EXPECT_LT(field.max, 200.0);
   EXPECT_LT(roll.max, 1.0);
 }

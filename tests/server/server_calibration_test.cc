@@ -106,7 +106,7 @@ TEST_F(Calibrations, StationFlowEndToEnd) {
   std::size_t n = 0;
   for (const Sample& row : sim_->table.rows) {
     const Segment* seg = sim_->table.FindSegment(row.segment);
-    // The service reports its figures on the held-out static points (MODEL.md §14).
+    // The service reports its figures on the held-out static points (docs/spec/model.md §14).
     if (seg == nullptr || seg->role != SegmentRole::kValidate || seg->kind != SegmentKind::kStatic)
       continue;
     const Eigen::Vector3d b = m.partialPivLu().solve(row.v - c);
@@ -129,7 +129,7 @@ TEST_F(Calibrations, StationFlowEndToEnd) {
   const double roll_rms = std::sqrt(roll_sum2 / static_cast<double>(n));
   EXPECT_NEAR(roll_rms, q["roll_error_deg"]["after"]["rms"].get<double>(), 1e-6);
   EXPECT_NEAR(roll_max, q["roll_error_deg"]["after"]["max"].get<double>(), 1e-6);
-  // The figures of MODEL.md §12.5 (1 mV noise): good, not merely consistent.
+  // The figures of docs/spec/model.md §12.5 (1 mV noise): good, not merely consistent.
   EXPECT_LT(max_abs, 200.0);
   EXPECT_LT(roll_max, 1.0);
 
@@ -272,7 +272,7 @@ std::string Mutate(const std::string& body, const std::string& from, const std::
 }
 
 // A rejected calibration issues no parameter set, so it has no version: JSON null (never 0)
-// in the 201 answer, when read back, and in the sensor's list (API.md §3.5).
+// in the 201 answer, when read back, and in the sensor's list (docs/spec/api.md §3.5).
 TEST_F(Calibrations, ARejectedCalibrationHasANullVersionWhereverItIsShown) {
   json body = json::parse(*body_);
   body["gates"] = {{"coverage", 0.999}};  // more than the reduced run covers
@@ -453,7 +453,7 @@ TEST_F(Calibrations, CatalogueOfBadRequestsIsAnswered4xxAndChangesNothing) {
 }
 
 TEST_F(Calibrations, AMalformedSerialIs400AndNamesTheSerial) {
-  // API.md fixes the syntax [A-Za-z0-9._-]{1,64}: breaking it is malformed input.
+  // docs/spec/api.md fixes the syntax [A-Za-z0-9._-]{1,64}: breaking it is malformed input.
   for (const std::string& serial :
        {std::string("SN%20BAD"), std::string("SN*BAD"), std::string(65, 'A')}) {
     for (const char* route : {"/parameters", "/calibrations"}) {

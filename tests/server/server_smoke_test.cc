@@ -1,5 +1,5 @@
 // Issue 2 acceptance: the real magcal-server on a free loopback port answers
-// /livez, /readyz and /v1/field exactly as API.md says, errors as RFC 9457
+// /livez, /readyz and /v1/field exactly as docs/spec/api.md says, errors as RFC 9457
 // problems, X-Request-Id on every answer, and stops gracefully on SIGTERM.
 
 #include <gtest/gtest.h>
@@ -64,7 +64,7 @@ TEST_F(ServerSmoke, FieldAnswersTheApiExampleOfChengdu) {
   EXPECT_DOUBLE_EQ(f["latitude_deg"].get<double>(), 30.67);
   EXPECT_DOUBLE_EQ(f["longitude_deg"].get<double>(), 104.06);
   EXPECT_DOUBLE_EQ(f["altitude_m"].get<double>(), 500.0);
-  // API.md's example answer, printed to 0.1 nT and 0.001 degree.
+  // docs/spec/api.md's example answer, printed to 0.1 nT and 0.001 degree.
   EXPECT_NEAR(f["north_nT"].get<double>(), 33968.3, 0.06);
   EXPECT_NEAR(f["east_nT"].get<double>(), -1348.9, 0.06);
   EXPECT_NEAR(f["down_nT"].get<double>(), 37938.9, 0.06);

@@ -106,7 +106,7 @@ const Magcal = (() => {
   const tr = (a) => [0, 1, 2].map((i) => [0, 1, 2].map((j) => a[j][i]));
   const norm = (v) => Math.hypot(v[0], v[1], v[2]);
 
-  // Passive rotations of MODEL.md §2.1 (radians): NSE navigation -> body.
+  // Passive rotations of docs/spec/model.md §2.1 (radians): NSE navigation -> body.
   const rotY = (b) => [[Math.cos(b), 0, -Math.sin(b)], [0, 1, 0], [Math.sin(b), 0, Math.cos(b)]];
   const rotZ = (a) => [[Math.cos(a), Math.sin(a), 0], [-Math.sin(a), Math.cos(a), 0], [0, 0, 1]];
   const rotX = (g) => [[1, 0, 0], [0, Math.cos(g), Math.sin(g)], [0, -Math.sin(g), Math.cos(g)]];
@@ -120,7 +120,7 @@ const Magcal = (() => {
   return { api, el, table, num, fmt, badge, fail, ready, inv3, mulv, mulm, tr, norm, rotX, rotY, rotZ, deg, fieldNse, ApiError };
 })();
 
-// Physical parameters derived from V = M·B + c (MODEL.md §4.5), with standard
+// Physical parameters derived from V = M·B + c (docs/spec/model.md §4.5), with standard
 // uncertainties propagated to first order from the per-entry standard deviations of
 // M and c (quality.parameter_std; their correlations are not stored, so they are
 // treated as independent). Expanded uncertainty U = k·u with k = 2.

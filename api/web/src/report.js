@@ -82,7 +82,7 @@
   sections.push(el('p', { class: 'eq' }, 'Forward model: V = M · B + c'),
     el('p', { class: 'eq' }, 'Compensation: B̂ = M⁻¹ · (V − c)'),
     el('p', {}, `V: raw output in ${unit}; B: field in the sensor body frame in nT; M in ${unit}/nT; c in ${unit}; M⁻¹ (compensation_matrix) in nT/${unit}. ` +
-      'Axis order x, y, z: x along the nose (the roll axis), y up and z to the right at zero turntable attitude (MODEL.md §1). ' +
+      'Axis order x, y, z: x along the nose (the roll axis), y up and z to the right at zero turntable attitude (docs/spec/model.md §1). ' +
       'Values ± one standard deviation where the method gives one.'));
   sections.push(el('h3', {}, `matrix M (${unit}/nT)`), matrixTable(M, std && std.matrix, 7, 'matrix'));
   sections.push(el('h3', {}, `offset c (${unit})`), table(['', 'x', 'y', 'z'], [['c', ...c.map((v, i) => el('td', { class: 'num' }, fmt(v, 7), std ? el('span', { class: 'muted' }, ` ± ${fmt(std.offset[i], 2)}`) : ''))]], { id: 'offset' }));

@@ -159,7 +159,7 @@ void ValidateSerial(std::string_view serial) {
   errors.Parameter("serial",
                    "The serial number must be 1 to 64 characters from A-Z, a-z, 0-9, '.', '_' "
                    "and '-'.",
-                   /*malformed=*/true);  // a syntax violation (API.md): 400
+                   /*malformed=*/true);  // a syntax violation (docs/spec/api.md): 400
   errors.ThrowIfAny();
 }
 

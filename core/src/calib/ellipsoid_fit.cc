@@ -19,7 +19,7 @@ using Vector6d = Eigen::Matrix<double, 6, 1>;
   throw Error(ErrorKind::kUnprocessable, "Ellipsoid fit: " + what);
 }
 
-// The constraint matrix of kJ − I² = vᵀ C1 v for k = 4 (MODEL.md §6(c) step 3).
+// The constraint matrix of kJ − I² = vᵀ C1 v for k = 4 (docs/spec/model.md §6(c) step 3).
 Matrix6d ConstraintMatrix() {
   constexpr double k = 4.0;
   Matrix6d c = Matrix6d::Zero();
@@ -71,7 +71,7 @@ Matrix10d ScatterMatrix(std::span<const Eigen::Vector3d> points, const Normalisa
 }
 
 // The quadric coefficients in normalised coordinates: v1 = (a, b, c, f, g, h)
-// under the constraint, v2 = (p, q, r, d) from them (MODEL.md §6(c) steps 2–4).
+// under the constraint, v2 = (p, q, r, d) from them (docs/spec/model.md §6(c) steps 2–4).
 struct Quadric {
   Vector6d v1 = Vector6d::Zero();
   Eigen::Vector4d v2 = Eigen::Vector4d::Zero();

@@ -37,7 +37,7 @@ struct RollStage {
   Eigen::Vector2d sum_rms = Eigen::Vector2d::Zero();
 };
 
-// Stage (a): Y and Z from roll sweeps (MODEL.md §6(a)).
+// Stage (a): Y and Z from roll sweeps (docs/spec/model.md §6(a)).
 RollStage SolveRollStage(const std::vector<const SweepExtremes*>& sweeps,
                          const ReferenceField& ref) {
   if (sweeps.size() < 3) {
@@ -117,7 +117,7 @@ struct YawStage {
   double gain = 0.0, a12 = 0.0, a13 = 0.0, offset = 0.0, sum_rms = 0.0;
 };
 
-// Stage (b): X from yaw sweeps at pitch 0 (MODEL.md §6(b)).
+// Stage (b): X from yaw sweeps at pitch 0 (docs/spec/model.md §6(b)).
 YawStage SolveYawStage(const std::vector<const SweepExtremes*>& sweeps, const ReferenceField& ref,
                        double min_vertical_fraction) {
   if (sweeps.size() < 3) {

@@ -49,7 +49,7 @@ Eigen::Vector3d BodyFieldEvaluator::operator()(const Sample& s, double pitch_zer
   yaw_.Update(s.yaw_deg);
   pitch_.Update(s.pitch_deg + pitch_zero_deg);
   roll_.Update(s.roll_deg);
-  // C = Rx(γ)·Rz(α)·Ry(β) applied factor by factor (MODEL.md §2.1).
+  // C = Rx(γ)·Rz(α)·Ry(β) applied factor by factor (docs/spec/model.md §2.1).
   const double cb = yaw_.cos(), sb = yaw_.sin();
   const double u0 = cb * b_(0) - sb * b_(2), u1 = b_(1), u2 = sb * b_(0) + cb * b_(2);
   const double ca = pitch_.cos(), sa = pitch_.sin();

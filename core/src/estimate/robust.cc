@@ -63,7 +63,7 @@ struct Solve {
 /// sample. A turntable's per-setting angle errors make the residuals within a
 /// setting correlated and larger than the white noise σ, differently for
 /// sweeps and statics; a covariance from σ, even scaled by one reduced χ²,
-/// then misjudges parameters unevenly (MODEL.md §11 scenario B: by factors
+/// then misjudges parameters unevenly (docs/spec/model.md §11 scenario B: by factors
 /// 0.4–1.8 over seeds). The sandwich needs no noise model; with white noise
 /// it equals the χ²-scaled covariance to O(p/G).
 std::optional<Eigen::Matrix<double, 14, 14>> SandwichCovariance(

@@ -1,4 +1,4 @@
-// MODEL.md §5 / §12 item 2: the sweep-extremes law against noise-free sweeps,
+// docs/spec/model.md §5 / §12 item 2: the sweep-extremes law against noise-free sweeps,
 // and against a brute-force search for the extremes of a densely sampled sweep.
 #include "magcal/calib/sweep_extremes.h"
 

@@ -1,4 +1,4 @@
-// Linear (MODEL.md §7.1) and robust (§7.2) estimators on simulated turntable data.
+// Linear (docs/spec/model.md §7.1) and robust (§7.2) estimators on simulated turntable data.
 #include <gtest/gtest.h>
 
 #include <limits>

@@ -60,7 +60,7 @@ void Report(const std::string& key, double value) {
 }
 
 // ---------------------------------------------------------------------------
-// Quaternion (scalar first, sensor → ENU) to turntable angles (MODEL.md §1–2).
+// Quaternion (scalar first, sensor → ENU) to turntable angles (docs/spec/model.md §1–2).
 //
 // The quaternion's rotation R maps sensor coordinates to ENU: v_ENU = R v_s.
 // NSE → ENU is a permutation P (E = z_NSE, N = x_NSE, U = y_NSE), so the
@@ -93,7 +93,7 @@ Attitude AttitudeFromSensorToEnu(const Eigen::Quaterniond& q_sensor_to_enu) {
 /// Independent construction for the check: the body starts aligned with NSE
 /// (x = North, y = Up, z = East, i.e. in ENU the columns (0,1,0), (0,0,1),
 /// (1,0,0)), then turns by yaw about its y, pitch about its new z, roll about
-/// its new x (intrinsic, right-handed, MODEL.md §2.1).
+/// its new x (intrinsic, right-handed, docs/spec/model.md §2.1).
 Eigen::Quaterniond SensorToEnuFromAngles(double yaw_deg, double pitch_deg, double roll_deg) {
   const Eigen::Quaterniond q0(EnuFromNse());
   return q0 * Eigen::AngleAxisd(DegToRad(yaw_deg), Eigen::Vector3d::UnitY()) *
@@ -106,7 +106,7 @@ TEST(QuaternionConversion, ReproducesTheTurntableRotationOfKnownAngles) {
   const Eigen::Matrix3d r0 = SensorToEnuFromAngles(0, 0, 0).toRotationMatrix();
   EXPECT_LT((r0 * Eigen::Vector3d::UnitX() - Eigen::Vector3d(0, 1, 0)).norm(), 1e-15);
   EXPECT_LT((r0 * Eigen::Vector3d::UnitY() - Eigen::Vector3d(0, 0, 1)).norm(), 1e-15);
-  // Positive yaw turns the nose from North toward West (MODEL.md §2.1).
+  // Positive yaw turns the nose from North toward West (docs/spec/model.md §2.1).
   const Eigen::Vector3d nose = SensorToEnuFromAngles(10, 0, 0).toRotationMatrix().col(0);
   EXPECT_LT(nose(0), 0.0);
   for (const Attitude a : {Attitude{0, 0, 0}, Attitude{37, -12, 140}, Attitude{-170, 65, -20},
@@ -182,7 +182,7 @@ TEST(RealData, HmcEllipsoidRefinementIsNoWorseThanLiGriffiths) {
   std::vector<Eigen::Vector3d> v;
   for (const auto& r : rows) v.emplace_back(r[1], r[2], r[3]);  // gauss
   // No site field is known for this board: hold F at the mean raw norm (the
-  // scale of M is not observable without one, MODEL.md §7.3).
+  // scale of M is not observable without one, docs/spec/model.md §7.3).
   const double f = 1.0e5 * MeanNorm(v);
   const EllipsoidResult e = FitEllipsoidRefined(v, f);
   const double lg_all = FieldNormRmsPercent(v, e.li_griffiths, f);

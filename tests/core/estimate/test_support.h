@@ -2,7 +2,7 @@
 // Shared helpers of the estimate tests: reduced simulated protocols (fewer
 // samples per turn, one turn per sweep) so every test binary stays fast,
 // also under ASan. The held-out figures are computed on the 288 static
-// samples of repetition 2, exactly as in MODEL.md §14, so the reduction only
+// samples of repetition 2, exactly as in docs/spec/model.md §14, so the reduction only
 // thins the calibration sweeps.
 
 #include <algorithm>

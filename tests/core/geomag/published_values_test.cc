@@ -1,6 +1,6 @@
 // Golden tests against published values: NOAA's WMM2025 report table, BGS's
-// IGRF-14 points (geocentric), the Chengdu site of MODEL.md §8 (IGRF-13) and
-// the sample answer of API.md (IGRF-14).
+// IGRF-14 points (geocentric), the Chengdu site of docs/spec/model.md §8 (IGRF-13) and
+// the sample answer of docs/spec/api.md (IGRF-14).
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -144,7 +144,7 @@ struct PrintedSite {
 };
 
 void ExpectChengdu(const PrintedSite& p, double angle_tol_deg) {
-  // MODEL.md §8 / API.md: Chengdu, 30.67 N 104.06 E, 500 m above WGS84.
+  // docs/spec/model.md §8 / docs/spec/api.md: Chengdu, 30.67 N 104.06 E, 500 m above WGS84.
   const SiteField f = SharedFieldModel().Evaluate(p.model, 30.67, 104.06, 500.0, p.year);
   EXPECT_NEAR(f.north_nT, p.x, kField_nT);
   EXPECT_NEAR(f.east_nT, p.y, kField_nT);
@@ -172,7 +172,7 @@ TEST(PublishedValues, ReproducesTheSampleAnswerOfApiMdWithIgrf14) {
 }
 
 TEST(PublishedValues, ModelMdSecularVariationAtChengduHasThePrintedSize) {
-  // MODEL.md §8: dF/dt ~ +67 nT/yr and dI/dt ~ +0.085 deg/yr (2020-2021).
+  // docs/spec/model.md §8: dF/dt ~ +67 nT/yr and dI/dt ~ +0.085 deg/yr (2020-2021).
   const SiteField f =
       SharedFieldModel().Evaluate(GeomagModelId::kIgrf13, 30.67, 104.06, 500.0, 2020.5);
   EXPECT_NEAR(f.secular_variation.total_nT_per_year, 67.0, 1.0);

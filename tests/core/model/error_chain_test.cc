@@ -1,4 +1,4 @@
-// MODEL.md §4: the geometric statements about Ca and Cf, and the combined
+// docs/spec/model.md §4: the geometric statements about Ca and Cf, and the combined
 // model against the chain evaluated link by link.
 #include "magcal/model/error_chain.h"
 
@@ -74,7 +74,7 @@ TEST(ErrorChain, CombinedModelEqualsTheChainEvaluatedLinkByLink) {
         Eigen::Vector3d(0.0, 0.0, 0.0)}) {
     EXPECT_LT((model.Predict(b) - chain.Output(b)).cwiseAbs().maxCoeff(), 1e-14);
   }
-  // V90 and hard iron only ever appear as a sum (MODEL.md §4.5).
+  // V90 and hard iron only ever appear as a sum (docs/spec/model.md §4.5).
   EXPECT_LT((model.offset - chain.Output(Eigen::Vector3d::Zero())).norm(), 1e-15);
 }
 

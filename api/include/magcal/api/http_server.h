@@ -1,5 +1,5 @@
 #pragma once
-// The magcal HTTP service (API.md) on cpp-httplib: routes, middleware
+// The magcal HTTP service (docs/spec/api.md) on cpp-httplib: routes, middleware
 // (request ids, hardening guards, auth, access log, metrics) and the one
 // error mapping (problem.h). It knows the store only through the
 // magcal::store::Store interface; server/ injects the concrete one.

@@ -1,6 +1,6 @@
 #pragma once
 // The one place where every failure kind becomes an HTTP status and an
-// RFC 9457 problem (API.md "Conventions"). Handlers throw; the route wrapper
+// RFC 9457 problem (docs/spec/api.md §1 "Conventions"). Handlers throw; the route wrapper
 // calls ProblemFromException() and renders the result. Nothing else in api/
 // chooses an error status.
 

@@ -1,6 +1,6 @@
 #pragma once
 // magcal client library: what calibration stations and production stations
-// need from the service (API.md), in one class.
+// need from the service (docs/spec/api.md), in one class.
 //
 //   magcal::client::ClientOptions options;
 //   options.server_url = "http://calib.example:8080";
@@ -58,7 +58,7 @@ struct FieldRequest {
 struct Submission {
   enum class Format { kJson, kCsv };
   Format format = Format::kJson;
-  std::string body;  ///< the uncompressed body: API.md JSON, or CSV with a header row
+  std::string body;  ///< the uncompressed body: docs/spec/api.md JSON, or CSV with a header row
   /// CSV only: what the JSON body would carry outside `samples` (site, reference,
   /// method, segments, ...), as query parameters (see magcal/wire/calibration_request.h).
   wire::QueryParams query;
@@ -165,7 +165,7 @@ class Client {
 };
 
 /// Throws ClientError(kBadInput) naming the rule when `serial` is not
-/// [A-Za-z0-9._-]{1,64} (API.md), before anything is sent.
+/// [A-Za-z0-9._-]{1,64} (docs/spec/api.md), before anything is sent.
 void CheckSerial(const std::string& serial);
 
 }  // namespace magcal::client

@@ -1,5 +1,5 @@
 #pragma once
-// Li & Griffiths (2004) least-squares ellipsoid fit (MODEL.md §6(c)): a
+// Li & Griffiths (2004) least-squares ellipsoid fit (docs/spec/model.md §6(c)): a
 // general quadric
 //
 //   a x² + b y² + c z² + 2f yz + 2g xz + 2h xy + 2p x + 2q y + 2r z + d = 0

@@ -1,5 +1,5 @@
 #pragma once
-// The paper's staged calibration (MODEL.md §6 a–e) and the generalised sweep
+// The paper's staged calibration (docs/spec/model.md §6 a–e) and the generalised sweep
 // variant (§6, "our addition"). Input: a sample table with turntable angles
 // and the reference field the calibration assumes (IGRF). Only segments of
 // role "fit" are used.
@@ -41,11 +41,11 @@ struct StagedResult {
   /// ellipsoid_centre_V − intercept_offset_V: should be a fraction of a mV.
   Eigen::Vector3d offset_difference_V = Eigen::Vector3d::Zero();
   /// The intercept of D_k = q0 + q·BA_k for y and z, fitted as a diagnostic
-  /// only (MODEL.md §6(a)); ≈ 0 when the model holds (V).
+  /// only (docs/spec/model.md §6(a)); ≈ 0 when the model holds (V).
   Eigen::Vector2d difference_intercept_V = Eigen::Vector2d::Zero();
   /// L̂ straight from the sweeps, (b) for x and (a) for y, z, before stage (d)
   /// and the row renormalisation re-scale it (V/nT). This is where the
-  /// max/min extremes bias shows (≈ +0.05 % at 1 mV, MODEL.md §14.3); (d)
+  /// max/min extremes bias shows (≈ +0.05 % at 1 mV, docs/spec/model.md §14.3); (d)
   /// absorbs most of it into |a_i| because the static samples are unbiased.
   Eigen::Vector3d sweep_gain_V_per_nT = Eigen::Vector3d::Zero();
   /// a13 from the yaw sweeps (b), a by-product; (d) gives the one used.

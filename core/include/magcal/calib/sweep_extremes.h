@@ -1,5 +1,5 @@
 #pragma once
-// Sweep extremes (MODEL.md §5, §6(a)): for every sweep segment, the maximum
+// Sweep extremes (docs/spec/model.md §5, §6(a)): for every sweep segment, the maximum
 // and minimum output of each axis over a full turn, averaged over the turns.
 
 #include <Eigen/Core>

@@ -1,5 +1,5 @@
 #pragma once
-// The sample table of a calibration run (API.md "samples"): one row per
+// The sample table of a calibration run (docs/spec/api.md "samples"): one row per
 // sample, each tagged with the segment (sweep or static set) it belongs to.
 
 #include <Eigen/Core>
@@ -9,9 +9,9 @@
 
 namespace magcal {
 
-/// What a segment of the protocol is (API.md `kind`).
+/// What a segment of the protocol is (docs/spec/api.md `kind`).
 enum class SegmentKind { kRollSweep, kYawSweep, kPitchSweep, kStatic };
-/// Whether a segment may be used to estimate, or only to evaluate (API.md `role`).
+/// Whether a segment may be used to estimate, or only to evaluate (docs/spec/api.md `role`).
 enum class SegmentRole { kFit, kValidate };
 
 std::string_view ToString(SegmentKind kind);
@@ -28,7 +28,7 @@ struct Segment {
 };
 
 /// One sample. Angles are turntable commands/encoder readings in degrees
-/// (MODEL.md §2.1: yaw β about the vertical, pitch α, roll γ about the nose).
+/// (docs/spec/model.md §2.1: yaw β about the vertical, pitch α, roll γ about the nose).
 /// `v` is the raw three-axis output in the table's output unit.
 struct Sample {
   int segment = 0;

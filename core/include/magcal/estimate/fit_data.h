@@ -1,6 +1,6 @@
 #pragma once
 // Shared plumbing of the estimators: which rows to fit, and the body-frame
-// reference field C(β,α,γ)·b of a sample (MODEL.md §2.2) computed without
+// reference field C(β,α,γ)·b of a sample (docs/spec/model.md §2.2) computed without
 // re-evaluating the trigonometry of angles that repeat from one sample to the
 // next (a sweep keeps two of its three angles fixed).
 

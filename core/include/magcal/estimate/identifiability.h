@@ -1,5 +1,5 @@
 #pragma once
-// Identifiability of the known-attitude model (MODEL.md §7.3): the rank of
+// Identifiability of the known-attitude model (docs/spec/model.md §7.3): the rank of
 // the Jacobian of the residuals V_k − M·R(ω)·C(β_k+β0, α_k+α0, γ_k+γ0)·b(F,I,D) − c
 // with respect to a parameter set. The base set is M (9), c (3), I, D (14
 // parameters, F held); each extra parameter is added on its own. The null

@@ -1,5 +1,5 @@
 #pragma once
-// One-shot linear least squares for all 12 parameters (MODEL.md §7.1).
+// One-shot linear least squares for all 12 parameters (docs/spec/model.md §7.1).
 //
 // With known attitudes and reference field, V_k = M · C_k b + c. Every axis is
 // regressed on the same design row [B_body,kᵀ/F, 1], so this is one N×4

@@ -1,10 +1,10 @@
 #pragma once
-// Robust nonlinear refinement (MODEL.md §7.2).
+// Robust nonlinear refinement (docs/spec/model.md §7.2).
 //
 // Parameters: M (9), c (3), field direction (I, D) (2), optionally the
 // turntable pitch zero α0 (1). The total intensity F is held at the reference
 // (a model, or a scalar magnetometer): with a general M it is not
-// identifiable (MODEL.md §7.3). Residual per sample
+// identifiable (docs/spec/model.md §7.3). Residual per sample
 //
 //   r_k = (V_k − M · C(β_k, α_k + α0, γ_k) · b(F, I, D) − c) / σ,
 //
@@ -38,7 +38,7 @@ enum class RobustLoss { kNone, kHuber, kCauchy };
 struct RobustOptions {
   RobustLoss loss = RobustLoss::kHuber;
   double loss_scale = 3.0;           ///< in noise sigmas
-  bool estimate_pitch_zero = false;  ///< add α0 (identifiable, MODEL.md §7.3)
+  bool estimate_pitch_zero = false;  ///< add α0 (identifiable, docs/spec/model.md §7.3)
   bool use_sweep_summaries = true;   ///< false: every sweep sample is its own residual block
   double outlier_threshold = 5.0;    ///< in noise sigmas, max over the 3 axes
   int max_iterations = 50;

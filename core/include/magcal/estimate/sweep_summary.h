@@ -3,7 +3,7 @@
 //
 // During a sweep two turntable angles are fixed and one (t) turns, so every
 // output axis is exactly V_i(t) = a0 + a1 cos t + a2 sin t for ANY matrix M and
-// offset c: C(t) = A0 + cos t·A1 + sin t·A2 (MODEL.md §2.1, one rotation factor
+// offset c: C(t) = A0 + cos t·A1 + sin t·A2 (docs/spec/model.md §2.1, one rotation factor
 // is harmonic in its angle). The per-axis harmonic least-squares fit therefore
 //  1. gives a noise estimate that does not depend on the model (robust MAD of
 //     the harmonic residuals), and

@@ -1,5 +1,5 @@
 #pragma once
-// The geomagnetic reference field at a calibration site (MODEL.md §1.2, §8):
+// The geomagnetic reference field at a calibration site (docs/spec/model.md §1.2, §8):
 // IGRF-14, IGRF-13 and WMM2025, evaluated with GeographicLib's MagneticModel
 // on the coefficient files magcal generates from the published tables at
 // build time (magcal-geomag-convert).
@@ -81,7 +81,7 @@ struct FieldRates {
   double declination_deg_per_year = 0.0;  ///< 0 where H = 0
 };
 
-/// The field at a site, in the local geodetic NED frame (MODEL.md §1.2).
+/// The field at a site, in the local geodetic NED frame (docs/spec/model.md §1.2).
 struct SiteField {
   double north_nT = 0.0;         ///< X, geodetic north component, nanotesla
   double east_nT = 0.0;          ///< Y, east component, nanotesla

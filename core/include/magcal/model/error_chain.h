@@ -1,5 +1,5 @@
 #pragma once
-// The physical error chain of a three-axis magnetometer (MODEL.md §4.1–§4.5)
+// The physical error chain of a three-axis magnetometer (docs/spec/model.md §4.1–§4.5)
 // and the truth builder that collapses it into the 12-parameter model
 //
 //   V = Cl · Cf · Ca · (Cr · B_body + h) + V90
@@ -14,7 +14,7 @@
 
 namespace magcal {
 
-/// Installation misalignment Ca(μ, ν) = Rz(μ)·Ry(ν) (MODEL.md §4.1), exact:
+/// Installation misalignment Ca(μ, ν) = Rz(μ)·Ry(ν) (docs/spec/model.md §4.1), exact:
 ///
 ///   [[ cμ cν,  sμ, −cμ sν],
 ///    [−sμ cν,  cμ,  sμ sν],
@@ -24,7 +24,7 @@ namespace magcal {
 /// X1 toward +Y; ν > 0 is right-handed about Y (X toward −Z, Z toward +X).
 Eigen::Matrix3d MisalignmentMatrix(double mu_rad, double nu_rad);
 
-/// Non-orthogonality Cf(η, ε, ζ) (MODEL.md §4.2): unit rows, not orthogonal,
+/// Non-orthogonality Cf(η, ε, ζ) (docs/spec/model.md §4.2): unit rows, not orthogonal,
 ///
 ///   [[ cη cε,  sη, −cη sε],
 ///    [   0,    1,    0   ],
@@ -40,9 +40,9 @@ struct ErrorChain {
   Eigen::Vector3d gain_V_per_nT = Eigen::Vector3d::Constant(4.0e-5);
   /// V90: output with zero field along each axis, output units.
   Eigen::Vector3d zero_field_V = Eigen::Vector3d::Constant(2.5);
-  /// Ca (MODEL.md §4.1), ideal frame -> misaligned frame.
+  /// Ca (docs/spec/model.md §4.1), ideal frame -> misaligned frame.
   Eigen::Matrix3d misalignment = Eigen::Matrix3d::Identity();
-  /// Cf (MODEL.md §4.2), misaligned frame -> sensor axes (unit rows).
+  /// Cf (docs/spec/model.md §4.2), misaligned frame -> sensor axes (unit rows).
   Eigen::Matrix3d non_orthogonality = Eigen::Matrix3d::Identity();
   /// S of the soft-iron matrix Cr = I + S (dimensionless, carrier frame).
   Eigen::Matrix3d soft_iron = Eigen::Matrix3d::Zero();

@@ -1,5 +1,5 @@
 #pragma once
-// Frames and turntable attitude (MODEL.md §1–§2).
+// Frames and turntable attitude (docs/spec/model.md §1–§2).
 //
 // Navigation frame NSE: x = geographic North, y = up ("Sky"), z = East.
 // Body frame XYZ: X = nose (roll axis), Y = up and Z = right at zero attitude.
@@ -18,7 +18,7 @@ using Vec3 = Eigen::Matrix<T, 3, 1>;
 template <typename T>
 using Mat3 = Eigen::Matrix<T, 3, 3>;
 
-/// Passive rotation about Y by β (MODEL.md §2.1 Ry).
+/// Passive rotation about Y by β (docs/spec/model.md §2.1 Ry).
 template <typename T>
 Mat3<T> RotY(const T& beta) {
   using std::cos;
@@ -29,7 +29,7 @@ Mat3<T> RotY(const T& beta) {
   return r;
 }
 
-/// Passive rotation about Z by α (MODEL.md §2.1 Rz).
+/// Passive rotation about Z by α (docs/spec/model.md §2.1 Rz).
 template <typename T>
 Mat3<T> RotZ(const T& alpha) {
   using std::cos;
@@ -40,7 +40,7 @@ Mat3<T> RotZ(const T& alpha) {
   return r;
 }
 
-/// Passive rotation about X by γ (MODEL.md §2.1 Rx).
+/// Passive rotation about X by γ (docs/spec/model.md §2.1 Rx).
 template <typename T>
 Mat3<T> RotX(const T& gamma) {
   using std::cos;
@@ -59,7 +59,7 @@ Mat3<T> NavToBody(const T& yaw_rad, const T& pitch_rad, const T& roll_rad) {
 }
 
 /// T = [[1,0,0],[0,0,-1],[0,1,0]]: NED -> NSE, and also FRD -> body XYZ
-/// (MODEL.md §1.2 and §1.4). B_N = X, B_S = -Z, B_E = Y.
+/// (docs/spec/model.md §1.2 and §1.4). B_N = X, B_S = -Z, B_E = Y.
 template <typename T>
 Vec3<T> NedToNse(const Vec3<T>& ned) {
   return Vec3<T>(ned(0), -ned(2), ned(1));
@@ -73,7 +73,7 @@ Vec3<T> NseToNed(const Vec3<T>& nse) {
 
 /// The field vector in NSE from total intensity F (nT), inclination I
 /// (radians, positive down) and declination D (radians, positive east):
-/// X = F cos I cos D, Y = F cos I sin D, Z = F sin I (MODEL.md §1.2).
+/// X = F cos I cos D, Y = F cos I sin D, Z = F sin I (docs/spec/model.md §1.2).
 template <typename T>
 Vec3<T> FieldNseFromFid(const T& total_nT, const T& incl_rad, const T& decl_rad) {
   using std::cos;
@@ -102,7 +102,7 @@ struct ReferenceField {
   [[nodiscard]] double declination_deg() const;
 };
 
-/// The zero-roll body components of MODEL.md §2.2 for yaw β and pitch α
+/// The zero-roll body components of docs/spec/model.md §2.2 for yaw β and pitch α
 /// (radians): Bx0 (independent of roll), BY0 and BZ0 (By, Bz at γ = 0).
 struct ZeroRollField {
   double bx0_nT;
@@ -111,7 +111,7 @@ struct ZeroRollField {
 };
 ZeroRollField ZeroRollComponents(const Eigen::Vector3d& b_nse_nT, double yaw_rad, double pitch_rad);
 
-/// The swept axis of a sweep (MODEL.md §2.3), in body coordinates; it does
+/// The swept axis of a sweep (docs/spec/model.md §2.3), in body coordinates; it does
 /// not depend on the swept angle. Roll: e_x; yaw: (sα, cα cγ, −cα sγ);
 /// pitch: (0, sγ, cγ).
 enum class SweepAxis { kRoll, kYaw, kPitch };

@@ -1,5 +1,5 @@
 #pragma once
-// The 12-parameter sensor model (MODEL.md §4.5):  V = M · B_body + c.
+// The 12-parameter sensor model (docs/spec/model.md §4.5):  V = M · B_body + c.
 // M (3×3, output units per nT) and c (output units) absorb gain × sensitivity,
 // non-orthogonality, mounting misalignment, soft iron, hard iron and zero drift.
 
@@ -19,7 +19,7 @@ struct SensorModel {
   }
 };
 
-/// The paper's staged parameterisation (MODEL.md §4.5): M = diag(L) · U with
+/// The paper's staged parameterisation (docs/spec/model.md §4.5): M = diag(L) · U with
 /// unit rows u_i = m_i / L_i. `L` is the *effective* gain (includes soft-iron
 /// scaling), in output units per nT.
 struct StagedParameters {

@@ -1,5 +1,5 @@
 #pragma once
-// Text forms of a simulation: the API.md sample table as CSV, and a short
+// Text forms of a simulation: the docs/spec/api.md sample table as CSV, and a short
 // human-readable truth summary. (The JSON form lives with the wire schema.)
 
 #include <iosfwd>
@@ -10,7 +10,7 @@
 namespace magcal::sim {
 
 struct CsvOptions {
-  /// Append `kind` and `role` columns (API.md: CSV bodies carry segment kinds
+  /// Append `kind` and `role` columns (docs/spec/api.md: CSV bodies carry segment kinds
   /// and roles either in `?segments=` or in such columns).
   bool kind_and_role_columns = false;
 };

@@ -1,5 +1,5 @@
 #pragma once
-// Turntable protocol simulator (MODEL.md §10–§11): the paper's four-step
+// Turntable protocol simulator (docs/spec/model.md §10–§11): the paper's four-step
 // protocol, run once or twice (repetition 1 = calibration, role "fit";
 // repetition 2 = evaluation, role "validate"), on a sensor with a known error
 // chain. One generator for tests, benchmarks, the reproduction program and
@@ -20,13 +20,13 @@ namespace magcal::sim {
 inline constexpr double kNanoteslaPerGauss = 1.0e5;
 
 /// The IGRF-13 field at Chengdu (30.67° N, 104.06° E, 500 m), epoch 2020.0,
-/// MODEL.md §8 table: X = 33972.7, Y = −1350.5, Z = 37939.1 nT (NED).
+/// docs/spec/model.md §8 table: X = 33972.7, Y = −1350.5, Z = 37939.1 nT (NED).
 ReferenceField ChengduIgrf2020();
 
-/// The paper-like local deviation of MODEL.md §11, ΔB_NED = (+500, −300, −900) nT.
+/// The paper-like local deviation of docs/spec/model.md §11, ΔB_NED = (+500, −300, −900) nT.
 Eigen::Vector3d PaperLikeDeviationNed_nT();
 
-/// The sensor's physical errors in the units of a datasheet (MODEL.md §11
+/// The sensor's physical errors in the units of a datasheet (docs/spec/model.md §11
 /// defaults). Angles are degrees, gains V/gauss.
 struct ErrorProfile {
   Eigen::Vector3d gain_V_per_gauss{4.0, 3.8, 4.2};     ///< L = S·K per axis
@@ -42,7 +42,7 @@ struct ErrorProfile {
   /// axis (the per-axis gains above are the real spread around it).
   double datasheet_gain_V_per_gauss = 4.0;
 
-  /// S = [[.02,.03,−.02],[.03,−.03,.04],[−.02,.04,.01]] (MODEL.md §11).
+  /// S = [[.02,.03,−.02],[.03,−.03,.04],[−.02,.04,.01]] (docs/spec/model.md §11).
   static Eigen::Matrix3d DefaultSoftIron();
   /// A perfect sensor with these gains and zero-field outputs (no misalignment,
   /// non-orthogonality or iron): handy for tests.
@@ -53,7 +53,7 @@ struct ErrorProfile {
   /// The 12-parameter truth M, c (V/nT, V).
   [[nodiscard]] SensorModel Truth() const;
   /// The datasheet gain on every axis, V/nT: the L_nom of the "nominal"
-  /// conversion of MODEL.md §9 (with it, §14.3's 5627 nT / 14.9° are reproduced).
+  /// conversion of docs/spec/model.md §9 (with it, §14.3's 5627 nT / 14.9° are reproduced).
   [[nodiscard]] Eigen::Vector3d NominalGain_V_per_nT() const {
     return Eigen::Vector3d::Constant(datasheet_gain_V_per_gauss / kNanoteslaPerGauss);
   }
@@ -65,7 +65,7 @@ enum class AngleErrorScope {
   /// calibration data, and the roll error metric includes their own errors.
   kBothRepetitions,
   /// Repetition 1 only, like the outliers ("... in the calibration data",
-  /// MODEL.md §11): the held-out statics sit at their commanded angles, so the
+  /// docs/spec/model.md §11): the held-out statics sit at their commanded angles, so the
   /// metric measures the calibration alone. The random draws are the same as
   /// with kBothRepetitions (repetition 2's are discarded), so the two scopes
   /// give the same calibration data for a seed.
@@ -92,10 +92,10 @@ struct SimulationOptions {
   /// The repetitions the angle errors of angle_error_deg apply to.
   AngleErrorScope angle_error_scope = AngleErrorScope::kBothRepetitions;
 
-  /// Scenario A (MODEL.md §14.3): IGRF 2020.0 Chengdu field, 1 mV noise,
+  /// Scenario A (docs/spec/model.md §14.3): IGRF 2020.0 Chengdu field, 1 mV noise,
   /// exact angles, no outliers.
   static SimulationOptions ScenarioA();
-  /// Scenario B, paper-like (MODEL.md §11, §14.4): the true field deviates
+  /// Scenario B, paper-like (docs/spec/model.md §11, §14.4): the true field deviates
   /// from IGRF by ΔB_NED = (+500, −300, −900) nT, 0.1° per-setting angle
   /// errors in both repetitions (angle_error_scope; a turntable is as
   /// imprecise when it is set for the evaluation, and §14.4's robust 0.41° of
@@ -111,7 +111,7 @@ struct SimulationOptions {
 
 /// The generated data and the truth behind it.
 struct Simulation {
-  SampleTable table;               ///< API.md sample table (angles commanded, V in volts)
+  SampleTable table;               ///< docs/spec/api.md sample table (angles commanded, V in volts)
   SensorModel truth;               ///< M (V/nT), c (V)
   ErrorProfile profile;            ///< the profile simulated
   ReferenceField true_field;       ///< field actually used to generate the samples

@@ -22,7 +22,7 @@ namespace magcal::store {
 
 /// What the API renders once the store has assigned id, version and time.
 struct RenderedCalibration {
-  std::string document;          ///< the full calibration resource (API.md), opaque to the store
+  std::string document;  ///< the full calibration resource (docs/spec/api.md), opaque to the store
   std::string parameter_digest;  ///< "sha256:…" of the canonical parameter JSON ("" if rejected)
 };
 

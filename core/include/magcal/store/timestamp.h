@@ -1,6 +1,6 @@
 #pragma once
 // Points in time as the store keeps them: UTC, microsecond resolution.
-// Rendered on the wire as ISO 8601 (API.md: "2026-12-13T08:00:00Z").
+// Rendered on the wire as ISO 8601 (docs/spec/api.md: "2026-12-13T08:00:00Z").
 
 #include <chrono>
 #include <cstdint>

@@ -86,7 +86,7 @@ inline constexpr std::size_t kMaxQuotedBytes = 200;
 /// RFC 6901 escaping of one reference token ("~" -> "~0", "/" -> "~1").
 std::string EscapePointerToken(std::string_view token);
 
-/// API.md serial numbers: [A-Za-z0-9._-]{1,64}.
+/// docs/spec/api.md serial numbers: [A-Za-z0-9._-]{1,64}.
 bool IsValidSerial(std::string_view serial);
 /// Throws ValidationError (422, parameter "serial") naming the rule when the serial is invalid.
 void ValidateSerial(std::string_view serial);
