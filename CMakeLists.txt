@@ -2,10 +2,11 @@ cmake_minimum_required(VERSION 3.25)
 project(magcal VERSION 0.1.0 LANGUAGES CXX)
 
 # magcal: calibration service for three-axis magnetometers.
-# The module graph is written in target_link_libraries below the subdirectories:
-#   magcal_core  <- magcal_storage
-#   magcal_core  <- magcal_api <- magcal-server (the one place storage meets HTTP)
-#   magcal_wire  (wire schema) <- magcal_api, magcal_clients
+# The module graph is written in target_link_libraries below the subdirectories
+# (core/CMakeLists.txt has the graph of core's areas; docs/architecture.md all of it):
+#   magcal_store (core)                  <- magcal_storage
+#   magcal_service, magcal_store (core)  <- magcal_api <- magcal-server (storage meets HTTP)
+#   magcal_wire  (wire schema)           <- magcal_api, magcal_clients
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -12,8 +12,8 @@ add_library(magcal_clients
 add_library(magcal::clients ALIAS magcal_clients)
 target_include_directories(magcal_clients PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(magcal_clients
-  PUBLIC magcal::wire magcal::core
-  PRIVATE magcal::options PkgConfig::HTTPLIB)
+  PUBLIC magcal::wire magcal::calib
+  PRIVATE magcal::options magcal::httplib)
 
 # The `magcal` command-line tool: a thin main over one file per subcommand.
 add_executable(magcal
@@ -27,7 +27,8 @@ add_executable(magcal
   cli/cmd_submit.cc
   cli/cmd_sync.cc
   cli/cmd_report.cc)
-target_link_libraries(magcal PRIVATE magcal::clients magcal::version CLI11::CLI11 magcal::options)
+target_link_libraries(magcal PRIVATE magcal::clients magcal::sim magcal::geomag magcal::version CLI11::CLI11
+                                     magcal::options)
 # --as-needed: the CLI uses core's simulator and field model but no estimator, so it
 # needs GeographicLib and not Ceres (the magcal-client package then does not depend on it).
 target_link_options(magcal PRIVATE LINKER:--as-needed)
@@ -56,12 +57,15 @@ add_library(magcal_client_objects OBJECT
   ${PROJECT_SOURCE_DIR}/core/src/geomag/site_inputs.cc
   ${PROJECT_SOURCE_DIR}/core/src/model/frames.cc
   ${PROJECT_SOURCE_DIR}/core/src/model/sensor_model.cc
+  ${PROJECT_SOURCE_DIR}/core/src/model/site.cc
+  ${PROJECT_SOURCE_DIR}/core/src/estimate/calibration_options.cc
   ${PROJECT_SOURCE_DIR}/core/src/calib/metrics.cc
   ${PROJECT_SOURCE_DIR}/api/wire/src/gzip.cc
   ${PROJECT_SOURCE_DIR}/api/wire/src/request_common.cc
   ${PROJECT_SOURCE_DIR}/api/wire/src/request_csv.cc
   ${PROJECT_SOURCE_DIR}/api/wire/src/request_json.cc
   ${PROJECT_SOURCE_DIR}/api/wire/src/resources.cc
+  ${PROJECT_SOURCE_DIR}/api/wire/src/resources_parse.cc
   ${PROJECT_SOURCE_DIR}/api/wire/src/validation.cc)
 set_target_properties(magcal_client_objects PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(magcal_client_objects
@@ -72,6 +76,10 @@ target_include_directories(magcal_client_objects
 target_link_libraries(magcal_client_objects
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE magcal::options PkgConfig::HTTPLIB OpenSSL::Crypto ZLIB::ZLIB)
+# The include shim only (magcal/http/httplib.h): this object library feeds the exported
+# client libraries, which link cpp-httplib themselves (no non-exported target in their links).
+target_include_directories(magcal_client_objects
+  PRIVATE $<TARGET_PROPERTY:magcal_httplib,INTERFACE_INCLUDE_DIRECTORIES>)
 
 if(PROJECT_VERSION_MAJOR EQUAL 0)
   # 0.MINOR may break what 0.(MINOR-1) offered (CHANGELOG.md), so it names the ABI.

@@ -46,5 +46,7 @@ configure_file(${PROJECT_SOURCE_DIR}/core/src/common/version.cc.in
 add_library(magcal_version OBJECT ${PROJECT_BINARY_DIR}/generated/version.cc)
 add_library(magcal::version ALIAS magcal_version)
 set_target_properties(magcal_version PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_include_directories(magcal_version PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/core/include>)
+# Its header is core/common's (magcal/common/version.h), staged like every core area.
+target_include_directories(magcal_version
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/core-include/common>)
 target_link_libraries(magcal_version PRIVATE magcal::options)

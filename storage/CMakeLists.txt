@@ -59,5 +59,5 @@ target_include_directories(magcal_storage
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(magcal_storage
-  PUBLIC magcal::core
+  PUBLIC magcal::store
   PRIVATE magcal::options SQLite::SQLite3 ZLIB::ZLIB PkgConfig::LIBPQ)

@@ -1,5 +1,5 @@
 # magcal_wire: the wire schema shared by the HTTP layer and the clients: pure
-# data conversion between the API.md formats (JSON, CSV, gzip) and core types.
+# data conversion between the docs/spec/api.md formats (JSON, CSV, gzip) and core types.
 # No HTTP here.
 add_library(magcal_wire
   src/validation.cc
@@ -7,9 +7,10 @@ add_library(magcal_wire
   src/request_common.cc
   src/request_json.cc
   src/request_csv.cc
-  src/resources.cc)
+  src/resources.cc
+  src/resources_parse.cc)
 add_library(magcal::wire ALIAS magcal_wire)
 target_include_directories(magcal_wire PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(magcal_wire
-  PUBLIC magcal::core nlohmann_json::nlohmann_json
+  PUBLIC magcal::model magcal::geomag_inputs magcal::estimate_options nlohmann_json::nlohmann_json
   PRIVATE magcal::options ZLIB::ZLIB)

@@ -4,7 +4,7 @@
 # (tests/support/) runs both binaries.
 
 magcal_add_test(clients_library_test SOURCES library_test.cc
-  LIBS magcal_test_support magcal::clients)
+  LIBS magcal_test_support magcal::clients magcal::sim)
 
 magcal_add_test(clients_cli_errors_test SOURCES cli_errors_test.cc
   LIBS magcal_test_support magcal::wire)

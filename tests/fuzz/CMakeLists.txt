@@ -14,14 +14,15 @@ add_library(fuzz_subject_date OBJECT ${core_src}/geomag/site_inputs.cc
   ${core_src}/common/iso_date.cc ${core_src}/common/number_format.cc)
 add_library(fuzz_subject_wire OBJECT
   ${wire_src}/validation.cc ${wire_src}/request_common.cc ${wire_src}/request_json.cc
-  ${wire_src}/request_csv.cc ${core_src}/common/samples.cc)
+  ${wire_src}/request_csv.cc ${core_src}/common/samples.cc ${core_src}/model/site.cc
+  ${core_src}/estimate/calibration_options.cc)
 add_library(fuzz_subject_query OBJECT ${PROJECT_SOURCE_DIR}/api/src/query.cc)
 foreach(subject date wire query)
   target_include_directories(fuzz_subject_${subject} PRIVATE
     ${PROJECT_SOURCE_DIR}/core/include ${PROJECT_SOURCE_DIR}/api/wire/include
     ${PROJECT_SOURCE_DIR}/api/include)
   target_link_libraries(fuzz_subject_${subject} PRIVATE magcal::options Eigen3::Eigen
-                        nlohmann_json::nlohmann_json PkgConfig::HTTPLIB)
+                        nlohmann_json::nlohmann_json magcal::httplib)
 endforeach()
 
 # The wire checks the site date (DecimalYearFromIsoDate); query.cc the wire's field validation.
@@ -39,7 +40,7 @@ foreach(target json_ingest csv_ingest query date)
     ${PROJECT_SOURCE_DIR}/core/include ${PROJECT_SOURCE_DIR}/api/wire/include
     ${PROJECT_SOURCE_DIR}/api/include)
   target_link_libraries(fuzz_${target} PRIVATE magcal::options Eigen3::Eigen
-                        nlohmann_json::nlohmann_json PkgConfig::HTTPLIB)
+                        nlohmann_json::nlohmann_json magcal::httplib)
   target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
   target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
 endforeach()

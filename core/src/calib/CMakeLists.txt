@@ -1,2 +1,5 @@
-# sources of core/calib are listed here: target_sources(magcal_core PRIVATE ...)
-target_sources(magcal_core PRIVATE ellipsoid_fit.cc metrics.cc staged.cc sweep_extremes.cc)
+# core/calib: sweep extremes, the paper's staged method, the Li–Griffiths ellipsoid fit,
+# compensation metrics (Eigen only).
+magcal_core_area(magcal_calib AREA calib
+  SOURCES ellipsoid_fit.cc metrics.cc staged.cc sweep_extremes.cc
+  AREAS magcal_model)

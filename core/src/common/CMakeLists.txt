@@ -1,1 +1,5 @@
-target_sources(magcal_core PRIVATE samples.cc digest.cc linalg.cc number_format.cc iso_date.cc)
+# core/common: errors, angles, sample tables, SHA-256 and random hex, number text.
+magcal_core_area(magcal_common AREA common
+  SOURCES samples.cc digest.cc linalg.cc number_format.cc iso_date.cc
+  PUBLIC Eigen3::Eigen
+  PRIVATE OpenSSL::Crypto)

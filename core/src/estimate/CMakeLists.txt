@@ -1,13 +1,22 @@
-# sources of core/estimate: linear, robust and attitude-free estimators, quality gates
-target_sources(magcal_core PRIVATE
-  coverage.cc
-  ellipsoid.cc
-  fit_data.cc
-  identifiability.cc
-  calibrate.cc
-  linear.cc
-  noise_model.cc
-  quality_gates.cc
-  robust.cc
-  staged_std.cc
-  sweep_summary.cc)
+# core/estimate: linear, robust and attitude-free estimators, sweep summaries,
+# identifiability, coverage, quality gates and Calibrate (Ceres).
+# The options a caller may set (methods, gate limits and their table) are a library
+# of their own, so that the wire schema and the clients can check them without Ceres.
+magcal_core_area(magcal_estimate_options AREA estimate
+  SOURCES calibration_options.cc
+  AREAS magcal_common)
+magcal_core_area(magcal_estimate AREA estimate
+  SOURCES
+    coverage.cc
+    ellipsoid.cc
+    fit_data.cc
+    identifiability.cc
+    calibrate.cc
+    linear.cc
+    noise_model.cc
+    quality_gates.cc
+    robust.cc
+    staged_std.cc
+    sweep_summary.cc
+  AREAS magcal_calib magcal_estimate_options
+  PRIVATE Ceres::ceres Threads::Threads)

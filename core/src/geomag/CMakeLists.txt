@@ -1,7 +1,7 @@
 # core/geomag: published coefficient tables -> GeographicLib MagneticModel
 # files (at build time, by our own converter), and the FieldModel on top.
 
-# The converter cannot live in magcal_core: magcal_core depends on its output.
+# The converter cannot live in magcal_geomag: magcal_geomag depends on its output.
 add_library(magcal_geomag_tables STATIC coefficient_tables.cc)
 target_include_directories(magcal_geomag_tables
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/core/include)
@@ -34,16 +34,21 @@ foreach(_model igrf14:igrf:igrf14coeffs.txt igrf13:igrf:igrf13coeffs.txt wmm2025
   list(APPEND _geomag_outputs ${_out} ${_out}.cof)
 endforeach()
 add_custom_target(magcal_geomag_models ALL DEPENDS ${_geomag_outputs})
-add_dependencies(magcal_core magcal_geomag_models)
 
 include(GNUInstallDirs)
 # Installed beside the server (magcal-server package), where DefaultGeomagDirectory() looks.
 install(FILES ${_geomag_outputs} DESTINATION ${CMAKE_INSTALL_DATADIR}/magcal/geomag COMPONENT server)
 
-target_sources(magcal_core PRIVATE
-  ${CMAKE_CURRENT_SOURCE_DIR}/field_model.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/site_inputs.cc)
+# Model names and site dates, which the wire schema and the clients need without
+# GeographicLib; the FieldModel on top of GeographicLib.
+magcal_core_area(magcal_geomag_inputs AREA geomag
+  SOURCES site_inputs.cc
+  AREAS magcal_common)
+magcal_core_area(magcal_geomag AREA geomag
+  SOURCES field_model.cc
+  AREAS magcal_geomag_inputs
+  PRIVATE PkgConfig::GEOGRAPHICLIB)
+add_dependencies(magcal_geomag magcal_geomag_models)
 # The build tree's models, the fallback of DefaultGeomagDirectory() (field_model.h).
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/field_model.cc
-  TARGET_DIRECTORY magcal_core PROPERTIES
-  COMPILE_DEFINITIONS "MAGCAL_GEOMAG_BUILD_DIR=\"${MAGCAL_GEOMAG_BUILD_DIR}\"")
+target_compile_definitions(magcal_geomag PRIVATE
+  "MAGCAL_GEOMAG_BUILD_DIR=\"${MAGCAL_GEOMAG_BUILD_DIR}\"")

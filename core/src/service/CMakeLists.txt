@@ -1,2 +1,4 @@
-# sources of core/service (the submission workflow: reference field -> Calibrate)
-target_sources(magcal_core PRIVATE calibration_workflow.cc)
+# core/service: the submission workflow (reference field -> Calibrate), free of HTTP and SQL.
+magcal_core_area(magcal_service AREA service
+  SOURCES calibration_workflow.cc
+  AREAS magcal_estimate magcal_geomag)

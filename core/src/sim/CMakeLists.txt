@@ -1,2 +1,4 @@
-# sources of core/sim are listed here: target_sources(magcal_core PRIVATE ...)
-target_sources(magcal_core PRIVATE simulator.cc sample_csv.cc)
+# core/sim: the turntable protocol simulator and its CSV writer.
+magcal_core_area(magcal_sim AREA sim
+  SOURCES simulator.cc sample_csv.cc
+  AREAS magcal_model)

@@ -1,3 +1,4 @@
-# sources of core/store are listed here: target_sources(magcal_core PRIVATE ...)
-# The storage interface; the SQLite implementation lives in storage/.
-target_sources(magcal_core PRIVATE records.cc timestamp.cc)
+# core/store: the storage interface, its records and timestamps; storage/ implements it.
+magcal_core_area(magcal_store AREA store
+  SOURCES records.cc timestamp.cc
+  AREAS magcal_model)
