@@ -63,8 +63,7 @@ std::string Fingerprint(const std::string& media_type, const httplib::Request& r
 service::CalibrationJob JobFrom(wire::CalibrationRequest request) {
   service::CalibrationJob job;
   job.table = std::move(request.table);
-  job.site = {request.site.latitude_deg, request.site.longitude_deg, request.site.altitude_m,
-              request.site.date};
+  job.site = request.site;
   if (request.reference.model) {
     job.reference.model = ParseGeomagModelName(*request.reference.model);
   } else {
@@ -73,9 +72,7 @@ service::CalibrationJob JobFrom(wire::CalibrationRequest request) {
   job.reference.total_nT = request.reference.total_nT;
   job.reference.inclination_deg = request.reference.inclination_deg;
   job.reference.declination_deg = request.reference.declination_deg;
-  job.yaw_zero = request.yaw_zero == wire::YawZero::kGeographicNorth
-                     ? service::YawZero::kGeographicNorth
-                     : service::YawZero::kMagneticNorth;
+  job.yaw_zero = request.yaw_zero;
   const auto method = ParseMethod(request.method);
   if (!method) {
     throw Error(ErrorKind::kInvalidArgument, "method '" + request.method + "' is unknown",
@@ -84,7 +81,7 @@ service::CalibrationJob JobFrom(wire::CalibrationRequest request) {
   job.method = *method;
   job.angle_sigma_deg = request.angle_sigma_deg;
   job.right_handed_axes = request.right_handed_axes;
-  job.limits = service::ApplyGateOverrides(GateLimits{}, request.gate_overrides);
+  job.limits = ApplyGateOverrides(GateLimits{}, request.gate_overrides);
   // Field units and counts read zero at zero field; a voltage output's zero
   // (2.5 V for a 0-5 V part, 0 V for a bipolar one) is the sensor's own.
   if (request.output_unit != "V") job.nominal_zero = Eigen::Vector3d::Zero();
@@ -93,7 +90,7 @@ service::CalibrationJob JobFrom(wire::CalibrationRequest request) {
 
 wire::ErrorFigures Figures(const ErrorStats& s) { return {s.rms, s.max, s.p95}; }
 
-/// The calibration resource of API.md from the outcome and what the store assigned.
+/// The calibration resource of docs/spec/api.md from the outcome and what the store assigned.
 wire::CalibrationResource Resource(const store::NewCalibration& c, const store::Assigned& a,
                                    const service::CalibrationRun& run, const std::string& unit) {
   const CalibrationOutcome& o = run.outcome;
@@ -105,9 +102,7 @@ wire::CalibrationResource Resource(const store::NewCalibration& c, const store::
   r.created_at = store::FormatTimestamp(a.created_at);
   r.station_id = c.station_id;
   r.method = c.method;
-  const auto& ref = run.reference;
-  r.reference_field = {ref.source,   ref.north_nT,        ref.east_nT,        ref.down_nT,
-                       ref.total_nT, ref.inclination_deg, ref.declination_deg};
+  r.reference_field = run.reference;  // its ReferenceFieldUsed part
   r.parameters.unit = unit;
   r.parameters.matrix = o.model.matrix;
   r.parameters.offset = o.model.offset;
@@ -117,8 +112,7 @@ wire::CalibrationResource Resource(const store::NewCalibration& c, const store::
   }
   wire::Quality& q = r.quality;
   q.passed = o.quality.passed;
-  for (const Gate& g : o.quality.gates)
-    q.gates.push_back({g.name, g.passed, g.value, g.limit, g.reason, g.judged});
+  q.gates = o.quality.gates;
   q.reasons = o.quality.reasons;
   q.field_error_nT = {Figures(o.field_error_before_nT), Figures(o.field_error_after_nT)};
   if (o.roll_error_before_deg && o.roll_error_after_deg) {
@@ -182,7 +176,7 @@ void HandleSubmitCalibration(Call& call) {
                                          : wire::ParseCalibrationCsv(body, QueryOf(call.req));
   const std::string station_id = request.station_id;
   const std::string unit = request.output_unit;
-  const wire::Site site = request.site;
+  const Site site = request.site;
   SampleTable table = request.table;  // for the report's figures (WarmFigures)
   service::CalibrationRun run;
   if (media == kJson) {
@@ -202,10 +196,8 @@ void HandleSubmitCalibration(Call& call) {
                                         : store::CalibrationStatus::kRejected;
   c.station_id = station_id;
   c.method = method;
-  c.site = {site.latitude_deg, site.longitude_deg, site.altitude_m, site.date};
-  const auto& ref = run.reference;
-  c.reference = {ref.source,   ref.north_nT,        ref.east_nT,        ref.down_nT,
-                 ref.total_nT, ref.inclination_deg, ref.declination_deg};
+  c.site = site;
+  c.reference = run.reference;  // its ReferenceFieldUsed part
   c.parameters = {unit, run.outcome.model};
   c.quality_passed = run.outcome.quality.passed;
   c.samples = {media, "", body};
@@ -299,16 +291,7 @@ void HandleGetCalibrationSamples(Call& call) {
 void HandleListCalibrations(Call& call) {
   Services& s = call.services;
   const std::string serial = ValidSerial(call, 0);
-  store::PageRequest page;
-  WithQueryErrors([&] {
-    RequireKnownParameters(call.req, {"page_token", "page_size"});
-    if (auto size = Parameter(call.req, "page_size")) {
-      page.page_size =
-          static_cast<int>(ParseIntegerParameter("page_size", *size, 1, store::kMaxPageSize));
-    }
-    page.page_token = Parameter(call.req, "page_token").value_or("");
-    return 0;
-  });
+  const store::PageRequest page = PageRequestOf(call.req);
   auto sensor = TimedStore(s, "find_sensor", [&] { return s.store->FindSensor(serial); });
   if (!sensor)
     throw Error(ErrorKind::kNotFound, "No calibration of sensor '" + serial + "' is stored.");

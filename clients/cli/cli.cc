@@ -141,9 +141,9 @@ void AddYawZeroOption(CLI::App& app, std::string& yaw_zero) {
       ->capture_default_str();
 }
 
-client::YawZero ParseYawZeroFlag(const std::string& text) {
-  return text == "geographic_north" ? client::YawZero::kGeographicNorth
-                                    : client::YawZero::kMagneticNorth;
+YawZero ParseYawZeroFlag(const std::string& text) {
+  // The option's check admits only the two wire names.
+  return ParseYawZero(text).value_or(YawZero::kMagneticNorth);
 }
 
 }  // namespace magcal::cli

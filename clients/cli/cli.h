@@ -88,6 +88,6 @@ struct SiteOptions {
 /// Adds --yaw-zero to `app`.
 void AddYawZeroOption(CLI::App& app, std::string& yaw_zero);
 /// "magnetic_north" | "geographic_north" -> YawZero (checked by the option).
-client::YawZero ParseYawZeroFlag(const std::string& text);
+YawZero ParseYawZeroFlag(const std::string& text);
 
 }  // namespace magcal::cli

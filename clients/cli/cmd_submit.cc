@@ -1,4 +1,4 @@
-// magcal submit SERIAL FILE: send a calibration run (JSON body of API.md, or
+// magcal submit SERIAL FILE: send a calibration run (JSON body of docs/spec/api.md, or
 // CSV plus site flags), gzip-compressed, with an Idempotency-Key, and print
 // the verdict: accepted or rejected, every gate with its value and limit, the
 // before/after figures.
@@ -96,8 +96,8 @@ std::string Verdict(const client::SubmitResult& result) {
   }
   out += "quality gates:\n";
   std::size_t width = 4;
-  for (const wire::Gate& g : c.quality.gates) width = std::max(width, g.name.size());
-  for (const wire::Gate& g : c.quality.gates) {
+  for (const Gate& g : c.quality.gates) width = std::max(width, g.name.size());
+  for (const Gate& g : c.quality.gates) {
     std::string name = g.name;
     name.resize(width, ' ');
     // A gate reported but not judged (nothing to judge it by) must not read as a pass.
@@ -178,12 +178,12 @@ ExitCode Run(const SubmitOptions& o, const GlobalOptions& global) {
 
 Action AddSubmitCommand(CLI::App& app, const GlobalOptions& global) {
   auto o = std::make_shared<SubmitOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "submit",
-      "Submit a calibration run (API.md JSON body, or CSV with the site flags) and print the "
-      "verdict; exit 3 when the calibration is rejected");
+  CLI::App* cmd = app.add_subcommand("submit",
+                                     "Submit a calibration run (docs/spec/api.md JSON body, or CSV "
+                                     "with the site flags) and print the "
+                                     "verdict; exit 3 when the calibration is rejected");
   cmd->add_option("SERIAL", o->serial, "Sensor serial number")->required();
-  cmd->add_option("FILE", o->file, "The run: .json (API.md body) or .csv ('-' = stdin)")
+  cmd->add_option("FILE", o->file, "The run: .json (docs/spec/api.md body) or .csv ('-' = stdin)")
       ->required();
   cmd->add_option("--format", o->format, "json or csv (default: from the name or the content)")
       ->check(CLI::IsMember({"json", "csv"}));

@@ -1,5 +1,5 @@
-// The one error mapping (api/src/problem.cc): every failure kind becomes API.md's status and an
-// RFC 9457 problem that never shows the text of an internal failure.
+// The one error mapping (api/src/problem.cc): every failure kind becomes docs/spec/api.md's status
+// and an RFC 9457 problem that never shows the text of an internal failure.
 
 #include "magcal/api/problem.h"
 

@@ -1,5 +1,5 @@
 // The figures of docs/estimators.md: every estimator on scenarios A and B
-// (MODEL.md §11, §14), medians over seeds of the held-out max |ΔF| and max
+// (docs/spec/model.md §11, §14), medians over seeds of the held-out max |ΔF| and max
 // roll error (the 288 static samples of repetition 2); the accuracy cost of
 // the sweep summaries (robust on every sample vs on the summaries); and the
 // scenario-B roll floor under the two readings of where the turntable's
@@ -112,8 +112,8 @@ void Methods(const Args& a, char scenario, Claims& claims) {
     const auto rows = magcal::RowsWithRole(s.table, magcal::SegmentRole::kFit);
     auto add = [&](Column& c, const SensorModel& m, const ReferenceField& field, double sec) {
       const auto e = Evaluate(s.table, m, field);
-      c.f.push_back(e.field_nT.max_abs);
-      c.roll.push_back(e.roll_deg.max_abs);
+      c.f.push_back(e.field_nT.max);
+      c.roll.push_back(e.roll_deg.max);
       c.seconds.push_back(sec);
     };
     auto t0 = std::chrono::steady_clock::now();
@@ -197,10 +197,10 @@ void Summaries(const Args& a, Claims& claims) {
         t_all.push_back(Seconds(t0));
         const auto es = Evaluate(s.table, sum.model, sum.field);
         const auto ea = Evaluate(s.table, all.model, all.field);
-        f_sum.push_back(es.field_nT.max_abs);
-        r_sum.push_back(es.roll_deg.max_abs);
-        f_all.push_back(ea.field_nT.max_abs);
-        r_all.push_back(ea.roll_deg.max_abs);
+        f_sum.push_back(es.field_nT.max);
+        r_sum.push_back(es.roll_deg.max);
+        f_all.push_back(ea.field_nT.max);
+        r_all.push_back(ea.roll_deg.max);
         if (sum.matrix_std && sum.offset_std) {
           dm =
               std::max(dm, ((sum.model.matrix - all.model.matrix).array() / sum.matrix_std->array())
@@ -246,8 +246,8 @@ void Scope(const Args& a, Claims& claims) {
       const auto rows = magcal::RowsWithRole(s.table, magcal::SegmentRole::kFit);
       const auto lin = magcal::FitLinear(s.table, rows, s.reference_field.nse_nT);
       const auto rob = magcal::FitRobust(s.table, rows, s.reference_field, lin.model);
-      truth.push_back(Evaluate(s.table, s.truth, s.true_field).roll_deg.max_abs);
-      robust.push_back(Evaluate(s.table, rob.model, rob.field).roll_deg.max_abs);
+      truth.push_back(Evaluate(s.table, s.truth, s.true_field).roll_deg.max);
+      robust.push_back(Evaluate(s.table, rob.model, rob.field).roll_deg.max);
       diff.push_back(robust.back() - truth.back());
     }
     std::printf("| %s | %.3f (%.3f..%.3f) | %.3f (%.3f..%.3f) | %+.3f |\n",
@@ -257,7 +257,7 @@ void Scope(const Args& a, Claims& claims) {
                 *std::max_element(truth.begin(), truth.end()), Median(robust),
                 *std::min_element(robust.begin(), robust.end()),
                 *std::max_element(robust.begin(), robust.end()), Median(diff));
-    // MODEL.md §14.4 and the Acceptance tests: robust reaches the true model's roll floor
+    // docs/spec/model.md §14.4 and the Acceptance tests: robust reaches the true model's roll floor
     // (within 0.02° there); the CTest run: -0.017° and +0.023°.
     claims.Add(std::string("B roll floor, angle errors in ") +
                    (scope == AngleErrorScope::kBothRepetitions ? "both repetitions"

@@ -1,4 +1,4 @@
-// Reproduces the figures of MODEL.md §14.3–§14.4 (and so the paper's Fig. 7
+// Reproduces the figures of docs/spec/model.md §14.3–§14.4 (and so the paper's Fig. 7
 // regime) with the simulator and the staged method, and prints the tables of
 // docs/paper-reproduction.md.
 //
@@ -6,7 +6,7 @@
 //                      [--csv FILE [--scenario A|B] [--kind-role]]
 //
 // With --csv the program only writes the simulated sample table of the chosen
-// scenario (API.md columns) to FILE and the truth summary to stdout. --check
+// scenario (docs/spec/api.md columns) to FILE and the truth summary to stdout. --check
 // exits 1 unless the held-out static figures keep the claims of
 // docs/paper-reproduction.md (Check below; the CTest run).
 
@@ -48,9 +48,10 @@ struct Rows {
 void AddOptions(CLI::App& app, Args& a) {
   app.add_option("--seed", a.seed, "Seed of the simulated runs")->capture_default_str();
   repro::AddSamplesPerTurn(app, a.samples_per_turn, 3);
-  auto* csv = app.add_option("--csv", a.csv,
-                             "Only write the simulated sample table (API.md columns) to FILE and "
-                             "the truth summary to stdout");
+  auto* csv =
+      app.add_option("--csv", a.csv,
+                     "Only write the simulated sample table (docs/spec/api.md columns) to FILE and "
+                     "the truth summary to stdout");
   app.add_option("--scenario", a.scenario, "The scenario --csv writes")
       ->check(CLI::IsMember({"A", "B"}))
       ->needs(csv)
@@ -68,8 +69,8 @@ magcal::sim::SimulationOptions Options(char scenario, const Args& a) {
 }
 
 void Row(const char* name, const Evaluation& e) {
-  std::printf("| %-38s | %8.0f | %7.0f | %7.2f | %6.2f |\n", name, e.field_nT.max_abs,
-              e.field_nT.rms, e.roll_deg.max_abs, e.roll_deg.rms);
+  std::printf("| %-38s | %8.0f | %7.0f | %7.2f | %6.2f |\n", name, e.field_nT.max, e.field_nT.rms,
+              e.roll_deg.max, e.roll_deg.rms);
 }
 
 Rows Table(const char* title, const magcal::sim::Simulation& s,
@@ -136,8 +137,9 @@ Rows Scenario(char scenario, const Args& a) {
               1e3 * sine.difference_intercept_V(0), 1e3 * sine.difference_intercept_V(1));
 
   const Rows statics = Table(
-      "Held-out static points (repetition 2, steps 3-4, 288 samples) — the set of MODEL.md §14:", s,
-      sine, maxmin, gen, {magcal::SegmentRole::kValidate, magcal::SegmentKind::kStatic});
+      "Held-out static points (repetition 2, steps 3-4, 288 samples) — the set of "
+      "docs/spec/model.md §14:",
+      s, sine, maxmin, gen, {magcal::SegmentRole::kValidate, magcal::SegmentKind::kStatic});
   Table("All held-out samples (repetition 2, every kind):", s, sine, maxmin, gen,
         {magcal::SegmentRole::kValidate, std::nullopt});
   return statics;
@@ -154,32 +156,30 @@ bool Within(double value, double lo, double hi) { return value >= lo && value <=
 /// breaks at least one.
 int Check(const Rows& a, const Rows& b) {
   auto staged_near_truth = [&a](const Evaluation& e) {  // "reaches the noise floor" (A)
-    return e.field_nT.max_abs <= 1.1 * a.truth.field_nT.max_abs &&
-           e.roll_deg.max_abs <= 1.1 * a.truth.roll_deg.max_abs;
+    return e.field_nT.max <= 1.1 * a.truth.field_nT.max &&
+           e.roll_deg.max <= 1.1 * a.truth.roll_deg.max;
   };
   const std::pair<const char*, bool> claims[] = {
       // §14.3's check gives 5627 nT / 14.9° before; ours 5610 nT / 14.86° at full size.
       {"A, before (nominal): max |dF| 5000-6300 nT, max roll 13-17 deg",
-       Within(a.nominal.field_nT.max_abs, 5000, 6300) &&
-           Within(a.nominal.roll_deg.max_abs, 13, 17)},
+       Within(a.nominal.field_nT.max, 5000, 6300) && Within(a.nominal.roll_deg.max, 13, 17)},
       {"A, after: both staged variants within 10 % of the true model (the noise floor)",
        staged_near_truth(a.sine) && staged_near_truth(a.maxmin)},
       // Full size: 5610 / 79 = 71x and 14.86 / 0.16 = 93x.
       {"A, staged improves max |dF| and max roll at least 30x over nominal",
-       a.nominal.field_nT.max_abs >= 30 * a.sine.field_nT.max_abs &&
-           a.nominal.roll_deg.max_abs >= 30 * a.sine.roll_deg.max_abs},
+       a.nominal.field_nT.max >= 30 * a.sine.field_nT.max &&
+           a.nominal.roll_deg.max >= 30 * a.sine.roll_deg.max},
       // "our tests check the regime (300-1000 nT, 1.5-4.5°), not the digits".
       {"B, after (staged, both variants): max |dF| 300-1000 nT, max roll 1.5-4.5 deg",
-       Within(b.sine.field_nT.max_abs, 300, 1000) && Within(b.sine.roll_deg.max_abs, 1.5, 4.5) &&
-           Within(b.maxmin.field_nT.max_abs, 300, 1000) &&
-           Within(b.maxmin.roll_deg.max_abs, 1.5, 4.5)},
+       Within(b.sine.field_nT.max, 300, 1000) && Within(b.sine.roll_deg.max, 1.5, 4.5) &&
+           Within(b.maxmin.field_nT.max, 300, 1000) && Within(b.maxmin.roll_deg.max, 1.5, 4.5)},
       // The paper: "4-5x better" in |dF|, roll ±6° before and ±2° after (3x).
       {"B, staged improves max |dF| at least 4x and max roll at least 3x over nominal",
-       b.nominal.field_nT.max_abs >= 4 * b.sine.field_nT.max_abs &&
-           b.nominal.roll_deg.max_abs >= 3 * b.sine.roll_deg.max_abs},
+       b.nominal.field_nT.max >= 4 * b.sine.field_nT.max &&
+           b.nominal.roll_deg.max >= 3 * b.sine.roll_deg.max},
       // "even the true sensor model shows 395 nT (F_IGRF - F_loc = 319 nT plus noise) and 2.9°".
       {"B, the true model itself shows >= 300 nT and >= 2 deg (the reference field's fault)",
-       b.truth.field_nT.max_abs >= 300 && b.truth.roll_deg.max_abs >= 2.0},
+       b.truth.field_nT.max >= 300 && b.truth.roll_deg.max >= 2.0},
   };
   int failed = 0;
   for (const auto& [claim, ok] : claims) {
@@ -193,8 +193,9 @@ int Check(const Rows& a, const Rows& b) {
 
 int main(int argc, char** argv) {
   Args a;
-  CLI::App app{"Reproduces the figures of docs/paper-reproduction.md (MODEL.md §14.3, §14.4)",
-               "magcal_paper_repro"};
+  CLI::App app{
+      "Reproduces the figures of docs/paper-reproduction.md (docs/spec/model.md §14.3, §14.4)",
+      "magcal_paper_repro"};
   AddOptions(app, a);
   if (const int code = repro::Parse(app, argc, argv); code >= 0) return code;
   try {
@@ -210,7 +211,7 @@ int main(int argc, char** argv) {
       magcal::sim::WriteTruthSummary(std::cout, s);
       return out.good() ? 0 : 1;
     }
-    std::printf("# magcal paper reproduction (MODEL.md §14.3, §14.4)\n");
+    std::printf("# magcal paper reproduction (docs/spec/model.md §14.3, §14.4)\n");
     const Rows rows_a = Scenario('A', a);
     const Rows rows_b = Scenario('B', a);
     if (a.check) return Check(rows_a, rows_b);

@@ -92,7 +92,7 @@ int FullRun(const Args& args) {
   for (const std::string& r : o.quality.reasons) std::printf("  reason: %s\n", r.c_str());
   std::printf(
       "  validate (inliers, %zu outliers left out): rms %.1f nT, p95 %.1f nT, max %.1f nT\n",
-      o.evaluation_outliers, o.field_error_after_nT.rms, o.field_error_after_nT.p95,
+      o.evaluation_outliers, o.field_error_after_nT.rms, o.field_error_after_nT.p95.value_or(0.0),
       o.field_error_after_nT.max);
   std::printf(
       "  fresh repetition against the truth: fit %.1f nT rms, true model %.1f nT rms; "

@@ -9,33 +9,23 @@
 #include <unordered_map>
 
 #include "magcal/common/number_format.h"
-#include "magcal/estimate/calibrate.h"
+#include "magcal/estimate/calibration_options.h"
 #include "magcal/geomag/field_model.h"
 #include "request_internal.h"
 
 namespace magcal::wire {
 
-std::string_view ToString(YawZero yaw_zero) {
-  return yaw_zero == YawZero::kMagneticNorth ? "magnetic_north" : "geographic_north";
-}
-
-std::optional<YawZero> ParseYawZero(std::string_view text) {
-  if (text == "magnetic_north") return YawZero::kMagneticNorth;
-  if (text == "geographic_north") return YawZero::kGeographicNorth;
-  return std::nullopt;
-}
-
 namespace {
-constexpr std::array<std::string_view, 5> kMethods = {"auto", "paper", "linear", "robust",
-                                                      "ellipsoid"};
 constexpr std::array<std::string_view, 6> kUnits = {"V", "counts", "nT", "uT", "mG", "gauss"};
-constexpr std::array<std::string_view, 3> kModels = {"igrf14", "igrf13", "wmm2025"};
-// The gate names of magcal/estimate/calibrate.h (GateLimits).
-constexpr std::array<std::string_view, 13> kGates = {
-    "residual_rms",     "conditioning", "parameter_std",       "coverage",
-    "outlier_fraction", "gain_bounds",  "offset_bounds",       "field_magnitude",
-    "field_direction",  "validation",   "validation_outliers", "clipping",
-    "pitch_zero"};
+
+std::string ModelNamesInWords() {
+  std::string out;
+  for (std::size_t i = 0; i < kAllGeomagModels.size(); ++i) {
+    if (i > 0) out += i + 1 == kAllGeomagModels.size() ? " or " : ", ";
+    out += GeomagModelName(kAllGeomagModels[i]);
+  }
+  return out;
+}
 
 template <std::size_t N>
 bool In(const std::array<std::string_view, N>& set, std::string_view value) {
@@ -52,9 +42,12 @@ std::string Join(const std::array<std::string_view, N>& set) {
 }
 }  // namespace
 
-bool IsKnownMethod(std::string_view method) { return In(kMethods, method); }
+bool IsKnownMethod(std::string_view method) { return ParseMethod(method).has_value(); }
 bool IsKnownOutputUnit(std::string_view unit) { return In(kUnits, unit); }
-bool IsKnownFieldModel(std::string_view model) { return In(kModels, model); }
+bool IsKnownFieldModel(std::string_view model) {
+  return std::any_of(kAllGeomagModels.begin(), kAllGeomagModels.end(),
+                     [model](GeomagModelId id) { return GeomagModelName(id) == model; });
+}
 
 namespace internal {
 
@@ -218,6 +211,42 @@ void CheckSegments(const CalibrationRequest& request, const CommonLocs& locs,
   }
 }
 
+/// The reference: a known model (plus at most total_nT), or a fully measured field.
+void CheckReference(const ReferenceSpec& ref, const CommonLocs& locs, ErrorCollector& errors) {
+  if (ref.model && !IsKnownFieldModel(*ref.model)) {
+    Loc loc = locs.reference;
+    if (!loc.pointer.empty())
+      loc.pointer += "/model";
+    else
+      loc.parameter = "model";
+    Report(errors, loc,
+           "Unknown field model \"" + *ref.model + "\"; use " + ModelNamesInWords() + ".", false);
+  }
+  if (ref.model) {
+    if (ref.inclination_deg || ref.declination_deg) {
+      Report(errors, locs.reference,
+             "A model reference takes only total_nT besides the model; inclination and "
+             "declination come from the model.",
+             true);
+    }
+  } else if (!ref.total_nT || !ref.inclination_deg || !ref.declination_deg) {
+    Report(errors, locs.reference,
+           "A measured reference needs total_nT, inclination_deg and declination_deg (or give "
+           "a model).",
+           true);
+  }
+  if (ref.total_nT && !(*ref.total_nT > 0.0 && *ref.total_nT < 1e6)) {
+    Report(errors, locs.reference, "total_nT must be a positive field intensity below 1e6 nT.",
+           false);
+  }
+  if (ref.inclination_deg && !(std::abs(*ref.inclination_deg) <= 90.0)) {
+    Report(errors, locs.reference, "inclination_deg must lie in [-90, 90].", false);
+  }
+  if (ref.declination_deg && !(std::abs(*ref.declination_deg) <= 180.0)) {
+    Report(errors, locs.reference, "declination_deg must lie in [-180, 180].", false);
+  }
+}
+
 }  // namespace
 
 void CheckRequest(const CalibrationRequest& request, const CommonLocs& locs, bool check_rows,
@@ -245,42 +274,10 @@ void CheckRequest(const CalibrationRequest& request, const CommonLocs& locs, boo
       Report(errors, locs.site_date, e.what(), true);
     }
   }
-  const ReferenceSpec& ref = request.reference;
-  if (ref.model && !IsKnownFieldModel(*ref.model)) {
-    Loc loc = locs.reference;
-    if (!loc.pointer.empty())
-      loc.pointer += "/model";
-    else
-      loc.parameter = "model";
-    Report(errors, loc, "Unknown field model \"" + *ref.model + "\"; use " + Join(kModels) + ".",
-           false);
-  }
-  if (ref.model) {
-    if (ref.inclination_deg || ref.declination_deg) {
-      Report(errors, locs.reference,
-             "A model reference takes only total_nT besides the model; inclination and "
-             "declination come from the model.",
-             true);
-    }
-  } else if (!ref.total_nT || !ref.inclination_deg || !ref.declination_deg) {
-    Report(errors, locs.reference,
-           "A measured reference needs total_nT, inclination_deg and declination_deg (or give "
-           "a model).",
-           true);
-  }
-  if (ref.total_nT && !(*ref.total_nT > 0.0 && *ref.total_nT < 1e6)) {
-    Report(errors, locs.reference, "total_nT must be a positive field intensity below 1e6 nT.",
-           false);
-  }
-  if (ref.inclination_deg && !(std::abs(*ref.inclination_deg) <= 90.0)) {
-    Report(errors, locs.reference, "inclination_deg must lie in [-90, 90].", false);
-  }
-  if (ref.declination_deg && !(std::abs(*ref.declination_deg) <= 180.0)) {
-    Report(errors, locs.reference, "declination_deg must lie in [-180, 180].", false);
-  }
+  CheckReference(request.reference, locs, errors);
   if (!IsKnownMethod(request.method)) {
     Report(errors, locs.method,
-           "Unknown method \"" + request.method + "\"; use " + Join(kMethods) + ".", false);
+           "Unknown method \"" + request.method + "\"; use " + MethodNamesInWords() + ".", false);
   } else if (!request.table.attitudes_known && request.method != "auto" &&
              request.method != "ellipsoid") {
     Report(errors, locs.method,
@@ -299,9 +296,10 @@ void CheckRequest(const CalibrationRequest& request, const CommonLocs& locs, boo
       loc.pointer += "/" + EscapePointerToken(name);
     else
       loc.parameter = "gate." + name;
-    if (!In(kGates, name)) {
+    if (FindGate(name) == nullptr) {
       Report(errors, loc,
-             "Unknown quality gate \"" + name + "\"; the gates are " + Join(kGates) + ".", false);
+             "Unknown quality gate \"" + name + "\"; the gates are " + GateNamesInWords() + ".",
+             false);
     } else if (!(std::isfinite(limit) && limit > 0.0)) {
       Report(errors, loc, "A gate limit must be a positive finite number.", false);
     }
@@ -346,6 +344,23 @@ std::string FormatSegmentsQuery(const std::vector<magcal::Segment>& segments) {
   return out;
 }
 
+namespace {
+/// ",yaw,pitch,roll" (when the table has angles) and ",vx,vy,vz" of one row, each number
+/// in its shortest exact form: the cells both sample renderers write after the segment.
+void AppendAnglesAndOutputs(std::string& out, const Sample& row, bool attitudes_known) {
+  if (attitudes_known) {
+    for (double a : {row.yaw_deg, row.pitch_deg, row.roll_deg}) {
+      out += ',';
+      magcal::AppendShortest(out, a);
+    }
+  }
+  for (int i = 0; i < 3; ++i) {
+    out += ',';
+    magcal::AppendShortest(out, row.v(i));
+  }
+}
+}  // namespace
+
 std::string RenderSamplesCsv(const magcal::SampleTable& table) {
   std::unordered_map<int, const Segment*> by_id;
   for (const auto& s : table.segments) by_id.emplace(s.id, &s);
@@ -360,16 +375,7 @@ std::string RenderSamplesCsv(const magcal::SampleTable& table) {
     if (it != by_id.end()) out += ToString(it->second->kind);
     out += ',';
     if (it != by_id.end()) out += ToString(it->second->role);
-    if (table.attitudes_known) {
-      for (double a : {row.yaw_deg, row.pitch_deg, row.roll_deg}) {
-        out += ',';
-        magcal::AppendShortest(out, a);
-      }
-    }
-    for (int i = 0; i < 3; ++i) {
-      out += ',';
-      magcal::AppendShortest(out, row.v(i));
-    }
+    AppendAnglesAndOutputs(out, row, table.attitudes_known);
     out += '\n';
   }
   return out;
@@ -422,16 +428,7 @@ void AppendSamplesMember(std::string& out, const magcal::SampleTable& table) {
     out += first ? "[" : ",[";
     first = false;
     out += std::to_string(row.segment);
-    if (table.attitudes_known) {
-      for (double a : {row.yaw_deg, row.pitch_deg, row.roll_deg}) {
-        out += ',';
-        magcal::AppendShortest(out, a);
-      }
-    }
-    for (int i = 0; i < 3; ++i) {
-      out += ',';
-      magcal::AppendShortest(out, row.v(i));
-    }
+    AppendAnglesAndOutputs(out, row, table.attitudes_known);
     out += ']';
   }
   out += "]}";

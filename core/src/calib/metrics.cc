@@ -18,7 +18,7 @@ double RollFromCompensated(const Eigen::Vector3d& b_body_nT, double yaw_rad, dou
 ErrorStats ErrorAccumulator::Stats() const {
   ErrorStats s;
   s.count = count_;
-  s.max_abs = max_abs_;
+  s.max = max_abs_;
   s.rms = count_ > 0 ? std::sqrt(sum_sq_ / static_cast<double>(count_)) : 0.0;
   return s;
 }

@@ -3,7 +3,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <string>
 #include <unordered_map>
 
@@ -74,6 +73,8 @@ double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 /// rms, 95th percentile and max of |e|.
 ErrorStats StatsOf(std::vector<double> e) {
   ErrorStats s;
+  s.p95 = 0.0;  // the figures always carry a p95 (0 over no samples)
+  s.count = e.size();
   if (e.empty()) return s;
   double ss = 0.0;
   for (double& x : e) {
@@ -89,7 +90,7 @@ ErrorStats StatsOf(std::vector<double> e) {
 }
 
 /// The evaluation rows: validate statics, else all validate rows, else the
-/// fit statics, else all fit rows (MODEL.md §9: held-out data when there are any).
+/// fit statics, else all fit rows (docs/spec/model.md §9: held-out data when there are any).
 std::vector<std::size_t> ChooseEvaluation(const SampleTable& table,
                                           const std::vector<std::size_t>& fit_rows,
                                           const std::vector<std::size_t>& validate_rows,
@@ -389,7 +390,7 @@ void FindFlatExtremes(const SampleTable& table, double noise_estimate, GateInput
   }
 }
 
-/// Figures on held-out data when there are any (MODEL.md §9), over the inliers
+/// Figures on held-out data when there are any (docs/spec/model.md §9), over the inliers
 /// by the fit's own outlier rule; the outliers are counted beside.
 void Evaluate(const CalibrationInput& in, const std::vector<std::size_t>& fit_rows,
               const std::vector<std::size_t>& validate_rows, Method method, const ScatterModel& sm,
@@ -447,80 +448,6 @@ void Evaluate(const CalibrationInput& in, const std::vector<std::size_t>& fit_ro
 }
 
 }  // namespace
-
-std::string_view ToString(Method method) {
-  switch (method) {
-    case Method::kPaper:
-      return "paper";
-    case Method::kLinear:
-      return "linear";
-    case Method::kRobust:
-      return "robust";
-    case Method::kEllipsoid:
-      return "ellipsoid";
-    case Method::kAuto:
-      return "auto";
-  }
-  return "auto";
-}
-
-std::optional<Method> ParseMethod(std::string_view text) {
-  for (Method m :
-       {Method::kPaper, Method::kLinear, Method::kRobust, Method::kEllipsoid, Method::kAuto}) {
-    if (ToString(m) == text) return m;
-  }
-  return std::nullopt;
-}
-
-Method ResolveMethod(Method requested, bool attitudes_known) {
-  if (requested != Method::kAuto) return requested;
-  return attitudes_known ? Method::kRobust : Method::kEllipsoid;
-}
-
-bool GateLimits::IsValid(std::string* why) const {
-  // Named as the request names them (API.md `gates`), with the range in words.
-  struct Check {
-    const char* gate;
-    const char* what;
-    double value;
-    double lo, hi;
-  };
-  const Check checks[] = {
-      {"residual_rms", "a ratio to the noise", max_residual_ratio, 0.0, 1e9},
-      {"conditioning", "a reciprocal condition", min_reciprocal_condition, 0.0, 1.0},
-      {"parameter_std", "a relative standard deviation", max_relative_parameter_std, 0.0, 1e9},
-      {"coverage", "a fraction of the sphere", min_sphere_coverage, 0.0, 1.0},
-      {"outlier_fraction", "a fraction of the samples", max_outlier_fraction, 0.0, 1.0},
-      {"gain_bounds", "a relative gain deviation", max_gain_deviation, 0.0, 1e9},
-      {"offset_bounds", "an offset in nT", max_offset_nT, 0.0, 1e12},
-      {"field_magnitude", "a field difference in nT", max_field_magnitude_deviation_nT, 0.0, 1e12},
-      {"field_direction", "an angle in degrees", max_field_direction_deviation_deg, 0.0, 180.0},
-      {"validation", "a ratio to the predicted scatter", max_validation_ratio, 0.0, 1e9},
-      {"validation_outliers", "a fraction of the held-out samples", max_validation_outlier_fraction,
-       0.0, 1.0},
-      {"clipping", "a fraction of the samples", max_clipped_fraction, 0.0, 1.0},
-      {"pitch_zero", "an angle in degrees", max_pitch_zero_deg, 0.0, 180.0},
-  };
-  for (const Check& c : checks) {
-    if (!std::isfinite(c.value) || c.value < c.lo || c.value > c.hi) {
-      if (why != nullptr) {
-        char buf[256];
-        if (c.hi >= 1e9) {
-          std::snprintf(buf, sizeof buf,
-                        "The limit of the \"%s\" gate must be %s, a number of 0 or more; got %g.",
-                        c.gate, c.what, c.value);
-        } else {
-          std::snprintf(buf, sizeof buf,
-                        "The limit of the \"%s\" gate must be %s, a number from %g to %g; got %g.",
-                        c.gate, c.what, c.lo, c.hi, c.value);
-        }
-        *why = buf;
-      }
-      return false;
-    }
-  }
-  return true;
-}
 
 CalibrationOutcome Calibrate(const CalibrationInput& in) {
   const SampleTable& table = in.table;

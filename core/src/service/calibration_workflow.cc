@@ -9,7 +9,10 @@ namespace magcal::service {
 namespace {
 
 ResolvedReference Describe(const ReferenceField& field, std::string source, bool scalar) {
-  ResolvedReference r{field, std::move(source), scalar};
+  ResolvedReference r;
+  r.field = field;
+  r.source = std::move(source);
+  r.total_from_scalar = scalar;
   const Eigen::Vector3d ned = NseToNed<double>(field.nse_nT);
   r.north_nT = ned(0);
   r.east_nT = ned(1);
@@ -22,7 +25,7 @@ ResolvedReference Describe(const ReferenceField& field, std::string source, bool
 
 }  // namespace
 
-ResolvedReference ResolveReference(const FieldModel& field_model, const SiteSpec& site,
+ResolvedReference ResolveReference(const FieldModel& field_model, const Site& site,
                                    const ReferenceSpec& reference, YawZero yaw_zero,
                                    const std::string& site_pointer,
                                    const std::string& reference_pointer) {
@@ -75,33 +78,6 @@ ResolvedReference ResolveReference(const FieldModel& field_model, const SiteSpec
   return Describe(
       ReferenceField::FromFid(total, f.inclination_deg, magnetic ? 0.0 : f.declination_deg),
       std::move(source), reference.total_nT.has_value());
-}
-
-GateLimits ApplyGateOverrides(GateLimits limits, const std::map<std::string, double>& overrides) {
-  for (const auto& [name, value] : overrides) {
-    double* slot = nullptr;
-    if (name == "residual_rms") slot = &limits.max_residual_ratio;
-    if (name == "conditioning") slot = &limits.min_reciprocal_condition;
-    if (name == "parameter_std") slot = &limits.max_relative_parameter_std;
-    if (name == "coverage") slot = &limits.min_sphere_coverage;
-    if (name == "outlier_fraction") slot = &limits.max_outlier_fraction;
-    if (name == "gain_bounds") slot = &limits.max_gain_deviation;
-    if (name == "offset_bounds") slot = &limits.max_offset_nT;
-    if (name == "field_magnitude") slot = &limits.max_field_magnitude_deviation_nT;
-    if (name == "field_direction") slot = &limits.max_field_direction_deviation_deg;
-    if (name == "validation") slot = &limits.max_validation_ratio;
-    if (name == "validation_outliers") slot = &limits.max_validation_outlier_fraction;
-    if (name == "clipping") slot = &limits.max_clipped_fraction;
-    if (name == "pitch_zero") slot = &limits.max_pitch_zero_deg;
-    if (slot == nullptr) {
-      throw Error(ErrorKind::kUnprocessable, "unknown quality gate '" + name + "'",
-                  "/gates/" + name);
-    }
-    *slot = value;
-  }
-  std::string why;
-  if (!limits.IsValid(&why)) throw Error(ErrorKind::kUnprocessable, why, "/gates");
-  return limits;
 }
 
 CalibrationRun RunCalibration(const FieldModel& field_model, CalibrationJob job,

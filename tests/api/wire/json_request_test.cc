@@ -316,7 +316,8 @@ TEST(Serial, FollowsTheApiRule) {
     ValidateSerial("../etc");
     ADD_FAILURE();
   } catch (const ValidationError& e) {
-    EXPECT_TRUE(e.malformed()) << "a serial that breaks API.md's syntax is malformed: 400";
+    EXPECT_TRUE(e.malformed())
+        << "a serial that breaks docs/spec/api.md's syntax is malformed: 400";
     ASSERT_EQ(e.errors().size(), 1U);
     EXPECT_EQ(e.errors()[0].parameter, "serial");
   }

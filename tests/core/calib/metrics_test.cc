@@ -1,4 +1,4 @@
-// MODEL.md §9: roll from the compensated field and the evaluation metrics.
+// docs/spec/model.md §9: roll from the compensated field and the evaluation metrics.
 #include "magcal/calib/metrics.h"
 
 #include <gtest/gtest.h>
@@ -33,7 +33,7 @@ TEST(Metrics, ErrorAccumulatorGivesRmsAndMaxAbs) {
   for (double e : {3.0, -4.0, 0.0, 1.0}) acc.Add(e);
   const ErrorStats s = acc.Stats();
   EXPECT_EQ(s.count, 4u);
-  EXPECT_DOUBLE_EQ(s.max_abs, 4.0);
+  EXPECT_DOUBLE_EQ(s.max, 4.0);
   EXPECT_DOUBLE_EQ(s.rms, std::sqrt(26.0 / 4.0));
   EXPECT_EQ(ErrorAccumulator{}.Stats().rms, 0.0);
 }
@@ -51,8 +51,8 @@ TEST(Metrics, TrueModelOnNoiseFreeDataHasNoErrorOnAnyKind) {
                     std::optional{SegmentKind::kRollSweep}}) {
     const Evaluation e = Evaluate(s.table, s.truth, s.true_field, {SegmentRole::kValidate, kind});
     EXPECT_GT(e.field_nT.count, 0u);
-    EXPECT_LT(e.field_nT.max_abs, 1e-6);
-    EXPECT_LT(e.roll_deg.max_abs, 1e-9);
+    EXPECT_LT(e.field_nT.max, 1e-6);
+    EXPECT_LT(e.roll_deg.max, 1e-9);
   }
   EXPECT_EQ(Evaluate(s.table, s.truth, s.true_field).field_nT.count, 288u);
 }
@@ -62,9 +62,9 @@ TEST(Metrics, AFieldScaleErrorShowsAsMagnitudeErrorButNotRollError) {
   SensorModel scaled = s.truth;
   scaled.matrix *= 1.01;  // 1 % too sensitive -> |B̂| 1 % low
   const Evaluation e = Evaluate(s.table, scaled, s.true_field);
-  EXPECT_NEAR(e.field_nT.max_abs, s.true_field.total_nT() * (1.0 - 1.0 / 1.01), 1e-6);
-  EXPECT_NEAR(e.field_nT.rms, e.field_nT.max_abs, 1e-6);
-  EXPECT_LT(e.roll_deg.max_abs, 1e-9);
+  EXPECT_NEAR(e.field_nT.max, s.true_field.total_nT() * (1.0 - 1.0 / 1.01), 1e-6);
+  EXPECT_NEAR(e.field_nT.rms, e.field_nT.max, 1e-6);
+  EXPECT_LT(e.roll_deg.max, 1e-9);
 }
 
 TEST(Metrics, BeforeConversionsAreDiagonal) {

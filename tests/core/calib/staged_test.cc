@@ -1,4 +1,4 @@
-// MODEL.md §12 items 3–6: the staged solution on simulated data with known truth.
+// docs/spec/model.md §12 items 3–6: the staged solution on simulated data with known truth.
 #include "magcal/calib/staged.h"
 
 #include <gtest/gtest.h>
@@ -102,12 +102,12 @@ TEST_F(ScenarioA, StagedModelIsWithin1e3AndHeldOutErrorsAreAsInModelSection14) {
   const Evaluation e = Evaluate(sim_->table, r.model, sim_->reference_field);
   EXPECT_EQ(e.field_nT.count, 288u);
   // §14.3: 69 nT max / 26 nT rms, 0.19° max roll on held-out static points.
-  EXPECT_GT(e.field_nT.max_abs, 50.0);
-  EXPECT_LT(e.field_nT.max_abs, 95.0);
+  EXPECT_GT(e.field_nT.max, 50.0);
+  EXPECT_LT(e.field_nT.max, 95.0);
   EXPECT_GT(e.field_nT.rms, 20.0);
   EXPECT_LT(e.field_nT.rms, 32.0);
-  EXPECT_GT(e.roll_deg.max_abs, 0.12);
-  EXPECT_LT(e.roll_deg.max_abs, 0.30);
+  EXPECT_GT(e.roll_deg.max, 0.12);
+  EXPECT_LT(e.roll_deg.max, 0.30);
 }
 
 TEST_F(ScenarioA, BeforeCompensationErrorsAreThousandsOfNanotesla) {
@@ -117,10 +117,10 @@ TEST_F(ScenarioA, BeforeCompensationErrorsAreThousandsOfNanotesla) {
   const Evaluation per_axis =
       Evaluate(sim_->table, PerAxisConversion(r.model), sim_->reference_field);
   // §14.3: 5627 / 2893 nT and 14.9° (nominal); 2431 / 1457 nT and 6.8° (per-axis).
-  EXPECT_NEAR(nominal.field_nT.max_abs, 5627.0, 300.0);
-  EXPECT_NEAR(nominal.roll_deg.max_abs, 14.9, 1.5);
-  EXPECT_NEAR(per_axis.field_nT.max_abs, 2431.0, 250.0);
-  EXPECT_NEAR(per_axis.roll_deg.max_abs, 6.8, 1.0);
+  EXPECT_NEAR(nominal.field_nT.max, 5627.0, 300.0);
+  EXPECT_NEAR(nominal.roll_deg.max, 14.9, 1.5);
+  EXPECT_NEAR(per_axis.field_nT.max, 2431.0, 250.0);
+  EXPECT_NEAR(per_axis.roll_deg.max, 6.8, 1.0);
 }
 
 TEST_F(ScenarioA, MaxMinExtremesBiasTheGainsHighAndSinusoidExtremesDoNot) {
@@ -144,7 +144,7 @@ TEST_F(ScenarioA, GeneralisedSweepsAreAccurateWithNoise) {
   const GeneralisedSweepResult r = SolveGeneralisedSweeps(sim_->table, sim_->reference_field);
   EXPECT_LT(RelativeError(r.model.matrix, sim_->truth.matrix), 1e-3);
   const Evaluation e = Evaluate(sim_->table, r.model, sim_->reference_field);
-  EXPECT_LT(e.field_nT.max_abs, 100.0);
+  EXPECT_LT(e.field_nT.max, 100.0);
 }
 
 TEST(StagedSolver, PaperLikeScenarioLeavesHundredsOfNanoteslaAndDegreesOfRoll) {
@@ -152,10 +152,10 @@ TEST(StagedSolver, PaperLikeScenarioLeavesHundredsOfNanoteslaAndDegreesOfRoll) {
   const StagedResult r = SolveStaged(s.table, s.reference_field);
   const Evaluation e = Evaluate(s.table, r.model, s.reference_field);
   // §14.4: 663 nT and 2.9° for the staged method with the IGRF reference.
-  EXPECT_GT(e.field_nT.max_abs, 300.0);
-  EXPECT_LT(e.field_nT.max_abs, 1000.0);
-  EXPECT_GT(e.roll_deg.max_abs, 1.5);
-  EXPECT_LT(e.roll_deg.max_abs, 4.5);
+  EXPECT_GT(e.field_nT.max, 300.0);
+  EXPECT_LT(e.field_nT.max, 1000.0);
+  EXPECT_GT(e.roll_deg.max, 1.5);
+  EXPECT_LT(e.roll_deg.max, 4.5);
 }
 
 // ---- degenerate input ----------------------------------------------------------

@@ -1,4 +1,4 @@
-// Issue 4 acceptance on simulated data (MODEL.md §11, §14), median over 10
+// Issue 4 acceptance on simulated data (docs/spec/model.md §11, §14), median over 10
 // seeds, on the reduced protocol of test_support.h (120 samples per turn, one
 // turn per sweep); held-out figures on the 288 static samples of repetition 2.
 #include <gtest/gtest.h>
@@ -27,10 +27,10 @@ TEST(Acceptance, ScenarioARobustAndLinearMeetTheHeldOutTargets) {
     const RobustFit rob = FitRobust(s.table, rows, s.reference_field, lin.model);
     const auto el = calib::Evaluate(s.table, lin.model, s.reference_field);
     const auto er = calib::Evaluate(s.table, rob.model, rob.field);
-    lin_f.push_back(el.field_nT.max_abs);
-    lin_roll.push_back(el.roll_deg.max_abs);
-    rob_f.push_back(er.field_nT.max_abs);
-    rob_roll.push_back(er.roll_deg.max_abs);
+    lin_f.push_back(el.field_nT.max);
+    lin_roll.push_back(el.roll_deg.max);
+    rob_f.push_back(er.field_nT.max);
+    rob_roll.push_back(er.roll_deg.max);
   }
   EXPECT_LE(Median(lin_f), 80.0);
   EXPECT_LE(Median(lin_roll), 0.25);
@@ -45,20 +45,20 @@ TEST(Acceptance, ScenarioBRobustRecoversRollInclinationAndWithScalarFTheField) {
     const auto rows = RowsWithRole(s.table, SegmentRole::kFit);
     const LinearFit lin = FitLinear(s.table, rows, s.reference_field.nse_nT);
     const RobustFit rob = FitRobust(s.table, rows, s.reference_field, lin.model);
-    roll.push_back(calib::Evaluate(s.table, rob.model, rob.field).roll_deg.max_abs);
-    truth_roll.push_back(calib::Evaluate(s.table, s.truth, s.true_field).roll_deg.max_abs);
+    roll.push_back(calib::Evaluate(s.table, rob.model, rob.field).roll_deg.max);
+    truth_roll.push_back(calib::Evaluate(s.table, s.truth, s.true_field).roll_deg.max);
     incl_err.push_back(std::abs(RadToDeg(rob.inclination_rad) - s.true_field.inclination_deg()));
     // A scalar magnetometer supplies the local F; the direction still comes from IGRF.
     ReferenceField scalar = s.reference_field;
     scalar.nse_nT *= s.true_field.total_nT() / scalar.total_nT();
     const RobustFit rs = FitRobust(s.table, rows, scalar, lin.model);
-    f_scalar.push_back(calib::Evaluate(s.table, rs.model, rs.field).field_nT.max_abs);
+    f_scalar.push_back(calib::Evaluate(s.table, rs.model, rs.field).field_nT.max);
   }
   // Default scenario B: the held-out statics carry their own 0.1°
   // per-setting angle errors (sim::AngleErrorScope::kBothRepetitions), so
   // even the TRUE model and field give a median of 0.51° over these seeds
   // (0.33–0.61°; robust 0.49°): issue 4's 0.45° is below the floor of this
-  // reading, which MODEL.md §14.4's one-seed 0.41° sits inside. What an
+  // reading, which docs/spec/model.md §14.4's one-seed 0.41° sits inside. What an
   // estimator can do here is reach the floor, which robust does. The issue's
   // 0.45° is asserted under the other reading (angle errors in the
   // calibration repetition only) below; docs/estimators.md has the figures.
@@ -84,8 +84,8 @@ TEST(Acceptance, AngleErrorScopeChangesOnlyTheHeldOutRepetition) {
   EXPECT_EQ(validate_differ, both.table.rows.size() / 2);
   // The held-out statics of kCalibrationOnly sit at their commanded angles:
   // the true model leaves only the noise on them.
-  EXPECT_LT(calib::Evaluate(cal.table, cal.truth, cal.true_field).roll_deg.max_abs,
-            calib::Evaluate(both.table, both.truth, both.true_field).roll_deg.max_abs);
+  EXPECT_LT(calib::Evaluate(cal.table, cal.truth, cal.true_field).roll_deg.max,
+            calib::Evaluate(both.table, both.truth, both.true_field).roll_deg.max);
 }
 
 TEST(Acceptance, ScenarioBRobustMeetsTheIssueRollTargetWhenOnlyCalibrationAnglesErr) {
@@ -101,8 +101,8 @@ TEST(Acceptance, ScenarioBRobustMeetsTheIssueRollTargetWhenOnlyCalibrationAngles
     const auto rows = RowsWithRole(s.table, SegmentRole::kFit);
     const LinearFit lin = FitLinear(s.table, rows, s.reference_field.nse_nT);
     const RobustFit rob = FitRobust(s.table, rows, s.reference_field, lin.model);
-    roll.push_back(calib::Evaluate(s.table, rob.model, rob.field).roll_deg.max_abs);
-    truth_roll.push_back(calib::Evaluate(s.table, s.truth, s.true_field).roll_deg.max_abs);
+    roll.push_back(calib::Evaluate(s.table, rob.model, rob.field).roll_deg.max);
+    truth_roll.push_back(calib::Evaluate(s.table, s.truth, s.true_field).roll_deg.max);
   }
   EXPECT_LE(Median(roll), 0.45);
   EXPECT_LE(Median(roll), Median(truth_roll) + 0.02);
@@ -110,7 +110,7 @@ TEST(Acceptance, ScenarioBRobustMeetsTheIssueRollTargetWhenOnlyCalibrationAngles
 
 TEST(Identifiability, JacobianRankReproducesTheTableOfModel73) {
   const auto s = Simulate(Reduced(sim::SimulationOptions::NoiseFree(), 1, 36));
-  // The static subset of the calibration repetition suffices (MODEL.md §7.3).
+  // The static subset of the calibration repetition suffices (docs/spec/model.md §7.3).
   std::vector<std::size_t> rows;
   for (const std::size_t i : RowsWithRole(s.table, SegmentRole::kFit)) {
     if (s.table.FindSegment(s.table.rows[i].segment)->kind == SegmentKind::kStatic) {

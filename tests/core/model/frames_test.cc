@@ -1,4 +1,4 @@
-// MODEL.md §12 item 1: C(β,α,γ)·b against the explicit formulas of §2.2, the
+// docs/spec/model.md §12 item 1: C(β,α,γ)·b against the explicit formulas of §2.2, the
 // paper-convention closed forms, the sweep axes of §2.3 and the §1.4 bridge.
 #include "magcal/model/frames.h"
 
@@ -118,7 +118,7 @@ Eigen::Matrix3d R3(double psi) {
   return r;
 }
 
-// MODEL.md §1.4 prints T·C·Tᵀ = R1(φ)R2(θ)R3(ψ) and "NED = T·NSE". With T as
+// The reconstruction's §1.4 printed T·C·Tᵀ = R1(φ)R2(θ)R3(ψ) and "NED = T·NSE". With T as
 // defined in §1.2 (b_NSE = T·b_NED) the correct statements are NED = Tᵀ·NSE,
 // FRD = Tᵀ·XYZ and hence Tᵀ·C·T = R1(φ)R2(θ)R3(ψ); the printed order fails.
 TEST(Frames, BridgeToAerospaceConventionHoldsWithTTransposeOnTheLeft) {
@@ -131,7 +131,7 @@ TEST(Frames, BridgeToAerospaceConventionHoldsWithTTransposeOnTheLeft) {
   }
   const Eigen::Matrix3d c = NavToBody(0.3, 0.2, 0.7);
   EXPECT_GT((t * c * t.transpose() - R1(0.7) * R2(0.2) * R3(-0.3)).cwiseAbs().maxCoeff(), 0.1)
-      << "MODEL.md §1.4 as printed";
+      << "the reconstruction's §1.4 as printed";
   // FRD = (X, Z, −Y) = Tᵀ·XYZ, and NedToNse is T.
   EXPECT_EQ(t.transpose() * Eigen::Vector3d(1, 2, 3), Eigen::Vector3d(1, 3, -2));
   const Eigen::Vector3d ned(1.0, 2.0, 3.0);
@@ -141,7 +141,8 @@ TEST(Frames, BridgeToAerospaceConventionHoldsWithTTransposeOnTheLeft) {
 
 TEST(Frames, ReferenceFieldReportsSection8Angles) {
   EXPECT_NEAR(Chengdu().total_nT(), 50944.5, 0.05);
-  // MODEL.md §8 rounds each column to 0.1 nT: hypot(33972.7, 1350.5) = 33999.53, table 33999.6.
+  // docs/spec/model.md §8 rounds each column to 0.1 nT: hypot(33972.7, 1350.5) = 33999.53, table
+  // 33999.6.
   EXPECT_NEAR(Chengdu().horizontal_nT(), 33999.6, 0.1);
   EXPECT_NEAR(Chengdu().inclination_deg(), 48.135, 5e-4);
   EXPECT_NEAR(Chengdu().declination_deg(), -2.276, 5e-4);

@@ -1,5 +1,5 @@
 #pragma once
-// Applying a parameter set on a production station (MODEL.md §6(e), §9):
+// Applying a parameter set on a production station (docs/spec/model.md §6(e), §9):
 //
 //   B_body = matrix⁻¹ (V − offset)        (nT, body frame; QR solve, no explicit inverse)
 //   γ̂ = atan2(BZ0·B̂y − BY0·B̂z, BY0·B̂y + BZ0·B̂z)   (roll, given yaw, pitch, site field)
@@ -13,17 +13,15 @@
 
 #include "magcal/model/frames.h"
 #include "magcal/model/sensor_model.h"
+#include "magcal/model/site.h"
 #include "magcal/wire/resources.h"
 
 namespace magcal::client {
 
-/// Turntable / carrier yaw origin (API.md turntable.yaw_zero).
-enum class YawZero {
-  kMagneticNorth,   ///< yaw 0 points to magnetic north: declination taken as 0
-  kGeographicNorth  ///< yaw 0 points to geographic north: the model's declination applies
-};
+/// Turntable / carrier yaw origin (docs/spec/api.md turntable.yaw_zero): the core type.
+using magcal::YawZero;
 
-/// The site field in NSE (MODEL.md §1.2) from the NED components of a field
+/// The site field in NSE (docs/spec/model.md §1.2) from the NED components of a field
 /// answer; with kMagneticNorth the horizontal component is turned onto north
 /// (b = (H, −Z, 0)), as the service does for magnetic_north.
 ReferenceField SiteField(double north_nT, double east_nT, double down_nT, YawZero yaw_zero);
@@ -43,7 +41,7 @@ class Compensator {
   }
 
   /// Roll (degrees, in (−180, 180]) of a compensated body field `b_body_nT`
-  /// at yaw and pitch (degrees, turntable convention of MODEL.md §2.1) in the
+  /// at yaw and pitch (degrees, turntable convention of docs/spec/model.md §2.1) in the
   /// site field `site` (NSE, nT). Ill-conditioned when the nose points along
   /// the field.
   [[nodiscard]] static double RollDeg(const Eigen::Vector3d& b_body_nT, double yaw_deg,

@@ -1,6 +1,6 @@
 #pragma once
 // Roll angle from the compensated field and the evaluation metrics of
-// MODEL.md §9: field-magnitude error and roll error on a chosen set of
+// docs/spec/model.md §9: field-magnitude error and roll error on a chosen set of
 // samples (normally the held-out repetition), for any model — the
 // calibrated one ("after") or one of the two "before" conversions.
 
@@ -15,7 +15,7 @@
 namespace magcal::calib {
 
 /// Roll (radians, in (−π, π]) from the compensated body field B̂ (nT), given
-/// yaw β and pitch α (radians) and the reference field b (MODEL.md §9):
+/// yaw β and pitch α (radians) and the reference field b (docs/spec/model.md §9):
 ///
 ///   γ̂ = atan2(BZ0·B̂y − BY0·B̂z, BY0·B̂y + BZ0·B̂z)
 ///
@@ -24,10 +24,13 @@ namespace magcal::calib {
 double RollFromCompensated(const Eigen::Vector3d& b_body_nT, double yaw_rad, double pitch_rad,
                            const ReferenceField& reference);
 
-/// Root-mean-square and largest absolute value of an error sequence.
+/// Root-mean-square, largest absolute value and 95th percentile of |error| of an
+/// error sequence: the one error-statistics type of magcal (the wire's
+/// wire::ErrorFigures is its JSON shape, without the count).
 struct ErrorStats {
   double rms = 0.0;
-  double max_abs = 0.0;
+  double max = 0.0;           ///< max |error|
+  std::optional<double> p95;  ///< absent where the sequence was not kept (ErrorAccumulator)
   std::size_t count = 0;
 };
 
@@ -48,7 +51,7 @@ class ErrorAccumulator {
   std::size_t count_ = 0;
 };
 
-/// Which samples to evaluate on. MODEL.md §14's held-out figures are computed
+/// Which samples to evaluate on. docs/spec/model.md §14's held-out figures are computed
 /// on the static points (steps 3–4) of repetition 2; see
 /// docs/paper-reproduction.md for why.
 struct EvaluationSelection {
@@ -71,11 +74,11 @@ struct Evaluation {
 Evaluation Evaluate(const SampleTable& table, const SensorModel& model,
                     const ReferenceField& reference, const EvaluationSelection& selection = {});
 
-/// "Before", nominal (MODEL.md §9 (1)): B_i = (V_i − zero_V)/L_nom,i, i.e.
+/// "Before", nominal (docs/spec/model.md §9 (1)): B_i = (V_i − zero_V)/L_nom,i, i.e.
 /// M = diag(L_nom), c = zero_V (2.5 V on a 0–5 V output).
 SensorModel NominalConversion(const Eigen::Vector3d& nominal_gain_V_per_nT, double zero_V = 2.5);
 
-/// "Before", per-axis (MODEL.md §9 (2)): B_i = (V_i − ĉ_i)/L̂_i with the
+/// "Before", per-axis (docs/spec/model.md §9 (2)): B_i = (V_i − ĉ_i)/L̂_i with the
 /// estimated offsets and row norms, no cross-axis terms: M = diag(|m̂_i|), c = ĉ.
 SensorModel PerAxisConversion(const SensorModel& estimated);
 

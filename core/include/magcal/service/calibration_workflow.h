@@ -1,10 +1,9 @@
 #pragma once
 // The domain workflow of a calibration submission, free of HTTP, JSON and SQL:
-// site + reference spec -> reference field (FieldModel, MODEL.md §1.2, §8) ->
-// Calibrate (MODEL.md §6, §7). The HTTP layer parses the request into a
+// site + reference spec -> reference field (FieldModel, docs/spec/model.md §1.2, §8) ->
+// Calibrate (docs/spec/model.md §6, §7). The HTTP layer parses the request into a
 // CalibrationJob, calls RunCalibration and stores the result.
 
-#include <map>
 #include <optional>
 #include <string>
 
@@ -12,18 +11,11 @@
 #include "magcal/estimate/calibrate.h"
 #include "magcal/geomag/field_model.h"
 #include "magcal/model/frames.h"
+#include "magcal/model/site.h"
 
 namespace magcal::service {
 
-/// Where and when the sensor was calibrated.
-struct SiteSpec {
-  double latitude_deg = 0.0;   ///< geodetic, degrees north
-  double longitude_deg = 0.0;  ///< degrees east
-  double altitude_m = 0.0;     ///< above the WGS84 ellipsoid, metres
-  std::string date;            ///< ISO 8601 date or UTC timestamp
-};
-
-/// API.md `reference`: a model, a model plus a measured total intensity, or a
+/// docs/spec/api.md `reference`: a model, a model plus a measured total intensity, or a
 /// fully measured field (no model).
 struct ReferenceSpec {
   std::optional<GeomagModelId> model = GeomagModelId::kIgrf14;
@@ -32,24 +24,11 @@ struct ReferenceSpec {
   std::optional<double> declination_deg;  ///< measured D, degrees, positive east
 };
 
-/// API.md `turntable.yaw_zero`.
-enum class YawZero {
-  kMagneticNorth,    ///< yaw 0 points to magnetic north: the fit takes D = 0 (as the paper)
-  kGeographicNorth,  ///< yaw 0 points to geographic north: the fit uses the site's D
-};
-
-/// The reference field a fit uses, with where it came from.
-struct ResolvedReference {
-  ReferenceField field;    ///< NSE, nT, as given to Calibrate
-  std::string source;      ///< "igrf14" | "igrf13" | "wmm2025" | "measured" | "<model>+total_nT"
-  bool total_from_scalar;  ///< F was measured by a scalar magnetometer
-  // The same field, NED components and F, I, D (degrees), as used by the fit.
-  double north_nT = 0.0;
-  double east_nT = 0.0;
-  double down_nT = 0.0;
-  double total_nT = 0.0;
-  double inclination_deg = 0.0;
-  double declination_deg = 0.0;
+/// The reference field a fit uses: as stored and reported (the base: source, NED
+/// components, F, I, D), and as given to Calibrate.
+struct ResolvedReference : ReferenceFieldUsed {
+  ReferenceField field;            ///< NSE, nT, as given to Calibrate
+  bool total_from_scalar = false;  ///< F was measured by a scalar magnetometer
 };
 
 /// Computes the reference field. A model is evaluated at the site (errors of the
@@ -57,22 +36,15 @@ struct ResolvedReference {
 /// "/site" gives "/site/date"). With kMagneticNorth the declination is set to 0.
 /// Throws magcal::Error(kUnprocessable) for a non-finite or non-positive measured F
 /// or an inclination outside [-90, 90] (pointers under `reference_pointer`).
-ResolvedReference ResolveReference(const FieldModel& field_model, const SiteSpec& site,
+ResolvedReference ResolveReference(const FieldModel& field_model, const Site& site,
                                    const ReferenceSpec& reference, YawZero yaw_zero,
                                    const std::string& site_pointer = "/site",
                                    const std::string& reference_pointer = "/reference");
 
-/// `limits` with the named gate limits replaced (API.md extension "gates"). Names are
-/// the Gate::name values: residual_rms, conditioning, parameter_std, coverage,
-/// outlier_fraction, gain_bounds, offset_bounds, field_magnitude, field_direction.
-/// Throws magcal::Error(kUnprocessable, …, "/gates/<name>") for an unknown name, and
-/// for limits that GateLimits::IsValid refuses.
-GateLimits ApplyGateOverrides(GateLimits limits, const std::map<std::string, double>& overrides);
-
 /// Everything a submission asks for.
 struct CalibrationJob {
   SampleTable table;
-  SiteSpec site;
+  Site site;
   ReferenceSpec reference;
   YawZero yaw_zero = YawZero::kMagneticNorth;
   Method method = Method::kAuto;
@@ -81,7 +53,7 @@ struct CalibrationJob {
   /// zero for outputs in field units or counts; unknown for a voltage output
   /// (its offset is then not judged by the offset_bounds gate).
   std::optional<Eigen::Vector3d> nominal_zero;
-  /// API.md turntable.angle_sigma_deg and sensor_axes (CalibrationInput).
+  /// docs/spec/api.md turntable.angle_sigma_deg and sensor_axes (CalibrationInput).
   std::optional<double> angle_sigma_deg;
   bool right_handed_axes = true;
 };

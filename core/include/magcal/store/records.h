@@ -10,36 +10,25 @@
 #include <vector>
 
 #include "magcal/model/sensor_model.h"
+#include "magcal/model/site.h"
 #include "magcal/store/timestamp.h"
 
 namespace magcal::store {
 
-/// API.md "status": accepted when every quality gate passed, else rejected.
+/// docs/spec/api.md "status": accepted when every quality gate passed, else rejected.
 enum class CalibrationStatus { kAccepted, kRejected };
 /// "accepted" / "rejected".
 std::string_view WireName(CalibrationStatus status);
 std::optional<CalibrationStatus> CalibrationStatusFromWireName(std::string_view name);
 
-/// The site of a calibration (API.md "site").
-struct Site {
-  double latitude_deg = 0.0;   ///< geodetic latitude, degrees north
-  double longitude_deg = 0.0;  ///< longitude, degrees east
-  double altitude_m = 0.0;     ///< height above the WGS84 ellipsoid, metres
-  std::string date;            ///< the field-model date as sent, ISO 8601 ("2020-01-01")
-};
+/// The site of a calibration (docs/spec/api.md "site"): magcal::Site (magcal/model/site.h).
+using magcal::Site;
 
-/// The reference field the fit used (API.md "reference_field"), NED frame at the site.
-struct ReferenceFieldRecord {
-  std::string source;            ///< "igrf14", "wmm2025", "measured", ...
-  double north_nT = 0.0;         ///< northward component, nanotesla
-  double east_nT = 0.0;          ///< eastward component, nanotesla
-  double down_nT = 0.0;          ///< downward component, nanotesla
-  double total_nT = 0.0;         ///< F, nanotesla
-  double inclination_deg = 0.0;  ///< I, degrees, positive down
-  double declination_deg = 0.0;  ///< D, degrees, positive east
-};
+/// The reference field the fit used (docs/spec/api.md "reference_field"):
+/// magcal::ReferenceFieldUsed.
+using ReferenceFieldRecord = magcal::ReferenceFieldUsed;
 
-/// The estimated model V = M·B_body + c (MODEL.md §4.5) and the unit of V.
+/// The estimated model V = M·B_body + c (docs/spec/model.md §4.5) and the unit of V.
 struct ParameterSet {
   std::string unit;   ///< output unit of V: "V", "counts", "nT", "uT", "mG", "gauss"
   SensorModel model;  ///< matrix in `unit` per nT, offset in `unit`
@@ -157,7 +146,7 @@ struct NewIdempotency {
   int answer_status = 201;
 };
 
-/// API.md roles.
+/// docs/spec/api.md roles.
 enum class Role { kStation, kReader, kAdmin };
 /// "station" / "reader" / "admin".
 std::string_view WireName(Role role);

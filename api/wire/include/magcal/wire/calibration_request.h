@@ -1,8 +1,8 @@
 #pragma once
-// The body of POST /v1/sensors/{serial}/calibrations (API.md "Submitting a
+// The body of POST /v1/sensors/{serial}/calibrations (docs/spec/api.md §3 "Submitting a
 // calibration"), as JSON or CSV, parsed into one CalibrationRequest.
 //
-// JSON body: exactly API.md. `reference` defaults to {"model": "igrf14"},
+// JSON body: exactly docs/spec/api.md. `reference` defaults to {"model": "igrf14"},
 // `turntable.yaw_zero` to "magnetic_north", `method` to "auto", `output_unit`
 // to "V", `site.altitude_m` to 0, a segment's `role` to "fit". Optional
 // extension: `"gates": {"<gate name>": <limit>, ...}` overrides quality-gate
@@ -51,20 +51,16 @@
 #include <string_view>
 
 #include "magcal/common/samples.h"
+#include "magcal/model/site.h"
 
 namespace magcal::wire {
 
-/// Where the sensor stood (API.md `site`).
-struct Site {
-  double latitude_deg = 0.0;   ///< geodetic latitude, degrees, [-90, 90]
-  double longitude_deg = 0.0;  ///< longitude, degrees east, [-180, 360]
-  double altitude_m = 0.0;     ///< height above the WGS-84 ellipsoid, metres
-  std::string date;            ///< ISO 8601 date or UTC timestamp, as sent
+/// Where the sensor stood (docs/spec/api.md `site`) and the turntable's yaw origin
+/// (`turntable.yaw_zero`): the core types (magcal/model/site.h), the same on the wire.
+using magcal::Site;
+using magcal::YawZero;
 
-  friend bool operator==(const Site&, const Site&) = default;
-};
-
-/// The reference field (API.md `reference`). Exactly one of:
+/// The reference field (docs/spec/api.md `reference`). Exactly one of:
 ///  - model only: field from the model at the site;
 ///  - model + total_nT: direction from the model, magnitude measured;
 ///  - no model, total_nT + inclination_deg + declination_deg: measured field.
@@ -78,12 +74,7 @@ struct ReferenceSpec {
   friend bool operator==(const ReferenceSpec&, const ReferenceSpec&) = default;
 };
 
-/// Turntable yaw origin (API.md `turntable.yaw_zero`).
-enum class YawZero { kMagneticNorth, kGeographicNorth };
-std::string_view ToString(YawZero yaw_zero);
-std::optional<YawZero> ParseYawZero(std::string_view text);
-
-/// The accepted value sets (API.md).
+/// The accepted value sets (docs/spec/api.md).
 bool IsKnownMethod(std::string_view method);     ///< auto paper linear robust ellipsoid
 bool IsKnownOutputUnit(std::string_view unit);   ///< V counts nT uT mG gauss
 bool IsKnownFieldModel(std::string_view model);  ///< igrf14 igrf13 wmm2025
@@ -148,7 +139,7 @@ std::vector<magcal::Segment> ParseSegmentsQuery(std::string_view value);
 /// The `?segments=` value of a segment list (inverse of ParseSegmentsQuery).
 std::string FormatSegmentsQuery(const std::vector<magcal::Segment>& segments);
 
-/// The request as an API.md JSON body (doubles printed so they round-trip exactly).
+/// The request as an docs/spec/api.md JSON body (doubles printed so they round-trip exactly).
 std::string RenderCalibrationJson(const CalibrationRequest& request);
 /// The sample table as CSV with kind and role columns, so it stands alone:
 /// header "segment,kind,role[,yaw_deg,pitch_deg,roll_deg],vx,vy,vz".

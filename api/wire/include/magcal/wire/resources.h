@@ -1,5 +1,5 @@
 #pragma once
-// The answers of the API (API.md), as plain wire structs with renderers
+// The answers of the API (docs/spec/api.md), as plain wire structs with renderers
 // (server side) and parsers (client side). Doubles are printed in the
 // shortest form that parses back to the same double (nlohmann-json's dump),
 // so every number round-trips exactly. The adapters from core result types
@@ -13,6 +13,9 @@
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "magcal/estimate/gate.h"
+#include "magcal/model/site.h"
 
 namespace magcal::wire {
 
@@ -28,7 +31,7 @@ struct SecularVariation {
   friend bool operator==(const SecularVariation&, const SecularVariation&) = default;
 };
 
-/// The answer of GET /v1/field (key names exactly as API.md).
+/// The answer of GET /v1/field (key names exactly as docs/spec/api.md).
 struct FieldAnswer {
   std::string model;  ///< igrf14 | igrf13 | wmm2025
   std::string date;   ///< as asked
@@ -48,19 +51,10 @@ struct FieldAnswer {
 };
 
 // ------------------------------------------------------ the calibration resource
-/// The reference field a calibration used (`reference_field`), NED components.
-struct ReferenceFieldDoc {
-  std::string source;  ///< model name ("igrf14"), "measured", or "<model>+total_nT"
-  double north_nT = 0.0;
-  double east_nT = 0.0;
-  double down_nT = 0.0;
-  double total_nT = 0.0;
-  double inclination_deg = 0.0;
-  double declination_deg = 0.0;
-  friend bool operator==(const ReferenceFieldDoc&, const ReferenceFieldDoc&) = default;
-};
+/// The reference field a calibration used (`reference_field`): the core type.
+using ReferenceFieldDoc = magcal::ReferenceFieldUsed;
 
-/// The paper's cross-axis terms of the unit-row matrix U (MODEL.md §4.5, §6).
+/// The paper's cross-axis terms of the unit-row matrix U (docs/spec/model.md §4.5, §6).
 struct Misalignment {
   double a21 = 0.0;
   double a31 = 0.0;
@@ -68,7 +62,7 @@ struct Misalignment {
   friend bool operator==(const Misalignment&, const Misalignment&) = default;
 };
 
-/// Field direction estimated by the solver (MODEL.md §7.2), when it estimated one.
+/// Field direction estimated by the solver (docs/spec/model.md §7.2), when it estimated one.
 struct EstimatedField {
   double inclination_deg = 0.0;
   double declination_deg = 0.0;
@@ -89,17 +83,10 @@ struct CalibrationParameters {
 /// Fills sensitivity and misalignment from matrix (M = diag(L) · U).
 void DeriveStagedTerms(CalibrationParameters& parameters);
 
-/// One quality gate. `reason` is a sentence, given for failed gates.
-struct Gate {
-  std::string name;
-  bool passed = false;
-  double value = 0.0;
-  double limit = 0.0;
-  std::string reason;
-  bool judged = true;  ///< false: value reported, not held against the limit
-  friend bool operator==(const Gate&, const Gate&) = default;
-};
+/// One quality gate: magcal::Gate (magcal/estimate/gate.h), the same on the wire.
+using magcal::Gate;
 
+/// The JSON shape of calib::ErrorStats: no count, and p95 absent in older answers.
 struct ErrorFigures {
   double rms = 0.0;
   double max = 0.0;           ///< max |error|
@@ -107,7 +94,7 @@ struct ErrorFigures {
   friend bool operator==(const ErrorFigures&, const ErrorFigures&) = default;
 };
 struct BeforeAfter {
-  ErrorFigures before;  ///< per-axis scale and offset (MODEL.md §9 (2))
+  ErrorFigures before;  ///< per-axis scale and offset (docs/spec/model.md §9 (2))
   ErrorFigures after;   ///< full 12-parameter compensation
   friend bool operator==(const BeforeAfter&, const BeforeAfter&) = default;
 };
