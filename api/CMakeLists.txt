@@ -1,3 +1,4 @@
+add_subdirectory(http)
 add_subdirectory(wire)
 # magcal_wire: the JSON wire schema shared with clients.
 # magcal_api: HTTP handlers over the core (no concrete storage here).
@@ -11,23 +12,27 @@ add_library(magcal_api
   src/problem.cc
   src/metrics.cc
   src/http_server.cc
+  src/request_guard.cc
+  src/server_options.cc
   src/routes.cc
   src/query.cc
   src/ops_handlers.cc
   src/field_handler.cc
   src/body.cc
   src/connection.cc
+  src/guarded_server.cc
   src/calibration_handlers.cc
   src/parameter_handlers.cc
   src/key_handlers.cc
   src/figures.cc
+  src/figures_handler.cc
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cc)
 add_library(magcal::api ALIAS magcal_api)
 set_source_files_properties(src/figures.cc PROPERTIES
   COMPILE_DEFINITIONS "MAGCAL_VERSION=\"${PROJECT_VERSION}\"")
 target_include_directories(magcal_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(magcal_api
-  PUBLIC magcal::core magcal::wire PkgConfig::HTTPLIB
+  PUBLIC magcal::service magcal::store magcal::calib magcal::wire magcal::httplib
   PRIVATE magcal::options magcal::version nlohmann_json::nlohmann_json Threads::Threads
           prometheus-cpp::core)
 include(${CMAKE_CURRENT_SOURCE_DIR}/web/web.cmake)

@@ -10,15 +10,15 @@
 #include <string_view>
 #include <vector>
 
-#include "httplib_include.h"
 #include "magcal/api/http_server.h"
 #include "magcal/common/samples.h"
+#include "magcal/http/httplib.h"
 #include "magcal/store/records.h"
 #include "metrics.h"
 
 namespace magcal::api::detail {
 
-/// Who may call a route (API.md "Auth").
+/// Who may call a route (docs/spec/api.md §1.3 "Auth and roles").
 enum class Permission {
   kPublic,      ///< no key needed (probes, metrics, the OpenAPI document)
   kRead,        ///< station, reader or admin
@@ -108,6 +108,9 @@ void HandleSubmitCalibration(Call& call);
 void HandleGetCalibration(Call& call);
 void HandleGetCalibrationSamples(Call& call);
 void HandleGetCalibrationFigures(Call& call);  // figures.cc
+
+/// `?page_size=&page_token=` of a list route (only those two parameters; 400 otherwise).
+store::PageRequest PageRequestOf(const httplib::Request& req);  // parameter_handlers.cc
 /// Computes the figures of a just-stored calibration in the background (figures.cc).
 void WarmFigures(const store::CalibrationRecord& record, SampleTable table);
 void HandleIndexPage(Call& call);  // page_handlers.cc

@@ -11,18 +11,13 @@
 #include <cerrno>
 #include <cstring>
 
+#include "connection_util.h"
+
 namespace magcal::api::detail {
 
 namespace {
 
 thread_local ConnStream* tls_connection = nullptr;
-
-constexpr int kSliceMs = 200;  // waits are cut into slices to notice a stopping server
-
-int MsUntil(Clock::time_point deadline) {
-  const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-  return static_cast<int>(std::max<std::int64_t>(0, left.count()));
-}
 
 bool IsTchar(unsigned char c) {
   if (std::isalnum(c) != 0) return true;
@@ -30,38 +25,6 @@ bool IsTchar(unsigned char c) {
 }
 
 bool IsFieldValueChar(unsigned char c) { return c == '\t' || (c >= 0x20 && c != 0x7f); }
-
-std::string PeerAddress(int fd, int* port) {
-  sockaddr_storage addr{};
-  socklen_t len = sizeof addr;
-  if (::getpeername(fd, reinterpret_cast<sockaddr*>(&addr), &len) != 0) return "";
-  char text[INET6_ADDRSTRLEN] = {};
-  if (addr.ss_family == AF_INET) {
-    const auto* a = reinterpret_cast<const sockaddr_in*>(&addr);
-    ::inet_ntop(AF_INET, &a->sin_addr, text, sizeof text);
-    if (port != nullptr) *port = ntohs(a->sin_port);
-  } else if (addr.ss_family == AF_INET6) {
-    const auto* a = reinterpret_cast<const sockaddr_in6*>(&addr);
-    ::inet_ntop(AF_INET6, &a->sin6_addr, text, sizeof text);
-    if (port != nullptr) *port = ntohs(a->sin6_port);
-  }
-  return text;
-}
-
-const char* ReasonOf(int status) {
-  switch (status) {
-    case 400:
-      return "Bad Request";
-    case 408:
-      return "Request Timeout";
-    case 431:
-      return "Request Header Fields Too Large";
-    case 503:
-      return "Service Unavailable";
-    default:
-      return "Error";
-  }
-}
 
 }  // namespace
 
@@ -89,6 +52,7 @@ void Budget::Release(std::size_t n) {
 // ConnStream
 
 ConnStream* CurrentConnection() { return tls_connection; }
+void SetCurrentConnection(ConnStream* stream) { tls_connection = stream; }
 
 bool ConnStream::WaitForData(int timeout_ms) const {
   pollfd p{fd_, POLLIN, 0};
@@ -130,6 +94,66 @@ bool ConnStream::Fill(Clock::time_point deadline, std::size_t want_free) {
     return true;
   }
 }
+
+namespace {
+
+/// The request line: at most 8192 bytes, no control character, three words.
+ConnStream::HeaderResult CheckRequestLine(std::string_view line, std::string* why) {
+  if (line.size() > 8192) {
+    *why = "The request line is over 8192 bytes.";
+    return ConnStream::HeaderResult::kTooLarge;
+  }
+  for (char ch : line) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c < 0x20 || c == 0x7f) {
+      *why = "The request line has a control character.";
+      return ConnStream::HeaderResult::kMalformed;
+    }
+  }
+  if (std::count(line.begin(), line.end(), ' ') != 2) {
+    *why = "The request line must be 'METHOD target HTTP/1.1' with single spaces.";
+    return ConnStream::HeaderResult::kMalformed;
+  }
+  return ConnStream::HeaderResult::kOk;
+}
+
+/// One header field line: a token name, a colon, a value without control characters
+/// (returned without its surrounding blanks); the names cpp-httplib reserves refused.
+ConnStream::HeaderResult SplitHeaderField(std::string_view line, std::string_view* name_out,
+                                          std::string_view* value_out, std::string* why) {
+  const std::size_t colon = line.find(':');
+  if (colon == std::string_view::npos || colon == 0) {
+    *why = "A header line has no field name and colon.";
+    return ConnStream::HeaderResult::kMalformed;
+  }
+  const std::string_view name = line.substr(0, colon);
+  *name_out = name;
+  for (char ch : name) {
+    if (!IsTchar(static_cast<unsigned char>(ch))) {
+      *why = "A header field name has a character that is not a token character.";
+      return ConnStream::HeaderResult::kMalformed;
+    }
+  }
+  std::string_view value = line.substr(colon + 1);
+  for (char ch : value) {
+    if (!IsFieldValueChar(static_cast<unsigned char>(ch))) {
+      *why = "A header field value has a control character.";
+      return ConnStream::HeaderResult::kMalformed;
+    }
+  }
+  while (!value.empty() && (value.front() == ' ' || value.front() == '\t')) value.remove_prefix(1);
+  while (!value.empty() && (value.back() == ' ' || value.back() == '\t')) value.remove_suffix(1);
+  std::string lower(name);
+  for (char& ch : lower) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (lower == "remote_addr" || lower == "remote_port") {
+    *why = "The header field " + std::string(name) + " is reserved.";
+    return ConnStream::HeaderResult::kMalformed;
+  }
+  *value_out = value;
+  return ConnStream::HeaderResult::kOk;
+}
+
+}  // namespace
 
 ConnStream::HeaderResult ConnStream::ReadHeader(Clock::time_point deadline, std::string* why) {
   reached_routing = false;
@@ -188,21 +212,8 @@ ConnStream::HeaderResult ConnStream::ReadHeader(Clock::time_point deadline, std:
     }
     if (first) {
       first = false;
-      if (line.size() > 8192) {
-        *why = "The request line is over 8192 bytes.";
-        return HeaderResult::kTooLarge;
-      }
-      for (char ch : line) {
-        const auto c = static_cast<unsigned char>(ch);
-        if (c < 0x20 || c == 0x7f) {
-          *why = "The request line has a control character.";
-          return HeaderResult::kMalformed;
-        }
-      }
-      if (std::count(line.begin(), line.end(), ' ') != 2) {
-        *why = "The request line must be 'METHOD target HTTP/1.1' with single spaces.";
-        return HeaderResult::kMalformed;
-      }
+      const HeaderResult r = CheckRequestLine(line, why);
+      if (r != HeaderResult::kOk) return r;
       continue;
     }
     if (++count > options_.max_header_count) {
@@ -210,34 +221,9 @@ ConnStream::HeaderResult ConnStream::ReadHeader(Clock::time_point deadline, std:
              " header fields.";
       return HeaderResult::kTooLarge;
     }
-    const std::size_t colon = line.find(':');
-    if (colon == std::string_view::npos || colon == 0) {
-      *why = "A header line has no field name and colon.";
-      return HeaderResult::kMalformed;
-    }
-    const std::string_view name = line.substr(0, colon);
-    for (char ch : name) {
-      if (!IsTchar(static_cast<unsigned char>(ch))) {
-        *why = "A header field name has a character that is not a token character.";
-        return HeaderResult::kMalformed;
-      }
-    }
-    std::string_view value = line.substr(colon + 1);
-    for (char ch : value) {
-      if (!IsFieldValueChar(static_cast<unsigned char>(ch))) {
-        *why = "A header field value has a control character.";
-        return HeaderResult::kMalformed;
-      }
-    }
-    while (!value.empty() && (value.front() == ' ' || value.front() == '\t'))
-      value.remove_prefix(1);
-    while (!value.empty() && (value.back() == ' ' || value.back() == '\t')) value.remove_suffix(1);
-    std::string lower(name);
-    for (char& ch : lower) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-    if (lower == "remote_addr" || lower == "remote_port") {
-      *why = "The header field " + std::string(name) + " is reserved.";
-      return HeaderResult::kMalformed;
-    }
+    std::string_view name, value;
+    const HeaderResult r = SplitHeaderField(line, &name, &value, why);
+    if (r != HeaderResult::kOk) return r;
     fields_.emplace_back(std::string(name), std::string(value));
   }
   header_end_ = consumed_ + length;
@@ -327,205 +313,6 @@ void ConnStream::WriteSimple(int status, const std::string& reason, const std::s
     done += static_cast<std::size_t>(n);
   }
   write_deadline = {};
-}
-
-// ---------------------------------------------------------------------------------------
-// GuardedServer
-
-GuardedServer::GuardedServer(const ServerOptions& options)
-    : options_(options),
-      body_budget_(options.max_inflight_body_bytes),
-      request_slots_(static_cast<std::size_t>(options.threads)) {}
-
-void GuardedServer::WidenBacklog(int backlog) {
-  if (svr_sock_ != INVALID_SOCKET) ::listen(svr_sock_, backlog);
-}
-
-std::list<ConnectionEntry>::iterator GuardedServer::Admit(int fd, const std::string& client,
-                                                          int* refuse) {
-  std::lock_guard lock(registry_mutex_);
-  std::size_t same_client = 0;
-  for (const auto& c : connections_) same_client += c.client == client && !c.evicted ? 1u : 0u;
-  auto evict_oldest_idle = [&](bool only_client) {
-    auto victim = connections_.end();
-    for (auto it = connections_.begin(); it != connections_.end(); ++it) {
-      if (!it->idle || it->evicted || (only_client && it->client != client)) continue;
-      if (victim == connections_.end() || it->idle_since < victim->idle_since) victim = it;
-    }
-    if (victim == connections_.end()) return false;
-    victim->evicted = true;
-    ::shutdown(victim->fd, SHUT_RDWR);  // wakes its thread; it closes and leaves
-    return true;
-  };
-  if (same_client >= options_.max_connections_per_client && !evict_oldest_idle(true)) {
-    *refuse = 1;
-    return connections_.end();
-  }
-  std::size_t live = 0;
-  for (const auto& c : connections_) live += c.evicted ? 0u : 1u;
-  if (live >= options_.max_connections && !evict_oldest_idle(false)) {
-    *refuse = 2;
-    return connections_.end();
-  }
-  ConnectionEntry e;
-  e.fd = fd;
-  e.client = client;
-  e.idle = true;
-  e.idle_since = Clock::now();
-  connections_.push_front(std::move(e));
-  return connections_.begin();
-}
-
-void GuardedServer::Leave(std::list<ConnectionEntry>::iterator it) {
-  std::lock_guard lock(registry_mutex_);
-  connections_.erase(it);
-}
-
-bool GuardedServer::MarkBusy(std::list<ConnectionEntry>::iterator it) {
-  std::lock_guard lock(registry_mutex_);
-  if (it->evicted) return false;
-  it->idle = false;
-  return true;
-}
-
-void GuardedServer::MarkIdle(std::list<ConnectionEntry>::iterator it) {
-  std::lock_guard lock(registry_mutex_);
-  it->idle = true;
-  it->idle_since = Clock::now();
-}
-
-int GuardedServer::IdleTimeoutMs() {
-  std::lock_guard lock(registry_mutex_);
-  // Under pressure (three quarters of the connection cap in use) idle connections get one
-  // second; the cap itself evicts the oldest idle one for each newcomer.
-  if (connections_.size() * 4 >= options_.max_connections * 3) return 1000;
-  return options_.keep_alive_timeout_s * 1000;
-}
-
-bool GuardedServer::process_and_close_socket(socket_t sock) {
-  int peer_port = 0;
-  const std::string client = PeerAddress(sock, &peer_port);
-  int refuse = 0;
-  auto entry = Admit(sock, client, &refuse);
-  ConnStream strm(sock, options_);
-  auto problem = [&](int status, const std::string& why) {
-    return render_problem ? render_problem(status, why) : std::string("{}");
-  };
-  if (refuse != 0) {
-    const std::string why = refuse == 1 ? "Too many connections from this client address."
-                                        : "The server has too many connections open.";
-    if (log_refusal) log_refusal(503, client, why);
-    strm.WriteSimple(503, ReasonOf(503), problem(503, why));
-    ::shutdown(sock, SHUT_RDWR);
-    ::close(sock);
-    return true;
-  }
-  const int one = 1;
-  ::setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
-
-  bool unread_input = false;
-  std::size_t count = static_cast<std::size_t>(options_.keep_alive_max_count);
-  while (svr_sock_ != INVALID_SOCKET && count > 0) {
-    if (!strm.HasBuffered()) {
-      MarkIdle(entry);
-      bool data = false;
-      const Clock::time_point until = Clock::now() + std::chrono::milliseconds(IdleTimeoutMs());
-      while (!data && svr_sock_ != INVALID_SOCKET && Clock::now() < until) {
-        data = strm.WaitForData(std::min(kSliceMs, std::max(1, MsUntil(until))));
-      }
-      if (!data) break;
-    }
-    if (!MarkBusy(entry)) break;
-    std::string why;
-    const auto header =
-        strm.ReadHeader(Clock::now() + std::chrono::seconds(options_.header_timeout_s), &why);
-    if (header != ConnStream::HeaderResult::kOk) {
-      int status = 0;
-      if (header == ConnStream::HeaderResult::kTimeout) status = 408;
-      if (header == ConnStream::HeaderResult::kTooLarge) status = 431;
-      if (header == ConnStream::HeaderResult::kMalformed) status = 400;
-      if (status != 0) {
-        if (log_refusal) log_refusal(status, client, why);
-        strm.WriteSimple(status, ReasonOf(status), problem(status, why));
-        unread_input = true;
-      }
-      break;
-    }
-    tls_connection = &strm;
-    bool connection_closed = false;
-    const bool ok = process_request(strm, count == 1 || strm.must_close, connection_closed, {});
-    tls_connection = nullptr;
-    if (strm.holds_slot) request_slots_.Release(1);
-    body_budget_.Release(strm.reserved_bytes);
-    strm.holds_slot = false;
-    strm.reserved_bytes = 0;
-    // A connection is reused only when this request's body was read to its last byte:
-    // anything else left in the stream would be taken for the next request.
-    const bool clean =
-        strm.reached_routing && strm.BodyBytesRead() == strm.declared_body && !strm.must_close;
-    if (!ok || connection_closed || !clean) {
-      unread_input = !clean;
-      break;
-    }
-    --count;
-  }
-  Leave(entry);
-  if (unread_input) {
-    // Lingering close: stop writing, then discard what the client still sends for a
-    // moment (bounded), so it reads our answer before the close resets the connection.
-    ::shutdown(sock, SHUT_WR);
-    const Clock::time_point until = Clock::now() + std::chrono::milliseconds(1000);
-    char sink[16384];
-    std::size_t drained = 0;
-    while (drained < (std::size_t{4} << 20) && MsUntil(until) > 0) {
-      pollfd p{sock, POLLIN, 0};
-      if (::poll(&p, 1, std::min(kSliceMs, MsUntil(until))) <= 0) continue;
-      const ssize_t n = ::recv(sock, sink, sizeof sink, 0);
-      if (n <= 0) break;
-      drained += static_cast<std::size_t>(n);
-    }
-  }
-  ::shutdown(sock, SHUT_RDWR);
-  ::close(sock);
-  return true;
-}
-
-// ---------------------------------------------------------------------------------------
-// ConnectionThreads
-
-void ConnectionThreads::enqueue(std::function<void()> fn) {
-  std::lock_guard lock(mutex_);
-  jobs_.push_back(std::move(fn));
-  if (jobs_.size() > idle_ && threads_.size() < max_threads_) {
-    threads_.emplace_back([this] { Work(); });
-  }
-  cv_.notify_one();
-}
-
-void ConnectionThreads::shutdown() {
-  {
-    std::lock_guard lock(mutex_);
-    shutdown_ = true;
-  }
-  cv_.notify_all();
-  for (auto& t : threads_) t.join();
-  threads_.clear();
-}
-
-void ConnectionThreads::Work() {
-  for (;;) {
-    std::function<void()> fn;
-    {
-      std::unique_lock lock(mutex_);
-      ++idle_;
-      cv_.wait(lock, [&] { return shutdown_ || !jobs_.empty(); });
-      --idle_;
-      if (jobs_.empty()) return;  // shutting down, nothing left
-      fn = std::move(jobs_.front());
-      jobs_.pop_front();
-    }
-    fn();
-  }
 }
 
 }  // namespace magcal::api::detail

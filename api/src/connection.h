@@ -25,8 +25,8 @@
 #include <utility>
 #include <vector>
 
-#include "httplib_include.h"
 #include "magcal/api/http_server.h"
+#include "magcal/http/httplib.h"
 
 namespace magcal::api::detail {
 
@@ -120,6 +120,8 @@ class ConnStream final : public httplib::Stream {
 
 /// The connection of the calling worker thread (null outside a request).
 ConnStream* CurrentConnection();
+/// Sets what CurrentConnection() returns on this thread (nullptr: none).
+void SetCurrentConnection(ConnStream* stream);
 
 /// cpp-httplib's Server with magcal's connection loop, caps and budgets.
 class GuardedServer : public httplib::Server {

@@ -8,19 +8,17 @@
 //   (d) the compensated field's direction in the sensor frame (azimuth/elevation)
 //       and its XY/XZ/YZ projections before and after compensation;
 //   (e) the per-axis residual against sample index, by segment kind.
-// "Before" is the per-axis conversion of MODEL.md §9 (2), "after" the full model,
+// "Before" is the per-axis conversion of docs/spec/model.md §9 (2), "after" the full model,
 // as in the calibration's quality.field_error_nT / roll_error_deg.
+
+#include "figures.h"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <condition_variable>
-#include <list>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <nlohmann/json.hpp>
-#include <thread>
 #include <unordered_map>
 
 #include "call.h"
@@ -47,40 +45,13 @@ constexpr std::size_t kMaxSeriesPoints = 1000;
 /// Most held-out static points listed one by one (a full paper run has a few hundred).
 constexpr std::size_t kMaxStaticPoints = 5000;
 constexpr int kHistogramBins = 40;
-/// With a charset parameter: cpp-httplib then leaves the answer uncompressed (it would
-/// brotli "application/json" at quality 11, seconds for these 0.8 MB on a loaded machine,
-/// where the loopback or a factory network moves them in milliseconds).
-constexpr const char* kFiguresType = "application/json; charset=utf-8";
 
 std::size_t StrideFor(std::size_t n, std::size_t max_points) {
   return n <= max_points ? 1 : (n + max_points - 1) / max_points;
 }
 
-/// The sample table of the stored body. A CSV body carries the site in its query,
-/// which is not stored; the record's own site stands in (only the table is used).
-SampleTable TableOf(const store::CalibrationRecord& record, const store::RawSamples& raw) {
-  try {
-    if (raw.content_type == "text/csv") {
-      wire::QueryParams q;
-      q.emplace("latitude_deg", std::to_string(record.site.latitude_deg));
-      q.emplace("longitude_deg", std::to_string(record.site.longitude_deg));
-      q.emplace("altitude_m", std::to_string(record.site.altitude_m));
-      q.emplace("date", record.site.date);
-      q.emplace("output_unit", record.parameters.unit);
-      return wire::ParseCalibrationCsv(raw.bytes, q).table;
-    }
-    return wire::ParseCalibrationJson(raw.bytes).table;
-  } catch (const Error& e) {
-    throw Error(ErrorKind::kUnprocessable,
-                "The stored samples of this calibration cannot be read back into segments (" +
-                    std::string(e.what()) +
-                    "); a CSV submission that named its segments in the query string "
-                    "(?segments=) has no stored segment kinds, so it has no figures.");
-  }
-}
-
 /// The reference the fit used: the stored field, with the solver's own direction
-/// when it estimated one (robust; MODEL.md §7.2).
+/// when it estimated one (robust; docs/spec/model.md §7.2).
 ReferenceField ReferenceUsed(const store::CalibrationRecord& record, const json& document) {
   const auto& ref = record.reference;
   const json* est = nullptr;
@@ -96,7 +67,7 @@ ReferenceField ReferenceUsed(const store::CalibrationRecord& record, const json&
 
 json Vec(const Eigen::Vector3d& v) { return json::array({v(0), v(1), v(2)}); }
 
-json Stats(const calib::ErrorStats& s) { return {{"rms", s.rms}, {"max", s.max_abs}}; }
+json Stats(const calib::ErrorStats& s) { return {{"rms", s.rms}, {"max", s.max}}; }
 
 /// 1.4826 × median absolute deviation from the median: a noise level that outliers
 /// and the odd bad sample do not inflate.
@@ -146,72 +117,83 @@ json AxisHistogram(const std::vector<double>& values, const char* axis) {
 
 }  // namespace
 
-/// The figures resource of one calibration from its record and its sample table.
-json ComputeFigures(const store::CalibrationRecord& record, const SampleTable& table) {
-  const json document = json::parse(record.document);
-  const ReferenceField reference = ReferenceUsed(record, document);
-  const SensorModel after = record.parameters.model;
-  const SensorModel before = calib::PerAxisConversion(after);
-  const Compensator comp_after(after), comp_before(before);
-  if (!(comp_after.ReciprocalCondition() > 1e-12)) {
-    throw Error(ErrorKind::kUnprocessable,
-                "The stored model matrix is singular, so the field cannot be compensated.");
-  }
-  std::unordered_map<int, const Segment*> segments;
-  for (const Segment& s : table.segments) segments.emplace(s.id, &s);
+namespace {
 
-  // The evaluation set the calibration used (estimate/calibrate.cc ChooseEvaluation).
-  bool validate = false, validate_static = false, fit_static = false;
-  for (const Segment& s : table.segments) {
+/// What every pass over the samples needs: the two compensations, the segments by id.
+struct FigureInputs {
+  const SampleTable& table;
+  ReferenceField reference;
+  Compensator after;
+  Compensator before;
+  std::unordered_map<int, const Segment*> segments;
+  bool attitudes;
+  double total;
+
+  [[nodiscard]] const Segment* SegmentOf(const Sample& row) const {
+    const auto it = segments.find(row.segment);
+    return it == segments.end() ? nullptr : it->second;
+  }
+};
+
+/// The evaluation set the calibration used (estimate/calibrate.cc ChooseEvaluation).
+struct Evaluation {
+  bool validate = false;  ///< held-out segments exist: they are the evaluation set
+  SegmentRole role = SegmentRole::kFit;
+  bool static_only = false;       ///< the evaluation role has static segments: only those
+  bool angles = false;            ///< roll errors too (attitudes known and not the ellipsoid fit)
+  std::vector<std::size_t> rows;  ///< the evaluation rows, in table order
+};
+
+Evaluation ChooseEvaluation(const FigureInputs& in, const std::string& method) {
+  Evaluation e;
+  bool validate_static = false, fit_static = false;
+  for (const Segment& s : in.table.segments) {
     const bool st = s.kind == SegmentKind::kStatic;
     if (s.role == SegmentRole::kValidate) {
-      validate = true;
+      e.validate = true;
       validate_static = validate_static || st;
     } else {
       fit_static = fit_static || st;
     }
   }
-  const SegmentRole eval_role = validate ? SegmentRole::kValidate : SegmentRole::kFit;
-  const bool eval_static_only = validate ? validate_static : fit_static;
-  const bool attitudes = table.attitudes_known;
+  e.role = e.validate ? SegmentRole::kValidate : SegmentRole::kFit;
+  e.static_only = e.validate ? validate_static : fit_static;
   // The ellipsoid fit is judged on |B̂| alone, over every held-out row (calibrate.cc).
-  const bool angles = attitudes && record.method != "ellipsoid";
-  const double total = reference.total_nT();
+  e.angles = in.attitudes && method != "ellipsoid";
+  for (std::size_t i = 0; i < in.table.rows.size(); ++i) {
+    const Segment* seg = in.SegmentOf(in.table.rows[i]);
+    if (seg == nullptr || seg->role != e.role) continue;
+    if (e.angles && e.static_only && seg->kind != SegmentKind::kStatic) continue;
+    e.rows.push_back(i);
+  }
+  return e;
+}
 
+/// `static_points`: field (and roll) errors before and after at the evaluation rows.
+json StaticPoints(const FigureInputs& in, const Evaluation& e) {
   json points = json::array();
   calib::ErrorAccumulator fb, fa, rb, ra;
-  std::size_t eval_count = 0;
-  std::vector<std::size_t> eval_rows;
-  for (std::size_t i = 0; i < table.rows.size(); ++i) {
-    const Sample& row = table.rows[i];
-    const auto it = segments.find(row.segment);
-    if (it == segments.end()) continue;
-    const Segment& seg = *it->second;
-    if (seg.role != eval_role) continue;
-    if (angles && eval_static_only && seg.kind != SegmentKind::kStatic) continue;
-    eval_rows.push_back(i);
-  }
-  const std::size_t point_stride = StrideFor(eval_rows.size(), kMaxStaticPoints);
-  for (std::size_t k = 0; k < eval_rows.size(); ++k) {
-    const Sample& row = table.rows[eval_rows[k]];
-    const Eigen::Vector3d b_after = comp_after.Apply(row.v);
-    const Eigen::Vector3d b_before = comp_before.Apply(row.v);
-    const double f_after = b_after.norm() - total;
-    const double f_before = b_before.norm() - total;
+  const std::size_t point_stride = StrideFor(e.rows.size(), kMaxStaticPoints);
+  for (std::size_t k = 0; k < e.rows.size(); ++k) {
+    const Sample& row = in.table.rows[e.rows[k]];
+    const Eigen::Vector3d b_after = in.after.Apply(row.v);
+    const Eigen::Vector3d b_before = in.before.Apply(row.v);
+    const double f_after = b_after.norm() - in.total;
+    const double f_before = b_before.norm() - in.total;
     fa.Add(f_after);
     fb.Add(f_before);
-    json p = {{"index", eval_rows[k]},
+    json p = {{"index", e.rows[k]},
               {"segment", row.segment},
               {"field_error_before_nT", f_before},
               {"field_error_after_nT", f_after},
               {"v", Vec(row.v)}};
-    if (angles) {
+    if (e.angles) {
       const double yaw = DegToRad(row.yaw_deg), pitch = DegToRad(row.pitch_deg);
       const double roll = DegToRad(row.roll_deg);
       const double r_after =
-          RadToDeg(WrapPi(calib::RollFromCompensated(b_after, yaw, pitch, reference) - roll));
+          RadToDeg(WrapPi(calib::RollFromCompensated(b_after, yaw, pitch, in.reference) - roll));
       const double r_before =
-          RadToDeg(WrapPi(calib::RollFromCompensated(b_before, yaw, pitch, reference) - roll));
+          RadToDeg(WrapPi(calib::RollFromCompensated(b_before, yaw, pitch, in.reference) - roll));
       ra.Add(r_after);
       rb.Add(r_before);
       p["yaw_deg"] = row.yaw_deg;
@@ -221,15 +203,28 @@ json ComputeFigures(const store::CalibrationRecord& record, const SampleTable& t
       p["roll_error_after_deg"] = r_after;
     }
     if (k % point_stride == 0) points.push_back(std::move(p));
-    ++eval_count;
   }
-
   json summary = {
       {"field_error_nT", {{"before", Stats(fb.Stats())}, {"after", Stats(fa.Stats())}}}};
-  if (angles) {
+  if (e.angles) {
     summary["roll_error_deg"] = {{"before", Stats(rb.Stats())}, {"after", Stats(ra.Stats())}};
   }
+  return {{"role", std::string(ToString(e.role))},
+          {"kind", e.angles && e.static_only ? json("static") : json(nullptr)},
+          {"count", e.rows.size()},
+          {"stride", point_stride},
+          {"items", std::move(points)},
+          {"summary", std::move(summary)}};
+}
 
+/// The per-sample figures: residual histograms, the residual series, field directions
+/// and the before/after projections, decimated per segment kind.
+struct SampleFigures {
+  json residuals, direction, projections, series;
+};
+
+SampleFigures ComputeSampleFigures(const FigureInputs& in) {
+  const SampleTable& table = in.table;
   // Residuals (nT, body frame) of every sample: compensated field minus the reference
   // rotated into the body by the turntable angles. Without angles: |B̂| − F only.
   std::array<std::vector<double>, 3> residual;
@@ -239,8 +234,8 @@ json ComputeFigures(const store::CalibrationRecord& record, const SampleTable& t
   // its 778 000 sweep samples: each kind gets an equal share of the points.
   std::map<std::string, std::size_t> kind_rows, kind_seen, kind_stride;
   for (const Sample& row : table.rows) {
-    const auto it = segments.find(row.segment);
-    ++kind_rows[it == segments.end() ? "unknown" : std::string(ToString(it->second->kind))];
+    const Segment* seg = in.SegmentOf(row);
+    ++kind_rows[seg == nullptr ? "unknown" : std::string(ToString(seg->kind))];
   }
   std::size_t stride = 1;
   for (const auto& [kind, n] : kind_rows) {
@@ -251,27 +246,25 @@ json ComputeFigures(const store::CalibrationRecord& record, const SampleTable& t
        proj_after = json::array();
   for (std::size_t i = 0; i < table.rows.size(); ++i) {
     const Sample& row = table.rows[i];
-    const auto it = segments.find(row.segment);
-    const std::string kind =
-        it == segments.end() ? "unknown" : std::string(ToString(it->second->kind));
-    const std::string role =
-        it == segments.end() ? "unknown" : std::string(ToString(it->second->role));
-    const Eigen::Vector3d b_after = comp_after.Apply(row.v);
+    const Segment* seg = in.SegmentOf(row);
+    const std::string kind = seg == nullptr ? "unknown" : std::string(ToString(seg->kind));
+    const std::string role = seg == nullptr ? "unknown" : std::string(ToString(seg->role));
+    const Eigen::Vector3d b_after = in.after.Apply(row.v);
     Eigen::Vector3d r = Eigen::Vector3d::Zero();
-    if (attitudes) {
+    if (in.attitudes) {
       const Eigen::Matrix3d c =
           NavToBody<double>(DegToRad(row.yaw_deg), DegToRad(row.pitch_deg), DegToRad(row.roll_deg));
-      r = b_after - c * reference.nse_nT;
+      r = b_after - c * in.reference.nse_nT;
       for (int a = 0; a < 3; ++a) residual[static_cast<std::size_t>(a)].push_back(r(a));
     } else {
-      magnitude_residual.push_back(b_after.norm() - total);
+      magnitude_residual.push_back(b_after.norm() - in.total);
     }
     if (kind_seen[kind]++ % kind_stride[kind] != 0) continue;
     json s = {{"index", i}, {"segment", row.segment}, {"kind", kind}, {"role", role}};
-    if (attitudes) {
+    if (in.attitudes) {
       s["residual_nT"] = Vec(r);
     } else {
-      s["magnitude_residual_nT"] = b_after.norm() - total;
+      s["magnitude_residual_nT"] = b_after.norm() - in.total;
     }
     series.push_back(std::move(s));
     const double n = b_after.norm();
@@ -279,24 +272,36 @@ json ComputeFigures(const store::CalibrationRecord& record, const SampleTable& t
                          {"elevation_deg", n > 0.0 ? RadToDeg(std::asin(b_after(2) / n)) : 0.0},
                          {"kind", kind}});
     proj_after.push_back(Vec(b_after));
-    proj_before.push_back(Vec(comp_before.Apply(row.v)));
+    proj_before.push_back(Vec(in.before.Apply(row.v)));
   }
-  json residuals = {{"unit", "nT"}};
-  if (attitudes) {
-    residuals["definition"] =
+  SampleFigures out;
+  out.residuals = {{"unit", "nT"}};
+  if (in.attitudes) {
+    out.residuals["definition"] =
         "B̂ − C(β,α,γ)·b: compensated body field minus the reference field turned into the "
         "body frame by the turntable angles, per axis, every sample";
-    residuals["axes"] =
+    out.residuals["axes"] =
         json::array({AxisHistogram(residual[0], "x"), AxisHistogram(residual[1], "y"),
                      AxisHistogram(residual[2], "z")});
   } else {
-    residuals["definition"] = "|B̂| − F per sample (no turntable angles: no per-axis residual)";
-    residuals["axes"] = json::array({AxisHistogram(magnitude_residual, "magnitude")});
+    out.residuals["definition"] = "|B̂| − F per sample (no turntable angles: no per-axis residual)";
+    out.residuals["axes"] = json::array({AxisHistogram(magnitude_residual, "magnitude")});
   }
+  out.direction = {
+      {"stride", stride}, {"stride_by_kind", kind_stride}, {"points", std::move(direction)}};
+  out.projections = {{"unit", "nT"},
+                     {"stride", stride},
+                     {"before", std::move(proj_before)},
+                     {"after", std::move(proj_after)}};
+  out.series = {{"stride", stride}, {"stride_by_kind", kind_stride}, {"points", std::move(series)}};
+  return out;
+}
 
+/// The calibration's identity, site and reference, as the figures resource repeats them.
+json RecordHeader(const store::CalibrationRecord& record, const ReferenceField& reference) {
   const auto& ref = record.reference;
   const auto& site = record.site;
-  json out = {
+  return {
       {"calibration_id", record.id},
       {"serial", record.serial},
       {"status", std::string(store::WireName(record.status))},
@@ -322,136 +327,64 @@ json ComputeFigures(const store::CalibrationRecord& record, const SampleTable& t
         {"declination_deg", reference.declination_deg()}}},
       {"software", {{"name", "magcal"}, {"version", MAGCAL_VERSION}}},
       {"unit", record.parameters.unit},
-      {"attitudes_known", attitudes},
-      {"sample_count", table.rows.size()},
-      {"evaluated_on", validate ? "validate" : "fit"},
-      {"static_points",
-       {{"role", std::string(ToString(eval_role))},
-        {"kind", angles && eval_static_only ? json("static") : json(nullptr)},
-        {"count", eval_count},
-        {"stride", point_stride},
-        {"items", std::move(points)},
-        {"summary", std::move(summary)}}},
-      {"residuals", std::move(residuals)},
-      {"direction",
-       {{"stride", stride}, {"stride_by_kind", kind_stride}, {"points", std::move(direction)}}},
-      {"projections",
-       {{"unit", "nT"},
-        {"stride", stride},
-        {"before", std::move(proj_before)},
-        {"after", std::move(proj_after)}}},
-      {"residual_series",
-       {{"stride", stride}, {"stride_by_kind", kind_stride}, {"points", std::move(series)}}},
   };
-  return out;
-}
-
-namespace {
-
-/// Figures documents by calibration id. A calibration never changes, so an entry never
-/// goes stale; the cache only bounds how many are kept (least recently used out).
-/// Submissions warm it (WarmFigures) so that the first report of a large calibration
-/// does not wait for its tens of megabytes of samples to be read back and parsed.
-class FiguresCache {
- public:
-  static constexpr std::size_t kEntries = 32;
-  /// At most this many warm-ups at once; a submission beyond them is not warmed.
-  static constexpr int kMaxWarming = 2;
-
-  std::shared_ptr<const std::string> Find(const std::string& id) {
-    std::unique_lock lock(mu_);
-    // A warm-up of this id in flight: wait for it (bounded) rather than compute twice.
-    warmed_.wait_for(lock, std::chrono::seconds(60), [&] { return !warming_ids_.contains(id); });
-    for (auto it = lru_.begin(); it != lru_.end(); ++it) {
-      if (it->first == id) {
-        lru_.splice(lru_.begin(), lru_, it);
-        return lru_.front().second;
-      }
-    }
-    return nullptr;
-  }
-  void Put(const std::string& id, std::shared_ptr<const std::string> text) {
-    std::lock_guard lock(mu_);
-    for (auto it = lru_.begin(); it != lru_.end(); ++it) {
-      if (it->first == id) {
-        lru_.erase(it);
-        break;
-      }
-    }
-    lru_.emplace_front(id, std::move(text));
-    if (lru_.size() > kEntries) lru_.pop_back();
-  }
-  bool BeginWarming(const std::string& id) {
-    std::lock_guard lock(mu_);
-    if (warming_ >= kMaxWarming || warming_ids_.contains(id)) return false;
-    ++warming_;
-    warming_ids_.emplace(id, true);
-    return true;
-  }
-  void EndWarming(const std::string& id) {
-    {
-      std::lock_guard lock(mu_);
-      --warming_;
-      warming_ids_.erase(id);
-    }
-    warmed_.notify_all();
-  }
-
- private:
-  std::mutex mu_;
-  std::condition_variable warmed_;
-  std::list<std::pair<std::string, std::shared_ptr<const std::string>>> lru_;
-  std::map<std::string, bool> warming_ids_;
-  int warming_ = 0;
-};
-
-/// Never destroyed: a warm-up thread may still run while the process exits.
-FiguresCache& Cache() {
-  static auto* cache = new FiguresCache();
-  return *cache;
 }
 
 }  // namespace
 
-void WarmFigures(const store::CalibrationRecord& record, SampleTable table) {
-  if (!Cache().BeginWarming(record.id)) return;
+/// The sample table of the stored body. A CSV body carries the site in its query,
+/// which is not stored; the record's own site stands in (only the table is used).
+SampleTable TableOf(const store::CalibrationRecord& record, const store::RawSamples& raw) {
   try {
-    std::thread([record, table = std::move(table)] {
-      try {
-        Cache().Put(record.id,
-                    std::make_shared<const std::string>(ComputeFigures(record, table).dump()));
-      } catch (...) {
-        // Not warmed: GET computes (and reports) it from the stored samples.
-      }
-      Cache().EndWarming(record.id);
-    }).detach();
-  } catch (...) {
-    Cache().EndWarming(record.id);  // no thread to be had: not warmed
+    if (raw.content_type == "text/csv") {
+      wire::QueryParams q;
+      q.emplace("latitude_deg", std::to_string(record.site.latitude_deg));
+      q.emplace("longitude_deg", std::to_string(record.site.longitude_deg));
+      q.emplace("altitude_m", std::to_string(record.site.altitude_m));
+      q.emplace("date", record.site.date);
+      q.emplace("output_unit", record.parameters.unit);
+      return wire::ParseCalibrationCsv(raw.bytes, q).table;
+    }
+    return wire::ParseCalibrationJson(raw.bytes).table;
+  } catch (const Error& e) {
+    throw Error(ErrorKind::kUnprocessable,
+                "The stored samples of this calibration cannot be read back into segments (" +
+                    std::string(e.what()) +
+                    "); a CSV submission that named its segments in the query string "
+                    "(?segments=) has no stored segment kinds, so it has no figures.");
   }
 }
 
-void HandleGetCalibrationFigures(Call& call) {
-  Services& s = call.services;
-  const std::string id = call.PathParam(0);
-  auto record = TimedStore(s, "find_calibration", [&] { return s.store->FindCalibration(id); });
-  if (!record) throw Error(ErrorKind::kNotFound, "There is no calibration with id '" + id + "'.");
-  call.state.serial = record->serial;
-  if (auto cached = Cache().Find(id)) {
-    SendJson(call.res, 200, *cached, kFiguresType);
-    call.res.set_header("Cache-Control", "private, max-age=300");
-    return;
+/// The figures resource of one calibration from its record and its sample table.
+json ComputeFigures(const store::CalibrationRecord& record, const SampleTable& table) {
+  const json document = json::parse(record.document);
+  const SensorModel after = record.parameters.model;
+  FigureInputs in{table,
+                  ReferenceUsed(record, document),
+                  Compensator(after),
+                  Compensator(calib::PerAxisConversion(after)),
+                  {},
+                  table.attitudes_known,
+                  0.0};
+  if (!(in.after.ReciprocalCondition() > 1e-12)) {
+    throw Error(ErrorKind::kUnprocessable,
+                "The stored model matrix is singular, so the field cannot be compensated.");
   }
-  auto raw = TimedStore(s, "find_raw_samples", [&] { return s.store->FindRawSamples(id); });
-  if (!raw) {
-    throw Error(ErrorKind::kNotFound, "The raw samples of calibration '" + id +
-                                          "' are not stored, so it has no figures.");
-  }
-  auto text =
-      std::make_shared<const std::string>(ComputeFigures(*record, TableOf(*record, *raw)).dump());
-  Cache().Put(id, text);
-  SendJson(call.res, 200, *text, kFiguresType);
-  // Computed from immutable stored data by this version of the code.
-  call.res.set_header("Cache-Control", "private, max-age=300");
+  for (const Segment& s : table.segments) in.segments.emplace(s.id, &s);
+  in.total = in.reference.total_nT();
+
+  const Evaluation evaluation = ChooseEvaluation(in, record.method);
+  SampleFigures samples = ComputeSampleFigures(in);
+  json out = RecordHeader(record, in.reference);
+  out["attitudes_known"] = in.attitudes;
+  out["sample_count"] = table.rows.size();
+  out["evaluated_on"] = evaluation.validate ? "validate" : "fit";
+  out["static_points"] = StaticPoints(in, evaluation);
+  out["residuals"] = std::move(samples.residuals);
+  out["direction"] = std::move(samples.direction);
+  out["projections"] = std::move(samples.projections);
+  out["residual_series"] = std::move(samples.series);
+  return out;
 }
 
 }  // namespace magcal::api::detail

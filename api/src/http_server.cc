@@ -9,13 +9,14 @@
 
 #include "call.h"
 #include "connection.h"
-#include "httplib_include.h"
 #include "magcal/api/problem.h"
 #include "magcal/common/digest.h"
 #include "magcal/common/error.h"
 #include "magcal/common/number_format.h"
+#include "magcal/http/httplib.h"
 #include "magcal/store/store.h"
 #include "magcal/store/timestamp.h"
+#include "request_guard.h"
 
 namespace magcal::api {
 
@@ -25,42 +26,6 @@ using detail::RequestState;
 using detail::Route;
 using detail::Services;
 using detail::StateOf;
-
-bool ServerOptions::IsValid(std::string* why) const {
-  auto fail = [&](const std::string& text) {
-    if (why != nullptr) *why = text;
-    return false;
-  };
-  if (host.empty()) return fail("the listen host is empty");
-  if (port < 0 || port > 65535) return fail("the listen port must be in 0..65535");
-  if (threads < 1 || threads > 1024) return fail("--threads must be in 1..1024");
-  if (max_body_bytes < 1024) return fail("--max-body-bytes must be at least 1024");
-  if (max_decompressed_bytes < max_body_bytes) {
-    return fail("--max-decompressed-bytes must be at least --max-body-bytes");
-  }
-  if (read_timeout_s < 1 || write_timeout_s < 1) return fail("timeouts must be at least 1 s");
-  if (keep_alive_timeout_s < 1) return fail("the keep-alive timeout must be at least 1 s");
-  if (keep_alive_max_count < 1) return fail("the keep-alive request count must be at least 1");
-  if (header_timeout_s < 1 || body_timeout_s < 1) {
-    return fail("the header and body timeouts must be at least 1 s");
-  }
-  if (max_header_bytes < 1024 || max_header_bytes > (std::size_t{1} << 20)) {
-    return fail("--max-header-bytes must be in 1024..1048576");
-  }
-  if (max_header_count < 8) return fail("--max-header-count must be at least 8");
-  if (max_connections < 1 || max_connections > 65536) {
-    return fail("--max-connections must be in 1..65536");
-  }
-  if (max_connections_per_client < 1) {
-    return fail("--max-connections-per-client must be at least 1");
-  }
-  if (max_inflight_body_bytes < max_body_bytes + 8 * max_decompressed_bytes) {
-    return fail(
-        "--max-inflight-body-bytes must hold at least one upload of the largest kind "
-        "(--max-body-bytes + 8 x --max-decompressed-bytes)");
-  }
-  return true;
-}
 
 namespace detail {
 
@@ -90,127 +55,7 @@ void SendJson(httplib::Response& res, int status, std::string body, std::string_
 
 }  // namespace detail
 
-namespace {
-
-bool IsTokenChar(char c) {
-  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' ||
-         c == '_' || c == '.' || c == ':';
-}
-
-/// The client's X-Request-Id if it is a sane token (1..128 of [A-Za-z0-9._:-]), else a new one.
-std::string RequestIdFor(const httplib::Request& req) {
-  const std::string& given = req.get_header_value("X-Request-Id");
-  if (!given.empty() && given.size() <= 128) {
-    bool ok = true;
-    for (char c : given) ok = ok && IsTokenChar(c);
-    if (ok) return given;
-  }
-  return RandomHex(16);
-}
-
-std::string Lower(std::string_view s) {
-  std::string out(s);
-  for (char& c : out) {
-    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
-  }
-  return out;
-}
-
-std::string Trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
-  return std::string(s);
-}
-
-/// Ends the connection after this answer. cpp-httplib 0.11.4 decides its "Connection: close"
-/// header from the *request's* Connection header, so that is rewritten (the Request object
-/// is not const: cpp-httplib owns it mutably and hands it to us as const&, so the cast is
-/// defined behaviour); the connection loop (connection.cc) then really closes the socket.
-/// It would also close it by itself, because the body was not read to its end.
-void CloseAfterResponse(const httplib::Request& req) {
-  auto& headers = const_cast<httplib::Request&>(req).headers;
-  headers.erase("Connection");
-  headers.emplace("Connection", "close");
-  if (detail::ConnStream* conn = detail::CurrentConnection()) conn->must_close = true;
-}
-
-/// Replaces cpp-httplib's header fields, whose values it percent-decodes
-/// ("Authorization: Bearer%20…" would authenticate, "Content-Length: %31%30" would frame),
-/// by the fields exactly as sent, which the connection layer kept.
-void AdoptRawHeaders(const httplib::Request& req) {
-  detail::ConnStream* conn = detail::CurrentConnection();
-  if (conn == nullptr || conn->headers_adopted) return;
-  auto& r = const_cast<httplib::Request&>(req);
-  const std::string addr = r.get_header_value("REMOTE_ADDR");
-  const std::string port = r.get_header_value("REMOTE_PORT");
-  r.headers.clear();
-  for (const auto& [name, value] : conn->Fields()) r.headers.emplace(name, value);
-  r.headers.emplace("REMOTE_ADDR", addr);
-  r.headers.emplace("REMOTE_PORT", port);
-  conn->headers_adopted = true;
-}
-
-bool MethodTakesBody(const std::string& method) {
-  return method == "POST" || method == "PUT" || method == "PATCH";
-}
-
-/// The hardening checks made on the headers, before any body byte is read.
-void GuardRequestHeaders(const httplib::Request& req, const ServerOptions& options) {
-  // Framing fields sent twice are read differently by different parsers: refuse them, and
-  // the fields whose meaning a second copy would change.
-  for (const char* name : {"Content-Length", "Transfer-Encoding", "Content-Encoding",
-                           "Authorization", "Host", "Expect", "Connection"}) {
-    if (req.get_header_value_count(name) > 1) {
-      throw Error(ErrorKind::kInvalidArgument,
-                  std::string("The header field ") + name + " is sent more than once.");
-    }
-  }
-  if (req.has_header("Transfer-Encoding") && req.has_header("Content-Length")) {
-    throw Error(ErrorKind::kInvalidArgument,
-                "Both Content-Length and Transfer-Encoding are sent; send a Content-Length only.");
-  }
-  if (req.has_header("Transfer-Encoding")) {
-    throw HttpError(HttpFailure::kLengthRequired,
-                    "Transfer-Encoding '" + req.get_header_value("Transfer-Encoding") +
-                        "' is not accepted; send the body with a Content-Length.");
-  }
-  if (req.has_header("Content-Encoding")) {
-    const std::string enc = Lower(Trim(req.get_header_value("Content-Encoding")));
-    if (enc != "gzip" && enc != "identity") {
-      throw HttpError(HttpFailure::kUnsupportedMediaType,
-                      "Content-Encoding '" + req.get_header_value("Content-Encoding") +
-                          "' is not supported; send the body uncompressed or as gzip.");
-    }
-  }
-  if (req.has_header("Content-Length")) {
-    const std::string& text = req.get_header_value("Content-Length");
-    std::uint64_t length = 0;
-    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), length);
-    if (text.empty() || text.size() > 19 || text.front() < '0' || text.front() > '9' ||
-        ec != std::errc{} || end != text.data() + text.size()) {
-      throw Error(ErrorKind::kInvalidArgument,
-                  "Content-Length '" + text.substr(0, 32) + "' is not a non-negative integer.");
-    }
-    if (length > 0 && !MethodTakesBody(req.method)) {
-      throw Error(ErrorKind::kInvalidArgument, "A " + req.method + " request takes no body.");
-    }
-    if (length > options.max_body_bytes) {
-      throw HttpError(HttpFailure::kPayloadTooLarge,
-                      "The body of " + std::to_string(length) + " bytes is over the limit of " +
-                          std::to_string(options.max_body_bytes) + " bytes.");
-    }
-  } else if (req.method == "POST" || req.method == "PUT" || req.method == "PATCH") {
-    throw HttpError(HttpFailure::kLengthRequired,
-                    "A " + req.method + " request needs a Content-Length.");
-  }
-}
-
-std::string JsonString(std::string_view s) {
-  return nlohmann::json(std::string(s))
-      .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-}
-
-}  // namespace
+using namespace detail::guard;  // request_guard.h
 
 struct HttpServer::Impl {
   ServerOptions options;
@@ -407,6 +252,15 @@ struct HttpServer::Impl {
   }
 
   void Install() {
+    InstallConnectionHandling();
+    InstallRequestHooks();
+    InstallErrorHandlers();
+    InstallResponseHooks();
+    InstallRoutes();
+  }
+
+  /// Threads, timeouts, Nagle off, the payload cap, how refused connections are answered.
+  void InstallConnectionHandling() {
     // One thread per open connection (bounded by max_connections, plus room for the
     // threads that answer 503 to connections over a cap); request slots bound the handlers.
     server.new_task_queue = [n = options.max_connections] {
@@ -431,7 +285,11 @@ struct HttpServer::Impl {
     server.set_tcp_nodelay(true);
     // A second line of defence: the pre-routing guard refuses larger bodies before this.
     server.set_payload_max_length(options.max_body_bytes);
+  }
 
+  /// The hooks around every request: guards before routing, 100-continue, the request id
+  /// header, the log line.
+  void InstallRequestHooks() {
     server.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
       detail::EndState();  // the first hook of a routed request: start afresh
       detail::ConnStream* conn = detail::CurrentConnection();
@@ -474,7 +332,10 @@ struct HttpServer::Impl {
           }
           return 100;
         });
+  }
 
+  /// Problem bodies for the answers cpp-httplib makes itself and for escaped exceptions.
+  void InstallErrorHandlers() {
     // Fills a problem body into answers cpp-httplib makes itself (404 of an unknown path,
     // 400 of an unparsable request, 413, 414) and turns a 404 of a known path into 405.
     server.set_error_handler(httplib::Server::HandlerWithResponse(
@@ -513,7 +374,10 @@ struct HttpServer::Impl {
           if (state.id.empty()) state.id = RequestIdFor(req);
           WriteProblem(req, res, state, ep);
         });
+  }
 
+  /// After every answer: the request id header and the log line.
+  void InstallResponseHooks() {
     server.set_post_routing_handler([](const httplib::Request& req, httplib::Response& res) {
       RequestState& state = StateOf(req);
       if (state.id.empty()) state.id = RequestIdFor(req);
@@ -523,7 +387,10 @@ struct HttpServer::Impl {
     server.set_logger([this](const httplib::Request& req, const httplib::Response& res) {
       LogRequest(req, res);
     });
+  }
 
+  /// One cpp-httplib handler per route of the route table, each through Dispatch.
+  void InstallRoutes() {
     for (const Route& route : detail::RouteTable()) {
       const std::string pattern =
           std::regex_replace(std::string(route.path), std::regex(R"(\{[a-z_]+\})"), "([^/]+)");

@@ -1,8 +1,8 @@
 // The pages: GET /, GET /sensors/{serial}, GET /calibrations/{id} and their files
 // under GET /assets/{name}. A page is a shell without data: its script reads
 // everything from the API (/v1/...) with the browser session's key, so the pages
-// show exactly what the key's role may read (API.md "Auth"), and data is never
-// baked into HTML. Chart.js is served from the binary: no request leaves the server.
+// show exactly what the key's role may read (docs/spec/api.md §1.3 "Auth and roles"), and data is
+// never baked into HTML. Chart.js is served from the binary: no request leaves the server.
 
 #include <string_view>
 

@@ -49,6 +49,20 @@ bool NoneMatchHits(const std::string& header, const std::string& etag) {
 
 }  // namespace
 
+store::PageRequest PageRequestOf(const httplib::Request& req) {
+  store::PageRequest page;
+  WithQueryErrors([&] {
+    RequireKnownParameters(req, {"page_token", "page_size"});
+    if (auto size = Parameter(req, "page_size")) {
+      page.page_size =
+          static_cast<int>(ParseIntegerParameter("page_size", *size, 1, store::kMaxPageSize));
+    }
+    page.page_token = Parameter(req, "page_token").value_or("");
+    return 0;
+  });
+  return page;
+}
+
 void HandleGetParameters(Call& call) {
   Services& s = call.services;
   const std::string serial = call.PathParam(0);
@@ -129,16 +143,7 @@ void HandleBulkParameters(Call& call) {
 
 void HandleListSensors(Call& call) {
   Services& s = call.services;
-  store::PageRequest page;
-  WithQueryErrors([&] {
-    RequireKnownParameters(call.req, {"page_token", "page_size"});
-    if (auto size = Parameter(call.req, "page_size")) {
-      page.page_size =
-          static_cast<int>(ParseIntegerParameter("page_size", *size, 1, store::kMaxPageSize));
-    }
-    page.page_token = Parameter(call.req, "page_token").value_or("");
-    return 0;
-  });
+  const store::PageRequest page = PageRequestOf(call.req);
   const store::Page<store::SensorSummary> result = WithQueryErrors([&] {
     try {
       return TimedStore(s, "list_sensors", [&] { return s.store->ListSensors(page); });

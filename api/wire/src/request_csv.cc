@@ -76,6 +76,98 @@ void Bad(ErrorCollector& errors, std::string pointer, std::string message, bool 
   }
 }
 
+/// What the kind, role and segment cells of one row said.
+struct RowSegment {
+  std::optional<SegmentKind> kind;
+  std::optional<SegmentRole> role;
+  bool segment_ok = false;
+};
+
+/// Parses the cells of one data row into `s`; every bad cell is reported with its pointer.
+RowSegment ParseRow(const std::vector<std::string_view>& cells, const internal::ColumnMap& map,
+                    std::size_t row, const std::string& where, Sample& s, ErrorCollector& errors) {
+  RowSegment out;
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    const std::string_view cell = cells[c];
+    const Column col = map.roles[c];
+    if (col == Column::kIgnored) continue;
+    if (col == Column::kKind || col == Column::kRole) {
+      if (col == Column::kKind) {
+        out.kind = ParseSegmentKind(cell);
+        if (!out.kind) {
+          Bad(errors, internal::CellPointer(row, c),
+              "Unknown segment kind \"" + std::string(cell) +
+                  "\"; use roll_sweep, yaw_sweep, pitch_sweep or static" + where + ".",
+              false);
+        }
+      } else {
+        out.role = cell.empty() ? std::optional(SegmentRole::kFit) : ParseSegmentRole(cell);
+        if (!out.role) {
+          Bad(errors, internal::CellPointer(row, c),
+              "Unknown segment role \"" + std::string(cell) + "\"; use fit or validate" + where +
+                  ".",
+              false);
+        }
+      }
+      continue;
+    }
+    if (col == Column::kSegment) {
+      long long id = 0;
+      if (!internal::ParseInt(cell, id)) {
+        Bad(errors, internal::CellPointer(row, c),
+            "A segment id must be an integer, not \"" + std::string(cell) + "\"" + where + ".",
+            true);
+      } else if (id < 0 || id > std::numeric_limits<int>::max()) {
+        Bad(errors, internal::CellPointer(row, c),
+            "A segment id must lie in [0, 2147483647]" + where + ".", false);
+      } else {
+        s.segment = static_cast<int>(id);
+        out.segment_ok = true;
+      }
+      continue;
+    }
+    double value = 0.0;
+    bool out_of_range = false;
+    if (!internal::ParseDouble(cell, value, out_of_range)) {
+      Bad(errors, internal::CellPointer(row, c),
+          "A cell must be a number, not \"" + std::string(cell.substr(0, 40)) + "\"" + where + ".",
+          true);
+      continue;
+    }
+    if (out_of_range || !std::isfinite(value)) {
+      Bad(errors, internal::CellPointer(row, c),
+          "The value \"" + std::string(cell.substr(0, 40)) + "\" is not a finite double" + where +
+              ".",
+          false);
+      continue;
+    }
+    internal::SetSampleValue(s, col, value);
+  }
+  return out;
+}
+
+/// Records the row's segment (kind and role columns), or reports that it contradicts
+/// what earlier rows said of the same segment.
+void NoteSegment(const Sample& s, const RowSegment& seg, std::size_t row, const std::string& where,
+                 std::unordered_map<int, std::size_t>& segment_index, CsvSegments& from_columns,
+                 ErrorCollector& errors) {
+  const SegmentRole r = seg.role.value_or(SegmentRole::kFit);
+  const auto [it, fresh] = segment_index.emplace(s.segment, from_columns.segments.size());
+  if (fresh) {
+    from_columns.segments.push_back({s.segment, *seg.kind, r});
+  } else {
+    const Segment& first = from_columns.segments[it->second];
+    if (first.kind != *seg.kind || first.role != r) {
+      Bad(errors, "/samples/rows/" + std::to_string(row),
+          "Segment " + std::to_string(s.segment) + " is " + std::string(ToString(first.kind)) +
+              "/" + std::string(ToString(first.role)) + " on earlier rows but " +
+              std::string(ToString(*seg.kind)) + "/" + std::string(ToString(r)) + " here" + where +
+              ".",
+          false);
+    }
+  }
+}
+
 /// Parses the table (header and rows) into `table`; returns the column map.
 internal::ColumnMap ParseTable(std::string_view body, magcal::SampleTable& table,
                                CsvSegments& from_columns, ErrorCollector& errors) {
@@ -142,82 +234,9 @@ internal::ColumnMap ParseTable(std::string_view body, magcal::SampleTable& table
       continue;
     }
     Sample& s = table.rows.emplace_back();
-    std::optional<SegmentKind> kind;
-    std::optional<SegmentRole> role;
-    bool segment_ok = false;
-    for (std::size_t c = 0; c < cells.size(); ++c) {
-      const std::string_view cell = cells[c];
-      const Column col = map.roles[c];
-      if (col == Column::kIgnored) continue;
-      if (col == Column::kKind || col == Column::kRole) {
-        if (col == Column::kKind) {
-          kind = ParseSegmentKind(cell);
-          if (!kind) {
-            Bad(errors, internal::CellPointer(row, c),
-                "Unknown segment kind \"" + std::string(cell) +
-                    "\"; use roll_sweep, yaw_sweep, pitch_sweep or static" + where + ".",
-                false);
-          }
-        } else {
-          role = cell.empty() ? std::optional(SegmentRole::kFit) : ParseSegmentRole(cell);
-          if (!role) {
-            Bad(errors, internal::CellPointer(row, c),
-                "Unknown segment role \"" + std::string(cell) + "\"; use fit or validate" + where +
-                    ".",
-                false);
-          }
-        }
-        continue;
-      }
-      if (col == Column::kSegment) {
-        long long id = 0;
-        if (!internal::ParseInt(cell, id)) {
-          Bad(errors, internal::CellPointer(row, c),
-              "A segment id must be an integer, not \"" + std::string(cell) + "\"" + where + ".",
-              true);
-        } else if (id < 0 || id > std::numeric_limits<int>::max()) {
-          Bad(errors, internal::CellPointer(row, c),
-              "A segment id must lie in [0, 2147483647]" + where + ".", false);
-        } else {
-          s.segment = static_cast<int>(id);
-          segment_ok = true;
-        }
-        continue;
-      }
-      double value = 0.0;
-      bool out_of_range = false;
-      if (!internal::ParseDouble(cell, value, out_of_range)) {
-        Bad(errors, internal::CellPointer(row, c),
-            "A cell must be a number, not \"" + std::string(cell.substr(0, 40)) + "\"" + where +
-                ".",
-            true);
-        continue;
-      }
-      if (out_of_range || !std::isfinite(value)) {
-        Bad(errors, internal::CellPointer(row, c),
-            "The value \"" + std::string(cell.substr(0, 40)) + "\" is not a finite double" + where +
-                ".",
-            false);
-        continue;
-      }
-      internal::SetSampleValue(s, col, value);
-    }
-    if (map.has_kind && kind && segment_ok) {
-      const SegmentRole r = role.value_or(SegmentRole::kFit);
-      const auto [it, fresh] = segment_index.emplace(s.segment, from_columns.segments.size());
-      if (fresh) {
-        from_columns.segments.push_back({s.segment, *kind, r});
-      } else {
-        const Segment& first = from_columns.segments[it->second];
-        if (first.kind != *kind || first.role != r) {
-          Bad(errors, "/samples/rows/" + std::to_string(row),
-              "Segment " + std::to_string(s.segment) + " is " + std::string(ToString(first.kind)) +
-                  "/" + std::string(ToString(first.role)) + " on earlier rows but " +
-                  std::string(ToString(*kind)) + "/" + std::string(ToString(r)) + " here" + where +
-                  ".",
-              false);
-        }
-      }
+    const RowSegment seg = ParseRow(cells, map, row, where, s, errors);
+    if (map.has_kind && seg.kind && seg.segment_ok) {
+      NoteSegment(s, seg, row, where, segment_index, from_columns, errors);
     }
     ++row;
   }

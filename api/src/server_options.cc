@@ -1,0 +1,47 @@
+// ServerOptions::IsValid (magcal/api/http_server.h): every limit of the front door checked
+// once at start-up, with the command-line option named in the sentence.
+
+#include <cstddef>
+#include <string>
+
+#include "magcal/api/http_server.h"
+
+namespace magcal::api {
+
+bool ServerOptions::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& text) {
+    if (why != nullptr) *why = text;
+    return false;
+  };
+  if (host.empty()) return fail("the listen host is empty");
+  if (port < 0 || port > 65535) return fail("the listen port must be in 0..65535");
+  if (threads < 1 || threads > 1024) return fail("--threads must be in 1..1024");
+  if (max_body_bytes < 1024) return fail("--max-body-bytes must be at least 1024");
+  if (max_decompressed_bytes < max_body_bytes) {
+    return fail("--max-decompressed-bytes must be at least --max-body-bytes");
+  }
+  if (read_timeout_s < 1 || write_timeout_s < 1) return fail("timeouts must be at least 1 s");
+  if (keep_alive_timeout_s < 1) return fail("the keep-alive timeout must be at least 1 s");
+  if (keep_alive_max_count < 1) return fail("the keep-alive request count must be at least 1");
+  if (header_timeout_s < 1 || body_timeout_s < 1) {
+    return fail("the header and body timeouts must be at least 1 s");
+  }
+  if (max_header_bytes < 1024 || max_header_bytes > (std::size_t{1} << 20)) {
+    return fail("--max-header-bytes must be in 1024..1048576");
+  }
+  if (max_header_count < 8) return fail("--max-header-count must be at least 8");
+  if (max_connections < 1 || max_connections > 65536) {
+    return fail("--max-connections must be in 1..65536");
+  }
+  if (max_connections_per_client < 1) {
+    return fail("--max-connections-per-client must be at least 1");
+  }
+  if (max_inflight_body_bytes < max_body_bytes + 8 * max_decompressed_bytes) {
+    return fail(
+        "--max-inflight-body-bytes must hold at least one upload of the largest kind "
+        "(--max-body-bytes + 8 x --max-decompressed-bytes)");
+  }
+  return true;
+}
+
+}  // namespace magcal::api
