@@ -7,7 +7,7 @@
 #include <string>
 #include <string_view>
 
-#include "httplib_include.h"
+#include "magcal/http/httplib.h"
 
 namespace magcal::api::detail {
 

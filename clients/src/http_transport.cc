@@ -1,7 +1,5 @@
 #include "http_transport.h"
 
-#include <httplib.h>
-
 #include <algorithm>
 #include <cctype>
 #include <charconv>
@@ -9,6 +7,7 @@
 
 #include "magcal/client/errors.h"
 #include "magcal/common/digest.h"
+#include "magcal/http/httplib.h"
 
 namespace magcal::client::detail {
 namespace {

@@ -9,9 +9,9 @@
 #include "magcal/common/error.h"
 #include "magcal/wire/calibration_request.h"
 // (keep this order)
-#include <httplib.h>
-
 #include <Eigen/Core>
+
+#include "magcal/http/httplib.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view all(reinterpret_cast<const char*>(data), size);
