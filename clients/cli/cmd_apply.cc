@@ -4,7 +4,7 @@
 // and optionally yaw_deg,pitch_deg,roll_deg; other columns pass through.
 // Output: every input column, then bx_nT,by_nT,bz_nT (B_body = matrix⁻¹(V −
 // offset)) and, when yaw_deg and pitch_deg are present, roll_deg_measured
-// (MODEL.md §9, from the compensated Y/Z and the site field).
+// (docs/spec/model.md §9, from the compensated Y/Z and the site field).
 
 #include <charconv>
 #include <cmath>
@@ -96,6 +96,102 @@ double ParseCell(const std::vector<std::string>& cells, int column, const std::s
   return value;
 }
 
+/// The input's header line and where its columns are.
+struct InputColumns {
+  std::string header_line;
+  std::vector<std::string> names;
+  int vx = -1, vy = -1, vz = -1;
+  int yaw = -1, pitch = -1, roll = -1;
+  bool attitude = false;  ///< yaw_deg and pitch_deg present: roll is computed
+};
+
+/// Reads up to the first non-blank line, the CSV header, and finds its columns.
+InputColumns ReadHeader(std::istream& in, std::size_t& line_number) {
+  InputColumns c;
+  std::string line;
+  while (c.names.empty() && std::getline(in, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") != std::string::npos) c.names = SplitCsv(line);
+  }
+  if (c.names.empty()) BadInput("the input is empty: expected a CSV header with vx,vy,vz");
+  c.header_line = line;
+  auto column = [&c](const std::string& name) {
+    for (std::size_t i = 0; i < c.names.size(); ++i) {
+      if (c.names[i] == name) return static_cast<int>(i);
+    }
+    return -1;
+  };
+  c.vx = column("vx"), c.vy = column("vy"), c.vz = column("vz");
+  if (c.vx < 0 || c.vy < 0 || c.vz < 0) {
+    BadInput("the input header \"" + line + "\" lacks vx, vy or vz");
+  }
+  c.yaw = column("yaw_deg"), c.pitch = column("pitch_deg"), c.roll = column("roll_deg");
+  c.attitude = c.yaw >= 0 && c.pitch >= 0;
+  return c;
+}
+
+/// What applying the parameters to the rows gave, for the summary line.
+struct ApplyTotals {
+  std::size_t rows = 0;
+  calib::ErrorAccumulator field_error, roll_error;
+};
+
+/// Writes every data row with its compensated field (and measured roll) appended.
+ApplyTotals ApplyRows(std::istream& in, std::ostream& out, const InputColumns& c,
+                      std::size_t line_number, const client::Compensator& compensator,
+                      const std::optional<ReferenceField>& site) {
+  ApplyTotals t;
+  std::string line;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    const std::vector<std::string> cells = SplitCsv(line);
+    if (cells.size() != c.names.size()) {
+      BadInput("input line " + std::to_string(line_number) + " has " +
+               std::to_string(cells.size()) + " columns, the header " +
+               std::to_string(c.names.size()));
+    }
+    const Eigen::Vector3d v(ParseCell(cells, c.vx, "vx", line_number),
+                            ParseCell(cells, c.vy, "vy", line_number),
+                            ParseCell(cells, c.vz, "vz", line_number));
+    const Eigen::Vector3d b = compensator.FieldBody_nT(v);
+    out << line << ',' << FormatShortest(b(0)) << ',' << FormatShortest(b(1)) << ','
+        << FormatShortest(b(2));
+    if (site) t.field_error.Add(b.norm() - site->total_nT());
+    if (c.attitude) {
+      const double roll_deg =
+          client::Compensator::RollDeg(b, ParseCell(cells, c.yaw, "yaw_deg", line_number),
+                                       ParseCell(cells, c.pitch, "pitch_deg", line_number), *site);
+      out << ',' << FormatShortest(roll_deg);
+      if (c.roll >= 0) {
+        const double true_roll_deg = ParseCell(cells, c.roll, "roll_deg", line_number);
+        t.roll_error.Add(RadToDeg(WrapPi(DegToRad(roll_deg) - DegToRad(true_roll_deg))));
+      }
+    }
+    out << '\n';
+    ++t.rows;
+  }
+  return t;
+}
+
+void PrintSummary(const wire::ParameterSet& set, const ApplyTotals& t,
+                  const std::optional<ReferenceField>& site) {
+  std::string text = "applied " + set.serial + " version " + std::to_string(set.version) + " to " +
+                     std::to_string(t.rows) + " rows";
+  if (site) {
+    const calib::ErrorStats f = t.field_error.Stats();
+    text += "; |B|-F (F = " + FormatFixed(site->total_nT(), 1) + " nT): rms " +
+            FormatFixed(f.rms, 3) + " max " + FormatFixed(f.max, 3) + " nT";
+  }
+  if (t.roll_error.Stats().count > 0) {
+    const calib::ErrorStats r = t.roll_error.Stats();
+    text += "; roll error: rms " + FormatFixed(r.rms, 4) + " max " + FormatFixed(r.max, 4) + " deg";
+  }
+  std::cerr << "magcal: " << text << '\n';
+}
+
 ExitCode Run(const ApplyOptions& o, const GlobalOptions& global) {
   const wire::ParameterSet set = LoadParameters(o.params);
   const client::Compensator compensator(set);
@@ -114,84 +210,19 @@ ExitCode Run(const ApplyOptions& o, const GlobalOptions& global) {
   }
   std::ostream& out = o.output == "-" ? std::cout : out_file;
 
-  std::string line;
   std::size_t line_number = 0;
-  std::vector<std::string> header;
-  while (header.empty() && std::getline(in, line)) {
-    ++line_number;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.find_first_not_of(" \t") != std::string::npos) header = SplitCsv(line);
-  }
-  if (header.empty()) BadInput("the input is empty: expected a CSV header with vx,vy,vz");
-  auto column = [&header](const std::string& name) {
-    for (std::size_t i = 0; i < header.size(); ++i) {
-      if (header[i] == name) return static_cast<int>(i);
-    }
-    return -1;
-  };
-  const int vx = column("vx"), vy = column("vy"), vz = column("vz");
-  if (vx < 0 || vy < 0 || vz < 0) {
-    BadInput("the input header \"" + line + "\" lacks vx, vy or vz");
-  }
-  const int yaw = column("yaw_deg"), pitch = column("pitch_deg"), roll = column("roll_deg");
-  const bool attitude = yaw >= 0 && pitch >= 0;
-  if (attitude && !site) {
+  const InputColumns columns = ReadHeader(in, line_number);
+  if (columns.attitude && !site) {
     BadInput(
         "the input has yaw_deg and pitch_deg, so roll needs the site field: give "
         "--field-ned, --field-fid or --latitude/--longitude/--date");
   }
-
-  out << line << ",bx_nT,by_nT,bz_nT" << (attitude ? ",roll_deg_measured" : "") << '\n';
-  calib::ErrorAccumulator field_error, roll_error;
-  std::size_t rows = 0;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.find_first_not_of(" \t") == std::string::npos) continue;
-    const std::vector<std::string> cells = SplitCsv(line);
-    if (cells.size() != header.size()) {
-      BadInput("input line " + std::to_string(line_number) + " has " +
-               std::to_string(cells.size()) + " columns, the header " +
-               std::to_string(header.size()));
-    }
-    const Eigen::Vector3d v(ParseCell(cells, vx, "vx", line_number),
-                            ParseCell(cells, vy, "vy", line_number),
-                            ParseCell(cells, vz, "vz", line_number));
-    const Eigen::Vector3d b = compensator.FieldBody_nT(v);
-    out << line << ',' << FormatShortest(b(0)) << ',' << FormatShortest(b(1)) << ','
-        << FormatShortest(b(2));
-    if (site) field_error.Add(b.norm() - site->total_nT());
-    if (attitude) {
-      const double roll_deg =
-          client::Compensator::RollDeg(b, ParseCell(cells, yaw, "yaw_deg", line_number),
-                                       ParseCell(cells, pitch, "pitch_deg", line_number), *site);
-      out << ',' << FormatShortest(roll_deg);
-      if (roll >= 0) {
-        const double true_roll_deg = ParseCell(cells, roll, "roll_deg", line_number);
-        roll_error.Add(RadToDeg(WrapPi(DegToRad(roll_deg) - DegToRad(true_roll_deg))));
-      }
-    }
-    out << '\n';
-    ++rows;
-  }
+  out << columns.header_line << ",bx_nT,by_nT,bz_nT"
+      << (columns.attitude ? ",roll_deg_measured" : "") << '\n';
+  const ApplyTotals totals = ApplyRows(in, out, columns, line_number, compensator, site);
   out.flush();
   if (!out) throw Exit(ExitCode::kBadInput, "cannot write the output");
-
-  if (o.summary) {
-    std::string text = "applied " + set.serial + " version " + std::to_string(set.version) +
-                       " to " + std::to_string(rows) + " rows";
-    if (site) {
-      const calib::ErrorStats f = field_error.Stats();
-      text += "; |B|-F (F = " + FormatFixed(site->total_nT(), 1) + " nT): rms " +
-              FormatFixed(f.rms, 3) + " max " + FormatFixed(f.max_abs, 3) + " nT";
-    }
-    if (roll_error.Stats().count > 0) {
-      const calib::ErrorStats r = roll_error.Stats();
-      text += "; roll error: rms " + FormatFixed(r.rms, 4) + " max " + FormatFixed(r.max_abs, 4) +
-              " deg";
-    }
-    std::cerr << "magcal: " << text << '\n';
-  }
+  if (o.summary) PrintSummary(set, totals, site);
   return ExitCode::kOk;
 }
 

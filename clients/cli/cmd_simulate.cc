@@ -1,4 +1,4 @@
-// magcal simulate: a synthetic turntable protocol (MODEL.md §10–§11) for a
+// magcal simulate: a synthetic turntable protocol (docs/spec/model.md §10–§11) for a
 // chosen error profile, to commission a station or exercise the service. The
 // command-line entry point of the core simulator (magcal::sim).
 //
@@ -93,13 +93,12 @@ Eigen::Vector3d SiteFieldNed(const SimulateOptions& o, const GlobalOptions& glob
   }
 }
 
-ExitCode Run(const SimulateOptions& o, const GlobalOptions& global) {
+/// The simulator's options from the command line (scenario, sizes, error levels).
+sim::SimulationOptions OptionsFrom(const SimulateOptions& o) {
   sim::SimulationOptions options = o.scenario == "b" ? sim::SimulationOptions::ScenarioB()
                                    : o.scenario == "noise-free"
                                        ? sim::SimulationOptions::NoiseFree()
                                        : sim::SimulationOptions::ScenarioA();
-  const sim::ErrorProfile profile =
-      o.profile == "ideal" ? sim::ErrorProfile::Ideal() : sim::ErrorProfile{};
   options.seed = o.seed;
   options.samples_per_turn = o.samples_per_turn;
   options.turns = o.turns;
@@ -108,6 +107,45 @@ ExitCode Run(const SimulateOptions& o, const GlobalOptions& global) {
   if (o.outlier_fraction) options.outlier_fraction = *o.outlier_fraction;
   options.calibration_repetition = o.repetitions != "validate";
   options.evaluation_repetition = o.repetitions != "fit";
+  return options;
+}
+
+/// `--truth FILE`: the true model and fields the simulation used, as JSON.
+void WriteTruth(const SimulateOptions& o, const sim::SimulationOptions& options,
+                const sim::Simulation& simulation, const std::string& source) {
+  const StagedParameters staged = StagedParameters::FromModel(simulation.truth);
+  const nlohmann::json truth = {
+      {"scenario", o.scenario},
+      {"profile", o.profile},
+      {"seed", o.seed},
+      {"samples_per_turn", options.samples_per_turn},
+      {"turns", options.turns},
+      {"noise_V", options.noise_V},
+      {"angle_error_deg", options.angle_error_deg},
+      {"outlier_fraction", options.outlier_fraction},
+      {"unit", "V"},
+      {"matrix", MatrixJson(simulation.truth.matrix)},
+      {"offset",
+       {simulation.truth.offset(0), simulation.truth.offset(1), simulation.truth.offset(2)}},
+      {"sensitivity", {staged.gain(0), staged.gain(1), staged.gain(2)}},
+      {"misalignment",
+       {{"a21", staged.unit_rows(1, 0)},
+        {"a31", staged.unit_rows(2, 0)},
+        {"a12", staged.unit_rows(0, 1)},
+        {"a13", staged.unit_rows(0, 2)}}},
+      {"true_field", FieldJson(simulation.true_field)},
+      {"reference_field", FieldJson(simulation.reference_field)},
+      {"reference_source", source},
+      {"yaw_zero", o.yaw_zero},
+      {"segments", simulation.table.segments.size()},
+      {"samples", simulation.table.rows.size()}};
+  WriteOutput(o.truth, truth.dump(2) + "\n");
+}
+
+ExitCode Run(const SimulateOptions& o, const GlobalOptions& global) {
+  sim::SimulationOptions options = OptionsFrom(o);
+  const sim::ErrorProfile profile =
+      o.profile == "ideal" ? sim::ErrorProfile::Ideal() : sim::ErrorProfile{};
 
   // The reference (what a calibration assumes) and the true field (what the
   // sensor sees): scenario b adds the paper-like local deviation to it.
@@ -124,7 +162,7 @@ ExitCode Run(const SimulateOptions& o, const GlobalOptions& global) {
     ned = SiteFieldNed(o, global, &source);
     request.reference = wire::ReferenceSpec{o.site.model, {}, {}, {}};
   }
-  const client::YawZero yaw_zero = ParseYawZeroFlag(o.yaw_zero);
+  const YawZero yaw_zero = ParseYawZeroFlag(o.yaw_zero);
   options.reference_field = client::SiteField(ned(0), ned(1), ned(2), yaw_zero);
   Eigen::Vector3d true_ned = NseToNed<double>(options.reference_field.nse_nT);
   if (o.scenario == "b") true_ned += sim::PaperLikeDeviationNed_nT();
@@ -135,10 +173,8 @@ ExitCode Run(const SimulateOptions& o, const GlobalOptions& global) {
   const sim::Simulation simulation = sim::SimulateProtocol(profile, options);
 
   request.station_id = o.station_id;
-  request.site =
-      wire::Site{*o.site.latitude_deg, *o.site.longitude_deg, o.site.altitude_m, o.site.date};
-  request.yaw_zero = yaw_zero == client::YawZero::kGeographicNorth ? wire::YawZero::kGeographicNorth
-                                                                   : wire::YawZero::kMagneticNorth;
+  request.site = Site{*o.site.latitude_deg, *o.site.longitude_deg, o.site.altitude_m, o.site.date};
+  request.yaw_zero = yaw_zero;
   request.method = o.method;
   request.output_unit = "V";
   request.table = simulation.table;
@@ -153,35 +189,7 @@ ExitCode Run(const SimulateOptions& o, const GlobalOptions& global) {
     WriteOutput(o.output, wire::RenderCalibrationJson(request) + "\n");
   }
 
-  if (!o.truth.empty()) {
-    const StagedParameters staged = StagedParameters::FromModel(simulation.truth);
-    const nlohmann::json truth = {
-        {"scenario", o.scenario},
-        {"profile", o.profile},
-        {"seed", o.seed},
-        {"samples_per_turn", options.samples_per_turn},
-        {"turns", options.turns},
-        {"noise_V", options.noise_V},
-        {"angle_error_deg", options.angle_error_deg},
-        {"outlier_fraction", options.outlier_fraction},
-        {"unit", "V"},
-        {"matrix", MatrixJson(simulation.truth.matrix)},
-        {"offset",
-         {simulation.truth.offset(0), simulation.truth.offset(1), simulation.truth.offset(2)}},
-        {"sensitivity", {staged.gain(0), staged.gain(1), staged.gain(2)}},
-        {"misalignment",
-         {{"a21", staged.unit_rows(1, 0)},
-          {"a31", staged.unit_rows(2, 0)},
-          {"a12", staged.unit_rows(0, 1)},
-          {"a13", staged.unit_rows(0, 2)}}},
-        {"true_field", FieldJson(simulation.true_field)},
-        {"reference_field", FieldJson(simulation.reference_field)},
-        {"reference_source", source},
-        {"yaw_zero", o.yaw_zero},
-        {"segments", simulation.table.segments.size()},
-        {"samples", simulation.table.rows.size()}};
-    WriteOutput(o.truth, truth.dump(2) + "\n");
-  }
+  if (!o.truth.empty()) WriteTruth(o, options, simulation, source);
   Note(global, "simulated " + std::to_string(simulation.table.rows.size()) + " samples in " +
                    std::to_string(simulation.table.segments.size()) + " segments (scenario " +
                    o.scenario + ", profile " + o.profile + ", seed " + std::to_string(o.seed) +
@@ -194,7 +202,7 @@ ExitCode Run(const SimulateOptions& o, const GlobalOptions& global) {
 
 Action AddSimulateCommand(CLI::App& app, const GlobalOptions& global) {
   auto o = std::make_shared<SimulateOptions>();
-  // Chengdu, the paper's site (MODEL.md §8).
+  // Chengdu, the paper's site (docs/spec/model.md §8).
   o->site.latitude_deg = 30.67;
   o->site.longitude_deg = 104.06;
   o->site.altitude_m = 500.0;
@@ -202,14 +210,14 @@ Action AddSimulateCommand(CLI::App& app, const GlobalOptions& global) {
   CLI::App* cmd = app.add_subcommand(
       "simulate",
       "Simulate the paper's four-step turntable protocol for a sensor with a known error "
-      "profile; writes the API.md request body (JSON) or a CSV, plus the ground truth");
+      "profile; writes the docs/spec/api.md request body (JSON) or a CSV, plus the ground truth");
   cmd->add_option("--scenario", o->scenario,
                   "a: 1 mV noise, exact angles; b: paper-like (local field deviation, 0.1 deg "
                   "angle errors, 1 % outliers); noise-free")
       ->check(CLI::IsMember({"a", "b", "noise-free"}))
       ->capture_default_str();
   cmd->add_option("--profile", o->profile,
-                  "Sensor error profile: default (MODEL.md §11 gains, misalignment, "
+                  "Sensor error profile: default (docs/spec/model.md §11 gains, misalignment, "
                   "non-orthogonality, soft and hard iron) or ideal (gains and zero outputs only)")
       ->check(CLI::IsMember({"default", "ideal"}))
       ->capture_default_str();

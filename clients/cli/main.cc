@@ -41,21 +41,8 @@ int Fail(ExitCode code, const std::string& message) {
   return static_cast<int>(code);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  namespace cli = magcal::cli;
-  CLI::App app{
-      "magcal: submit magnetometer calibrations to the magcal service, fetch and apply their "
-      "parameter sets.",
-      "magcal"};
-  app.footer(kExitCodes);
-  app.set_version_flag("--version", magcal::VersionLine("magcal"),
-                       "Print the version and source revision and exit");
-  app.require_subcommand(1);
-  app.fallthrough();
-
-  cli::GlobalOptions global;
+/// The options every command shares (before or after the command word).
+void AddGlobalOptions(CLI::App& app, magcal::cli::GlobalOptions& global) {
   app.add_option("--server", global.server, "Service base URL")
       ->envname("MAGCAL_SERVER")
       ->capture_default_str();
@@ -74,6 +61,38 @@ int main(int argc, char** argv) {
       ->envname("MAGCAL_CACHE_DIR");
   app.add_flag("--no-cache", global.no_cache, "Neither read nor write the parameter cache");
   app.add_flag("-q,--quiet", global.quiet, "No notes on stderr (warnings and errors still appear)");
+}
+
+/// A command line CLI11 refused: the exit code and sentence of a bad input.
+int ParseFailure(const CLI::App& app, int argc, char** argv, const CLI::ParseError& e) {
+  // CLI11 2.1 reports an unknown command word as a missing subcommand; name it.
+  if (argc > 1 && argv[1][0] != '-') {
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->check_name(argv[1]);
+    if (!known) {
+      return Fail(ExitCode::kBadInput,
+                  "unknown command '" + std::string(argv[1]) + "' (see 'magcal --help')");
+    }
+  }
+  return Fail(ExitCode::kBadInput, std::string(e.what()) + " (see 'magcal --help')");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  namespace cli = magcal::cli;
+  CLI::App app{
+      "magcal: submit magnetometer calibrations to the magcal service, fetch and apply their "
+      "parameter sets.",
+      "magcal"};
+  app.footer(kExitCodes);
+  app.set_version_flag("--version", magcal::VersionLine("magcal"),
+                       "Print the version and source revision and exit");
+  app.require_subcommand(1);
+  app.fallthrough();
+
+  cli::GlobalOptions global;
+  AddGlobalOptions(app, global);
 
   std::map<const CLI::App*, cli::Action> actions;
   auto add = [&](cli::Action (*register_command)(CLI::App&, const cli::GlobalOptions&)) {
@@ -100,16 +119,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    // CLI11 2.1 reports an unknown command word as a missing subcommand; name it.
-    if (argc > 1 && argv[1][0] != '-') {
-      bool known = false;
-      for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->check_name(argv[1]);
-      if (!known) {
-        return Fail(ExitCode::kBadInput,
-                    "unknown command '" + std::string(argv[1]) + "' (see 'magcal --help')");
-      }
-    }
-    return Fail(ExitCode::kBadInput, std::string(e.what()) + " (see 'magcal --help')");
+    return ParseFailure(app, argc, argv, e);
   }
 
   try {

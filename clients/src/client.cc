@@ -162,6 +162,25 @@ SubmitResult Client::Submit(const std::string& serial, const Submission& submiss
   return result;
 }
 
+namespace {
+
+/// The cache's entry for the request; a damaged or tampered entry is a miss, never an answer.
+std::optional<CachedAnswer> VerifiedEntry(const ParameterCache& cache, const std::string& serial,
+                                          std::optional<long long> version,
+                                          const std::string& what) {
+  std::optional<CachedAnswer> cached = cache.Load(serial, version);
+  if (cached) {
+    try {
+      (void)VerifiedSet(cached->body, "cached " + what);
+    } catch (const ClientError&) {
+      cached.reset();
+    }
+  }
+  return cached;
+}
+
+}  // namespace
+
 ParametersResult Client::Parameters(const std::string& serial,
                                     std::optional<long long> version) const {
   CheckSerial(serial);
@@ -171,15 +190,7 @@ ParametersResult Client::Parameters(const std::string& serial,
   std::optional<CachedAnswer> cached;
   if (!options().cache_dir.empty()) {
     cache.emplace(options().cache_dir, options().server_url);
-    cached = cache->Load(serial, version);
-    // A damaged or tampered entry is a miss, never an answer.
-    if (cached) {
-      try {
-        (void)VerifiedSet(cached->body, "cached " + what);
-      } catch (const ClientError&) {
-        cached.reset();
-      }
-    }
+    cached = VerifiedEntry(*cache, serial, version, what);
   }
 
   HttpRequest request;

@@ -5,17 +5,18 @@
 #include <iostream>
 #include <sstream>
 
-#include "httplib_client.h"
 #include "listen_address.h"
 #include "magcal/common/error.h"
+#include "magcal/http/httplib.h"
 #include "magcal/store/timestamp.h"
 
 namespace magcal::server {
 
-void DefineCommandLine(CLI::App& app, Command& command) {
-  ServeConfig& s = command.serve;
+namespace {
+
+/// The serving options: where to listen, the store, the models, threads, draining.
+void DefineServeOptions(CLI::App& app, ServeConfig& s) {
   api::ServerOptions& h = s.http;
-  app.option_defaults()->always_capture_default();
   app.add_option("--listen", s.listen, "HOST:PORT to listen on; port 0 binds a free port")
       ->envname("MAGCAL_LISTEN");
   app.add_option("--db", s.db_path,
@@ -36,6 +37,13 @@ void DefineCommandLine(CLI::App& app, Command& command) {
                  "directory of the generated geomagnetic model files (default: the build's or "
                  "the installed one)")
       ->envname("MAGCAL_GEOMAG_DIR");
+  app.add_option("--drain-delay-ms", s.drain_delay_ms,
+                 "after SIGTERM, fail /readyz for this long before closing the listener")
+      ->envname("MAGCAL_DRAIN_DELAY_MS");
+}
+
+/// The limits of the front door: sizes, timeouts, connection caps.
+void DefineLimitOptions(CLI::App& app, api::ServerOptions& h) {
   app.add_option("--max-body-bytes", h.max_body_bytes,
                  "largest accepted Content-Length (413 above)")
       ->envname("MAGCAL_MAX_BODY_BYTES");
@@ -71,10 +79,10 @@ void DefineCommandLine(CLI::App& app, Command& command) {
   app.add_option("--max-inflight-body-bytes", h.max_inflight_body_bytes,
                  "server-wide budget of request bodies in memory; uploads over it wait, then 503")
       ->envname("MAGCAL_MAX_INFLIGHT_BODY_BYTES");
-  app.add_option("--drain-delay-ms", s.drain_delay_ms,
-                 "after SIGTERM, fail /readyz for this long before closing the listener")
-      ->envname("MAGCAL_DRAIN_DELAY_MS");
+}
 
+/// The operator subcommands (keys, backup, healthcheck, migrate-store).
+void DefineSubcommands(CLI::App& app, Command& command) {
   auto* keys = app.add_subcommand("keys", "manage API keys")->require_subcommand(1);
   auto* create = keys->add_subcommand("create", "create a key and print it once");
   create->add_option("--role", command.role, "station, reader or admin")
@@ -122,6 +130,15 @@ void DefineCommandLine(CLI::App& app, Command& command) {
   for (CLI::App* sub : {keys, create, generate, import_cmd, revoke, list, backup, health}) {
     sub->fallthrough();
   }
+}
+
+}  // namespace
+
+void DefineCommandLine(CLI::App& app, Command& command) {
+  app.option_defaults()->always_capture_default();
+  DefineServeOptions(app, command.serve);
+  DefineLimitOptions(app, command.serve.http);
+  DefineSubcommands(app, command);
 }
 
 namespace {
@@ -175,6 +192,43 @@ std::vector<store::ApiKeyToImport> ParseKeyFile(const std::string& text, const s
   return keys;
 }
 
+namespace {
+
+/// `keys import FILE`: the keys of the file the database lacks, all or none.
+int ImportKeys(const Command& command, const StoreOpener& open_store) {
+  std::ifstream file(command.import_path, std::ios::binary);
+  if (!file) {
+    throw Error(ErrorKind::kInvalidArgument,
+                "keys import: cannot read the key file " + command.import_path);
+  }
+  std::ostringstream text;
+  text << file.rdbuf();
+  std::vector<int> lines;
+  const auto keys = ParseKeyFile(text.str(), command.import_path, &lines);
+  auto store = open_store(command.serve.db_path);
+  store::ApiKeyImportResult r;
+  try {
+    r = store->ImportApiKeys(keys);
+  } catch (const Error& e) {
+    // The store names the key by its position ("key 3 ..."): name the file's line.
+    std::string why = e.what();
+    std::size_t n = 0;
+    if (why.starts_with("key ")) n = std::strtoul(why.c_str() + 4, nullptr, 10);
+    const std::string where =
+        n >= 1 && n <= lines.size() ? " line " + std::to_string(lines[n - 1]) : "";
+    throw Error(e.kind(), "keys import: " + command.import_path + where + ", " + why +
+                              "; nothing was imported");
+  }
+  std::cerr << "keys import: " << command.import_path << ": " << r.added << " added, "
+            << r.already_present << " already present, " << r.revoked
+            << " revoked before and left revoked";
+  for (const std::string& id : r.revoked_ids) std::cerr << " " << id;
+  std::cerr << ".\n";
+  return 0;
+}
+
+}  // namespace
+
 int RunAdminCommand(const Command& command, const StoreOpener& open_store) {
   switch (command.kind) {
     case Command::Kind::kServe:
@@ -201,37 +255,8 @@ int RunAdminCommand(const Command& command, const StoreOpener& open_store) {
                    "and run 'magcal-server keys import FILE'.\n";
       return 0;
     }
-    case Command::Kind::kKeysImport: {
-      std::ifstream file(command.import_path, std::ios::binary);
-      if (!file) {
-        throw Error(ErrorKind::kInvalidArgument,
-                    "keys import: cannot read the key file " + command.import_path);
-      }
-      std::ostringstream text;
-      text << file.rdbuf();
-      std::vector<int> lines;
-      const auto keys = ParseKeyFile(text.str(), command.import_path, &lines);
-      auto store = open_store(command.serve.db_path);
-      store::ApiKeyImportResult r;
-      try {
-        r = store->ImportApiKeys(keys);
-      } catch (const Error& e) {
-        // The store names the key by its position ("key 3 ..."): name the file's line.
-        std::string why = e.what();
-        std::size_t n = 0;
-        if (why.starts_with("key ")) n = std::strtoul(why.c_str() + 4, nullptr, 10);
-        const std::string where =
-            n >= 1 && n <= lines.size() ? " line " + std::to_string(lines[n - 1]) : "";
-        throw Error(e.kind(), "keys import: " + command.import_path + where + ", " + why +
-                                  "; nothing was imported");
-      }
-      std::cerr << "keys import: " << command.import_path << ": " << r.added << " added, "
-                << r.already_present << " already present, " << r.revoked
-                << " revoked before and left revoked";
-      for (const std::string& id : r.revoked_ids) std::cerr << " " << id;
-      std::cerr << ".\n";
-      return 0;
-    }
+    case Command::Kind::kKeysImport:
+      return ImportKeys(command, open_store);
     case Command::Kind::kKeysRevoke: {
       auto store = open_store(command.serve.db_path);
       if (!store->RevokeApiKey(command.key_id)) {

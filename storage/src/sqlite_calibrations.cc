@@ -83,6 +83,54 @@ std::optional<store::IdempotencyRecord> LoadIdempotency(Connection& c, std::stri
   return rows::ReadIdempotency(StatementRow{st});
 }
 
+/// The calibration row of AddCalibration (inside its transaction).
+void InsertCalibrationRow(Connection& w, const store::NewCalibration& c,
+                          const store::Assigned& assigned,
+                          const store::RenderedCalibration& rendered, std::int64_t now_us) {
+  Statement st = w.Prepare(kInsertCalibration);
+  st.BindText(1, assigned.id)
+      .BindText(2, c.serial)
+      .BindText(3, store::WireName(c.status))
+      .BindOptional(4, assigned.version)
+      .Bind(5, now_us)
+      .BindText(6, c.station_id)
+      .BindText(7, c.method)
+      .Bind(8, c.site.latitude_deg)
+      .Bind(9, c.site.longitude_deg)
+      .Bind(10, c.site.altitude_m)
+      .BindText(11, c.site.date)
+      .BindText(12, c.reference.source)
+      .Bind(13, c.reference.north_nT)
+      .Bind(14, c.reference.east_nT)
+      .Bind(15, c.reference.down_nT)
+      .Bind(16, c.reference.total_nT)
+      .Bind(17, c.reference.inclination_deg)
+      .Bind(18, c.reference.declination_deg)
+      .Bind(19, std::int64_t{c.quality_passed ? 1 : 0})
+      .BindText(20, rendered.parameter_digest)
+      .BindText(21, rendered.document)
+      .BindText(22, c.parameters.unit);
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) st.Bind(23 + 3 * r + k, c.parameters.model.matrix(r, k));
+  }
+  for (int r = 0; r < 3; ++r) st.Bind(32 + r, c.parameters.model.offset(r));
+  st.Run();
+}
+
+/// The raw-samples row of calibration `seq`: the body as received, deflated or not.
+void InsertRawRow(Connection& w, std::int64_t seq, const store::RawSamples& s,
+                  const EncodedRaw& raw) {
+  Statement st = w.Prepare(kInsertRaw);
+  st.Bind(1, seq)
+      .BindText(2, s.content_type)
+      .BindText(3, s.content_encoding)
+      .BindText(4, raw.deflated ? "zlib" : "identity")
+      .Bind(5, static_cast<std::int64_t>(s.bytes.size()))
+      .BindText(6, raw.sha256_hex)
+      .BindBlob(7, raw.deflated ? std::string_view(raw.deflated_bytes) : std::string_view(s.bytes))
+      .Run();
+}
+
 }  // namespace
 
 store::AddCalibrationResult SqliteStore::AddCalibration(
@@ -135,37 +183,7 @@ store::AddCalibrationResult SqliteStore::AddCalibration(
   if (render) rendered = render(calibration, assigned);
 
   w.Prepare(kInsertSensor).BindText(1, calibration.serial).Bind(2, now_us).Run();
-  {
-    const auto& c = calibration;
-    Statement st = w.Prepare(kInsertCalibration);
-    st.BindText(1, assigned.id)
-        .BindText(2, c.serial)
-        .BindText(3, store::WireName(c.status))
-        .BindOptional(4, assigned.version)
-        .Bind(5, now_us)
-        .BindText(6, c.station_id)
-        .BindText(7, c.method)
-        .Bind(8, c.site.latitude_deg)
-        .Bind(9, c.site.longitude_deg)
-        .Bind(10, c.site.altitude_m)
-        .BindText(11, c.site.date)
-        .BindText(12, c.reference.source)
-        .Bind(13, c.reference.north_nT)
-        .Bind(14, c.reference.east_nT)
-        .Bind(15, c.reference.down_nT)
-        .Bind(16, c.reference.total_nT)
-        .Bind(17, c.reference.inclination_deg)
-        .Bind(18, c.reference.declination_deg)
-        .Bind(19, std::int64_t{c.quality_passed ? 1 : 0})
-        .BindText(20, rendered.parameter_digest)
-        .BindText(21, rendered.document)
-        .BindText(22, c.parameters.unit);
-    for (int r = 0; r < 3; ++r) {
-      for (int k = 0; k < 3; ++k) st.Bind(23 + 3 * r + k, c.parameters.model.matrix(r, k));
-    }
-    for (int r = 0; r < 3; ++r) st.Bind(32 + r, c.parameters.model.offset(r));
-    st.Run();
-  }
+  InsertCalibrationRow(w, calibration, assigned, rendered, now_us);
   const std::int64_t seq = sqlite3_last_insert_rowid(w.handle());
   if (accepted) {
     w.Prepare(kSetCurrent)
@@ -175,19 +193,7 @@ store::AddCalibrationResult SqliteStore::AddCalibration(
         .Bind(4, now_us)
         .Run();
   }
-  {
-    const auto& s = calibration.samples;
-    Statement st = w.Prepare(kInsertRaw);
-    st.Bind(1, seq)
-        .BindText(2, s.content_type)
-        .BindText(3, s.content_encoding)
-        .BindText(4, raw.deflated ? "zlib" : "identity")
-        .Bind(5, static_cast<std::int64_t>(s.bytes.size()))
-        .BindText(6, raw.sha256_hex)
-        .BindBlob(7,
-                  raw.deflated ? std::string_view(raw.deflated_bytes) : std::string_view(s.bytes))
-        .Run();
-  }
+  InsertRawRow(w, seq, calibration.samples, raw);
   if (idempotency) {
     w.Prepare(kInsertIdempotency)
         .BindText(1, idempotency->scope)
