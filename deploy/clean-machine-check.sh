@@ -33,24 +33,7 @@ fail() { echo "clean-machine-check: FAIL: $*" >&2; exit 1; }
 cleanup() {
   local rc=$?
   set +e
-  if [[ -n $root ]]; then
-    # Every process still running inside the chroot (start.sh's build or server),
-    # found by its root directory, never by name.
-    local p
-    for p in /proc/[0-9]*; do
-      [[ $(readlink "$p/root" 2>/dev/null) == "$root" ]] && kill -KILL "${p#/proc/}" 2>/dev/null
-    done
-    for m in "$root/dev" "$root/proc"; do
-      mountpoint -q "$m" && umount -R -l "$m"
-    done
-    if [[ ${MAGCAL_CLEAN_KEEP:-0} == 1 ]]; then
-      echo "clean-machine-check: kept $root" >&2
-    elif findmnt -R -n -o TARGET | grep -q "^$root"; then
-      echo "clean-machine-check: mounts remain under $root; not deleting it" >&2
-    else
-      rm -rf --one-file-system "$root"
-    fi
-  fi
+  [[ -n $root ]] && magcal_rootfs_remove clean-machine-check "$root" "${MAGCAL_CLEAN_KEEP:-0}" "$root/dev" "$root/proc"
   exit "$rc"
 }
 trap cleanup EXIT

@@ -40,24 +40,7 @@ fail() { echo "package-check: FAIL: $*" >&2; exit 1; }
 cleanup() {
   local rc=$?
   set +e
-  if [[ -n $root ]]; then
-    # Every process still running inside the chroot (the server), found by its root
-    # directory, never by name.
-    local p
-    for p in /proc/[0-9]*; do
-      [[ $(readlink "$p/root" 2>/dev/null) == "$root" ]] && kill -KILL "${p#/proc/}" 2>/dev/null
-    done
-    for m in "$root/var/cache/apt/archives" "$root/var/lib/apt/lists" "$root/dev" "$root/proc"; do
-      mountpoint -q "$m" && umount -R -l "$m"
-    done
-    if [[ ${MAGCAL_PACKAGE_KEEP:-0} == 1 ]]; then
-      echo "package-check: kept $root" >&2
-    elif findmnt -R -n -o TARGET | grep -q "^$root"; then
-      echo "package-check: mounts remain under $root; not deleting it" >&2
-    else
-      rm -rf --one-file-system "$root"
-    fi
-  fi
+  [[ -n $root ]] && magcal_rootfs_remove package-check "$root" "${MAGCAL_PACKAGE_KEEP:-0}" "$root/var/cache/apt/archives" "$root/var/lib/apt/lists" "$root/dev" "$root/proc"
   exit "$rc"
 }
 trap cleanup EXIT

@@ -64,3 +64,25 @@ SOURCES
   rm -rf --one-file-system "$tree"
   echo "$tarball"
 }
+
+# magcal_rootfs_remove NAME ROOT KEEP MOUNT...: the end of a check that ran in a chroot
+# at ROOT. Kills every process still running inside it (found by its root directory,
+# never by name), unmounts MOUNT... (lazily), then deletes ROOT unless KEEP is 1 or a
+# mount is still there (a bind-mounted host folder must never be deleted through it).
+magcal_rootfs_remove() {
+  local name=$1 root=$2 keep=$3 p m
+  shift 3
+  for p in /proc/[0-9]*; do
+    [[ $(readlink "$p/root" 2>/dev/null) == "$root" ]] && kill -KILL "${p#/proc/}" 2>/dev/null
+  done
+  for m in "$@"; do
+    mountpoint -q "$m" && umount -R -l "$m"
+  done
+  if [[ $keep == 1 ]]; then
+    echo "$name: kept $root" >&2
+  elif findmnt -R -n -o TARGET | grep -q "^$root"; then
+    echo "$name: mounts remain under $root; not deleting it" >&2
+  else
+    rm -rf --one-file-system "$root"
+  fi
+}
