@@ -84,6 +84,8 @@ set(MAGCAL_CLIENT_PUBLIC_HEADERS
   core/include/magcal/common/version.h
   core/include/magcal/model/frames.h
   core/include/magcal/model/sensor_model.h
+  core/include/magcal/model/site.h
+  core/include/magcal/estimate/gate.h
   api/wire/include/magcal/wire/calibration_request.h
   api/wire/include/magcal/wire/resources.h)
 foreach(header IN LISTS MAGCAL_CLIENT_PUBLIC_HEADERS)

@@ -48,30 +48,8 @@ int MsLeft(Clock::time_point deadline) {
       0, std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count()));
 }
 
-/// A TCP connection to 127.0.0.1:port, from `source` (another loopback address lets the
-/// "normal client" stand apart from the attacker's per-address cap).
-int Connect(int port, const char* source = nullptr) {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  if (fd < 0) return -1;
-  if (source != nullptr) {
-    sockaddr_in from{};
-    from.sin_family = AF_INET;
-    ::inet_pton(AF_INET, source, &from.sin_addr);
-    if (::bind(fd, reinterpret_cast<sockaddr*>(&from), sizeof from) != 0) {
-      ::close(fd);
-      return -1;
-    }
-  }
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(static_cast<std::uint16_t>(port));
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    ::close(fd);
-    return -1;
-  }
-  return fd;
-}
+using magcal::testing::ConnectLoopback;
+int Connect(int port, const char* source = nullptr) { return ConnectLoopback(port, source); }
 
 /// Sends what the peer accepts within the deadline; false once the peer stops reading.
 bool SendAll(int fd, std::string_view bytes, Clock::time_point deadline) {

@@ -38,17 +38,35 @@ std::unique_ptr<httplib::Client> LoopbackClient(int port) {
   return c;
 }
 
-std::string RawExchange(int port, const std::string& bytes, int timeout_ms) {
+/// A TCP connection to 127.0.0.1:port, from `source` (another loopback address lets the
+/// "normal client" stand apart from the attacker's per-address cap).
+int ConnectLoopback(int port, const char* source) {
   const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  if (fd < 0) throw std::runtime_error("socket failed");
+  if (fd < 0) return -1;
+  if (source != nullptr) {
+    sockaddr_in from{};
+    from.sin_family = AF_INET;
+    ::inet_pton(AF_INET, source, &from.sin_addr);
+    if (::bind(fd, reinterpret_cast<sockaddr*>(&from), sizeof from) != 0) {
+      ::close(fd);
+      return -1;
+    }
+  }
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
   addr.sin_port = htons(static_cast<std::uint16_t>(port));
   addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
     ::close(fd);
-    throw std::runtime_error("connect failed");
+    return -1;
   }
+  return fd;
+}
+
+std::string RawExchange(int port, const std::string& bytes, int timeout_ms) {
+  const int fd = ConnectLoopback(port);
+  if (fd < 0)
+    throw std::runtime_error("connecting to 127.0.0.1:" + std::to_string(port) + " failed");
   std::size_t sent = 0;
   while (sent < bytes.size()) {
     const ssize_t n = ::send(fd, bytes.data() + sent, bytes.size() - sent, MSG_NOSIGNAL);
