@@ -25,7 +25,11 @@ echo "installed headers: ${headers[*]}"
 if grep -rlE '#[[:space:]]*include[[:space:]]*[<"](ceres|GeographicLib|glog)/' "$inc"; then
   fail "an installed header includes Ceres, GeographicLib or glog"
 fi
-[[ ! -e $inc/magcal/geomag && ! -e $inc/magcal/estimate ]] || fail "server-side headers installed"
+# No estimator or field-model header: of core/estimate only gate.h, the verdict's Gate type that
+# the wire resource holds (header only, no code behind it).
+[[ ! -e $inc/magcal/geomag ]] || fail "server-side headers installed (magcal/geomag)"
+extra=$(cd "$inc" && find magcal/estimate -name '*.h' ! -name gate.h 2> /dev/null || true)
+[[ -z $extra ]] || fail "server-side headers installed: $extra"
 # One translation unit including every installed header (one per header costs ~10x more
 # under a loaded machine): a header including anything not installed fails here.
 for h in "${headers[@]}"; do echo "#include \"${h#./}\""; done >"$tmp/all.cc"
