@@ -18,15 +18,6 @@ namespace magcal::wire {
 namespace {
 constexpr std::array<std::string_view, 6> kUnits = {"V", "counts", "nT", "uT", "mG", "gauss"};
 
-std::string ModelNamesInWords() {
-  std::string out;
-  for (std::size_t i = 0; i < kAllGeomagModels.size(); ++i) {
-    if (i > 0) out += i + 1 == kAllGeomagModels.size() ? " or " : ", ";
-    out += GeomagModelName(kAllGeomagModels[i]);
-  }
-  return out;
-}
-
 template <std::size_t N>
 bool In(const std::array<std::string_view, N>& set, std::string_view value) {
   return std::find(set.begin(), set.end(), value) != set.end();
@@ -39,6 +30,13 @@ std::string Join(const std::array<std::string_view, N>& set) {
     out += set[i];
   }
   return out;
+}
+
+/// "igrf14, igrf13 or wmm2025", from the models' own table.
+std::string ModelNamesInWords() {
+  std::array<std::string_view, kAllGeomagModels.size()> names{};
+  for (std::size_t i = 0; i < names.size(); ++i) names[i] = GeomagModelName(kAllGeomagModels[i]);
+  return Join(names);
 }
 }  // namespace
 
