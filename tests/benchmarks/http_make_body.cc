@@ -1,7 +1,11 @@
-// Writes one full repetition of the paper protocol (docs/spec/model.md §10: 220 segments,
-// 360 samples per turn, 5 turns = 396 000 samples) as a submission body, JSON or
-// CSV, for the HTTP ingest benchmark (tests/benchmarks/http_bench.sh).
-//   magcal-http-make-body json|csv OUT
+// Writes the paper protocol (docs/spec/model.md §10: 220 segments, 360 samples per turn,
+// 5 turns = 396 000 samples per repetition) as a submission body, JSON or CSV, for the
+// HTTP benchmarks (tests/benchmarks/http_bench.sh: one repetition, method robust;
+// tests/benchmarks/compare.sh: both repetitions, the second as "validate", method auto).
+// The outputs are rounded to 1 µV, as a station's ADC reads them (a 0–5 V, 22-bit
+// converter resolves 1.2 µV; the simulated noise is 1000 times that), so that the numbers
+// are as long as a station's are, not 17 digits of simulated noise.
+//   magcal-http-make-body json|csv OUT [REPETITIONS (1|2, default 1)] [METHOD (default robust)]
 
 #include <fstream>
 #include <iostream>
@@ -11,19 +15,21 @@
 #include "magcal/wire/calibration_request.h"
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    std::cerr << "usage: magcal-http-make-body json|csv OUT\n";
+  const std::string repetitions = argc > 3 ? argv[3] : "1";
+  if (argc < 3 || argc > 5 || (repetitions != "1" && repetitions != "2")) {
+    std::cerr << "usage: magcal-http-make-body json|csv OUT [1|2] [METHOD]\n";
     return 2;
   }
   const std::string format = argv[1];
   magcal::sim::SimulationOptions o = magcal::sim::SimulationOptions::ScenarioA();
-  o.evaluation_repetition = false;
-  const magcal::sim::Simulation s = magcal::sim::SimulateProtocol(magcal::sim::ErrorProfile{}, o);
+  o.evaluation_repetition = repetitions == "2";
+  magcal::sim::Simulation s = magcal::sim::SimulateProtocol(magcal::sim::ErrorProfile{}, o);
+  for (magcal::Sample& row : s.table.rows) row.v = (row.v * 1e6).array().round() / 1e6;
   magcal::wire::CalibrationRequest r;
   r.station_id = "bench";
   r.site = {30.67, 104.06, 500.0, "2020-01-01"};
   r.reference.model = "igrf13";
-  r.method = "robust";
+  r.method = argc > 4 ? argv[4] : "robust";
   r.table = s.table;
   std::ofstream out(argv[2], std::ios::binary);
   out << (format == "csv" ? magcal::wire::RenderSamplesCsv(r.table)

@@ -1,0 +1,210 @@
+#!/usr/bin/env bash
+# magcal side by side with its peers, in one run on one machine (issue 16; results in
+# docs/benchmarks.md, section "Side by side with the peers"):
+#   1. POST of a full two-repetition run (the protocol's second repetition as "validate",
+#      method auto) as JSON and CSV, plain and gzip, each on a freshly started server:
+#      wall time as curl sees it and the peak memory above idle (VmHWM − idle RSS);
+#   2. the same job done by a numpy/scipy script (tests/benchmarks/peer/calibrate_peer.py,
+#      Debian's python3-numpy and python3-scipy), and the ratio;
+#   3. GET of the current parameters (200 and 304) and GET /v1/field with wrk at 32 and
+#      256 keep-alive connections, and nginx (Debian's nginx-light, started here on a
+#      loopback port) serving the same bytes from files, and the ratios.
+#
+#   tests/benchmarks/compare.sh BUILD_DIR [REPEATS [SECONDS]]
+#
+# BUILD_DIR: a Release (or RelWithDebInfo) build with the benchmark programs. REPEATS
+# (default 3) POSTs per format and peer runs, medians reported; SECONDS (default 10) per
+# wrk run. The servers run with their defaults, but for --max-connections-per-client
+# (all of wrk's connections come from one loopback address; the default 128 would turn
+# the 256-connection run into a test of the per-client cap). Loopback only.
+set -euo pipefail
+build=${1:?usage: compare.sh BUILD_DIR [REPEATS [SECONDS]]}
+repeats=${2:-3}
+seconds=${3:-10}
+here=$(cd "$(dirname "$0")" && pwd)
+server_bin=$build/server/magcal-server
+make_body=$build/tests/benchmarks/magcal-http-make-body
+need() { echo "compare: $1 is missing ($2)" >&2; exit 2; }
+for f in "$server_bin" "$make_body"; do [[ -x $f ]] || need "$f" "build BUILD_DIR with the benchmarks"; done
+[[ -x /usr/sbin/nginx ]] || need nginx "apt-get install nginx-light"
+for c in wrk curl gzip; do command -v "$c" >/dev/null || need "$c" "apt-get install $c"; done
+/usr/bin/python3 -c 'import numpy, scipy' 2>/dev/null || need "numpy/scipy" "apt-get install python3-numpy python3-scipy"
+
+work=$(mktemp -d)
+pid="" nginx_pid=""
+stop_server() {
+  if [[ -n $pid ]]; then
+    kill -TERM "$pid" 2>/dev/null || true
+    wait "$pid" 2>/dev/null || true
+    pid=""
+  fi
+}
+cleanup() {
+  stop_server
+  [[ -n $nginx_pid ]] && kill -QUIT "$nginx_pid" 2>/dev/null && wait "$nginx_pid" 2>/dev/null
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+start_server() {  # a fresh server and database; sets pid and base
+  rm -f "$work/port" "$work"/magcal.db*
+  "$server_bin" --listen 127.0.0.1:0 --port-file "$work/port" --db "$work/magcal.db" \
+    --max-connections-per-client 1024 >>"$work/server.log" 2>&1 &
+  pid=$!
+  for _ in $(seq 300); do
+    if [[ -s $work/port ]]; then
+      base="http://127.0.0.1:$(cat "$work/port")"
+      [[ $(curl -s -o /dev/null -w '%{http_code}' "$base/readyz") == 200 ]] && return 0
+    fi
+    sleep 0.05
+  done
+  echo "compare: the server did not become ready" >&2
+  tail -n 20 "$work/server.log" >&2
+  exit 1
+}
+kib() { awk -v k="$1" '$1 == k ":" {print $2}' "/proc/$pid/status"; }
+median() { sort -g | awk '{v[NR] = $1} END {print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}'; }
+
+echo "machine: $(nproc) cores, $(awk -F': ' '/model name/ {print $2; exit}' /proc/cpuinfo), $(free -g | awk '/Mem:/ {print $2}') GiB"
+echo "load average at start: $(cut -d' ' -f1-3 /proc/loadavg)"
+echo "build: $build ($(awk -F= '/^CMAKE_BUILD_TYPE:/ {print $2}' "$build/CMakeCache.txt" 2>/dev/null))"
+
+"$make_body" json "$work/body.json" 2 auto 2>/dev/null
+"$make_body" csv "$work/body.csv" 2 2>/dev/null
+gzip -1 -k "$work/body.json"
+gzip -1 -k "$work/body.csv"
+samples=$(($(wc -l <"$work/body.csv") - 1))
+echo "bodies: $samples samples; JSON $(stat -c %s "$work/body.json") B (gzip $(stat -c %s "$work/body.json.gz") B), CSV $(stat -c %s "$work/body.csv") B (gzip $(stat -c %s "$work/body.csv.gz") B)"
+
+# ---------------------------------------------------------------------------------------
+# 1. POST
+site='latitude_deg=30.67&longitude_deg=104.06&altitude_m=500&date=2020-01-01&model=igrf13&method=auto'
+echo
+printf '%-10s %4s %6s %9s %9s %9s\n' POST run status "time (s)" "peak MiB" "peak/body"
+declare -A post_median
+for variant in json csv json.gz csv.gz; do
+  type=application/json suffix="" enc=()
+  [[ $variant == csv* ]] && type=text/csv suffix="?$site"
+  [[ $variant == *.gz ]] && enc=(-H 'Content-Encoding: gzip')
+  decoded=$(stat -c %s "$work/body.${variant%.gz}")
+  : >"$work/times"
+  for run in $(seq "$repeats"); do
+    start_server
+    idle=$(kib VmRSS)
+    read -r code t < <(curl -s -o "$work/answer.json" -w '%{http_code} %{time_total}\n' \
+      -H "Content-Type: $type" "${enc[@]}" --data-binary @"$work/body.$variant" \
+      "$base/v1/sensors/BENCH-$run/calibrations$suffix")
+    peak=$(kib VmHWM)
+    stop_server
+    [[ $code == 201 ]] || { echo "compare: POST $variant answered $code: $(head -c 400 "$work/answer.json")" >&2; exit 1; }
+    echo "$t" >>"$work/times"
+    awk -v f="$variant" -v r="$run" -v c="$code" -v s="$t" -v p="$peak" -v i="$idle" -v b="$decoded" \
+      'BEGIN { printf "%-10s %4s %6s %9.3f %9.1f %9.2f\n", f, r, c, s, (p - i) / 1024, (p - i) * 1024 / b }'
+  done
+  post_median[$variant]=$(median <"$work/times")
+done
+passed=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["quality"]["passed"])' "$work/answer.json" 2>/dev/null || echo "?")
+echo "the last answer: quality passed = $passed"
+
+# ---------------------------------------------------------------------------------------
+# 2. The numpy/scipy peer, with the reference field the service used for the same site.
+start_server
+curl -s -o "$work/field.json" "$base/v1/field?latitude_deg=30.67&longitude_deg=104.06&altitude_m=500&date=2020-01-01&model=igrf13"
+read -r F I < <(python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print(d["total_nT"], d["inclination_deg"])' "$work/field.json")
+stop_server
+echo
+echo "peer: calibrate_peer.py (numpy $(/usr/bin/python3 -c 'import numpy; print(numpy.__version__)'), scipy $(/usr/bin/python3 -c 'import scipy; print(scipy.__version__)')), F = $F nT, I = $I deg, D = 0 (yaw zero at magnetic north)"
+: >"$work/peer_times"
+for run in $(seq "$repeats"); do
+  /usr/bin/python3 "$here/peer/calibrate_peer.py" "$work/body.json" "$F" "$I" 0 "$work/peer-$run" >"$work/peer.json"
+  python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print("peer run %s: %.2f s (parse %.2f, linear %.2f, robust %.2f, %d evaluations), field error rms %.1f nT" % (sys.argv[2], d["total_s"], d["parse_s"], d["linear_s"], d["robust_s"], d["nfev"], d["field_error_rms_nT"]))' "$work/peer.json" "$run"
+  python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["total_s"])' "$work/peer.json" >>"$work/peer_times"
+done
+peer=$(median <"$work/peer_times")
+
+# ---------------------------------------------------------------------------------------
+# 3. GET: magcal and nginx serving the same bytes.
+start_server
+curl -s -o /dev/null -H 'Content-Type: application/json' --data-binary @"$work/body.json" \
+  "$base/v1/sensors/BENCH-1/calibrations"
+params=/v1/sensors/BENCH-1/parameters
+field='/v1/field?latitude_deg=30.67&longitude_deg=104.06&altitude_m=500&date=2020-01-01'
+mkdir -p "$work/www/v1/sensors/BENCH-1"
+curl -s -D "$work/params.headers" -o "$work/www/v1/sensors/BENCH-1/parameters" "$base$params"
+curl -s -o "$work/www/field" "$base$field"
+etag=$(awk -F': ' 'tolower($1) == "etag" {sub(/\r$/, "", $2); print $2}' "$work/params.headers")
+[[ -n $etag ]] || { echo "compare: no ETag on the parameters" >&2; exit 1; }
+nginx_port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
+cat >"$work/nginx.conf" <<EOF
+worker_processes auto;
+pid $work/nginx.pid;
+error_log $work/nginx-error.log warn;
+events { worker_connections 1024; }
+http {
+  access_log $work/nginx-access.log;
+  client_body_temp_path $work/nginx-body;
+  proxy_temp_path $work/nginx-proxy;
+  fastcgi_temp_path $work/nginx-fastcgi;
+  uwsgi_temp_path $work/nginx-uwsgi;
+  scgi_temp_path $work/nginx-scgi;
+  default_type application/json;
+  sendfile on;
+  tcp_nodelay on;
+  keepalive_requests 10000;
+  server {
+    listen 127.0.0.1:$nginx_port;
+    root $work/www;
+    location = /v1/field { try_files /field =404; }
+  }
+}
+EOF
+/usr/sbin/nginx -c "$work/nginx.conf" -g 'daemon off;' &
+nginx_pid=$!
+nginx="http://127.0.0.1:$nginx_port"
+for _ in $(seq 200); do [[ $(curl -s -o /dev/null -w '%{http_code}' "$nginx$params" || true) == 200 ]] && break; sleep 0.05; done
+cmp -s <(curl -s "$nginx$params") "$work/www/v1/sensors/BENCH-1/parameters" || { echo "compare: nginx serves other bytes" >&2; exit 1; }
+[[ $(curl -s -o /dev/null -w '%{http_code}' -H "If-None-Match: $etag" "$base$params") == 304 ]] \
+  || { echo "compare: the server does not answer 304 to its own ETag" >&2; exit 1; }
+nginx_etag=$(curl -s -D - -o /dev/null "$nginx$params" | awk -F': ' 'tolower($1) == "etag" {sub(/\r$/, "", $2); print $2}')
+
+# bench NAME URL CONNECTIONS [HEADER]: one wrk run; prints and records requests/s and p99.
+bench() {
+  local name=$1 url=$2 conns=$3 header=${4:-}
+  local args=(-t1 -c"$conns" -d"${seconds}s" --latency)
+  [[ -n $header ]] && args+=(-H "$header")
+  wrk "${args[@]}" "$url" >"$work/wrk.out"
+  local rps p50 p99 non2xx
+  rps=$(awk '/^Requests\/sec:/ {print $2}' "$work/wrk.out")
+  p50=$(awk '$1 == "50%" {print $2}' "$work/wrk.out")
+  p99=$(awk '$1 == "99%" {print $2}' "$work/wrk.out")
+  non2xx=$(awk '/Non-2xx or 3xx responses:/ {print $5}' "$work/wrk.out")
+  printf '%-34s %5d %12.0f %10s %10s %s\n' "$name" "$conns" "$rps" "$p50" "$p99" "${non2xx:+($non2xx non-2xx/3xx)}"
+  echo "$name $conns $rps" >>"$work/rates"
+}
+echo
+echo "GET, wrk 1 thread, ${seconds} s each (magcal-server defaults but --max-connections-per-client 1024; nginx worker_processes auto)"
+printf '%-34s %5s %12s %10s %10s\n' what conns "requests/s" p50 p99
+: >"$work/rates"
+for conns in 32 256; do
+  bench "magcal parameters 200" "$base$params" "$conns"
+  bench "nginx parameters 200" "$nginx$params" "$conns"
+  bench "magcal parameters 304" "$base$params" "$conns" "If-None-Match: $etag"
+  bench "nginx parameters 304" "$nginx$params" "$conns" "If-None-Match: $nginx_etag"
+  bench "magcal field" "$base$field" "$conns"
+  bench "nginx field" "$nginx/v1/field" "$conns"
+done
+stop_server
+
+rate() { awk -v n="$1" -v c="$2" '$0 ~ "^" n " " c " " {print $NF}' "$work/rates"; }
+echo
+echo "== ratios"
+awk -v p="$peer" -v j="${post_median[json]}" -v c="${post_median[csv]}" -v jg="${post_median[json.gz]}" -v cg="${post_median[csv.gz]}" 'BEGIN {
+  printf "POST median: JSON %.3f s, CSV %.3f s, JSON gzip %.3f s, CSV gzip %.3f s (target <= 0.55 s)\n", j, c, jg, cg
+  printf "peer median %.2f s: magcal JSON is %.1fx faster (target >= 20x)\n", p, p / j }'
+for conns in 32 256; do
+  for what in "parameters 200" "parameters 304" field; do
+    awk -v m="$(rate "magcal $what" "$conns")" -v n="$(rate "nginx $what" "$conns")" -v w="$what" -v c="$conns" \
+      'BEGIN { printf "GET %-15s %3d connections: magcal/nginx = %.2f\n", w, c, m / n }'
+  done
+done
+echo "load average at end: $(cut -d' ' -f1-3 /proc/loadavg)"
