@@ -40,26 +40,48 @@ bool FixedAnglesConstant(SegmentKind kind, const Sample& a, const Sample& b) {
 struct Work {
   SweepSummary summary;
   std::vector<std::size_t> rows;
-  std::vector<Eigen::Vector2d> cs;        // (cos t, sin t) per row
-  std::vector<Eigen::Vector3d> residual;  // V − harmonic, per row
+  std::vector<Eigen::Vector2d> cs;  // (cos t, sin t) per row
   std::vector<char> inlier;
+  double largest = 0.0;  // max |V − harmonic| over the inliers (HarmonicNoise)
 };
 
-/// Fits the harmonic to the inlier rows and refreshes the residuals of all
-/// rows; false when G is singular.
+/// V − harmonic of row k of the sweep (computed when needed, not stored: a
+/// stored residual per row is 24 bytes of fresh memory over every sweep sample).
+[[gnu::always_inline]] inline Eigen::Vector3d Residual(const SampleTable& table, const Work& w,
+                                                       std::size_t k) {
+  const Eigen::Vector3d h(1.0, w.cs[k](0), w.cs[k](1));
+  const Eigen::Vector3d r = table.rows[w.rows[k]].v - w.summary.coefficients * h;
+  return r;
+}
+
+/// Fits the harmonic to the inlier rows; false when G is singular. G and the
+/// right-hand side are summed entry by entry in row order (the 6 distinct
+/// entries of the symmetric G; h0 = 1 makes its products exact).
 bool FitHarmonic(const SampleTable& table, Work& w) {
-  Eigen::Matrix3d gram = Eigen::Matrix3d::Zero();
-  Eigen::Matrix3d rhs = Eigen::Matrix3d::Zero();               // Σ h (V − V_ref)ᵀ
   const Eigen::Vector3d v_ref = table.rows[w.rows.front()].v;  // shift: fewer cancelled digits
+  double g00 = 0.0, g01 = 0.0, g02 = 0.0, g11 = 0.0, g12 = 0.0, g22 = 0.0;
+  Eigen::Matrix3d rhs = Eigen::Matrix3d::Zero();  // Σ h (V − V_ref)ᵀ
   std::size_t n = 0;
   for (std::size_t k = 0; k < w.rows.size(); ++k) {
     if (w.inlier[k] == 0) continue;
-    const Eigen::Vector3d h(1.0, w.cs[k](0), w.cs[k](1));
-    gram.noalias() += h * h.transpose();
-    rhs.noalias() += h * (table.rows[w.rows[k]].v - v_ref).transpose();
+    const double c = w.cs[k](0), s = w.cs[k](1);
+    g00 += 1.0;
+    g01 += c;
+    g02 += s;
+    g11 += c * c;
+    g12 += c * s;
+    g22 += s * s;
+    const Eigen::Vector3d d = table.rows[w.rows[k]].v - v_ref;
+    for (int j = 0; j < 3; ++j) {
+      rhs(0, j) += d(j);
+      rhs(1, j) += c * d(j);
+      rhs(2, j) += s * d(j);
+    }
     ++n;
   }
   if (n < 4) return false;
+  Eigen::Matrix3d gram;
+  gram << g00, g01, g02, g01, g11, g12, g02, g12, g22;
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(gram, Eigen::EigenvaluesOnly);
   if (!(eig.eigenvalues()(0) > 1e-6 * static_cast<double>(n))) return false;
   const Eigen::LLT<Eigen::Matrix3d> llt(gram);
@@ -67,11 +89,6 @@ bool FitHarmonic(const SampleTable& table, Work& w) {
   w.summary.coefficients.col(0) += v_ref;
   w.summary.sqrt_gram = llt.matrixU();
   w.summary.samples = n;
-  w.residual.resize(w.rows.size());
-  for (std::size_t k = 0; k < w.rows.size(); ++k) {
-    const Eigen::Vector3d h(1.0, w.cs[k](0), w.cs[k](1));
-    w.residual[k] = table.rows[w.rows[k]].v - w.summary.coefficients * h;
-  }
   return true;
 }
 
@@ -145,8 +162,10 @@ std::vector<Work*> FitUsableSweeps(const SampleTable& table, std::vector<Work>& 
 }
 
 /// Noise from the harmonic residuals of the inliers (an even stride of them
-/// when there are many); also sets the residual sum, dof and sample count.
-double HarmonicNoise(const std::vector<Work*>& usable, SweepSummaries& out) {
+/// when there are many); also sets the residual sum, dof and sample count, and
+/// each sweep's largest inlier residual.
+double HarmonicNoise(const SampleTable& table, const std::vector<Work*>& usable,
+                     SweepSummaries& out) {
   std::size_t total = 0, fitted = 0;
   for (const Work* w : usable) {
     total += 3 * w->summary.samples;
@@ -155,16 +174,23 @@ double HarmonicNoise(const std::vector<Work*>& usable, SweepSummaries& out) {
   const std::size_t stride = total / kMaxMadValues + 1;
   std::vector<double> r;
   r.reserve(total / stride + 3);
-  std::size_t counter = 0;
+  std::size_t until_pick = 0;
   double ss = 0.0;
-  for (const Work* w : usable) {
+  for (Work* w : usable) {
+    double largest = 0.0;
     for (std::size_t k = 0; k < w->rows.size(); ++k) {
       if (w->inlier[k] == 0) continue;
-      ss += w->residual[k].squaredNorm();
+      const Eigen::Vector3d e = Residual(table, *w, k);
+      ss += e.squaredNorm();
+      largest = std::max(largest, e.cwiseAbs().maxCoeff());
       for (int a = 0; a < 3; ++a) {
-        if (counter++ % stride == 0) r.push_back(w->residual[k](a));
+        if (until_pick-- == 0) {  // every stride-th axis-sample, from the first
+          r.push_back(e(a));
+          until_pick = stride - 1;
+        }
       }
     }
+    w->largest = largest;
   }
   out.harmonic_residual_ss = ss;
   out.harmonic_dof = total > fitted ? total - fitted : 0;
@@ -181,7 +207,10 @@ double HarmonicNoise(const std::vector<Work*>& usable, SweepSummaries& out) {
 /// inliers, judge every sample again against the new fit, until the inlier
 /// set stops changing (a few passes).
 void RejectSpikes(const SampleTable& table, double limit, Work& w) {
+  // Every row is an inlier on entry: no residual over the limit, nothing to do.
+  if (!(w.largest > limit)) return;
   constexpr int kMaxPasses = 16;
+  std::vector<double> amax(w.rows.size());  // |V − harmonic|_∞ per row, this pass
   bool changed = true;
   for (int pass = 0; pass < kMaxPasses && changed; ++pass) {
     // Several spikes in one short sweep can drag the fit so far that
@@ -190,13 +219,14 @@ void RejectSpikes(const SampleTable& table, double limit, Work& w) {
     // the limit and that as they are until the fit has settled.
     double largest = 0.0;  // over the current inliers
     for (std::size_t k = 0; k < w.rows.size(); ++k) {
-      if (w.inlier[k] != 0) largest = std::max(largest, w.residual[k].cwiseAbs().maxCoeff());
+      amax[k] = Residual(table, w, k).cwiseAbs().maxCoeff();
+      if (w.inlier[k] != 0) largest = std::max(largest, amax[k]);
     }
     const double cut = std::max(limit, 0.5 * largest);
     std::vector<char> next(w.rows.size(), 1);
     std::size_t rejected = 0;
     for (std::size_t k = 0; k < w.rows.size(); ++k) {
-      const double r = w.residual[k].cwiseAbs().maxCoeff();
+      const double r = amax[k];
       next[k] = r > cut ? 0 : (r > limit ? w.inlier[k] : 1);
       if (next[k] == 0) ++rejected;
     }
@@ -239,7 +269,7 @@ SweepSummaries SummariseSweeps(const SampleTable& table, std::span<const std::si
 
   // Noise from the harmonic residuals, then the rejection of spikes per sweep
   // and, when there were any, the noise again.
-  out.noise_sigma = HarmonicNoise(usable, out);
+  out.noise_sigma = HarmonicNoise(table, usable, out);
   if (out.noise_sigma > 0.0) {
     const double limit = options.outlier_threshold * out.noise_sigma;
     bool any = false;
@@ -255,7 +285,7 @@ SweepSummaries SummariseSweeps(const SampleTable& table, std::span<const std::si
       w->summary.outliers = outliers;
       any = any || outliers > 0;
     }
-    if (any) out.noise_sigma = HarmonicNoise(usable, out);
+    if (any) out.noise_sigma = HarmonicNoise(table, usable, out);
   }
   for (const Work* w : usable) out.sweeps.push_back(w->summary);
   return out;
