@@ -10,6 +10,7 @@ magcal_core_area(magcal_estimate AREA estimate
     coverage.cc
     ellipsoid.cc
     fit_data.cc
+    held_out.cc
     identifiability.cc
     calibrate.cc
     linear.cc

@@ -3,9 +3,13 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <exception>
+#include <future>
 #include <string>
 #include <unordered_map>
+#include <utility>
 
+#include "held_out.h"
 #include "magcal/calib/metrics.h"
 #include "magcal/calib/staged.h"
 #include "magcal/common/angles.h"
@@ -27,9 +31,24 @@ namespace {
 /// directions hit every cell the full set hits, at a fraction of the cost.
 constexpr std::size_t kCoverageRows = 20000;
 constexpr double kOutlierThreshold = 5.0;
+/// From this many rows on, independent parts of a calibration run on a second thread.
+constexpr std::size_t kRowsForASecondThread = 20000;
 
 [[noreturn]] void Unusable(const std::string& sentence) {
   throw Error(ErrorKind::kUnprocessable, sentence);
+}
+
+/// `work()` on a second thread when `beside`, else at once on this one.
+template <typename F>
+auto RunBeside(bool beside, F work) -> std::future<decltype(work())> {
+  if (beside) return std::async(std::launch::async, std::move(work));
+  std::promise<decltype(work())> done;
+  try {
+    done.set_value(work());
+  } catch (...) {
+    done.set_exception(std::current_exception());
+  }
+  return done.get_future();
 }
 
 /// The sweeps of each kind and the static samples among the rows.
@@ -37,13 +56,20 @@ void CountSegments(const SampleTable& table, const std::vector<std::size_t>& row
   std::unordered_map<int, SegmentKind> kinds;
   for (const Segment& s : table.segments) kinds[s.id] = s.kind;
   std::unordered_map<int, bool> seen;
+  int last_id = 0;
+  bool have_last = false;
+  SegmentKind k = SegmentKind::kStatic;
   for (const std::size_t i : rows) {
     const int id = table.rows[i].segment;
-    const SegmentKind k = kinds.at(id);
+    const bool same = have_last && id == last_id;  // rows of a segment are normally contiguous
+    if (!same) k = kinds.at(id);
+    last_id = id;
+    have_last = true;
     if (k == SegmentKind::kStatic) {
       ++gi.static_samples;
       continue;
     }
+    if (same) continue;  // a sweep already seen
     if (!seen.emplace(id, true).second) continue;
     if (k == SegmentKind::kRollSweep) ++gi.roll_sweeps;
     if (k == SegmentKind::kYawSweep) ++gi.yaw_sweeps;
@@ -68,100 +94,6 @@ double RelativeStd(const Eigen::Matrix3d& m_std, const Eigen::Vector3d& c_std,
 
 double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return RadToDeg(std::atan2(a.cross(b).norm(), a.dot(b)));
-}
-
-/// rms, 95th percentile and max of |e|.
-ErrorStats StatsOf(std::vector<double> e) {
-  ErrorStats s;
-  s.p95 = 0.0;  // the figures always carry a p95 (0 over no samples)
-  s.count = e.size();
-  if (e.empty()) return s;
-  double ss = 0.0;
-  for (double& x : e) {
-    x = std::abs(x);
-    ss += x * x;
-  }
-  std::sort(e.begin(), e.end());
-  s.rms = std::sqrt(ss / static_cast<double>(e.size()));
-  s.max = e.back();
-  const auto k = static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(e.size()))) - 1;
-  s.p95 = e[std::min(k, e.size() - 1)];
-  return s;
-}
-
-/// The evaluation rows: validate statics, else all validate rows, else the
-/// fit statics, else all fit rows (docs/spec/model.md §9: held-out data when there are any).
-std::vector<std::size_t> ChooseEvaluation(const SampleTable& table,
-                                          const std::vector<std::size_t>& fit_rows,
-                                          const std::vector<std::size_t>& validate_rows,
-                                          bool statics_first, std::string* evaluated_on) {
-  const bool validate = !validate_rows.empty();
-  *evaluated_on = validate ? "validate" : "fit";
-  const std::vector<std::size_t>& rows = validate ? validate_rows : fit_rows;
-  std::unordered_map<int, SegmentKind> kinds;
-  for (const Segment& s : table.segments) kinds[s.id] = s.kind;
-  std::vector<std::size_t> statics;
-  for (const std::size_t i : rows) {
-    if (kinds.at(table.rows[i].segment) == SegmentKind::kStatic) statics.push_back(i);
-  }
-  return statics.empty() || !statics_first ? rows : statics;
-}
-
-/// Field (nT) and roll (degrees) errors of a model over rows.
-struct Figures {
-  ErrorStats field, roll;
-};
-
-Figures FiguresOver(const SampleTable& table, const std::vector<std::size_t>& rows,
-                    const SensorModel& model, const ReferenceField& reference, bool roll) {
-  const Compensator comp(model);
-  const double f = reference.total_nT();
-  std::vector<double> fe, re;
-  fe.reserve(rows.size());
-  for (const std::size_t i : rows) {
-    const Sample& r = table.rows[i];
-    const Eigen::Vector3d b = comp.Apply(r.v);
-    fe.push_back(b.norm() - f);
-    if (roll) {
-      const double g =
-          calib::RollFromCompensated(b, DegToRad(r.yaw_deg), DegToRad(r.pitch_deg), reference);
-      re.push_back(RadToDeg(WrapPi(g - DegToRad(r.roll_deg))));
-    }
-  }
-  return {StatsOf(std::move(fe)), StatsOf(std::move(re))};
-}
-
-/// The held-out check (or, without held-out data, the same on the fit rows):
-/// outliers by the fit's own rule (sweep spikes from the model-free harmonic,
-/// statics by their distance under the combined noise model) and the ratio of
-/// the inlier residuals to what the noise model predicts.
-struct HeldOut {
-  std::vector<char> outlier;  ///< per table row (only the checked rows can be set)
-  std::size_t checked = 0, outliers = 0;
-  double ratio = 0.0;
-};
-
-HeldOut CheckHeldOut(const SampleTable& table, const std::vector<std::size_t>& rows,
-                     const ScatterModel& sm, double threshold) {
-  HeldOut h;
-  h.outlier.assign(table.rows.size(), 0);
-  h.checked = rows.size();
-  SweepSummaryOptions so;
-  so.outlier_threshold = threshold;
-  const SweepSummaries sums = SummariseSweeps(table, rows, so);
-  for (const std::size_t i : sums.rejected_rows) h.outlier[i] = 1;
-  std::vector<std::size_t> bad, good;
-  const ScatterDistances d = Distances(table, sums, sums.other_rows, sm);
-  SplitOutliers(sums.other_rows, d.sample, threshold, &good, &bad);
-  for (const std::size_t i : bad) h.outlier[i] = 1;
-  h.outliers = sums.rejected_rows.size() + bad.size();
-  ScatterDistances kept;
-  kept.sweep = d.sweep;
-  for (std::size_t k = 0; k < sums.other_rows.size(); ++k) {
-    if (d.sample[k] <= threshold * threshold) kept.sample.push_back(d.sample[k]);
-  }
-  h.ratio = CombinedResidualRatio(kept, 0);
-  return h;
 }
 
 void CheckInput(const CalibrationInput& in, const std::vector<std::size_t>& fit_rows,
@@ -190,14 +122,25 @@ void CheckInput(const CalibrationInput& in, const std::vector<std::size_t>& fit_
   }
 }
 
-/// The service's robust fit: the method itself, and the paper method's noise model.
+/// The sweep summaries of rows under the service's outlier rule.
+SweepSummaries Summarise(const SampleTable& table, const std::vector<std::size_t>& rows) {
+  SweepSummaryOptions so;
+  so.outlier_threshold = kOutlierThreshold;
+  return SummariseSweeps(table, rows, so);
+}
+
+/// The service's robust fit: the method itself, and the paper method's noise
+/// model. `sums`: Summarise(fit_rows), moved in and given back in the result.
 RobustFit ServiceRobustFit(const CalibrationInput& in, const std::vector<std::size_t>& fit_rows,
-                           const SensorModel& start, std::optional<double> angle_sigma_rad) {
+                           SweepSummaries& sums, const SensorModel& start,
+                           std::optional<double> angle_sigma_rad) {
   RobustOptions ro;
   ro.estimate_pitch_zero = in.estimate_pitch_zero;
   ro.outlier_threshold = kOutlierThreshold;
   ro.angle_sigma_rad = angle_sigma_rad;
-  return FitRobust(in.table, fit_rows, in.reference, start, ro);
+  RobustFit r = FitRobustOnSummaries(in.table, fit_rows, std::move(sums), in.reference, start, ro);
+  sums = std::move(r.summaries);
+  return r;
 }
 
 /// Method ellipsoid; returns the radial noise (nT) the held-out data are judged by.
@@ -272,11 +215,9 @@ void BootstrapPaperStd(const CalibrationInput& in, const std::vector<std::size_t
 /// noise and the same combined noise model the robust method uses.
 void GradeLinearOrPaper(const CalibrationInput& in, const std::vector<std::size_t>& fit_rows,
                         Method method, const LinearFit& lin, std::optional<double> angle_sigma_rad,
-                        CalibrationOutcome& out, GateInputs& gi, ScatterModel& sm) {
+                        SweepSummaries& sums, CalibrationOutcome& out, GateInputs& gi,
+                        ScatterModel& sm) {
   const SampleTable& table = in.table;
-  SweepSummaryOptions so;
-  so.outlier_threshold = kOutlierThreshold;
-  const SweepSummaries sums = SummariseSweeps(table, fit_rows, so);
   double sigma = sums.noise_sigma;
   gi.noise_from_sweeps = sigma > 0.0;
   if (!(sigma > 0.0)) {
@@ -303,7 +244,7 @@ void GradeLinearOrPaper(const CalibrationInput& in, const std::vector<std::size_
   }
   gi.residual_ratio = CombinedResidualRatio(dk, 12);
   if (method == Method::kPaper) {
-    const RobustFit best = ServiceRobustFit(in, fit_rows, lin.model, angle_sigma_rad);
+    const RobustFit best = ServiceRobustFit(in, fit_rows, sums, lin.model, angle_sigma_rad);
     BootstrapPaperStd(in, fit_rows, best, sums, sigma, out, gi);
   }
   const std::size_t outliers = rejected.size() + sums.rejected_rows.size();
@@ -312,15 +253,16 @@ void GradeLinearOrPaper(const CalibrationInput& in, const std::vector<std::size_
   out.samples_used = fit_rows.size() - outliers;
 }
 
-/// The attitude methods (robust, paper, linear) and their coverage and counts.
+/// The attitude methods (robust, paper, linear) and their coverage and counts;
+/// `sums`: Summarise(fit_rows).
 void FitAttitudeMethod(const CalibrationInput& in, const std::vector<std::size_t>& fit_rows,
-                       Method method, std::optional<double> angle_sigma_rad,
-                       CalibrationOutcome& out, GateInputs& gi, ScatterModel& sm) {
+                       Method method, const LinearFit& lin, SweepSummaries& sums,
+                       std::optional<double> angle_sigma_rad, CalibrationOutcome& out,
+                       GateInputs& gi, ScatterModel& sm) {
   const SampleTable& table = in.table;
   const double f = in.reference.total_nT();
-  const LinearFit lin = FitLinear(table, fit_rows, in.reference.nse_nT);
   if (method == Method::kRobust) {
-    const RobustFit r = ServiceRobustFit(in, fit_rows, lin.model, angle_sigma_rad);
+    const RobustFit r = ServiceRobustFit(in, fit_rows, sums, lin.model, angle_sigma_rad);
     out.model = r.model;
     out.reference_used = r.field;
     out.inclination_deg = RadToDeg(r.inclination_rad);
@@ -355,7 +297,7 @@ void FitAttitudeMethod(const CalibrationInput& in, const std::vector<std::size_t
       gi.parameter_std_evaluated = true;
       gi.relative_parameter_std = RelativeStd(lin.matrix_std, lin.offset_std, lin.model, f);
     }
-    GradeLinearOrPaper(in, fit_rows, method, lin, angle_sigma_rad, out, gi, sm);
+    GradeLinearOrPaper(in, fit_rows, method, lin, angle_sigma_rad, sums, out, gi, sm);
   }
   gi.sphere_coverage = Coverage(table, fit_rows, out.reference_used.nse_nT);
   CountSegments(table, fit_rows, gi);
@@ -367,20 +309,26 @@ void FitAttitudeMethod(const CalibrationInput& in, const std::vector<std::size_t
 /// A clipped output repeats its rail value: count, per axis and end, the
 /// samples within 0.001 σ of the extreme (one sample for noisy, unclipped data).
 void FindFlatExtremes(const SampleTable& table, double noise_estimate, GateInputs& gi) {
-  for (int axis = 0; axis < 3 && !table.rows.empty(); ++axis) {
-    double lo = table.rows.front().v(axis), hi = lo;
-    for (const Sample& s : table.rows) {
-      lo = std::min(lo, s.v(axis));
-      hi = std::max(hi, s.v(axis));
+  if (table.rows.empty()) return;
+  // Two passes over the rows for the three axes (the extremes, then the counts).
+  Eigen::Vector3d lo = table.rows.front().v, hi = lo;
+  for (const Sample& s : table.rows) {
+    for (int axis = 0; axis < 3; ++axis) {
+      lo(axis) = std::min(lo(axis), s.v(axis));
+      hi(axis) = std::max(hi(axis), s.v(axis));
     }
-    const double tol = 1e-3 * noise_estimate;
-    std::size_t n_lo = 0, n_hi = 0;
-    for (const Sample& s : table.rows) {
-      n_lo += s.v(axis) <= lo + tol ? 1U : 0U;
-      n_hi += s.v(axis) >= hi - tol ? 1U : 0U;
+  }
+  const double tol = 1e-3 * noise_estimate;
+  std::size_t n_lo[3] = {0, 0, 0}, n_hi[3] = {0, 0, 0};
+  for (const Sample& s : table.rows) {
+    for (int axis = 0; axis < 3; ++axis) {
+      n_lo[axis] += s.v(axis) <= lo(axis) + tol ? 1U : 0U;
+      n_hi[axis] += s.v(axis) >= hi(axis) - tol ? 1U : 0U;
     }
+  }
+  for (int axis = 0; axis < 3; ++axis) {
     for (const bool high : {false, true}) {
-      const std::size_t n = high ? n_hi : n_lo;
+      const std::size_t n = high ? n_hi[axis] : n_lo[axis];
       if (n > gi.flat_extreme_samples) {
         gi.flat_extreme_samples = n;
         gi.flat_extreme_axis = axis;
@@ -392,19 +340,21 @@ void FindFlatExtremes(const SampleTable& table, double noise_estimate, GateInput
 
 /// Figures on held-out data when there are any (docs/spec/model.md §9), over the inliers
 /// by the fit's own outlier rule; the outliers are counted beside.
+/// `checked_sums`: Summarise() of the checked rows (attitude methods only).
 void Evaluate(const CalibrationInput& in, const std::vector<std::size_t>& fit_rows,
               const std::vector<std::size_t>& validate_rows, Method method, const ScatterModel& sm,
-              double ellipsoid_sigma_nT, CalibrationOutcome& out, GateInputs& gi) {
+              const SweepSummaries* checked_sums, double ellipsoid_sigma_nT,
+              CalibrationOutcome& out, GateInputs& gi) {
   const SampleTable& table = in.table;
   const double f = in.reference.total_nT();
   const bool attitudes = table.attitudes_known && method != Method::kEllipsoid;
   const std::vector<std::size_t> eval_rows =
-      ChooseEvaluation(table, fit_rows, validate_rows, attitudes, &out.evaluated_on);
+      detail::ChooseEvaluation(table, fit_rows, validate_rows, attitudes, &out.evaluated_on);
   const bool held_out = !validate_rows.empty();
   const std::vector<std::size_t>& checked = held_out ? validate_rows : fit_rows;
-  HeldOut h;
+  detail::HeldOut h;
   if (attitudes) {
-    h = CheckHeldOut(table, checked, sm, kOutlierThreshold);
+    h = detail::CheckHeldOut(table, checked.size(), *checked_sums, sm, kOutlierThreshold);
   } else {
     // Attitude-free: radial errors against the ellipsoid's radial noise.
     h.outlier.assign(table.rows.size(), 0);
@@ -431,8 +381,10 @@ void Evaluate(const CalibrationInput& in, const std::vector<std::size_t>& fit_ro
   out.evaluation_samples = eval_inliers.size();
   out.evaluation_outliers = eval_rows.size() - eval_inliers.size();
   const SensorModel before = calib::PerAxisConversion(out.model);
-  const Figures a = FiguresOver(table, eval_inliers, out.model, out.reference_used, attitudes);
-  const Figures b = FiguresOver(table, eval_inliers, before, out.reference_used, attitudes);
+  using detail::FiguresOver;
+  const detail::Figures a =
+      FiguresOver(table, eval_inliers, out.model, out.reference_used, attitudes);
+  const detail::Figures b = FiguresOver(table, eval_inliers, before, out.reference_used, attitudes);
   out.field_error_after_nT = a.field;
   out.field_error_before_nT = b.field;
   if (attitudes) {
@@ -475,10 +427,25 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
   // The noise model the held-out data are judged by (attitude methods).
   ScatterModel sm;
   double ellipsoid_sigma_nT = 0.0;
+  SweepSummaries fit_sums;                    // attitude methods
+  std::future<SweepSummaries> validate_sums;  // attitude methods with held-out rows
   if (method == Method::kEllipsoid) {
     ellipsoid_sigma_nT = FitEllipsoidMethod(in, fit_rows, out, gi);
   } else {
-    FitAttitudeMethod(in, fit_rows, method, angle_sigma_rad, out, gi, sm);
+    // The linear start and the held-out summaries do not depend on the fit
+    // summaries: made beside them, on a second thread for a large run.
+    std::promise<LinearFit> lin;
+    std::future<LinearFit> lin_done = lin.get_future();
+    validate_sums = RunBeside(fit_rows.size() + validate_rows.size() >= kRowsForASecondThread, [&] {
+      try {
+        lin.set_value(FitLinear(table, fit_rows, in.reference.nse_nT));
+      } catch (...) {
+        lin.set_exception(std::current_exception());
+      }
+      return validate_rows.empty() ? SweepSummaries{} : Summarise(table, validate_rows);
+    });
+    fit_sums = Summarise(table, fit_rows);
+    FitAttitudeMethod(in, fit_rows, method, lin_done.get(), fit_sums, angle_sigma_rad, out, gi, sm);
   }
   out.angle_sigma_deg = RadToDeg(sm.angle_sigma_rad);
   out.staged = StagedParameters::FromModel(out.model);
@@ -490,7 +457,10 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
   gi.table_samples = table.rows.size();
   FindFlatExtremes(table, out.noise_estimate, gi);
   gi.solver = out.solver;
-  Evaluate(in, fit_rows, validate_rows, method, sm, ellipsoid_sigma_nT, out, gi);
+  SweepSummaries held_out_sums;
+  if (method != Method::kEllipsoid) held_out_sums = validate_sums.get();
+  const SweepSummaries* checked_sums = validate_rows.empty() ? &fit_sums : &held_out_sums;
+  Evaluate(in, fit_rows, validate_rows, method, sm, checked_sums, ellipsoid_sigma_nT, out, gi);
   out.quality = EvaluateGates(gi, in.limits);
   return out;
 }

@@ -14,9 +14,18 @@ std::vector<std::size_t> RowsWithRole(const SampleTable& table, SegmentRole role
   for (const Segment& s : table.segments) roles[s.id] = s.role;
   std::vector<std::size_t> out;
   out.reserve(table.rows.size());
+  // Rows of a segment are normally contiguous: look a segment up when it changes.
+  int last_id = 0;
+  bool have_last = false, take = false;
   for (std::size_t i = 0; i < table.rows.size(); ++i) {
-    const auto it = roles.find(table.rows[i].segment);
-    if (it != roles.end() && it->second == role) out.push_back(i);
+    const int id = table.rows[i].segment;
+    if (!have_last || id != last_id) {
+      const auto it = roles.find(id);
+      take = it != roles.end() && it->second == role;
+      last_id = id;
+      have_last = true;
+    }
+    if (take) out.push_back(i);
   }
   return out;
 }

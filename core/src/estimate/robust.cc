@@ -313,6 +313,18 @@ void SetFromSolve(const Solve& s, const SweepSummaries& summaries, double f, dou
   }
 }
 
+/// Refuses unusable options, and fewer rows than parameters.
+void RequireUsable(std::span<const std::size_t> rows, const RobustOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw Error(ErrorKind::kInvalidArgument, "robust options: " + why);
+  const std::size_t parameters = options.estimate_pitch_zero ? 15 : 14;
+  if (3 * rows.size() < parameters + 1) {
+    throw Error(ErrorKind::kUnprocessable,
+                "the robust fit needs at least 6 fit samples with known attitudes, got " +
+                    std::to_string(rows.size()));
+  }
+}
+
 }  // namespace
 
 bool RobustOptions::IsValid(std::string* why) const {
@@ -326,19 +338,20 @@ bool RobustOptions::IsValid(std::string* why) const {
 RobustFit FitRobust(const SampleTable& table, std::span<const std::size_t> rows,
                     const ReferenceField& reference, const SensorModel& initial,
                     const RobustOptions& options) {
-  std::string why;
-  if (!options.IsValid(&why)) throw Error(ErrorKind::kInvalidArgument, "robust options: " + why);
+  RequireUsable(rows, options);
+  return FitRobustOnSummaries(table, rows, SummariesFor(table, rows, options), reference, initial,
+                              options);
+}
+
+RobustFit FitRobustOnSummaries(const SampleTable& table, std::span<const std::size_t> rows,
+                               SweepSummaries summaries, const ReferenceField& reference,
+                               const SensorModel& initial, const RobustOptions& options) {
+  RequireUsable(rows, options);
+  if (!options.use_sweep_summaries) summaries = SummariesFor(table, rows, options);
   const std::size_t parameters = options.estimate_pitch_zero ? 15 : 14;
-  if (3 * rows.size() < parameters + 1) {
-    throw Error(ErrorKind::kUnprocessable,
-                "the robust fit needs at least 6 fit samples with known attitudes, got " +
-                    std::to_string(rows.size()));
-  }
   const double f = reference.total_nT();
   RobustFit fit;
   fit.outliers = 0;
-
-  SweepSummaries summaries = SummariesFor(table, rows, options);
   std::vector<std::size_t> sample_rows = summaries.other_rows;
 
   double incl = 0.0, decl = 0.0;

@@ -100,6 +100,15 @@ RobustFit FitRobust(const SampleTable& table, std::span<const std::size_t> rows,
                     const ReferenceField& reference, const SensorModel& initial,
                     const RobustOptions& options = {});
 
+/// The same, with the summaries of `rows` made beforehand (the same result):
+/// `summaries` must be SummariseSweeps(table, rows, so) with so.outlier_threshold =
+/// options.outlier_threshold, which FitRobust would make itself (unused when
+/// use_sweep_summaries is false). For a caller that needs the summaries besides
+/// the fit, or makes them on another thread; RobustFit::summaries gives them back.
+RobustFit FitRobustOnSummaries(const SampleTable& table, std::span<const std::size_t> rows,
+                               SweepSummaries summaries, const ReferenceField& reference,
+                               const SensorModel& initial, const RobustOptions& options = {});
+
 /// sqrt(χ²/(m − p)) in units of `sigma` of a fixed model against the sweep
 /// summaries and the per-sample rows (outliers beyond `outlier_threshold`
 /// excluded), with p = 12 parameters; used to grade methods that do not fit
