@@ -187,8 +187,15 @@ std::vector<const Sample*> FitStatics(const SampleTable& table) {
   for (const Segment& s : table.segments) {
     if (s.kind == SegmentKind::kStatic && s.role == SegmentRole::kFit) static_ids.push_back(s.id);
   }
+  int last_id = 0;
+  bool have_last = false, take = false;
   for (const Sample& s : table.rows) {
-    if (std::find(static_ids.begin(), static_ids.end(), s.segment) == static_ids.end()) continue;
+    if (!have_last || s.segment != last_id) {  // rows of a segment are normally contiguous
+      take = std::find(static_ids.begin(), static_ids.end(), s.segment) != static_ids.end();
+      last_id = s.segment;
+      have_last = true;
+    }
+    if (!take) continue;
     if (!s.v.allFinite() || !std::isfinite(s.yaw_deg) || !std::isfinite(s.pitch_deg) ||
         !std::isfinite(s.roll_deg)) {
       Refuse("A static sample of segment " + std::to_string(s.segment) +

@@ -35,8 +35,11 @@ std::string SweptName(SegmentKind kind) {
                                           : "pitch";
 }
 
-// Wraps degrees to (−180, 180].
+// Wraps degrees to (−180, 180]. Inside that range std::remainder returns its
+// argument exactly (the quotient rounds to 0, ties to even at ±180), so the
+// call, a few dozen nanoseconds, is made only outside it.
 double Wrap180(double deg) {
+  if (deg > -180.0 && deg <= 180.0) return deg;
   double w = std::remainder(deg, 360.0);
   if (w <= -180.0) w += 360.0;
   return w;
@@ -100,9 +103,17 @@ SweepRows GroupSweepRows(const SampleTable& table, SegmentRole role) {
     out.sweeps.push_back(&seg);
   }
   out.rows.resize(out.sweeps.size());
+  std::vector<const Sample*>* group = nullptr;
+  int last_id = 0;
+  bool have_last = false;
   for (const Sample& s : table.rows) {
-    const auto it = group_of.find(s.segment);
-    if (it != group_of.end()) out.rows[it->second].push_back(&s);
+    if (!have_last || s.segment != last_id) {  // rows of a segment are normally contiguous
+      const auto it = group_of.find(s.segment);
+      group = it != group_of.end() ? &out.rows[it->second] : nullptr;
+      last_id = s.segment;
+      have_last = true;
+    }
+    if (group != nullptr) group->push_back(&s);
   }
   return out;
 }
