@@ -26,13 +26,30 @@ std::string ReadBody(Call& call) {
   std::size_t cap = call.services.options->max_decompressed_bytes;
   // A gzip body is held to the inflated size its trailer declares: that is what the
   // server-wide body budget reserved for it (http_server.cc, Admit).
-  const ConnStream* conn = CurrentConnection();
+  ConnStream* conn = CurrentConnection();
   const bool declared = conn != nullptr && conn->inflate_cap > 0;
   if (declared) cap = std::min(cap, conn->inflate_cap);
+  const std::string encoding = call.req.get_header_value("Content-Encoding");
+  if (conn != nullptr && (encoding.empty() || encoding == "identity") && conn->declared_body > 0 &&
+      conn->declared_body <= cap && conn->BodyBytesRead() == 0 &&
+      conn->Buffered(conn->declared_body).size() == conn->declared_body) {
+    // The whole body is in the connection's buffer (prefetched before routing, checked
+    // against Content-Length): take it over instead of copying it through cpp-httplib.
+    std::string body = conn->TakeBody(conn->declared_body);
+    call.body_consumed = true;
+    call.state.body_bytes = body.size();
+    return body;
+  }
   std::string body;
   const std::string& length = call.req.get_header_value("Content-Length");
   // The pre-routing guard has checked Content-Length against max_body_bytes.
-  if (!length.empty()) body.reserve(std::min<std::size_t>(std::stoull(length), cap));
+  // A gzip body is reserved at the inflated size its trailer declares (no regrowth while
+  // inflating), plus room for a parser that reads past the end.
+  if (declared) {
+    body.reserve(conn->inflate_cap + ConnStream::kBodyPadding);
+  } else if (!length.empty()) {
+    body.reserve(std::min<std::size_t>(std::stoull(length), cap) + ConnStream::kBodyPadding);
+  }
   bool too_large = false;
   // cpp-httplib 0.11.4 built with CPPHTTPLIB_ZLIB_SUPPORT (Debian) inflates a
   // "Content-Encoding: gzip" body before it reaches this receiver and has no limit of its

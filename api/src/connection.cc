@@ -34,18 +34,33 @@ bool IsFieldValueChar(unsigned char c) { return c == '\t' || (c >= 0x20 && c != 
 bool Budget::Acquire(std::size_t n, Clock::time_point deadline) {
   if (n > total_) return false;
   std::unique_lock lock(mutex_);
-  if (!cv_.wait_until(lock, deadline, [&] { return free_ >= n; })) return false;
-  free_ -= n;
-  return true;
+  if (queue_.empty() && free_ >= n) {
+    free_ -= n;
+    return true;
+  }
+  Waiter me{n, {}, false};
+  const auto place = queue_.insert(queue_.end(), &me);
+  if (me.cv.wait_until(lock, deadline, [&] { return me.granted; })) return true;
+  queue_.erase(place);  // not granted: still queued
+  Grant();              // those behind may fit now
+  return false;
 }
 
 void Budget::Release(std::size_t n) {
   if (n == 0) return;
-  {
-    std::lock_guard lock(mutex_);
-    free_ += n;
+  std::lock_guard lock(mutex_);
+  free_ += n;
+  Grant();
+}
+
+void Budget::Grant() {
+  while (!queue_.empty() && free_ >= queue_.front()->n) {
+    Waiter* w = queue_.front();
+    queue_.pop_front();
+    free_ -= w->n;
+    w->granted = true;
+    w->cv.notify_one();
   }
-  cv_.notify_all();
 }
 
 // ---------------------------------------------------------------------------------------
@@ -59,6 +74,26 @@ bool ConnStream::WaitForData(int timeout_ms) const {
   return ::poll(&p, 1, timeout_ms) > 0 && (p.revents & (POLLIN | POLLHUP | POLLERR)) != 0;
 }
 
+void ConnStream::MakeRoom(std::size_t want_free) {
+  if (pos_ == end_) pos_ = end_ = 0;
+  if (buf_.size() - end_ < want_free) {
+    if (pos_ > 0) {
+      std::memmove(buf_.data(), buf_.data() + pos_, end_ - pos_);
+      end_ -= pos_;
+      pos_ = 0;
+    }
+    if (buf_.size() - end_ < want_free) buf_.resize(end_ + want_free);
+  }
+}
+
+bool ConnStream::ReadAvailable() {
+  MakeRoom(4096);
+  const ssize_t n = ::recv(fd_, buf_.data() + end_, buf_.size() - end_, MSG_DONTWAIT);
+  if (n <= 0) return false;  // nothing yet, or EOF/error: the waiting path finds out
+  end_ += static_cast<std::size_t>(n);
+  return true;
+}
+
 bool ConnStream::is_readable() const {
   return pos_ < end_ || WaitForData(options_.read_timeout_s * 1000);
 }
@@ -69,15 +104,8 @@ bool ConnStream::is_writable() const {
 }
 
 bool ConnStream::Fill(Clock::time_point deadline, std::size_t want_free) {
-  if (pos_ == end_) pos_ = end_ = 0;
-  if (buf_.size() - end_ < want_free) {
-    if (pos_ > 0) {
-      std::memmove(buf_.data(), buf_.data() + pos_, end_ - pos_);
-      end_ -= pos_;
-      pos_ = 0;
-    }
-    if (buf_.size() - end_ < want_free) buf_.resize(end_ + want_free);
-  }
+  if (!Flush()) return false;  // a held-back answer (100 Continue) must go before we wait
+  MakeRoom(want_free);
   // The deadline holds for the whole header or body; the read timeout only bounds one wait.
   const int per_read = options_.read_timeout_s * 1000;
   for (;;) {
@@ -233,12 +261,39 @@ ConnStream::HeaderResult ConnStream::ReadHeader(Clock::time_point deadline, std:
 
 bool ConnStream::PrefetchBody(std::size_t n, Clock::time_point deadline) {
   // The header has been handed to cpp-httplib: pos_ is at the body's first byte.
+  const std::size_t have = end_ - pos_;
+  if (n > (std::size_t{256} << 10) && have < n) {
+    // A buffer of exactly the body: it is received in place, never regrown or copied,
+    // and nothing after the body (a pipelined request) is read into it.
+    std::string body;
+    body.reserve(n + kBodyPadding);
+    body.resize(n);
+    std::memcpy(body.data(), buf_.data() + pos_, have);
+    buf_.swap(body);
+    pos_ = 0;
+    end_ = have;
+  }
   while (end_ - pos_ < n) {
     if (!Fill(deadline, std::min<std::size_t>(n - (end_ - pos_), std::size_t{1} << 20))) {
       return false;
     }
   }
   return true;
+}
+
+std::string ConnStream::TakeBody(std::size_t n) {
+  n = std::min(n, end_ - pos_);
+  std::string body;
+  if (pos_ == 0 && end_ == n && buf_.size() == n && buf_.capacity() >= n + kBodyPadding) {
+    body.swap(buf_);  // the body's own buffer (PrefetchBody): handed over as it is
+    pos_ = end_ = 0;
+  } else {
+    body.reserve(n + kBodyPadding);
+    body.assign(buf_.data() + pos_, n);
+    pos_ += n;
+  }
+  consumed_ += n;
+  return body;
 }
 
 ssize_t ConnStream::read(char* ptr, std::size_t size) {
@@ -255,13 +310,37 @@ ssize_t ConnStream::read(char* ptr, std::size_t size) {
   if (pos_ == end_ && buf_.size() > (std::size_t{256} << 10)) {
     // A prefetched body has been handed over whole: give its memory back before the
     // handler parses the copy it made.
-    std::vector<char>().swap(buf_);
+    std::string().swap(buf_);
     pos_ = end_ = 0;
   }
   return static_cast<ssize_t>(n);
 }
 
 ssize_t ConnStream::write(const char* ptr, std::size_t size) {
+  constexpr std::size_t kHoldBack = 16384;
+  if (out_.size() + size <= kHoldBack) {
+    out_.append(ptr, size);
+    return static_cast<ssize_t>(size);
+  }
+  if (!Flush()) return -1;
+  return Send(ptr, size);
+}
+
+bool ConnStream::Flush() {
+  std::size_t done = 0;
+  while (done < out_.size()) {
+    const ssize_t n = Send(out_.data() + done, out_.size() - done);
+    if (n <= 0) {
+      out_.clear();
+      return false;
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  out_.clear();
+  return true;
+}
+
+ssize_t ConnStream::Send(const char* ptr, std::size_t size) {
   const Clock::time_point deadline =
       write_deadline == Clock::time_point{}
           ? Clock::now() + std::chrono::seconds(options_.write_timeout_s)
@@ -279,10 +358,18 @@ ssize_t ConnStream::write(const char* ptr, std::size_t size) {
 }
 
 void ConnStream::get_remote_ip_and_port(std::string& ip, int& port) const {
-  ip = PeerAddress(fd_, &port);
+  if (remote_port_ < 0) remote_ip_ = PeerAddress(fd_, &remote_port_);
+  ip = remote_ip_;
+  port = remote_port_;
 }
 
 void ConnStream::get_local_ip_and_port(std::string& ip, int& port) const {
+  if (local_port_ < 0) LocalAddress(local_ip_, local_port_);
+  ip = local_ip_;
+  port = local_port_;
+}
+
+void ConnStream::LocalAddress(std::string& ip, int& port) const {
   sockaddr_storage addr{};
   socklen_t len = sizeof addr;
   ip.clear();
@@ -308,7 +395,7 @@ void ConnStream::WriteSimple(int status, const std::string& reason, const std::s
   write_deadline = Clock::now() + std::chrono::seconds(options_.write_timeout_s);
   std::size_t done = 0;
   while (done < out.size()) {
-    const ssize_t n = write(out.data() + done, out.size() - done);
+    const ssize_t n = Send(out.data() + done, out.size() - done);
     if (n <= 0) break;
     done += static_cast<std::size_t>(n);
   }

@@ -33,6 +33,8 @@ namespace magcal::api::detail {
 using Clock = std::chrono::steady_clock;
 
 /// A server-wide budget of bytes (in-flight bodies) or of slots (requests in handlers).
+/// First come, first served: units freed go to the longest waiter, woken alone (a free
+/// for all of woken waiters starved some requests for hundreds of ms at 256 connections).
 class Budget {
  public:
   explicit Budget(std::size_t total) : free_(total), total_(total) {}
@@ -42,8 +44,15 @@ class Budget {
   [[nodiscard]] std::size_t total() const { return total_; }
 
  private:
+  struct Waiter {
+    std::size_t n;
+    std::condition_variable cv;
+    bool granted = false;
+  };
+  void Grant();  ///< under the lock: serves the queue's head while its request fits
+
   std::mutex mutex_;
-  std::condition_variable cv_;
+  std::list<Waiter*> queue_;
   std::size_t free_;
   std::size_t total_;
 };
@@ -75,7 +84,17 @@ class ConnStream final : public httplib::Stream {
   /// cpp-httplib yet); checks its syntax strictly and keeps its fields, values as sent.
   HeaderResult ReadHeader(Clock::time_point deadline, std::string* why);
   /// Waits until `n` body bytes are in the buffer (the body deadline); false on EOF/timeout.
+  /// A large body is received into a buffer of its own exact size, with kBodyPadding bytes
+  /// of spare capacity after it, so that TakeBody can hand it over without a copy.
   bool PrefetchBody(std::size_t n, Clock::time_point deadline);
+  /// The `n` prefetched body bytes, consumed (they count as read); the string's capacity
+  /// is at least n + kBodyPadding. Only after PrefetchBody(n).
+  std::string TakeBody(std::size_t n);
+  /// Spare bytes after a taken body: what a SIMD parser may read past the end.
+  static constexpr std::size_t kBodyPadding = 64;
+  /// Sends what write() has held back (small answers go out in one send: cpp-httplib
+  /// writes the header block and the body separately). Every read flushes first, too.
+  bool Flush();
   /// The next `n` buffered bytes (after PrefetchBody(n): the body), not consumed.
   [[nodiscard]] std::string_view Buffered(std::size_t n) const {
     return {buf_.data() + pos_, std::min(n, end_ - pos_)};
@@ -84,6 +103,9 @@ class ConnStream final : public httplib::Stream {
   [[nodiscard]] bool HasBuffered() const { return pos_ < end_; }
   /// Waits for the first byte of a next request; false on timeout, EOF or wake-up.
   bool WaitForData(int timeout_ms) const;
+  /// Takes what has already arrived, without waiting (a keep-alive client's next request
+  /// is often there by the time an answer is out: no poll(2) for it); true if any came.
+  bool ReadAvailable();
 
   /// The header fields of the current request, in order, values as sent (no decoding).
   [[nodiscard]] const std::vector<std::pair<std::string, std::string>>& Fields() const {
@@ -106,10 +128,16 @@ class ConnStream final : public httplib::Stream {
 
  private:
   bool Fill(Clock::time_point deadline, std::size_t want_free);
+  void MakeRoom(std::size_t want_free);  ///< at least want_free bytes after end_
+  ssize_t Send(const char* ptr, std::size_t size);
+  void LocalAddress(std::string& ip, int& port) const;
 
   int fd_;
   const ServerOptions& options_;
-  std::vector<char> buf_;
+  std::string buf_;
+  std::string out_;  ///< answer bytes held back until the answer is complete (Flush)
+  mutable std::string local_ip_, remote_ip_;  ///< asked once per connection
+  mutable int local_port_ = -1, remote_port_ = -1;
   std::size_t pos_ = 0;
   std::size_t end_ = 0;
   std::size_t consumed_ = 0;    ///< bytes handed to cpp-httplib on this connection

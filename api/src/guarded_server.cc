@@ -130,7 +130,7 @@ bool GuardedServer::process_and_close_socket(socket_t sock) {
   bool unread_input = false;
   std::size_t count = static_cast<std::size_t>(options_.keep_alive_max_count);
   while (svr_sock_ != INVALID_SOCKET && count > 0) {
-    if (!strm.HasBuffered()) {
+    if (!strm.HasBuffered() && !strm.ReadAvailable()) {
       MarkIdle(entry);
       bool data = false;
       const Clock::time_point until = Clock::now() + std::chrono::milliseconds(IdleTimeoutMs());
@@ -157,7 +157,8 @@ bool GuardedServer::process_and_close_socket(socket_t sock) {
     }
     SetCurrentConnection(&strm);
     bool connection_closed = false;
-    const bool ok = process_request(strm, count == 1 || strm.must_close, connection_closed, {});
+    bool ok = process_request(strm, count == 1 || strm.must_close, connection_closed, {});
+    ok = strm.Flush() && ok;  // the answer's held-back bytes, before waiting or closing
     SetCurrentConnection(nullptr);
     if (strm.holds_slot) request_slots_.Release(1);
     body_budget_.Release(strm.reserved_bytes);
