@@ -3,6 +3,8 @@
 // Adapters: parse (wire) -> RunCalibration (core/service) -> store -> render (wire).
 
 #include <Eigen/LU>
+#include <future>
+#include <system_error>
 
 #include "body.h"
 #include "call.h"
@@ -51,13 +53,12 @@ wire::QueryParams QueryOf(const httplib::Request& req) {
 /// What makes two submissions "the same body": media type, the CSV query, the bytes.
 std::string Fingerprint(const std::string& media_type, const httplib::Request& req,
                         const std::string& body) {
-  std::string text = media_type + "\n";
+  std::string head = media_type + "\n";
   if (media_type == kCsv) {
-    for (const auto& [k, v] : req.params) text += k + "=" + v + "&";
+    for (const auto& [k, v] : req.params) head += k + "=" + v + "&";
   }
-  text += "\n";
-  text += body;
-  return "sha256:" + Sha256Hex(text);
+  head += "\n";
+  return "sha256:" + Sha256Hex({head, body});  // the body is hashed where it lies
 }
 
 service::CalibrationJob JobFrom(wire::CalibrationRequest request) {
@@ -135,6 +136,35 @@ wire::CalibrationResource Resource(const store::NewCalibration& c, const store::
   return r;
 }
 
+/// Hashing and compressing the raw body for storage costs about as much as parsing it: a
+/// large body's runs on a thread of its own meanwhile. (A small one's is done after the
+/// parse, by AddCalibration, so that the compressor's working memory is not added to the
+/// parse's peak where it would show: a 1 MiB body of empty rows parses at 8x its size.)
+/// The body must outlive the future (whose destructor waits for the thread). Without a
+/// thread to be had, AddCalibration does it.
+std::future<std::optional<store::EncodedSamples>> EncodeAhead(const store::Store& store,
+                                                              const std::string& body) {
+  constexpr std::size_t kAheadFrom = std::size_t{8} << 20;
+  if (body.size() < kAheadFrom) return {};
+  try {
+    return std::async(std::launch::async, [&store, bytes = std::string_view(body)] {
+      return store.EncodeSamples(bytes, "");
+    });
+  } catch (const std::system_error&) {
+    return {};
+  }
+}
+
+std::optional<store::EncodedSamples> Joined(
+    std::future<std::optional<store::EncodedSamples>>& encoded) {
+  if (!encoded.valid()) return std::nullopt;
+  try {
+    return encoded.get();
+  } catch (const std::exception&) {
+    return std::nullopt;  // AddCalibration encodes (and reports a failure) itself
+  }
+}
+
 void SendStoredAnswer(Call& call, int status, const std::string& calibration_id, std::string body) {
   SendJson(call.res, status, std::move(body));
   call.res.set_header("Location", "/v1/calibrations/" + calibration_id);
@@ -163,13 +193,14 @@ void HandleSubmitCalibration(Call& call) {
                         call.req.get_header_value("Content-Type") + "'.");
   }
   const std::optional<std::string> key = IdempotencyKey(call.req);
-  const std::string body = ReadBody(call);
+  std::string body = ReadBody(call);
   const std::string fingerprint = Fingerprint(media, call.req, body);
   if (key) {
     auto earlier =
         TimedStore(s, "find_idempotency", [&] { return s.store->FindIdempotency(serial, *key); });
     if (earlier) return Replay(call, *earlier, fingerprint);
   }
+  std::future<std::optional<store::EncodedSamples>> encoded = EncodeAhead(*s.store, body);
 
   wire::CalibrationRequest request = media == kJson
                                          ? wire::ParseCalibrationJson(body)
@@ -177,7 +208,6 @@ void HandleSubmitCalibration(Call& call) {
   const std::string station_id = request.station_id;
   const std::string unit = request.output_unit;
   const Site site = request.site;
-  SampleTable table = request.table;  // for the report's figures (WarmFigures)
   service::CalibrationRun run;
   if (media == kJson) {
     run = service::RunCalibration(*s.field_model, JobFrom(std::move(request)));
@@ -200,7 +230,8 @@ void HandleSubmitCalibration(Call& call) {
   c.reference = run.reference;  // its ReferenceFieldUsed part
   c.parameters = {unit, run.outcome.model};
   c.quality_passed = run.outcome.quality.passed;
-  c.samples = {media, "", body};
+  c.encoded = Joined(encoded);  // before the body moves: the thread reads it in place
+  c.samples = {media, "", std::move(body)};
 
   std::optional<store::NewIdempotency> idem;
   if (key) idem = store::NewIdempotency{serial, *key, fingerprint, 201};
@@ -220,7 +251,7 @@ void HandleSubmitCalibration(Call& call) {
     return Replay(call, *result.idempotency, fingerprint);  // a concurrent twin won the race
   }
   s.metrics->ObserveCalibration(method, c.status == store::CalibrationStatus::kAccepted);
-  WarmFigures(result.calibration, std::move(table));
+  WarmFigures(result.calibration, std::move(run.table));
   SendStoredAnswer(call, 201, result.calibration.id, result.calibration.document);
 }
 

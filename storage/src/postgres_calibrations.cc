@@ -160,13 +160,20 @@ std::int64_t InsertAll(Connection& w, const store::NewCalibration& c, const stor
 
 }  // namespace
 
+std::optional<store::EncodedSamples> PostgresStore::EncodeSamples(
+    std::string_view bytes, std::string_view content_encoding) const {
+  return EncodeRaw(bytes, content_encoding);
+}
+
 store::AddCalibrationResult PostgresStore::AddCalibration(
     const store::NewCalibration& calibration, const store::CalibrationRenderer& render,
     const std::optional<store::NewIdempotency>& idempotency) {
   ValidateSerial(calibration.serial);
   ValidateNumbers(calibration);
-  // The expensive parts (hashing and deflating up to tens of MB) run before the write lock.
-  const EncodedRaw raw = EncodeRaw(calibration.samples.bytes, calibration.samples.content_encoding);
+  // The expensive parts (hashing and deflating up to tens of MB) run before the write lock,
+  // or ran already while the caller parsed and solved (EncodeSamples).
+  EncodedRaw computed;
+  const EncodedRaw& raw = EncodedOrNow(calibration, computed);
   return Write<store::AddCalibrationResult>([&](Connection& w) {
     store::AddCalibrationResult result;
     if (idempotency) {

@@ -41,6 +41,12 @@ EncodedRaw EncodeRaw(std::string_view bytes, std::string_view content_encoding) 
   return out;
 }
 
+const EncodedRaw& EncodedOrNow(const store::NewCalibration& calibration, EncodedRaw& scratch) {
+  if (calibration.encoded) return *calibration.encoded;
+  scratch = EncodeRaw(calibration.samples.bytes, calibration.samples.content_encoding);
+  return scratch;
+}
+
 std::string DecodeRaw(bool deflated, std::string_view stored, std::size_t size,
                       std::string_view sha256_hex, std::string_view calibration_id) {
   std::string bytes;

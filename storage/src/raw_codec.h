@@ -8,17 +8,19 @@
 #include <string>
 #include <string_view>
 
+#include "magcal/store/records.h"
+
 namespace magcal::storage {
 
-struct EncodedRaw {
-  bool deflated = false;  ///< true: `deflated_bytes` holds the zlib stream; false: store as is
-  std::string deflated_bytes;
-  std::string sha256_hex;  ///< of the bytes as received
-};
+using EncodedRaw = store::EncodedSamples;
 
 /// Prepares `bytes` for storage. `content_encoding` is the HTTP Content-Encoding the bytes
 /// arrived with ("" or "identity" = uncompressed).
 EncodedRaw EncodeRaw(std::string_view bytes, std::string_view content_encoding);
+
+/// The calibration's raw samples as prepared ahead by the caller (Store::EncodeSamples), or
+/// EncodeRaw of them now, into `scratch`.
+const EncodedRaw& EncodedOrNow(const store::NewCalibration& calibration, EncodedRaw& scratch);
 
 /// Restores the received bytes; throws store::StorageError (kInternal) if the stored data
 /// does not inflate to `size` bytes with digest `sha256_hex`.

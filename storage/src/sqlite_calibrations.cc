@@ -133,14 +133,21 @@ void InsertRawRow(Connection& w, std::int64_t seq, const store::RawSamples& s,
 
 }  // namespace
 
+std::optional<store::EncodedSamples> SqliteStore::EncodeSamples(
+    std::string_view bytes, std::string_view content_encoding) const {
+  return EncodeRaw(bytes, content_encoding);
+}
+
 store::AddCalibrationResult SqliteStore::AddCalibration(
     const store::NewCalibration& calibration, const store::CalibrationRenderer& render,
     const std::optional<store::NewIdempotency>& idempotency) {
   ValidateSerial(calibration.serial);
   ValidateNumbers(calibration);
   const bool accepted = calibration.status == store::CalibrationStatus::kAccepted;
-  // The expensive parts (hashing and deflating up to tens of MB) run before the write lock.
-  const EncodedRaw raw = EncodeRaw(calibration.samples.bytes, calibration.samples.content_encoding);
+  // The expensive parts (hashing and deflating up to tens of MB) run before the write lock,
+  // or ran already while the caller parsed and solved (EncodeSamples).
+  EncodedRaw computed;
+  const EncodedRaw& raw = EncodedOrNow(calibration, computed);
 
   std::lock_guard<std::mutex> lock(writer_mutex_);
   Connection& w = *writer_;

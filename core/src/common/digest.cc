@@ -33,6 +33,18 @@ std::string Sha256Hex(std::string_view data) {
   return ToHex(md.data(), len);
 }
 
+std::string Sha256Hex(std::initializer_list<std::string_view> parts) {
+  std::array<unsigned char, EVP_MAX_MD_SIZE> md{};
+  unsigned int len = 0;
+  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
+  bool ok = ctx != nullptr && EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr) == 1;
+  for (std::string_view p : parts) ok = ok && EVP_DigestUpdate(ctx, p.data(), p.size()) == 1;
+  ok = ok && EVP_DigestFinal_ex(ctx, md.data(), &len) == 1;
+  EVP_MD_CTX_free(ctx);
+  if (!ok) throw Error(ErrorKind::kInternal, "SHA-256 computation failed in libcrypto");
+  return ToHex(md.data(), len);
+}
+
 std::string RandomHex(std::size_t n) {
   std::vector<unsigned char> buf(n);
   if (RAND_bytes(buf.data(), static_cast<int>(n)) != 1) {

@@ -98,6 +98,7 @@ CalibrationRun RunCalibration(const FieldModel& field_model, CalibrationJob job,
   const auto t0 = std::chrono::steady_clock::now();
   run.outcome = Calibrate(input);
   run.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  run.table = std::move(input.table);
   return run;
 }
 

@@ -4,6 +4,7 @@
 // Debian's OpenSSL (libcrypto).
 
 #include <cstdint>
+#include <initializer_list>
 #include <string>
 #include <string_view>
 
@@ -11,6 +12,9 @@ namespace magcal {
 
 /// SHA-256 of `data`, as 64 lower-case hex digits.
 std::string Sha256Hex(std::string_view data);
+
+/// SHA-256 of the concatenation of `parts` (without building it), as 64 hex digits.
+std::string Sha256Hex(std::initializer_list<std::string_view> parts);
 
 /// `n` bytes from the operating system's CSPRNG, as 2n lower-case hex digits.
 /// Throws magcal::Error(kInternal) if the generator fails.

@@ -62,6 +62,7 @@ struct CalibrationRun {
   ResolvedReference reference;
   CalibrationOutcome outcome;
   double solve_seconds = 0.0;  ///< wall time of Calibrate()
+  SampleTable table;           ///< the job's samples, handed back (for the report's figures)
 };
 
 /// ResolveReference, then Calibrate. Throws magcal::Error for unusable input

@@ -42,6 +42,15 @@ struct RawSamples {
   std::string bytes;             ///< the body, byte for byte
 };
 
+/// The raw body as a store keeps it: its SHA-256 and, when compressing pays, the
+/// compressed bytes. AddCalibration computes it itself unless given (Store::EncodeSamples
+/// lets a caller compute it ahead, on another thread, while it parses and solves).
+struct EncodedSamples {
+  std::string sha256_hex;  ///< of the bytes as received
+  bool deflated = false;   ///< true: `deflated_bytes` holds the zlib stream; false: as is
+  std::string deflated_bytes;
+};
+
 /// What the store assigns when it writes a calibration; handed to the renderer.
 struct Assigned {
   std::string id;                       ///< 128-bit random id, 32 lower-case hex digits
@@ -60,6 +69,8 @@ struct NewCalibration {
   ParameterSet parameters;
   bool quality_passed = false;
   RawSamples samples;
+  /// The store's own EncodeSamples(samples), if computed ahead; else AddCalibration does it.
+  std::optional<EncodedSamples> encoded;
 };
 
 /// A stored calibration. Immutable once written.

@@ -60,6 +60,17 @@ class Store {
                                               const CalibrationRenderer& render,
                                               const std::optional<NewIdempotency>& idempotency) = 0;
 
+  /// What AddCalibration would compute from these raw samples before writing them (the
+  /// digest and the compressed form: the costly part, tens of ms per 10 MB), computed now
+  /// so that a caller can overlap it with other work; thread-safe, touches no data.
+  /// nullopt: this store has nothing to prepare.
+  [[nodiscard]] virtual std::optional<EncodedSamples> EncodeSamples(
+      std::string_view bytes, std::string_view content_encoding) const {
+    (void)bytes;
+    (void)content_encoding;
+    return std::nullopt;
+  }
+
   /// The calibration with this id.
   virtual std::optional<CalibrationRecord> FindCalibration(std::string_view id) = 0;
 

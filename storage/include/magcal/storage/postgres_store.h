@@ -70,6 +70,8 @@ class PostgresStore final : public store::Store {
   static std::unique_ptr<PostgresStore> Open(const PostgresStoreOptions& options);
   ~PostgresStore() override;
 
+  [[nodiscard]] std::optional<store::EncodedSamples> EncodeSamples(
+      std::string_view bytes, std::string_view content_encoding) const override;
   store::AddCalibrationResult AddCalibration(
       const store::NewCalibration& calibration, const store::CalibrationRenderer& render,
       const std::optional<store::NewIdempotency>& idempotency) override;

@@ -45,6 +45,8 @@ class SqliteStore final : public store::Store {
   static std::unique_ptr<SqliteStore> Open(const SqliteStoreOptions& options);
   ~SqliteStore() override;
 
+  [[nodiscard]] std::optional<store::EncodedSamples> EncodeSamples(
+      std::string_view bytes, std::string_view content_encoding) const override;
   store::AddCalibrationResult AddCalibration(
       const store::NewCalibration& calibration, const store::CalibrationRenderer& render,
       const std::optional<store::NewIdempotency>& idempotency) override;
