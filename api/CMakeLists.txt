@@ -16,6 +16,8 @@ add_library(magcal_api
   src/server_options.cc
   src/routes.cc
   src/query.cc
+  src/log_writer.cc
+  src/read_cache.cc
   src/ops_handlers.cc
   src/field_handler.cc
   src/body.cc

@@ -15,6 +15,7 @@
 #include "magcal/http/httplib.h"
 #include "magcal/store/records.h"
 #include "metrics.h"
+#include "read_cache.h"
 
 namespace magcal::api::detail {
 
@@ -52,6 +53,7 @@ struct Services {
   store::Store* store = nullptr;  ///< never null: HttpServer's constructor refuses none
   Metrics* metrics = nullptr;
   std::atomic<bool>* draining = nullptr;
+  ReadCache* cache = nullptr;
 };
 
 struct Call {

@@ -1,6 +1,8 @@
 // GET /v1/field: the reference field at a site (docs/spec/api.md §2 "Site field").
 
 #include <chrono>
+#include <cstdio>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "call.h"
@@ -80,9 +82,20 @@ void FieldAnswerFor(Call& call) {
   const std::string date = Parameter(req, "date").value_or(TodayUtc());
   q.decimal_year = DecimalYearFromIsoDate(date);
   q.date_text = date;
-  const SiteField field = call.services.field_model->Evaluate(q);
-  SendJson(call.res, 200,
-           wire::Dump(wire::ToJson(Answer(GeomagModelName(q.model), date, q, field))));
+  // The answer is a function of its inputs alone: the same site and date cost a lookup.
+  char inputs[256];
+  const int n = std::snprintf(inputs, sizeof inputs, "%d %s %a %a %a", static_cast<int>(q.model),
+                              date.c_str(), q.latitude_deg, q.longitude_deg, q.altitude_m);
+  const bool cacheable = n > 0 && static_cast<std::size_t>(n) < sizeof inputs;
+  std::shared_ptr<const std::string> body =
+      cacheable ? call.services.cache->FindField(inputs) : nullptr;
+  if (!body) {
+    const SiteField field = call.services.field_model->Evaluate(q);
+    body = std::make_shared<const std::string>(
+        wire::Dump(wire::ToJson(Answer(GeomagModelName(q.model), date, q, field))));
+    if (cacheable) call.services.cache->PutField(inputs, body);
+  }
+  SendJson(call.res, 200, *body);
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "magcal/api/http_server.h"
 
+#include <unistd.h>
+
 #include <charconv>
 #include <cstdio>
 #include <mutex>
@@ -9,6 +11,7 @@
 
 #include "call.h"
 #include "connection.h"
+#include "log_writer.h"
 #include "magcal/api/problem.h"
 #include "magcal/common/digest.h"
 #include "magcal/common/error.h"
@@ -60,27 +63,30 @@ using namespace detail::guard;  // request_guard.h
 struct HttpServer::Impl {
   ServerOptions options;
   ServiceDependencies deps;
+  // The default log sink (stderr); declared before the server so that it outlives the
+  // worker threads that log.
+  std::unique_ptr<detail::LineWriter> log_writer;
   detail::Metrics metrics;
   std::atomic<bool> draining{false};
   std::atomic<bool> keys_seen{false};  // open mode has ended (see ServerOptions::open_mode)
   Services services;
+  detail::ReadCache cache;
   detail::GuardedServer server{options};
   std::vector<std::pair<std::regex, const Route*>> matchers;  // for 405
-  std::mutex log_mutex;
 
-  Impl(ServerOptions o, ServiceDependencies d) : options(std::move(o)), deps(std::move(d)) {
+  Impl(ServerOptions o, ServiceDependencies d)
+      : options(std::move(o)),
+        deps(std::move(d)),
+        cache(std::chrono::milliseconds(options.cache_ttl_ms)) {
+    services.cache = &cache;
     services.options = &options;
     services.field_model = deps.field_model;
     services.store = deps.store;
     services.metrics = &metrics;
     services.draining = &draining;
     if (!deps.log) {
-      deps.log = [this](std::string_view line) {
-        std::lock_guard lock(log_mutex);
-        std::fwrite(line.data(), 1, line.size(), stderr);
-        std::fputc('\n', stderr);
-        std::fflush(stderr);
-      };
+      log_writer = std::make_unique<detail::LineWriter>(STDERR_FILENO);
+      deps.log = [this](std::string_view line) { log_writer->Write(line); };
     }
     Install();
   }
@@ -103,9 +109,12 @@ struct HttpServer::Impl {
   // Open mode lasts only while no key exists; once one is seen it is over.
   bool KeysExist() {
     if (keys_seen.load(std::memory_order_acquire)) return true;
+    if (const std::optional<bool> known = cache.FindKeysExist()) return *known;
+    const std::uint64_t generation = cache.Generation();
     const bool any = detail::TimedStore(services, "count_keys",
                                         [&] { return services.store->CountActiveApiKeys() > 0; });
     if (any) keys_seen.store(true, std::memory_order_release);
+    cache.PutKeysExist(any, generation);
     return any;
   }
 
@@ -125,8 +134,14 @@ struct HttpServer::Impl {
                       "The Authorization header must use the Bearer scheme.", challenge);
     }
     const std::string token = Trim(std::string_view(header).substr(7));
-    auto key = detail::TimedStore(services, "authenticate",
-                                  [&] { return services.store->Authenticate(token); });
+    const std::string token_sha256 = Sha256Hex(token);
+    std::optional<store::ApiKeyInfo> key = cache.FindKey(token_sha256);
+    if (!key) {
+      const std::uint64_t generation = cache.Generation();
+      key = detail::TimedStore(services, "authenticate",
+                               [&] { return services.store->Authenticate(token); });
+      if (key) cache.PutKey(token_sha256, *key, generation);
+    }
     if (!key) {
       throw HttpError(HttpFailure::kUnauthorized, "The API key is unknown or revoked.", challenge);
     }
@@ -166,6 +181,8 @@ struct HttpServer::Impl {
       WriteProblem(req, res, state, std::current_exception());
       if (reader != nullptr && !call.body_consumed) CloseAfterResponse(req);
     }
+    // Whatever this request wrote is committed by now, before its answer is sent.
+    if (req.method != "GET" && req.method != "HEAD") cache.Invalidate();
   }
 
   void LogRequest(const httplib::Request& req, const httplib::Response& res) {

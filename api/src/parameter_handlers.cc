@@ -3,6 +3,7 @@
 // GET /v1/sensors (every sensor with a stored calibration, for the home page).
 
 #include <limits>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "call.h"
@@ -47,6 +48,34 @@ bool NoneMatchHits(const std::string& header, const std::string& etag) {
   return false;
 }
 
+/// The parameter set from the store, rendered, and remembered (read_cache.h).
+std::shared_ptr<const RenderedParameters> LoadParameters(Services& s, const std::string& serial,
+                                                         std::optional<std::int64_t> version) {
+  const std::uint64_t generation = s.cache->Generation();
+  const std::optional<store::ParameterSetVersion> found =
+      version ? TimedStore(s, "find_parameters",
+                           [&] { return s.store->FindParameters(serial, *version); })
+              : TimedStore(s, "find_current_parameters",
+                           [&] { return s.store->FindCurrentParameters(serial); });
+  if (!found) {
+    throw Error(ErrorKind::kNotFound,
+                version ? "Sensor '" + serial + "' has no parameter set version " +
+                              std::to_string(*version) + "."
+                        : "Sensor '" + serial + "' has no accepted parameter set.");
+  }
+  const wire::ParameterSet set = Render(*found);
+  auto answer = std::make_shared<RenderedParameters>();
+  answer->version = found->version;
+  answer->etag = wire::ParameterETag(set);
+  answer->body = wire::Dump(wire::ToJson(set));
+  if (version) {
+    s.cache->PutVersion(serial, answer);
+  } else {
+    s.cache->PutCurrent(serial, answer, generation);
+  }
+  return answer;
+}
+
 }  // namespace
 
 store::PageRequest PageRequestOf(const httplib::Request& req) {
@@ -77,28 +106,18 @@ void HandleGetParameters(Call& call) {
     }
     return 0;
   });
-  const std::optional<store::ParameterSetVersion> found =
-      version ? TimedStore(s, "find_parameters",
-                           [&] { return s.store->FindParameters(serial, *version); })
-              : TimedStore(s, "find_current_parameters",
-                           [&] { return s.store->FindCurrentParameters(serial); });
-  if (!found) {
-    throw Error(ErrorKind::kNotFound,
-                version ? "Sensor '" + serial + "' has no parameter set version " +
-                              std::to_string(*version) + "."
-                        : "Sensor '" + serial + "' has no accepted parameter set.");
-  }
-  const wire::ParameterSet set = Render(*found);
-  const std::string etag = wire::ParameterETag(set);
-  call.res.set_header("ETag", etag);
+  std::shared_ptr<const RenderedParameters> answer =
+      version ? s.cache->FindVersion(serial, *version) : s.cache->FindCurrent(serial);
+  if (!answer) answer = LoadParameters(s, serial, version);
+  call.res.set_header("ETag", answer->etag);
   // A pinned version never changes; the current one may at any time, so revalidate.
   call.res.set_header("Cache-Control",
                       version ? "private, max-age=31536000, immutable" : "private, no-cache");
-  if (NoneMatchHits(call.req.get_header_value("If-None-Match"), etag)) {
+  if (NoneMatchHits(call.req.get_header_value("If-None-Match"), answer->etag)) {
     call.res.status = 304;
     return;
   }
-  SendJson(call.res, 200, wire::Dump(wire::ToJson(set)));
+  SendJson(call.res, 200, answer->body);
 }
 
 void HandleBulkParameters(Call& call) {

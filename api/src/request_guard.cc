@@ -4,7 +4,9 @@
 #include "request_guard.h"
 
 #include <charconv>
+#include <cstdint>
 #include <nlohmann/json.hpp>
+#include <random>
 
 #include "call.h"
 #include "connection.h"
@@ -30,7 +32,21 @@ std::string RequestIdFor(const httplib::Request& req) {
     for (char c : given) ok = ok && IsTokenChar(c);
     if (ok) return given;
   }
-  return RandomHex(16);
+  // 128 random bits per request without a trip to the kernel's CSPRNG each time (a request
+  // id names a line in the log; it guards nothing): a per-thread generator seeded from it.
+  thread_local std::mt19937_64 generator = [] {
+    const std::string seed = RandomHex(32);
+    std::seed_seq seq(seed.begin(), seed.end());
+    return std::mt19937_64(seq);
+  }();
+  static constexpr char kDigits[] = "0123456789abcdef";
+  std::string id(32, '0');
+  for (int half = 0; half < 2; ++half) {
+    std::uint64_t bits = generator();
+    for (int i = 0; i < 16; ++i, bits >>= 4)
+      id[static_cast<std::size_t>(16 * half + i)] = kDigits[bits & 15];
+  }
+  return id;
 }
 
 std::string Lower(std::string_view s) {

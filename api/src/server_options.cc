@@ -23,6 +23,7 @@ bool ServerOptions::IsValid(std::string* why) const {
   if (read_timeout_s < 1 || write_timeout_s < 1) return fail("timeouts must be at least 1 s");
   if (keep_alive_timeout_s < 1) return fail("the keep-alive timeout must be at least 1 s");
   if (keep_alive_max_count < 1) return fail("the keep-alive request count must be at least 1");
+  if (cache_ttl_ms < 0 || cache_ttl_ms > 60000) return fail("--cache-ttl-ms must be in 0..60000");
   if (header_timeout_s < 1 || body_timeout_s < 1) {
     return fail("the header and body timeouts must be at least 1 s");
   }

@@ -31,6 +31,11 @@ void DefineServeOptions(CLI::App& app, ServeConfig& s) {
   app.add_option("--threads", h.threads,
                  "requests handled at once (idle or slow connections hold none)")
       ->envname("MAGCAL_THREADS");
+  app.add_option("--cache-ttl-ms", h.cache_ttl_ms,
+                 "how long a GET may reuse a sensor's current parameters, the open-mode check "
+                 "and a verified key that another process or replica could change (0-60000; "
+                 "0: ask the store every time)")
+      ->envname("MAGCAL_CACHE_TTL_MS");
   app.add_option("--port-file", s.port_file, "write the bound port to this file (atomically)")
       ->envname("MAGCAL_PORT_FILE");
   app.add_option("--geomag-dir", s.geomag_dir,

@@ -16,6 +16,11 @@ magcal_add_test(magcal_server_calibration_test
   SOURCES server_calibration_test.cc
   LIBS magcal_test_support magcal::wire magcal::core nlohmann_json::nlohmann_json)
 
+# Issue 16: what GET answers reuse, and when a write shows (api/src/read_cache.h).
+magcal_add_test(magcal_server_read_cache_test
+  SOURCES server_read_cache_test.cc
+  LIBS magcal_test_support magcal::wire magcal::core nlohmann_json::nlohmann_json)
+
 magcal_add_test(magcal_server_figures_test
   SOURCES server_figures_test.cc
   LIBS magcal_test_support magcal::wire magcal::core nlohmann_json::nlohmann_json)

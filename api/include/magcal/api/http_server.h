@@ -50,6 +50,12 @@ struct ServerOptions {
   /// or with `magcal-server keys create` on the live database — ends open mode
   /// for the rest of the server's life, even if every key is revoked later.
   bool open_mode = false;
+  /// How long GET answers may reuse what can change under them without this server
+  /// writing it: the current parameter set of a sensor, whether keys exist, a verified
+  /// key. Writes through this server take effect at once; writes by another process or
+  /// replica (a key revoked with `magcal-server keys` on the live database) within this
+  /// time. 0: always ask the store.
+  int cache_ttl_ms = 1000;
 
   /// False with a sentence in `why` if a setting is unusable.
   [[nodiscard]] bool IsValid(std::string* why) const;
