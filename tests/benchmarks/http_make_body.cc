@@ -2,17 +2,15 @@
 // 5 turns = 396 000 samples per repetition) as a submission body, JSON or CSV, for the
 // HTTP benchmarks (tests/benchmarks/http_bench.sh: one repetition, method robust;
 // tests/benchmarks/compare.sh: both repetitions, the second as "validate", method auto).
-// The outputs are rounded to 1 µV, as a station's ADC reads them (a 0–5 V, 22-bit
-// converter resolves 1.2 µV; the simulated noise is 1000 times that), so that the numbers
-// are as long as a station's are, not 17 digits of simulated noise.
+// The body itself is paper_protocol_body.h's.
 //   magcal-http-make-body json|csv OUT [REPETITIONS (1|2, default 1)] [METHOD (default robust)]
 
 #include <fstream>
 #include <iostream>
 #include <string>
 
-#include "magcal/sim/simulator.h"
 #include "magcal/wire/calibration_request.h"
+#include "paper_protocol_body.h"
 
 int main(int argc, char** argv) {
   const std::string repetitions = argc > 3 ? argv[3] : "1";
@@ -21,19 +19,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string format = argv[1];
-  magcal::sim::SimulationOptions o = magcal::sim::SimulationOptions::ScenarioA();
-  o.evaluation_repetition = repetitions == "2";
-  magcal::sim::Simulation s = magcal::sim::SimulateProtocol(magcal::sim::ErrorProfile{}, o);
-  for (magcal::Sample& row : s.table.rows) row.v = (row.v * 1e6).array().round() / 1e6;
-  magcal::wire::CalibrationRequest r;
-  r.station_id = "bench";
-  r.site = {30.67, 104.06, 500.0, "2020-01-01"};
-  r.reference.model = "igrf13";
-  r.method = argc > 4 ? argv[4] : "robust";
-  r.table = s.table;
+  const magcal::wire::CalibrationRequest r =
+      magcal::bench::PaperProtocolRequest(repetitions == "2", argc > 4 ? argv[4] : "robust");
   std::ofstream out(argv[2], std::ios::binary);
   out << (format == "csv" ? magcal::wire::RenderSamplesCsv(r.table)
                           : magcal::wire::RenderCalibrationJson(r));
-  std::cerr << s.table.rows.size() << " samples\n";
+  std::cerr << r.table.rows.size() << " samples\n";
   return out ? 0 : 1;
 }

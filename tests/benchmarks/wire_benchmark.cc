@@ -1,5 +1,7 @@
-// Ingest speed of a full repetition (~390 000 rows) through the wire parsers.
-//   build/<dir>/tests/benchmarks/wire_benchmark
+// Ingest speed of a full repetition (~390 000 synthetic rows) and of the paper protocol's
+// two repetitions (778 176 rows, 44 MB of JSON, 56 MB of CSV, paper_protocol_body.h: the
+// body of magcal-http-make-body json|csv OUT 2 auto) through the wire parsers.
+//   build/<dir>/tests/benchmarks/wire_benchmark [--benchmark_filter=TwoRepetitions]
 // Counters: bytes_per_second (body bytes), rows/s, and peak_rss_MiB (the
 // process's peak resident set after the run, getrusage) with body_MiB, so
 // peak/body can be compared with the 8x target.
@@ -11,6 +13,7 @@
 
 #include "magcal/wire/calibration_request.h"
 #include "magcal/wire/gzip.h"
+#include "paper_protocol_body.h"
 
 namespace {
 
@@ -47,6 +50,19 @@ const std::string& CsvBody() {
   static const std::string body = magcal::wire::RenderSamplesCsv(MakeRequest().table);
   return body;
 }
+const std::string& PaperJsonBody() {
+  static const std::string body = magcal::bench::PaperProtocolBody(false, true, "auto");
+  return body;
+}
+const std::string& PaperCsvBody() {
+  static const std::string body = magcal::bench::PaperProtocolBody(true, true, "auto");
+  return body;
+}
+const magcal::wire::QueryParams& CsvQuery() {
+  static const magcal::wire::QueryParams query = {
+      {"latitude_deg", "30.67"}, {"longitude_deg", "104.06"}, {"date", "2020-01-01"}};
+  return query;
+}
 
 double PeakRssMiB() {
   rusage usage{};
@@ -54,11 +70,11 @@ double PeakRssMiB() {
   return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
 }
 
-void Report(benchmark::State& state, const std::string& body) {
+void Report(benchmark::State& state, const std::string& body, std::size_t rows = kRows) {
   state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) *
                           static_cast<int64_t>(body.size()));
   state.counters["rows_per_s"] =
-      benchmark::Counter(static_cast<double>(kRows), benchmark::Counter::kIsIterationInvariantRate);
+      benchmark::Counter(static_cast<double>(rows), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["body_MiB"] = static_cast<double>(body.size()) / (1024.0 * 1024.0);
   state.counters["peak_rss_MiB"] = PeakRssMiB();
 }
@@ -75,15 +91,37 @@ BENCHMARK(BM_ParseJson390k)->Unit(benchmark::kMillisecond);
 
 void BM_ParseCsv390k(benchmark::State& state) {
   const std::string& body = CsvBody();
-  const magcal::wire::QueryParams query = {
-      {"latitude_deg", "30.67"}, {"longitude_deg", "104.06"}, {"date", "2020-01-01"}};
   for (auto _ : state) {
-    auto request = magcal::wire::ParseCalibrationCsv(body, query);
+    auto request = magcal::wire::ParseCalibrationCsv(body, CsvQuery());
     benchmark::DoNotOptimize(request.table.rows.data());
   }
   Report(state, body);
 }
 BENCHMARK(BM_ParseCsv390k)->Unit(benchmark::kMillisecond);
+
+void BM_ParseJsonTwoRepetitions(benchmark::State& state) {
+  const std::string& body = PaperJsonBody();
+  std::size_t rows = 0;
+  for (auto _ : state) {
+    auto request = magcal::wire::ParseCalibrationJson(body);
+    rows = request.table.rows.size();
+    benchmark::DoNotOptimize(request.table.rows.data());
+  }
+  Report(state, body, rows);
+}
+BENCHMARK(BM_ParseJsonTwoRepetitions)->Unit(benchmark::kMillisecond);
+
+void BM_ParseCsvTwoRepetitions(benchmark::State& state) {
+  const std::string& body = PaperCsvBody();
+  std::size_t rows = 0;
+  for (auto _ : state) {
+    auto request = magcal::wire::ParseCalibrationCsv(body, CsvQuery());
+    rows = request.table.rows.size();
+    benchmark::DoNotOptimize(request.table.rows.data());
+  }
+  Report(state, body, rows);
+}
+BENCHMARK(BM_ParseCsvTwoRepetitions)->Unit(benchmark::kMillisecond);
 
 void BM_GunzipJson390k(benchmark::State& state) {
   const std::string packed = magcal::wire::GzipCompress(JsonBody());
