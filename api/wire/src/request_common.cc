@@ -1,6 +1,8 @@
 // Format-independent checks of a calibration request, value sets, and the
 // renderers (request JSON, samples CSV) used for content negotiation.
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -8,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <unordered_map>
 
+#include "fast_number.h"
 #include "magcal/common/number_format.h"
 #include "magcal/estimate/calibration_options.h"
 #include "magcal/geomag/field_model.h"
@@ -49,32 +52,20 @@ bool IsKnownFieldModel(std::string_view model) {
 
 namespace internal {
 
-void SetSampleValue(magcal::Sample& s, Column column, double value) {
-  switch (column) {
-    case Column::kYaw:
-      s.yaw_deg = value;
-      break;
-    case Column::kPitch:
-      s.pitch_deg = value;
-      break;
-    case Column::kRoll:
-      s.roll_deg = value;
-      break;
-    case Column::kVx:
-      s.v(0) = value;
-      break;
-    case Column::kVy:
-      s.v(1) = value;
-      break;
-    case Column::kVz:
-      s.v(2) = value;
-      break;
-    case Column::kSegment:
-    case Column::kKind:
-    case Column::kRole:
-    case Column::kIgnored:
-      break;
+void ReserveRows(std::vector<magcal::Sample>& rows, std::size_t n) {
+  rows.reserve(n);
+#if defined(MADV_HUGEPAGE)
+  // Address space only, touched row by row: 4 KiB pages cost a page fault each (half the
+  // parse on a virtual machine), 2 MiB ones one per 37 000 rows. Advice only: ignored
+  // where transparent huge pages are off.
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const auto first = (reinterpret_cast<std::uintptr_t>(rows.data()) + kHuge - 1) & ~(kHuge - 1);
+  const auto last =
+      (reinterpret_cast<std::uintptr_t>(rows.data() + rows.capacity())) & ~(kHuge - 1);
+  if (last > first) {
+    (void)madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
   }
+#endif
 }
 
 ColumnMap MapColumns(const std::vector<std::string>& names, bool allow_kind_role,
@@ -307,6 +298,7 @@ void CheckRequest(const CalibrationRequest& request, const CommonLocs& locs, boo
 
 bool ParseDouble(std::string_view text, double& value, bool& out_of_range) {
   out_of_range = false;
+  if (ParseExactDouble(text, value)) return true;  // the common case, without from_chars
   if (!text.empty() && text.front() == '+') text.remove_prefix(1);
   if (text.empty()) return false;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);

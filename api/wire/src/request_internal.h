@@ -73,8 +73,46 @@ magcal::SampleTable ParseCsvSamplesOnly(std::string_view body, bool& has_kind);
 /// The sample table (and segments, if any) of a JSON body without any request checks.
 magcal::SampleTable ParseJsonSamplesOnly(std::string_view body);
 
+/// Which parser reads a JSON body: kAuto is the fast path (request_json_fast.h) with
+/// nlohmann's parser run again over the whole body whenever the fast path is not sure of it
+/// (every error message is nlohmann's); kNlohmann is nlohmann's parser alone. The tests
+/// compare the two; `fell_back` (if given) tells whether kAuto ran nlohmann's parser.
+enum class JsonParser { kAuto, kNlohmann };
+CalibrationRequest ParseCalibrationJson(std::string_view body, JsonParser parser,
+                                        bool* fell_back = nullptr);
+
+/// Reserves `n` rows (the most a body can hold: address space, touched row by row), asking
+/// the kernel for huge pages for them (a page fault per 2 MiB instead of per 4 KiB).
+void ReserveRows(std::vector<magcal::Sample>& rows, std::size_t n);
+
 /// Stores a numeric cell of an angle or output column into the sample (the
 /// other columns are handled by the parsers themselves).
-void SetSampleValue(magcal::Sample& s, Column column, double value);
+inline void SetSampleValue(magcal::Sample& s, Column column, double value) {
+  switch (column) {
+    case Column::kYaw:
+      s.yaw_deg = value;
+      break;
+    case Column::kPitch:
+      s.pitch_deg = value;
+      break;
+    case Column::kRoll:
+      s.roll_deg = value;
+      break;
+    case Column::kVx:
+      s.v(0) = value;
+      break;
+    case Column::kVy:
+      s.v(1) = value;
+      break;
+    case Column::kVz:
+      s.v(2) = value;
+      break;
+    case Column::kSegment:
+    case Column::kKind:
+    case Column::kRole:
+    case Column::kIgnored:
+      break;
+  }
+}
 
 }  // namespace magcal::wire::internal

@@ -3,14 +3,19 @@
 // numbers of a full repetition costs 16 bytes per number plus a heap vector
 // per row, several times the body, over the 8x-body memory target); everything
 // else, a few hundred bytes, is built as a small nlohmann DOM and checked after.
+// The pass is request_json_fast.h's scanner (several times faster than nlohmann's lexer
+// and strtod), with nlohmann's parser run again over the body whenever the scanner is not
+// sure of it, so that every error message stays nlohmann's.
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "request_internal.h"
+#include "request_json_fast.h"
 #include "request_json_sax.h"
 
 namespace magcal::wire {
@@ -233,11 +238,40 @@ void ReadHead(const json& root, CalibrationRequest& request, ErrorCollector& err
 }  // namespace
 
 namespace {
-CalibrationRequest ParseJson(std::string_view body, bool samples_only) {
+/// The SAX pass over `body` into `request`, `errors` and `sax`: the fast path
+/// (request_json_fast.h), or nlohmann's parser when it falls back or is asked for.
+/// Returns false when the parse stopped (a syntax error or a cap).
+bool RunSax(std::string_view body, internal::JsonParser parser, CalibrationRequest& request,
+            ErrorCollector& errors, std::optional<RequestSax>& sax, bool* fell_back) {
+  sax.emplace(request.table, errors, body.size());
+  if (fell_back != nullptr) *fell_back = false;
+  if (parser == internal::JsonParser::kAuto) {
+    switch (json_fast::Parse(body, *sax)) {
+      case json_fast::Outcome::kAccepted:
+        return true;
+      case json_fast::Outcome::kRefused:
+        return false;
+      case json_fast::Outcome::kFallback:
+        break;
+    }
+    // Start again from nothing: the fast path may have filled rows and errors already.
+    if (fell_back != nullptr) *fell_back = true;
+    sax.reset();
+    request = CalibrationRequest{};
+    errors = ErrorCollector{};
+    sax.emplace(request.table, errors, body.size());
+  }
+  return nlohmann::json::sax_parse(body.begin(), body.end(), &*sax);
+}
+
+CalibrationRequest ParseJson(std::string_view body, bool samples_only,
+                             internal::JsonParser parser = internal::JsonParser::kAuto,
+                             bool* fell_back = nullptr) {
   CalibrationRequest request;
   ErrorCollector errors;
-  RequestSax sax(request.table, errors, body.size());
-  const bool parsed = nlohmann::json::sax_parse(body.begin(), body.end(), &sax);
+  std::optional<RequestSax> sax_holder;
+  const bool parsed = RunSax(body, parser, request, errors, sax_holder, fell_back);
+  RequestSax& sax = *sax_holder;
   if (!parsed) {
     errors.ThrowIfAny();  // a syntax error: the rest of the document is unknown
     throw ValidationError({{"", "The body is not valid JSON.", {}, true}}, 0);
@@ -296,6 +330,9 @@ CalibrationRequest ParseCalibrationJson(std::string_view body) { return ParseJso
 namespace internal {
 magcal::SampleTable ParseJsonSamplesOnly(std::string_view body) {
   return ParseJson(body, true).table;
+}
+CalibrationRequest ParseCalibrationJson(std::string_view body, JsonParser parser, bool* fell_back) {
+  return ParseJson(body, false, parser, fell_back);
 }
 }  // namespace internal
 

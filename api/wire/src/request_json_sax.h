@@ -119,6 +119,35 @@ class RequestSax {
     return false;
   }
 
+  // ---- the fast path's shortcut (request_json_fast.h) ----
+  /// True when the next value is an element of samples.rows (a row).
+  [[nodiscard]] bool at_row() const { return in_rows_ && skip_ == 0 && row_depth_ == 0; }
+  /// A row of `n` numbers at once: exactly the calls of its events (start_array, one
+  /// number_unsigned/number_integer/number_float each, end_array), without the event dispatch.
+  bool AddRow(const double* values, const bool* integral, std::size_t n) {
+    if (!buffering_ && row_ < max_rows_ && n == map_.roles.size() && n <= kMaxColumns) {
+      // The usual row, as those calls would store it: one sample, the right width.
+      Sample& s = table_.rows.emplace_back();
+      for (std::size_t i = 0; i < n; ++i) {
+        if (map_.roles[i] != Column::kSegment) {
+          internal::SetSampleValue(s, map_.roles[i], values[i]);
+        } else if (integral[i] && values[i] >= 0.0 && values[i] <= kMaxId) {
+          s.segment = static_cast<int>(values[i]);
+        } else {
+          Apply(row_, i, values[i], integral[i]);  // reports it
+        }
+      }
+      column_ = n;
+      ++row_;
+      return true;
+    }
+    if (!RowsStartContainer(true)) return false;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!RowsScalar(values[i], integral[i], nullptr)) return false;
+    }
+    return RowsEndContainer();
+  }
+
   // ---- after the parse ----
   [[nodiscard]] const json& root() const { return root_; }
   [[nodiscard]] bool rows_seen() const { return rows_seen_; }
@@ -230,7 +259,7 @@ class RequestSax {
     buffering_ = !columns_mapped_;
     // Reserving the most rows this body can hold allocates address space only: pages are
     // touched row by row, and the vector never doubles (a doubling copy is 3x the rows).
-    if (!buffering_) table_.rows.reserve(max_rows_);
+    if (!buffering_) internal::ReserveRows(table_.rows, max_rows_);
   }
 
   // ---- rows mode ----
