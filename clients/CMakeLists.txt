@@ -63,6 +63,7 @@ add_library(magcal_client_objects OBJECT
   ${PROJECT_SOURCE_DIR}/api/wire/src/gzip.cc
   ${PROJECT_SOURCE_DIR}/api/wire/src/request_common.cc
   ${PROJECT_SOURCE_DIR}/api/wire/src/request_csv.cc
+  ${PROJECT_SOURCE_DIR}/api/wire/src/request_csv_table.cc
   ${PROJECT_SOURCE_DIR}/api/wire/src/request_json.cc
   ${PROJECT_SOURCE_DIR}/api/wire/src/resources.cc
   ${PROJECT_SOURCE_DIR}/api/wire/src/resources_parse.cc

@@ -7,6 +7,7 @@ add_library(magcal_wire
   src/request_common.cc
   src/request_json.cc
   src/request_csv.cc
+  src/request_csv_table.cc
   src/resources.cc
   src/resources_parse.cc)
 add_library(magcal::wire ALIAS magcal_wire)

@@ -101,28 +101,50 @@ inline bool ExactDouble(const DecimalDigits& d, bool negative, double& out) {
   return true;
 }
 
-/// The double of the whole of `text` when it is -?digits[.digits][(e|E)[+-]digits] and the
-/// fast path applies; false leaves it to std::from_chars (which accepts all of these and
-/// more, with the same value).
-inline bool ParseExactDouble(std::string_view text, double& out) {
-  const char* p = text.data();
-  const char* const end = p + text.size();
+/// The first ',' in [p, end), or end: eight bytes at a time (a cell is a few bytes, shorter
+/// than a memchr call pays for).
+inline const char* FindComma(const char* p, const char* end) {
+  if constexpr (std::endian::native == std::endian::little) {
+    while (end - p >= 8) {
+      std::uint64_t x = 0;
+      std::memcpy(&x, p, 8);
+      const std::uint64_t y = x ^ 0x2C2C2C2C2C2C2C2CULL;  // a zero byte for each ','
+      // The lowest high bit set marks the first zero byte exactly (later ones may be off).
+      const std::uint64_t zero = (y - 0x0101010101010101ULL) & ~y & 0x8080808080808080ULL;
+      if (zero != 0) return p + std::countr_zero(zero) / 8;
+      p += 8;
+    }
+  }
+  while (p != end && *p != ',') ++p;
+  return p;
+}
+
+/// The number -?digits[.digits][(e|E)[+-]digits] at `p` (before `end`) into `out`, when the
+/// fast path applies; returns its end, or nullptr (not such a number, or not exact: then
+/// std::from_chars, which accepts all of these and more, gives the same value).
+inline const char* ScanExactDouble(const char* p, const char* end, double& out) {
   const bool negative = p != end && *p == '-';
   if (negative) ++p;
-  if (p == end || !IsDigit(*p)) return false;
+  if (p == end || !IsDigit(*p)) return nullptr;
   DecimalDigits d;
   p = ScanDigits(p, end, d, false);
   if (p != end && *p == '.') {
-    if (++p == end || !IsDigit(*p)) return false;
+    if (++p == end || !IsDigit(*p)) return nullptr;
     p = ScanDigits(p, end, d, true);
   }
   if (p != end && (*p == 'e' || *p == 'E')) {
     bool negative_exponent = false;
     if (++p != end && (*p == '+' || *p == '-')) negative_exponent = *p++ == '-';
-    if (p == end || !IsDigit(*p)) return false;
+    if (p == end || !IsDigit(*p)) return nullptr;
     p = ScanExponent(p, end, negative_exponent, d);
   }
-  return p == end && ExactDouble(d, negative, out);
+  return ExactDouble(d, negative, out) ? p : nullptr;
+}
+
+/// The double of the whole of `text` when ScanExactDouble reads all of it.
+inline bool ParseExactDouble(std::string_view text, double& out) {
+  const char* const end = text.data() + text.size();
+  return ScanExactDouble(text.data(), end, out) == end;
 }
 
 }  // namespace magcal::wire::internal

@@ -1,10 +1,9 @@
-// CSV body of a calibration submission (format in calibration_request.h).
-// A single forward scan over the text with std::from_chars; no copies of cells.
+// CSV body of a calibration submission (format in calibration_request.h): the query
+// parameters and the request checks; the table itself is request_csv_table.cc's.
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <unordered_map>
 
 #include "request_internal.h"
 
@@ -12,236 +11,6 @@ namespace magcal::wire {
 namespace {
 
 using internal::Column;
-
-std::string_view Trim(std::string_view s) {
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
-    s.remove_suffix(1);
-  if (s.size() >= 2 && s.front() == '"' && s.back() == '"') s = s.substr(1, s.size() - 2);
-  return s;
-}
-
-/// Splits `line` at commas into `cells` (views into the line).
-void Split(std::string_view line, std::vector<std::string_view>& cells) {
-  cells.clear();
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', start);
-    if (comma == std::string_view::npos) {
-      cells.push_back(Trim(line.substr(start)));
-      return;
-    }
-    cells.push_back(Trim(line.substr(start, comma - start)));
-    start = comma + 1;
-  }
-}
-
-/// Reads lines one at a time; tracks the 1-based line number.
-class Lines {
- public:
-  explicit Lines(std::string_view text) : text_(text) {
-    if (text_.substr(0, 3) == "\xEF\xBB\xBF") text_.remove_prefix(3);  // UTF-8 byte order mark
-  }
-  /// The next non-blank line, or false at the end.
-  bool Next(std::string_view& line) {
-    while (pos_ < text_.size()) {
-      const std::size_t nl = text_.find('\n', pos_);
-      const std::size_t end = nl == std::string_view::npos ? text_.size() : nl;
-      line = text_.substr(pos_, end - pos_);
-      pos_ = end + 1;
-      ++number_;
-      if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-      if (line.find_first_not_of(" \t") != std::string_view::npos) return true;
-    }
-    return false;
-  }
-  [[nodiscard]] std::size_t number() const { return number_; }
-
- private:
-  std::string_view text_;
-  std::size_t pos_ = 0;
-  std::size_t number_ = 0;
-};
-
-struct CsvSegments {
-  bool has_kind = false;
-  std::vector<Segment> segments;  ///< from the kind/role columns, in order of first use
-};
-
-void Bad(ErrorCollector& errors, std::string pointer, std::string message, bool malformed) {
-  if (errors.count() >= kMaxListedErrors && (!malformed || errors.any_malformed())) {
-    errors.Add({{}, {}, {}, malformed});  // only counted: the list is full
-  } else {
-    errors.Add({std::move(pointer), std::move(message), {}, malformed});
-  }
-}
-
-/// What the kind, role and segment cells of one row said.
-struct RowSegment {
-  std::optional<SegmentKind> kind;
-  std::optional<SegmentRole> role;
-  bool segment_ok = false;
-};
-
-/// Parses the cells of one data row into `s`; every bad cell is reported with its pointer.
-RowSegment ParseRow(const std::vector<std::string_view>& cells, const internal::ColumnMap& map,
-                    std::size_t row, const std::string& where, Sample& s, ErrorCollector& errors) {
-  RowSegment out;
-  for (std::size_t c = 0; c < cells.size(); ++c) {
-    const std::string_view cell = cells[c];
-    const Column col = map.roles[c];
-    if (col == Column::kIgnored) continue;
-    if (col == Column::kKind || col == Column::kRole) {
-      if (col == Column::kKind) {
-        out.kind = ParseSegmentKind(cell);
-        if (!out.kind) {
-          Bad(errors, internal::CellPointer(row, c),
-              "Unknown segment kind \"" + std::string(cell) +
-                  "\"; use roll_sweep, yaw_sweep, pitch_sweep or static" + where + ".",
-              false);
-        }
-      } else {
-        out.role = cell.empty() ? std::optional(SegmentRole::kFit) : ParseSegmentRole(cell);
-        if (!out.role) {
-          Bad(errors, internal::CellPointer(row, c),
-              "Unknown segment role \"" + std::string(cell) + "\"; use fit or validate" + where +
-                  ".",
-              false);
-        }
-      }
-      continue;
-    }
-    if (col == Column::kSegment) {
-      long long id = 0;
-      if (!internal::ParseInt(cell, id)) {
-        Bad(errors, internal::CellPointer(row, c),
-            "A segment id must be an integer, not \"" + std::string(cell) + "\"" + where + ".",
-            true);
-      } else if (id < 0 || id > std::numeric_limits<int>::max()) {
-        Bad(errors, internal::CellPointer(row, c),
-            "A segment id must lie in [0, 2147483647]" + where + ".", false);
-      } else {
-        s.segment = static_cast<int>(id);
-        out.segment_ok = true;
-      }
-      continue;
-    }
-    double value = 0.0;
-    bool out_of_range = false;
-    if (!internal::ParseDouble(cell, value, out_of_range)) {
-      Bad(errors, internal::CellPointer(row, c),
-          "A cell must be a number, not \"" + std::string(cell.substr(0, 40)) + "\"" + where + ".",
-          true);
-      continue;
-    }
-    if (out_of_range || !std::isfinite(value)) {
-      Bad(errors, internal::CellPointer(row, c),
-          "The value \"" + std::string(cell.substr(0, 40)) + "\" is not a finite double" + where +
-              ".",
-          false);
-      continue;
-    }
-    internal::SetSampleValue(s, col, value);
-  }
-  return out;
-}
-
-/// Records the row's segment (kind and role columns), or reports that it contradicts
-/// what earlier rows said of the same segment.
-void NoteSegment(const Sample& s, const RowSegment& seg, std::size_t row, const std::string& where,
-                 std::unordered_map<int, std::size_t>& segment_index, CsvSegments& from_columns,
-                 ErrorCollector& errors) {
-  const SegmentRole r = seg.role.value_or(SegmentRole::kFit);
-  const auto [it, fresh] = segment_index.emplace(s.segment, from_columns.segments.size());
-  if (fresh) {
-    from_columns.segments.push_back({s.segment, *seg.kind, r});
-  } else {
-    const Segment& first = from_columns.segments[it->second];
-    if (first.kind != *seg.kind || first.role != r) {
-      Bad(errors, "/samples/rows/" + std::to_string(row),
-          "Segment " + std::to_string(s.segment) + " is " + std::string(ToString(first.kind)) +
-              "/" + std::string(ToString(first.role)) + " on earlier rows but " +
-              std::string(ToString(*seg.kind)) + "/" + std::string(ToString(r)) + " here" + where +
-              ".",
-          false);
-    }
-  }
-}
-
-/// Parses the table (header and rows) into `table`; returns the column map.
-internal::ColumnMap ParseTable(std::string_view body, magcal::SampleTable& table,
-                               CsvSegments& from_columns, ErrorCollector& errors) {
-  Lines lines(body);
-  std::string_view line;
-  if (!lines.Next(line)) {
-    errors.Malformed("/samples/columns", "The CSV body is empty; it needs a header row.");
-    return {};
-  }
-  // Caps before anything is split or copied: a header of millions of commas must not
-  // become millions of column names.
-  auto too_long = [&](std::string_view l) {
-    if (l.size() <= kMaxCsvLineBytes) return false;
-    errors.Malformed("/samples/rows/" + std::to_string(table.rows.size()),
-                     "Line " + std::to_string(lines.number()) + " is over " +
-                         std::to_string(kMaxCsvLineBytes) + " bytes.");
-    return true;
-  };
-  if (too_long(line)) return {};
-  if (static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) >= kMaxColumns) {
-    errors.Malformed("/samples/columns",
-                     "The CSV header has more than " + std::to_string(kMaxColumns) + " columns.");
-    return {};
-  }
-  std::vector<std::string_view> cells;
-  Split(line, cells);
-  std::vector<std::string> names(cells.begin(), cells.end());
-  internal::ColumnMap map = internal::MapColumns(names, true, "/samples/columns", errors);
-  from_columns.has_kind = map.has_kind;
-  if (!map.complete) return map;
-  table.attitudes_known = map.has_angles;
-  // The most rows this body can hold: address space only, touched row by row (no doubling).
-  const std::size_t max_rows = MaxRowsFor(body.size(), 8);
-  table.rows.reserve(max_rows);
-  std::unordered_map<int, std::size_t> segment_index;  // id -> index in from_columns.segments
-  std::size_t row = 0;
-  while (lines.Next(line)) {
-    if (too_long(line)) return map;
-    if (row >= max_rows) {
-      errors.Malformed("/samples/rows/" + std::to_string(row),
-                       "There are more than " + std::to_string(max_rows) +
-                           " sample rows (at most one per 8 bytes of body, " +
-                           std::to_string(kMaxSampleRows) + " in all).");
-      return map;
-    }
-    if (static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) >= kMaxColumns) {
-      Bad(errors, "/samples/rows/" + std::to_string(row),
-          "The row has more than " + std::to_string(kMaxColumns) + " values (line " +
-              std::to_string(lines.number()) + ").",
-          true);
-      map.rows_dropped = true;  // never stored: a bad row costs no sample
-      ++row;
-      continue;
-    }
-    Split(line, cells);
-    const std::string where = " (line " + std::to_string(lines.number()) + ")";
-    if (cells.size() != map.roles.size()) {
-      Bad(errors, "/samples/rows/" + std::to_string(row),
-          "The row has " + std::to_string(cells.size()) + " values but there are " +
-              std::to_string(map.roles.size()) + " columns" + where + ".",
-          true);
-      map.rows_dropped = true;  // never stored: a bad row costs no sample
-      ++row;
-      continue;
-    }
-    Sample& s = table.rows.emplace_back();
-    const RowSegment seg = ParseRow(cells, map, row, where, s, errors);
-    if (map.has_kind && seg.kind && seg.segment_ok) {
-      NoteSegment(s, seg, row, where, segment_index, from_columns, errors);
-    }
-    ++row;
-  }
-  return map;
-}
 
 /// The single value of a query parameter, or nullopt; a repeated parameter is a 400.
 std::optional<std::string> Single(const QueryParams& query, const std::string& name,
@@ -402,8 +171,9 @@ CalibrationRequest ParseCalibrationCsv(std::string_view body, const QueryParams&
   CalibrationRequest request;
   ErrorCollector errors;
   ReadQuery(query, request, errors);
-  CsvSegments from_columns;
-  const internal::ColumnMap map = ParseTable(body, request.table, from_columns, errors);
+  internal::CsvSegments from_columns;
+  const internal::ColumnMap map =
+      internal::ParseCsvTable(body, request.table, from_columns, errors);
   internal::CommonLocs locs;
   locs.station_id.parameter = "station_id";
   locs.site_latitude.parameter = "latitude_deg";
@@ -450,8 +220,8 @@ namespace internal {
 magcal::SampleTable ParseCsvSamplesOnly(std::string_view body, bool& has_kind) {
   magcal::SampleTable table;
   ErrorCollector errors;
-  CsvSegments from_columns;
-  ParseTable(body, table, from_columns, errors);
+  internal::CsvSegments from_columns;
+  internal::ParseCsvTable(body, table, from_columns, errors);
   errors.ThrowIfAny();
   has_kind = from_columns.has_kind;
   table.segments = std::move(from_columns.segments);

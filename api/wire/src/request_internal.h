@@ -65,6 +65,16 @@ bool ParseDouble(std::string_view text, double& value, bool& out_of_range);
 /// Parses a whole string as a non-negative int.
 bool ParseInt(std::string_view text, long long& value);
 
+/// The segments a CSV body's kind and role columns declare (request_csv_table.cc).
+struct CsvSegments {
+  bool has_kind = false;
+  std::vector<Segment> segments;  ///< from the kind/role columns, in order of first use
+  std::size_t last_used = 0;      ///< index of the previous row's segment (rows come in runs)
+};
+/// Parses a CSV body's table (header and rows) into `table`; returns the column map.
+ColumnMap ParseCsvTable(std::string_view body, magcal::SampleTable& table,
+                        CsvSegments& from_columns, ErrorCollector& errors);
+
 /// The sample table of a CSV body without any request checks (content
 /// negotiation of stored bodies). `has_kind` tells whether segments came from a
 /// kind column. Throws ValidationError when the CSV does not parse.

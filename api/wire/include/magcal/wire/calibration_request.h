@@ -8,7 +8,8 @@
 // extension: `"gates": {"<gate name>": <limit>, ...}` overrides quality-gate
 // limits (positive finite numbers; the names are checked by the estimator).
 // `samples.rows` is parsed with nlohmann's SAX interface straight into the
-// SampleTable (no DOM of the 2.7 M numbers of a full repetition).
+// SampleTable (no DOM of the 2.7 M numbers of a full repetition); a faster scanner
+// drives the same handler, and nlohmann's parser reads what it is not sure of.
 //
 // Columns (JSON `samples.columns`, CSV header row), any order, each at most once:
 //   segment            required, integer segment id (>= 0)
