@@ -26,7 +26,8 @@ struct DecimalDigits {
 inline bool IsDigit(char c) { return static_cast<unsigned char>(c - '0') < 10; }
 
 /// Appends `n` digits of value `value` to `d` (too_many when over 19 digits in all).
-inline void AppendDigits(DecimalDigits& d, std::uint64_t value, int n, bool fraction) {
+[[gnu::always_inline]] inline void AppendDigits(DecimalDigits& d, std::uint64_t value, int n,
+                                                bool fraction) {
   static constexpr std::uint64_t kScale[] = {1,      10,      100,      1000,     10000,
                                              100000, 1000000, 10000000, 100000000};
   if (d.digits + n > 19) {
@@ -41,7 +42,7 @@ inline void AppendDigits(DecimalDigits& d, std::uint64_t value, int n, bool frac
 /// The first 1 to 8 bytes of `x` (little-endian: the first byte is the first digit), all
 /// digits, as a number: the digits are moved to the top and read eight at a time (the
 /// bytes moved in are zeros, leading zeros of the number).
-inline std::uint64_t DigitsValue(std::uint64_t x, int n) {
+[[gnu::always_inline]] inline std::uint64_t DigitsValue(std::uint64_t x, int n) {
   std::uint64_t v = (x - 0x3030303030303030ULL) << (8 * (8 - n));
   v = v * 10 + (v >> 8);
   v = (((v & 0x000000FF000000FFULL) * (100 + (1000000ULL << 32))) +
@@ -53,7 +54,8 @@ inline std::uint64_t DigitsValue(std::uint64_t x, int n) {
 /// Reads digits from `p` (up to `end`) into `d`; returns the end of the digits.
 /// `fraction` counts them as digits after the point. Eight bytes at a time while eight
 /// are left (the digits of a run are found with a bit mask), then one at a time.
-inline const char* ScanDigits(const char* p, const char* end, DecimalDigits& d, bool fraction) {
+[[gnu::always_inline]] inline const char* ScanDigits(const char* p, const char* end,
+                                                     DecimalDigits& d, bool fraction) {
   if constexpr (std::endian::native == std::endian::little) {
     while (end - p >= 8) {
       std::uint64_t x = 0;
@@ -88,7 +90,7 @@ inline const char* ScanExponent(const char* p, const char* end, bool negative, D
 }
 
 /// The double of `d` (negated when `negative`) when the fast path applies.
-inline bool ExactDouble(const DecimalDigits& d, bool negative, double& out) {
+[[gnu::always_inline]] inline bool ExactDouble(const DecimalDigits& d, bool negative, double& out) {
   static constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
                                       1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
                                       1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
@@ -122,7 +124,8 @@ inline const char* FindComma(const char* p, const char* end) {
 /// The number -?digits[.digits][(e|E)[+-]digits] at `p` (before `end`) into `out`, when the
 /// fast path applies; returns its end, or nullptr (not such a number, or not exact: then
 /// std::from_chars, which accepts all of these and more, gives the same value).
-inline const char* ScanExactDouble(const char* p, const char* end, double& out) {
+[[gnu::always_inline]] inline const char* ScanExactDouble(const char* p, const char* end,
+                                                          double& out) {
   const bool negative = p != end && *p == '-';
   if (negative) ++p;
   if (p == end || !IsDigit(*p)) return nullptr;
