@@ -28,10 +28,11 @@ endforeach()
 
 # The wire checks the site date (DecimalYearFromIsoDate); query.cc the wire's field validation.
 set(fuzz_json_ingest_subjects wire date)
+set(fuzz_json_fast_path_subjects wire date)
 set(fuzz_csv_ingest_subjects wire date)
 set(fuzz_query_subjects query wire date)
 set(fuzz_date_subjects date)
-foreach(target json_ingest csv_ingest query date)
+foreach(target json_ingest json_fast_path csv_ingest query date)
   set(objects)
   foreach(subject ${fuzz_${target}_subjects})
     list(APPEND objects $<TARGET_OBJECTS:fuzz_subject_${subject}>)
@@ -45,3 +46,5 @@ foreach(target json_ingest csv_ingest query date)
   target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
   target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
 endforeach()
+# The differential target reaches the wire's internal header (JsonParser).
+target_include_directories(fuzz_json_fast_path PRIVATE ${wire_src})
