@@ -125,8 +125,11 @@ class RequestSax {
   /// A row of `n` numbers at once: exactly the calls of its events (start_array, one
   /// number_unsigned/number_integer/number_float each, end_array), without the event dispatch.
   bool AddRow(const double* values, const bool* integral, std::size_t n) {
-    if (!buffering_ && row_ < max_rows_ && n == map_.roles.size() && n <= kMaxColumns) {
-      // The usual row, as those calls would store it: one sample, the right width.
+    if (!buffering_ && row_ < max_rows_ && row_ == table_.rows.size() && n == map_.roles.size() &&
+        n <= kMaxColumns) {
+      // The usual row, as those calls would store it: one sample, the right width. (A
+      // second "samples" after buffered rows leaves row_ past the table's end: Apply then
+      // stores nothing, and neither may this.)
       Sample& s = table_.rows.emplace_back();
       for (std::size_t i = 0; i < n; ++i) {
         if (map_.roles[i] != Column::kSegment) {

@@ -142,6 +142,11 @@ TEST(JsonFastPath, ReportsWhatTheHandlerFindsWithoutFallingBack) {
     EXPECT_FALSE(ExpectSame(Replace(valid, "{\"id\": 1,", std::string("{\"id\": ") + id + ",")))
         << id;
   }
+  // A second "samples" after rows that were buffered (no columns yet): nlohmann's path
+  // stores nothing of the second one's rows (found by fuzz_json_fast_path).
+  EXPECT_FALSE(ExpectSame(Replace(
+      valid, "\"samples\": {",
+      "\"samples\": {\"rows\": [[5,0,0,0,1,2,3],[0]]}, \"samples\": {")));
   // Rows of the wrong shape.
   EXPECT_FALSE(ExpectSame(WithRows("[0,1,2],5,\"x\",{\"a\":1},[[1]],[],null,true,false")));
   // Nesting to the cap and beyond, inside and outside samples.rows.
