@@ -14,10 +14,10 @@
 #include <string>
 #include <vector>
 
+#include "fast_number.h"
 #include "magcal/common/error.h"
 #include "magcal/wire/calibration_request.h"
 #include "magcal/wire/validation.h"
-#include "fast_number.h"
 #include "request_internal.h"
 #include "test_bodies.h"
 
@@ -145,8 +145,7 @@ TEST(JsonFastPath, ReportsWhatTheHandlerFindsWithoutFallingBack) {
   // A second "samples" after rows that were buffered (no columns yet): nlohmann's path
   // stores nothing of the second one's rows (found by fuzz_json_fast_path).
   EXPECT_FALSE(ExpectSame(Replace(
-      valid, "\"samples\": {",
-      "\"samples\": {\"rows\": [[5,0,0,0,1,2,3],[0]]}, \"samples\": {")));
+      valid, "\"samples\": {", "\"samples\": {\"rows\": [[5,0,0,0,1,2,3],[0]]}, \"samples\": {")));
   // Rows of the wrong shape.
   EXPECT_FALSE(ExpectSame(WithRows("[0,1,2],5,\"x\",{\"a\":1},[[1]],[],null,true,false")));
   // Nesting to the cap and beyond, inside and outside samples.rows.
