@@ -14,7 +14,8 @@ add_library(fuzz_subject_date OBJECT ${core_src}/geomag/site_inputs.cc
   ${core_src}/common/iso_date.cc ${core_src}/common/number_format.cc)
 add_library(fuzz_subject_wire OBJECT
   ${wire_src}/validation.cc ${wire_src}/request_common.cc ${wire_src}/request_json.cc
-  ${wire_src}/request_csv.cc ${core_src}/common/samples.cc ${core_src}/model/site.cc
+  ${wire_src}/request_csv.cc ${wire_src}/request_csv_table.cc
+  ${core_src}/common/samples.cc ${core_src}/model/site.cc
   ${core_src}/estimate/calibration_options.cc)
 add_library(fuzz_subject_query OBJECT ${PROJECT_SOURCE_DIR}/api/src/query.cc)
 foreach(subject date wire query)
@@ -27,10 +28,11 @@ endforeach()
 
 # The wire checks the site date (DecimalYearFromIsoDate); query.cc the wire's field validation.
 set(fuzz_json_ingest_subjects wire date)
+set(fuzz_json_fast_path_subjects wire date)
 set(fuzz_csv_ingest_subjects wire date)
 set(fuzz_query_subjects query wire date)
 set(fuzz_date_subjects date)
-foreach(target json_ingest csv_ingest query date)
+foreach(target json_ingest json_fast_path csv_ingest query date)
   set(objects)
   foreach(subject ${fuzz_${target}_subjects})
     list(APPEND objects $<TARGET_OBJECTS:fuzz_subject_${subject}>)
@@ -44,3 +46,5 @@ foreach(target json_ingest csv_ingest query date)
   target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
   target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
 endforeach()
+# The differential target reaches the wire's internal header (JsonParser).
+target_include_directories(fuzz_json_fast_path PRIVATE ${wire_src})

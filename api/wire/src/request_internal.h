@@ -65,6 +65,16 @@ bool ParseDouble(std::string_view text, double& value, bool& out_of_range);
 /// Parses a whole string as a non-negative int.
 bool ParseInt(std::string_view text, long long& value);
 
+/// The segments a CSV body's kind and role columns declare (request_csv_table.cc).
+struct CsvSegments {
+  bool has_kind = false;
+  std::vector<Segment> segments;  ///< from the kind/role columns, in order of first use
+  std::size_t last_used = 0;      ///< index of the previous row's segment (rows come in runs)
+};
+/// Parses a CSV body's table (header and rows) into `table`; returns the column map.
+ColumnMap ParseCsvTable(std::string_view body, magcal::SampleTable& table,
+                        CsvSegments& from_columns, ErrorCollector& errors);
+
 /// The sample table of a CSV body without any request checks (content
 /// negotiation of stored bodies). `has_kind` tells whether segments came from a
 /// kind column. Throws ValidationError when the CSV does not parse.
@@ -73,8 +83,46 @@ magcal::SampleTable ParseCsvSamplesOnly(std::string_view body, bool& has_kind);
 /// The sample table (and segments, if any) of a JSON body without any request checks.
 magcal::SampleTable ParseJsonSamplesOnly(std::string_view body);
 
+/// Which parser reads a JSON body: kAuto is the fast path (request_json_fast.h) with
+/// nlohmann's parser run again over the whole body whenever the fast path is not sure of it
+/// (every error message is nlohmann's); kNlohmann is nlohmann's parser alone. The tests
+/// compare the two; `fell_back` (if given) tells whether kAuto ran nlohmann's parser.
+enum class JsonParser { kAuto, kNlohmann };
+CalibrationRequest ParseCalibrationJson(std::string_view body, JsonParser parser,
+                                        bool* fell_back = nullptr);
+
+/// Reserves `n` rows (the most a body can hold: address space, touched row by row), asking
+/// the kernel for huge pages for them (a page fault per 2 MiB instead of per 4 KiB).
+void ReserveRows(std::vector<magcal::Sample>& rows, std::size_t n);
+
 /// Stores a numeric cell of an angle or output column into the sample (the
 /// other columns are handled by the parsers themselves).
-void SetSampleValue(magcal::Sample& s, Column column, double value);
+inline void SetSampleValue(magcal::Sample& s, Column column, double value) {
+  switch (column) {
+    case Column::kYaw:
+      s.yaw_deg = value;
+      break;
+    case Column::kPitch:
+      s.pitch_deg = value;
+      break;
+    case Column::kRoll:
+      s.roll_deg = value;
+      break;
+    case Column::kVx:
+      s.v(0) = value;
+      break;
+    case Column::kVy:
+      s.v(1) = value;
+      break;
+    case Column::kVz:
+      s.v(2) = value;
+      break;
+    case Column::kSegment:
+    case Column::kKind:
+    case Column::kRole:
+    case Column::kIgnored:
+      break;
+  }
+}
 
 }  // namespace magcal::wire::internal
