@@ -8,7 +8,8 @@ set -euo pipefail
 build_pkgs=(
   build-essential cmake ninja-build pkg-config git ca-certificates ccache
   libeigen3-dev libceres-dev libgeographiclib-dev libcpp-httplib-dev
-  nlohmann-json3-dev libcli11-dev libsqlite3-dev libpq-dev zlib1g-dev libssl-dev prometheus-cpp-dev
+  nlohmann-json3-dev libcli11-dev libsqlite3-dev libpq-dev zlib1g-dev libzstd-dev libssl-dev
+  prometheus-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 # Only for the tests, so only in a full checkout (the image's build stage copies this
@@ -24,7 +25,7 @@ test_pkgs=(nginx-light clang-14 libclang-rt-14-dev postgresql python3 python3-ya
 # deploy/container-smoke.sh); their own dependencies (glog, BLAS, SuiteSparse, brotli,
 # libstdc++) come with them. No ca-certificates: the server makes no outgoing TLS calls.
 runtime_pkgs=(
-  libceres3 libgeographiclib23 libcpp-httplib0.11 libsqlite3-0 libpq5 zlib1g libssl3
+  libceres3 libgeographiclib23 libcpp-httplib0.11 libsqlite3-0 libpq5 zlib1g libzstd1 libssl3
   libprometheus-cpp-core1.0
 )
 

@@ -5,9 +5,11 @@
 # written down here, not taken from a glob.
 set(MAGCAL_MIGRATIONS
   migrations/0001_initial.sql
-  migrations/0002_api_keys.sql)
+  migrations/0002_api_keys.sql
+  migrations/0003_zstd_codec.sql)
 set(MAGCAL_POSTGRES_MIGRATIONS
-  migrations/postgresql/0001_initial.sql)
+  migrations/postgresql/0001_initial.sql
+  migrations/postgresql/0002_zstd_codec.sql)
 
 # Writes ${output} from src/migrations_embedded.cc.in: the migrations of `list` as the
 # functions ${list_function}() and ${latest_function}() (declared in migrations.h).
@@ -60,4 +62,4 @@ target_include_directories(magcal_storage
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(magcal_storage
   PUBLIC magcal::store
-  PRIVATE magcal::options SQLite::SQLite3 ZLIB::ZLIB PkgConfig::LIBPQ)
+  PRIVATE magcal::options SQLite::SQLite3 ZLIB::ZLIB PkgConfig::ZSTD PkgConfig::LIBPQ)

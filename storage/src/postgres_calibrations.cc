@@ -138,7 +138,7 @@ std::int64_t InsertAll(Connection& w, const store::NewCalibration& c, const stor
           .Int(seq)
           .Text(s.content_type)
           .Text(s.content_encoding)
-          .Text(raw.deflated ? "zlib" : "identity")
+          .Text(CodecOf(raw))
           .Int(static_cast<std::int64_t>(s.bytes.size()))
           .Text(raw.sha256_hex)
           .Bytes(raw.deflated ? std::string_view(raw.deflated_bytes) : std::string_view(s.bytes)),
@@ -206,8 +206,8 @@ std::optional<store::RawSamples> PostgresStore::FindRawSamples(std::string_view 
         store::RawSamples raw;
         raw.content_type = r.Text(0, 0);
         raw.content_encoding = r.Text(0, 1);
-        raw.bytes = DecodeRaw(r.Text(0, 2) == "zlib", r.Bytes(0, 5),
-                              static_cast<std::size_t>(r.Int(0, 3)), r.Text(0, 4), calibration_id);
+        raw.bytes = DecodeRaw(r.Text(0, 2), r.Bytes(0, 5), static_cast<std::size_t>(r.Int(0, 3)),
+                              r.Text(0, 4), calibration_id);
         return raw;
       });
 }

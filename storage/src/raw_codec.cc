@@ -1,6 +1,9 @@
 #include "raw_codec.h"
 
 #include <zlib.h>
+#include <zstd.h>
+
+#include <memory>
 
 #include "magcal/common/digest.h"
 #include "magcal/store/storage_error.h"
@@ -8,15 +11,43 @@
 namespace magcal::storage {
 namespace {
 
-// Level 1: on sample tables it already gets most of the gain of level 6 at a fraction of
-// the time, and storing must stay fast for a 25 MB protocol (docs/benchmarks.md).
-constexpr int kDeflateLevel = Z_BEST_SPEED;
+// zstd level 1, one thread: on the paper protocol's bodies (44 MB of JSON, 2 repetitions)
+// it compresses about three times faster than zlib level 1 did, to a 17 % smaller blob, and
+// decompresses faster too; its negative levels are no faster here and level 3 is slower and
+// larger (tests/benchmarks/storage_benchmark.cc, docs/benchmarks.md).
+constexpr int kZstdLevel = 1;
 
 [[noreturn]] void Corrupt(std::string_view calibration_id, const std::string& why) {
   throw store::StorageError(ErrorKind::kInternal,
                             "the stored raw samples of calibration " + std::string(calibration_id) +
                                 " are damaged (" + why + "); restore them from a backup",
                             0);
+}
+
+void Inflate(std::string& bytes, std::string_view stored, std::size_t size,
+             std::string_view calibration_id) {
+  bytes.resize(size);
+  uLongf len = static_cast<uLongf>(size);
+  const int rc =
+      uncompress(reinterpret_cast<Bytef*>(bytes.data()), &len,
+                 reinterpret_cast<const Bytef*>(stored.data()), static_cast<uLong>(stored.size()));
+  if (rc != Z_OK) Corrupt(calibration_id, std::string("zlib: ") + zError(rc));
+  bytes.resize(len);
+}
+
+void Unzstd(std::string& bytes, std::string_view stored, std::size_t size,
+            std::string_view calibration_id) {
+  const unsigned long long declared = ZSTD_getFrameContentSize(stored.data(), stored.size());
+  if (declared == ZSTD_CONTENTSIZE_ERROR) Corrupt(calibration_id, "zstd: not a zstd frame");
+  if (declared != ZSTD_CONTENTSIZE_UNKNOWN && declared != size) {
+    Corrupt(calibration_id, "wrong length");
+  }
+  bytes.resize(size);
+  const std::size_t len = ZSTD_decompress(bytes.data(), size, stored.data(), stored.size());
+  if (ZSTD_isError(len) != 0) {
+    Corrupt(calibration_id, std::string("zstd: ") + ZSTD_getErrorName(len));
+  }
+  bytes.resize(len);
 }
 
 }  // namespace
@@ -27,33 +58,30 @@ EncodedRaw EncodeRaw(std::string_view bytes, std::string_view content_encoding) 
   const bool already_compressed = !(content_encoding.empty() || content_encoding == "identity");
   if (already_compressed || bytes.size() < 64) return out;
 
-  uLongf len = compressBound(static_cast<uLong>(bytes.size()));
-  out.deflated_bytes.resize(len);
-  const int rc = compress2(reinterpret_cast<Bytef*>(out.deflated_bytes.data()), &len,
-                           reinterpret_cast<const Bytef*>(bytes.data()),
-                           static_cast<uLong>(bytes.size()), kDeflateLevel);
-  if (rc != Z_OK || len >= bytes.size()) {
-    out.deflated_bytes.clear();
-    return out;
-  }
-  out.deflated_bytes.resize(len);
+  // Not a std::string of the bound's size: zero-filling it would touch (and fault in) more
+  // pages than the body has, where the frame needs about a fourth of them; the copy of the
+  // frame costs less (storage_benchmark, BM_RawCompress buffer:0 against buffer:1).
+  const std::size_t bound = ZSTD_compressBound(bytes.size());
+  const auto scratch = std::make_unique_for_overwrite<char[]>(bound);
+  const std::size_t len =
+      ZSTD_compress(scratch.get(), bound, bytes.data(), bytes.size(), kZstdLevel);
+  if (ZSTD_isError(len) != 0 || len >= bytes.size()) return out;
+  out.deflated_bytes.assign(scratch.get(), len);
   out.deflated = true;
   return out;
 }
 
-std::string DecodeRaw(bool deflated, std::string_view stored, std::size_t size,
+std::string DecodeRaw(std::string_view codec, std::string_view stored, std::size_t size,
                       std::string_view sha256_hex, std::string_view calibration_id) {
   std::string bytes;
-  if (!deflated) {
+  if (codec == kCodecIdentity) {
     bytes.assign(stored);
+  } else if (codec == kCodecZstd) {
+    Unzstd(bytes, stored, size, calibration_id);
+  } else if (codec == kCodecZlib) {
+    Inflate(bytes, stored, size, calibration_id);
   } else {
-    bytes.resize(size);
-    uLongf len = static_cast<uLongf>(size);
-    const int rc = uncompress(reinterpret_cast<Bytef*>(bytes.data()), &len,
-                              reinterpret_cast<const Bytef*>(stored.data()),
-                              static_cast<uLong>(stored.size()));
-    if (rc != Z_OK) Corrupt(calibration_id, std::string("zlib: ") + zError(rc));
-    bytes.resize(len);
+    Corrupt(calibration_id, "unknown codec '" + std::string(codec) + "'");
   }
   if (bytes.size() != size) Corrupt(calibration_id, "wrong length");
   if (Sha256Hex(bytes) != sha256_hex) Corrupt(calibration_id, "SHA-256 mismatch");

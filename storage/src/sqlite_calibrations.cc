@@ -117,14 +117,14 @@ void InsertCalibrationRow(Connection& w, const store::NewCalibration& c,
   st.Run();
 }
 
-/// The raw-samples row of calibration `seq`: the body as received, deflated or not.
+/// The raw-samples row of calibration `seq`: the body as received, compressed or not.
 void InsertRawRow(Connection& w, std::int64_t seq, const store::RawSamples& s,
                   const EncodedRaw& raw) {
   Statement st = w.Prepare(kInsertRaw);
   st.Bind(1, seq)
       .BindText(2, s.content_type)
       .BindText(3, s.content_encoding)
-      .BindText(4, raw.deflated ? "zlib" : "identity")
+      .BindText(4, CodecOf(raw))
       .Bind(5, static_cast<std::int64_t>(s.bytes.size()))
       .BindText(6, raw.sha256_hex)
       .BindBlob(7, raw.deflated ? std::string_view(raw.deflated_bytes) : std::string_view(s.bytes))
@@ -225,8 +225,8 @@ std::optional<store::RawSamples> SqliteStore::FindRawSamples(std::string_view ca
   store::RawSamples raw;
   raw.content_type = st.Text(0);
   raw.content_encoding = st.Text(1);
-  raw.bytes = DecodeRaw(st.Text(2) == "zlib", st.Blob(5), static_cast<std::size_t>(st.Int(3)),
-                        st.Text(4), calibration_id);
+  raw.bytes = DecodeRaw(st.Text(2), st.Blob(5), static_cast<std::size_t>(st.Int(3)), st.Text(4),
+                        calibration_id);
   return raw;
 }
 

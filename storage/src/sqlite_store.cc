@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <cstdint>
 #include <filesystem>
 
 #include "magcal/storage/migrations.h"
@@ -24,7 +25,10 @@ bool IsMemoryPath(const std::string& path) { return path == ":memory:"; }
 
 // Brings the database to LatestSchemaVersion(), one migration per transaction. Each step
 // reads user_version inside BEGIN IMMEDIATE, so two processes opening the same new file
-// cannot both apply a migration.
+// cannot both apply a migration. Each step also increments the schema cookie (PRAGMA
+// schema_version): a migration that rewrites sqlite_schema itself (0003_zstd_codec.sql,
+// writable_schema) does not change it, and other connections to the file would go on with
+// the old schema; after DDL, one more increment only makes them reload it once more.
 void Migrate(Connection& c, const std::string& path) {
   const int latest = LatestSchemaVersion();
   for (;;) {
@@ -40,6 +44,8 @@ void Migrate(Connection& c, const std::string& path) {
     const Migration& m = Migrations()[static_cast<std::size_t>(version)];
     try {
       c.Exec(std::string(m.sql).c_str());
+      const std::int64_t cookie = c.QueryInt("PRAGMA schema_version");
+      c.Exec(("PRAGMA schema_version = " + std::to_string(cookie + 1)).c_str());
       c.Exec(("PRAGMA user_version = " + std::to_string(m.version)).c_str());
     } catch (const store::StorageError& e) {
       throw store::StorageError(

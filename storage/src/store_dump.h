@@ -4,10 +4,11 @@
 // (SqliteDumpSource) and written to an empty PostgreSQL database row by row
 // (PostgresDumpTarget), keeping everything the public interface cannot recreate: ids,
 // sequence numbers (page tokens name them), versions, stored times, raw sample blobs as
-// stored (deflated or not), idempotency answers, and API keys' salted hashes.
+// stored (compressed or not), idempotency answers, and API keys' salted hashes.
 //
-// Both schemas have the same tables and columns (storage/migrations/0001_initial.sql,
-// 0002_api_keys.sql and storage/migrations/postgresql/0001_initial.sql). Rows compare with ==.
+// Both schemas have the same tables, columns and codec names (storage/migrations/0001_initial.sql,
+// 0002_api_keys.sql, 0003_zstd_codec.sql and storage/migrations/postgresql/0001_initial.sql,
+// 0002_zstd_codec.sql). Rows compare with ==.
 
 #include <array>
 #include <cstdint>
@@ -53,7 +54,8 @@ struct CalibrationRow {
   [[nodiscard]] const std::string& document() const { return texts[9]; }
 };
 
-/// A row of `raw_samples`: the blob as stored (zlib-deflated when codec is "zlib").
+/// A row of `raw_samples`: the blob as stored ("zstd": one zstd frame, "zlib": zlib format,
+/// "identity": as received), copied as is.
 struct RawRow {
   std::int64_t calibration_seq = 0;
   std::string content_type;

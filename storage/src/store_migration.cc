@@ -81,8 +81,8 @@ void VerifyCalibration(dump::PostgresDumpTarget& target, const CalibrationRow& r
   if (!(*got_raw == raw)) Mismatch("the raw samples of " + name + " differ from the source's");
   // The bytes as received, restored from the target, must have the source's SHA-256.
   try {
-    (void)DecodeRaw(got_raw->codec == "zlib", got_raw->data,
-                    static_cast<std::size_t>(got_raw->size_bytes), raw.sha256, row.id());
+    (void)DecodeRaw(got_raw->codec, got_raw->data, static_cast<std::size_t>(got_raw->size_bytes),
+                    raw.sha256, row.id());
   } catch (const std::exception& e) {
     Mismatch("the raw samples of " + name + " read back from the target: " + e.what());
   }

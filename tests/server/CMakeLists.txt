@@ -39,7 +39,7 @@ magcal_add_test(magcal_server_replicas_test
 magcal_add_test(magcal_server_migrate_store_test
   SOURCES server_migrate_store_test.cc
   LIBS magcal_test_support magcal_postgres_test_server magcal::wire magcal::core
-       nlohmann_json::nlohmann_json SQLite::SQLite3
+       nlohmann_json::nlohmann_json SQLite::SQLite3 ZLIB::ZLIB
   COST 15)
 
 # Issue 15: a /metrics scrape parsed by Prometheus' own text parser. python3-prometheus-client

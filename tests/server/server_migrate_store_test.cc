@@ -3,9 +3,10 @@
 // (one revoked); every resource is recorded over HTTP; after the migration a server on the
 // PostgreSQL database (tests/storage/postgres_test_server.h, loopback only) must answer every
 // one identically (bodies, ETags, content types, page tokens), authenticate the same keys,
-// replay an idempotent retry and give a new calibration the next version. A second migration
-// into the now non-empty database, and a source that is no database, fail clearly and change
-// nothing. Every loop is bounded.
+// replay an idempotent retry and give a new calibration the next version; raw samples stored
+// by earlier versions as zlib rows are carried as they are, next to the zstd rows. A second
+// migration into the now non-empty database, and a source that is no database, fail clearly and
+// change nothing. Every loop is bounded.
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
@@ -17,6 +18,8 @@
 #include <vector>
 
 #include "calibration_bodies.h"
+#include "legacy_zlib.h"
+#include "magcal/common/digest.h"
 #include "magcal/testing/server_process.h"
 #include "postgres_test_server.h"
 
@@ -167,8 +170,37 @@ class MigrateStore : public ::testing::Test {
   std::map<std::string, std::string> before_;
 };
 
+/// Turns the raw samples of the first calibration into a row as versions before schema 3 wrote
+/// it (codec 'zlib', the body deflated at level 1), by SQL with the immutability trigger lifted.
+void MakeFirstRawRowZlib(const std::string& db, const std::string& id, const std::string& body) {
+  sqlite3* handle = nullptr;
+  ASSERT_EQ(sqlite3_open(db.c_str(), &handle), SQLITE_OK);
+  const std::string where = "WHERE calibration_seq = (SELECT seq FROM calibrations WHERE id = '" +
+                            id + "') AND codec = 'zstd' AND sha256 = '" + Sha256Hex(body) + "'";
+  const std::string sql =
+      "DROP TRIGGER raw_samples_are_immutable;"
+      "UPDATE raw_samples SET codec = 'zlib', data = X'" +
+      storage::testing::Hex(storage::testing::OldZlib(body)) + "' " + where +
+      ";CREATE TRIGGER raw_samples_are_immutable BEFORE UPDATE ON raw_samples "
+      "BEGIN SELECT RAISE(ABORT, 'raw samples are immutable'); END;";
+  EXPECT_EQ(sqlite3_exec(handle, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK)
+      << sqlite3_errmsg(handle);
+  sqlite3_stmt* st = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(handle,
+                               "SELECT group_concat(codec, ',') FROM (SELECT codec FROM "
+                               "raw_samples ORDER BY calibration_seq)",
+                               -1, &st, nullptr),
+            SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
+  EXPECT_EQ(std::string(reinterpret_cast<const char*>(sqlite3_column_text(st, 0))),
+            "zlib,zstd,zstd,zstd,zstd,zstd");
+  sqlite3_finalize(st);
+  sqlite3_close(handle);
+}
+
 TEST_F(MigrateStore, EveryResourceIsIdenticalOnPostgresAfterTheMigration) {
   ASSERT_NO_FATAL_FAILURE(StoreOnSqlite());
+  ASSERT_NO_FATAL_FAILURE(MakeFirstRawRowZlib(db_, ids_.front(), posted_.front().body));
   const RunResult m = Migrate();
   ASSERT_EQ(m.exit_code, 0) << m.err;
   std::printf("%s", m.out.c_str());

@@ -1,7 +1,10 @@
 # tests of storage
 magcal_add_test(storage_test
   SOURCES sqlite_store_test.cc store_behaviour_test.cc migration_test.cc timestamp_test.cc
-  LIBS magcal::storage magcal_test_support SQLite::SQLite3)
+          raw_codec_test.cc
+  LIBS magcal::storage magcal_test_support SQLite::SQLite3 ZLIB::ZLIB)
+# raw_codec_test.cc tests the store's private codec (storage/src/raw_codec.h) directly.
+target_include_directories(storage_test PRIVATE ${PROJECT_SOURCE_DIR}/storage/src)
 magcal_add_test(storage_concurrency_test
   SOURCES concurrency_test.cc
   LIBS magcal::storage magcal_test_support Threads::Threads)
@@ -19,5 +22,5 @@ target_link_libraries(magcal_postgres_test_server
   PRIVATE magcal::options magcal::core PkgConfig::LIBPQ)
 magcal_add_test(storage_postgres_test
   SOURCES postgres_store_test.cc postgres_replica_test.cc store_behaviour_test.cc
-  LIBS magcal::storage magcal_postgres_test_server PkgConfig::LIBPQ Threads::Threads
+  LIBS magcal::storage magcal_postgres_test_server PkgConfig::LIBPQ Threads::Threads ZLIB::ZLIB
   COST 20)

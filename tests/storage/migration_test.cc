@@ -1,11 +1,12 @@
-// Schema migrations: from an empty database, from an older schema, and the refusal of a
-// database written by a newer magcal.
+// Schema migrations: from an empty database, from an older schema (version 2's zlib rows
+// readable after 0003 admits zstd), and the refusal of a database written by a newer magcal.
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
 #include <fstream>
 
+#include "legacy_zlib.h"
 #include "magcal/storage/migrations.h"
 #include "magcal/storage/sqlite_store.h"
 #include "store_test_util.h"
@@ -25,6 +26,21 @@ int UserVersion(const std::string& path) {
   return v;
 }
 
+/// The first value of the first row of `sql` on a connection of its own, as text.
+std::string QueryRaw(const std::string& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  EXPECT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  EXPECT_EQ(sqlite3_prepare_v2(db, sql.c_str(), -1, &st, nullptr), SQLITE_OK) << sqlite3_errmsg(db);
+  std::string out;
+  if (sqlite3_step(st) == SQLITE_ROW && sqlite3_column_text(st, 0) != nullptr) {
+    out = reinterpret_cast<const char*>(sqlite3_column_text(st, 0));
+  }
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+  return out;
+}
+
 void ExecRaw(const std::string& path, const std::string& sql) {
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
@@ -42,8 +58,10 @@ TEST(Migrations, AreNumberedConsecutivelyFromOne) {
   for (std::size_t i = 0; i < all.size(); ++i) {
     EXPECT_EQ(all[i].version, static_cast<int>(i + 1));
     EXPECT_EQ(std::stoi(std::string(all[i].name.substr(0, 4))), all[i].version);
-    EXPECT_NE(all[i].sql.find("CREATE TABLE"), std::string_view::npos);
+    EXPECT_NE(all[i].sql.find(';'), std::string_view::npos) << all[i].name;
   }
+  EXPECT_NE(all[0].sql.find("CREATE TABLE raw_samples"), std::string_view::npos);
+  EXPECT_NE(all[1].sql.find("CREATE TABLE api_keys"), std::string_view::npos);
 }
 
 TEST(Migrations, BringAnEmptyFileToTheLatestSchema) {
@@ -79,6 +97,90 @@ TEST(Migrations, UpgradeAVersionOneDatabaseKeepingItsData) {
                                  std::nullopt)
                 .calibration.version,
             1);
+}
+
+// A file as magcal wrote it at schema version 2 (`sql_0001` as the schema's first migration),
+// with one calibration whose raw samples `body` are a zlib row.
+void WriteVersionTwoFile(const std::string& path, std::string_view sql_0001,
+                         const std::string& body) {
+  ExecRaw(path, std::string(sql_0001) + ";" + std::string(Migrations()[1].sql) +
+                    "; PRAGMA user_version = 2;" +
+                    testing::OldCalibrationSql("OLD-2", "old-zlib-1", body, Sha256Hex(body),
+                                               "X'" + testing::Hex(testing::OldZlib(body)) + "'"));
+}
+
+TEST(Migrations, UpgradeAVersionTwoDatabaseKeepingItsZlibRowsReadableAndAdmittingZstd) {
+  testing::TempDir dir;
+  const std::string path = dir / "v2.db";
+  const std::string old_body = testing::SampleCsv(11, 3000);
+  WriteVersionTwoFile(path, Migrations()[0].sql, old_body);
+  ASSERT_EQ(UserVersion(path), 2);
+  // A connection that had the file open before the upgrade, with the old schema loaded.
+  sqlite3* early = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &early), SQLITE_OK);
+  sqlite3_busy_timeout(early, 5000);
+  ASSERT_EQ(sqlite3_exec(early, "SELECT count(*) FROM raw_samples", nullptr, nullptr, nullptr),
+            SQLITE_OK);
+
+  auto store = SqliteStore::Open({path, 1, 1000});
+  EXPECT_EQ(store->SchemaVersion(), LatestSchemaVersion());
+  const auto old = store->FindRawSamples("old-zlib-1");
+  ASSERT_TRUE(old);
+  EXPECT_TRUE(old->bytes == old_body);
+  const std::string new_body = testing::SampleCsv(12, 3000);
+  auto c = testing::MakeCalibration("OLD-2", true, 12);
+  c.samples.bytes = new_body;
+  const auto added = store->AddCalibration(c, testing::Render, std::nullopt).calibration;
+  EXPECT_TRUE(store->FindRawSamples(added.id)->bytes == new_body);
+  EXPECT_EQ(QueryRaw(path,
+                     "SELECT group_concat(codec, ',') FROM (SELECT codec FROM "
+                     "raw_samples ORDER BY calibration_seq)"),
+            "zlib,zstd");
+  EXPECT_NE(QueryRaw(path, "SELECT sql FROM sqlite_schema WHERE name = 'raw_samples'")
+                .find("CHECK (codec IN ('identity', 'zlib', 'zstd'))"),
+            std::string::npos);
+  EXPECT_EQ(store->IntegrityCheck(), "ok");
+
+  // The early connection sees the new constraint too (the runner bumped the schema cookie),
+  // and the constraint still refuses other names.
+  const auto insert = [&](const std::string& codec) {
+    const std::string sql =
+        "BEGIN; INSERT INTO raw_samples VALUES ((SELECT max(seq) + 1 FROM "
+        "calibrations), 'text/csv', '', '" +
+        codec + "', 0, 'x', X''); ROLLBACK;";
+    const int rc = sqlite3_exec(early, sql.c_str(), nullptr, nullptr, nullptr);
+    sqlite3_exec(early, "ROLLBACK", nullptr, nullptr, nullptr);
+    return rc;
+  };
+  EXPECT_EQ(insert("zstd"), SQLITE_OK) << sqlite3_errmsg(early);
+  EXPECT_EQ(insert("lz4"), SQLITE_CONSTRAINT);
+  sqlite3_close(early);
+}
+
+TEST(Migrations, AZstdMigrationThatCannotFindTheCodecConstraintChangesNothing) {
+  // A version-2 file whose raw_samples text is not 0001_initial.sql's (edited by hand): the
+  // migration must fail, name itself, and leave the file at version 2.
+  testing::TempDir dir;
+  const std::string path = dir / "edited.db";
+  std::string sql_0001(Migrations()[0].sql);
+  const std::string line = "codec TEXT NOT NULL CHECK (codec IN ('identity', 'zlib')),";
+  const std::size_t at = sql_0001.find(line);
+  ASSERT_NE(at, std::string::npos);
+  sql_0001.replace(at, line.size(), "codec TEXT NOT NULL CHECK (codec IN ('zlib', 'identity')),");
+  WriteVersionTwoFile(path, sql_0001, testing::SampleCsv(1, 100));
+  const std::string schema_before =
+      QueryRaw(path, "SELECT group_concat(sql, ';') FROM sqlite_schema");
+  try {
+    SqliteStore::Open({path, 1, 1000});
+    FAIL() << "the migration succeeded without finding the constraint";
+  } catch (const store::StorageError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("migration 0003_zstd_codec"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("raw_samples_admits_zstd"), std::string::npos) << msg;
+  }
+  EXPECT_EQ(UserVersion(path), 2);
+  EXPECT_EQ(QueryRaw(path, "SELECT group_concat(sql, ';') FROM sqlite_schema"), schema_before);
+  EXPECT_EQ(QueryRaw(path, "PRAGMA integrity_check"), "ok");
 }
 
 TEST(Migrations, RefuseADatabaseNewerThanThisBinaryNamingBothVersions) {

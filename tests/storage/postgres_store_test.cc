@@ -12,6 +12,7 @@
 #include <chrono>
 #include <thread>
 
+#include "legacy_zlib.h"
 #include "magcal/storage/migrations.h"
 #include "postgres_test_server.h"
 #include "store_backend.h"
@@ -69,6 +70,20 @@ RawAnswer RawExec(const std::string& conninfo, const char* sql,
   return a;
 }
 
+// Several SQL statements in one implicit transaction (the simple query protocol); answers the
+// error message, "" on success.
+std::string RawScript(const std::string& conninfo, const std::string& sql) {
+  PGconn* c = PQconnectdb(conninfo.c_str());
+  EXPECT_EQ(PQstatus(c), CONNECTION_OK) << PQerrorMessage(c);
+  PGresult* r = PQexec(c, sql.c_str());
+  const ExecStatusType status = PQresultStatus(r);
+  std::string error;
+  if (status != PGRES_COMMAND_OK && status != PGRES_TUPLES_OK) error = PQerrorMessage(c);
+  PQclear(r);
+  PQfinish(c);
+  return error;
+}
+
 class PostgresStoreTest : public PostgresDatabaseTest {};
 
 TEST(PostgresMigrations, AreNumberedConsecutivelyFromOne) {
@@ -85,6 +100,10 @@ TEST(PostgresMigrations, AreNumberedConsecutivelyFromOne) {
                            "CREATE TABLE api_keys", "BEFORE UPDATE OR DELETE ON calibrations"}) {
     EXPECT_NE(all[0].sql.find(part), std::string_view::npos) << part;
   }
+  // The second lets raw_samples.codec be 'zstd'.
+  ASSERT_GE(all.size(), 2u);
+  EXPECT_NE(all[1].sql.find("CHECK (codec IN ('identity', 'zlib', 'zstd'))"),
+            std::string_view::npos);
 }
 
 TEST_F(PostgresStoreTest, MigratesAnEmptyDatabaseOnceAndRecordsTheVersion) {
@@ -150,6 +169,62 @@ TEST_F(PostgresStoreTest, StoredRowsCannotBeChangedOrDeletedEvenWithSql) {
                     {key.token.substr(17)})
                 .value,
             "0");
+}
+
+// A database as magcal left it at schema version 1, with a calibration whose raw samples are
+// a zlib row: 0002_zstd_codec upgrades it, the zlib row reads back byte-identical, new rows
+// are zstd and read back too, and the constraint still refuses other codec names.
+TEST_F(PostgresStoreTest, UpgradesAVersionOneDatabaseKeepingItsZlibRowsReadable) {
+  const std::string old_body = SampleCsv(21, 3000);
+  ASSERT_EQ(RawScript(conninfo_,
+                      "CREATE TABLE magcal_schema_version (version integer PRIMARY KEY, name "
+                      "text NOT NULL, applied_at timestamptz NOT NULL DEFAULT now());" +
+                          std::string(PostgresMigrations()[0].sql) +
+                          ";INSERT INTO magcal_schema_version (version, name) VALUES (1, "
+                          "'0001_initial');" +
+                          OldCalibrationSql("OLD-PG", "old-zlib-pg", old_body, Sha256Hex(old_body),
+                                            "decode('" + Hex(OldZlib(old_body)) + "', 'hex')")),
+            "");
+  auto store = OpenOn(conninfo_);
+  EXPECT_EQ(store->SchemaVersion(), PostgresLatestSchemaVersion());
+  EXPECT_EQ(RawExec(conninfo_, "SELECT max(name) FROM magcal_schema_version").value,
+            "0002_zstd_codec");
+  const auto old = store->FindRawSamples("old-zlib-pg");
+  ASSERT_TRUE(old);
+  EXPECT_TRUE(old->bytes == old_body);
+  auto c = MakeCalibration("OLD-PG", true, 22);
+  c.samples.bytes = SampleCsv(22, 3000);
+  const auto added = store->AddCalibration(c, Render, std::nullopt).calibration;
+  EXPECT_TRUE(store->FindRawSamples(added.id)->bytes == c.samples.bytes);
+  EXPECT_EQ(RawExec(conninfo_,
+                    "SELECT string_agg(codec, ',' ORDER BY calibration_seq) FROM "
+                    "raw_samples")
+                .value,
+            "zlib,zstd");
+  // 23514 check_violation (checked before the foreign key, which would fail too).
+  EXPECT_EQ(
+      RawExec(conninfo_, "INSERT INTO raw_samples VALUES (999, 'text/csv', '', 'lz4', 0, 'x', '')")
+          .sqlstate,
+      "23514");
+}
+
+// A damaged zstd blob (edited with the immutability trigger disabled) is reported, not served.
+TEST_F(PostgresStoreTest, ADamagedZstdBlobIsReportedAsDamaged) {
+  auto store = OpenOn(conninfo_);
+  const auto a = store->AddCalibration(MakeCalibration("D", true, 1), Render, std::nullopt);
+  ASSERT_EQ(RawScript(conninfo_,
+                      "ALTER TABLE raw_samples DISABLE TRIGGER raw_samples_are_immutable;"
+                      "UPDATE raw_samples SET data = substring(data FROM 1 FOR length(data) / "
+                      "2) WHERE codec = 'zstd';"
+                      "ALTER TABLE raw_samples ENABLE TRIGGER raw_samples_are_immutable;"),
+            "");
+  try {
+    (void)store->FindRawSamples(a.calibration.id);
+    ADD_FAILURE() << "a damaged blob was served";
+  } catch (const store::StorageError& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::kInternal);
+    EXPECT_NE(std::string(e.what()).find("are damaged (zstd: "), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(PostgresStoreTest, BackupSaysToUsePgDump) {

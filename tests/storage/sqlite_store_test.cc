@@ -9,6 +9,7 @@
 #include <cmath>
 #include <set>
 
+#include "legacy_zlib.h"
 #include "magcal/storage/migrations.h"
 #include "store_backend.h"
 #include "store_test_util.h"
@@ -96,6 +97,47 @@ TEST_P(SqliteStoreTest, StoredRowsCannotBeChangedOrDeletedEvenWithSql) {
   sqlite3_finalize(st);
   sqlite3_close(db);
   EXPECT_EQ(store_->FindCalibration(a.id)->parameters.model.matrix(0, 0), 1.0);
+}
+
+// Raw rows edited by SQL on the file (the immutability trigger dropped first): a zlib row as
+// versions before schema 3 wrote it reads back byte-identical; a damaged zstd blob is
+// reported as damaged, never served.
+TEST_P(SqliteStoreTest, ZlibRowsReadBackAndDamagedZstdBlobsAreReported) {
+  if (!OnFile()) GTEST_SKIP() << "needs a second connection to the same database";
+  auto c = MakeCalibration("Z", true, 1);
+  c.samples.bytes = testing::SampleCsv(4, 4000);
+  const auto a = store_->AddCalibration(c, Render, std::nullopt).calibration;
+  const auto b = Add("Z", true, 2).calibration;
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+  sqlite3_busy_timeout(db, 5000);
+  const auto exec = [&](const std::string& sql) {
+    EXPECT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK)
+        << sql.substr(0, 200) << ": " << sqlite3_errmsg(db);
+  };
+  const std::string seq_of_a = "(SELECT seq FROM calibrations WHERE id = '" + a.id + "')";
+  const std::string seq_of_b = "(SELECT seq FROM calibrations WHERE id = '" + b.id + "')";
+  exec("DROP TRIGGER raw_samples_are_immutable");
+  exec("UPDATE raw_samples SET codec = 'zlib', data = X'" +
+       testing::Hex(testing::OldZlib(c.samples.bytes)) + "' WHERE calibration_seq = " + seq_of_a);
+  // Half of b's zstd frame.
+  exec(
+      "UPDATE raw_samples SET data = substr(data, 1, length(data) / 2) WHERE codec = 'zstd' "
+      "AND calibration_seq = " +
+      seq_of_b);
+  sqlite3_close(db);
+
+  EXPECT_TRUE(store_->FindRawSamples(a.id)->bytes == c.samples.bytes);
+  try {
+    (void)store_->FindRawSamples(b.id);
+    ADD_FAILURE() << "a damaged blob was served";
+  } catch (const store::StorageError& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::kInternal);
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("the stored raw samples of calibration " + b.id + " are damaged (zstd: "),
+              std::string::npos)
+        << msg;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(
