@@ -9,7 +9,11 @@ endfunction()
 magcal_add_benchmark(field_benchmark SOURCES field_benchmark.cc LIBS magcal::core)
 magcal_add_benchmark(estimate_benchmark SOURCES estimate_benchmark.cc LIBS magcal::core)
 magcal_add_benchmark(staged_benchmark SOURCES staged_benchmark.cc LIBS magcal::core)
-magcal_add_benchmark(storage_benchmark SOURCES storage_benchmark.cc LIBS magcal::storage)
+# The codec cases call zlib and libzstd directly, and the store's private EncodeRaw
+# (storage/src/raw_codec.h), on bodies the simulator and the wire make.
+magcal_add_benchmark(storage_benchmark SOURCES storage_benchmark.cc
+  LIBS magcal::storage magcal::core magcal::wire ZLIB::ZLIB PkgConfig::ZSTD)
+target_include_directories(storage_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/storage/src)
 magcal_add_benchmark(magcal-http-make-body SOURCES http_make_body.cc LIBS magcal::core magcal::wire)
 magcal_add_benchmark(wire_benchmark SOURCES wire_benchmark.cc LIBS magcal::core magcal::wire)
 add_executable(wire_peak_rss wire_peak_rss.cc)

@@ -1,18 +1,30 @@
 // Storage benchmarks (docs/benchmarks.md, section "Storage (SQLite)"):
 //  - storing one calibration with ~390 000 raw samples (a ~25 MB CSV body, the size of a
 //    station's full paper protocol), durable (WAL, synchronous=FULL) on a file;
-//  - reading the current parameter set of a sensor (target >= 50 000 reads/s, one thread).
+//  - reading the current parameter set of a sensor (target >= 50 000 reads/s, one thread);
+//  - the raw-sample codec alone (issue 16): zlib level 1 (what the store wrote up to schema
+//    version 2) against zstd at several levels, compressing and decompressing the paper
+//    protocol's body, both repetitions, outputs rounded to 1 uV, as JSON and as CSV (made as
+//    tests/benchmarks/http_make_body.cc makes it). Counters: MB_per_s (of the body as
+//    received, 1 MB = 10^6 bytes) and ratio (received / stored).
 
 #include <benchmark/benchmark.h>
 #include <unistd.h>
+#include <zlib.h>
+#include <zstd.h>
 
+#include <array>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <random>
 #include <string>
 
 #include "magcal/common/digest.h"
+#include "magcal/sim/simulator.h"
 #include "magcal/storage/sqlite_store.h"
+#include "magcal/wire/calibration_request.h"
+#include "raw_codec.h"
 
 namespace {
 
@@ -123,6 +135,189 @@ void BM_ReadCurrentParameters(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_ReadCurrentParameters);
+
+// ---------------------------------------------------------------- the raw-sample codec
+
+// The body of tests/benchmarks/http_make_body.cc with 2 repetitions: kJson (~44 MB) or kCsv.
+enum BodyFormat : std::int64_t { kJson = 0, kCsv = 1 };
+
+const std::string& ProtocolBody(std::int64_t format) {
+  static const std::array<std::string, 2> bodies = [] {
+    magcal::sim::SimulationOptions o = magcal::sim::SimulationOptions::ScenarioA();
+    o.evaluation_repetition = true;
+    magcal::sim::Simulation s = magcal::sim::SimulateProtocol(magcal::sim::ErrorProfile{}, o);
+    for (magcal::Sample& row : s.table.rows) row.v = (row.v * 1e6).array().round() / 1e6;
+    magcal::wire::CalibrationRequest r;
+    r.station_id = "bench";
+    r.site = {30.67, 104.06, 500.0, "2020-01-01"};
+    r.reference.model = "igrf13";
+    r.method = "auto";
+    r.table = s.table;
+    return std::array<std::string, 2>{magcal::wire::RenderCalibrationJson(r),
+                                      magcal::wire::RenderSamplesCsv(r.table)};
+  }();
+  return bodies[static_cast<std::size_t>(format)];
+}
+
+enum class Codec { kZlib, kZstd };
+
+// Where the compressed bytes go, each call: kZeroed, a std::string of the bound's size (zero
+// filled, so every page of ~1.1x the body is touched and faulted in: what EncodeRaw did up
+// to schema version 2); kUninitialized, a buffer of the bound's size that only the codec
+// writes, copied into a string of the stored size (EncodeRaw since); kReused, one buffer for
+// every call (the codec's own speed, as `zstd -b` measures it).
+enum Buffer : std::int64_t { kZeroed = 0, kUninitialized = 1, kReused = 2 };
+
+std::size_t Bound(Codec codec, std::size_t size) {
+  return codec == Codec::kZlib ? compressBound(static_cast<uLong>(size)) : ZSTD_compressBound(size);
+}
+
+// The compressed size, or 0 on failure.
+std::size_t CompressInto(Codec codec, int level, std::string_view in, char* out, std::size_t cap) {
+  if (codec == Codec::kZlib) {
+    uLongf len = static_cast<uLongf>(cap);
+    return compress2(reinterpret_cast<Bytef*>(out), &len, reinterpret_cast<const Bytef*>(in.data()),
+                     static_cast<uLong>(in.size()), level) == Z_OK
+               ? len
+               : 0;
+  }
+  const std::size_t len = ZSTD_compress(out, cap, in.data(), in.size(), level);
+  return ZSTD_isError(len) != 0 ? 0 : len;
+}
+
+std::string Compress(Codec codec, int level, std::string_view in) {
+  std::string out(Bound(codec, in.size()), '\0');
+  out.resize(CompressInto(codec, level, in, out.data(), out.size()));
+  return out;
+}
+
+std::string Decompress(Codec codec, std::string_view in, std::size_t size) {
+  std::string out(size, '\0');
+  if (codec == Codec::kZlib) {
+    uLongf len = static_cast<uLongf>(size);
+    if (uncompress(reinterpret_cast<Bytef*>(out.data()), &len,
+                   reinterpret_cast<const Bytef*>(in.data()),
+                   static_cast<uLong>(in.size())) != Z_OK) {
+      return {};
+    }
+    out.resize(len);
+  } else {
+    const std::size_t len = ZSTD_decompress(out.data(), out.size(), in.data(), in.size());
+    if (ZSTD_isError(len) != 0) return {};
+    out.resize(len);
+  }
+  return out;
+}
+
+void SetCodecCounters(benchmark::State& state, const std::string& body, std::size_t stored) {
+  state.counters["MB_per_s"] = benchmark::Counter(static_cast<double>(body.size()) / 1e6,
+                                                  benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["ratio"] = static_cast<double>(body.size()) / static_cast<double>(stored);
+  state.counters["body_MB"] = static_cast<double>(body.size()) / 1e6;
+}
+
+// Args: body format, level, buffer.
+void BM_RawCompress(benchmark::State& state, Codec codec) {
+  const std::string& body = ProtocolBody(state.range(0));
+  const int level = static_cast<int>(state.range(1));
+  const auto buffer = static_cast<Buffer>(state.range(2));
+  const std::size_t bound = Bound(codec, body.size());
+  std::unique_ptr<char[]> reused;
+  if (buffer == kReused) reused = std::make_unique<char[]>(bound);
+  std::size_t stored = 0;
+  for (auto _ : state) {
+    if (buffer == kZeroed) {
+      const std::string packed = Compress(codec, level, body);
+      stored = packed.size();
+      benchmark::DoNotOptimize(packed.data());
+    } else if (buffer == kUninitialized) {
+      const auto scratch = std::make_unique_for_overwrite<char[]>(bound);
+      const std::string packed(scratch.get(),
+                               CompressInto(codec, level, body, scratch.get(), bound));
+      stored = packed.size();
+      benchmark::DoNotOptimize(packed.data());
+    } else {
+      stored = CompressInto(codec, level, body, reused.get(), bound);
+      benchmark::DoNotOptimize(reused.get());
+    }
+    if (stored == 0) state.SkipWithError("compression failed");
+  }
+  SetCodecCounters(state, body, stored);
+}
+
+// Args: body format, level. Into a new string of the body's size each call, as DecodeRaw does.
+void BM_RawDecompress(benchmark::State& state, Codec codec) {
+  const std::string& body = ProtocolBody(state.range(0));
+  const std::string packed = Compress(codec, static_cast<int>(state.range(1)), body);
+  if (Decompress(codec, packed, body.size()) != body) state.SkipWithError("round trip differs");
+  for (auto _ : state) {
+    const std::string back = Decompress(codec, packed, body.size());
+    benchmark::DoNotOptimize(back.data());
+  }
+  SetCodecCounters(state, body, packed.size());
+}
+
+// What the store does before its write lock, SHA-256 included: EncodeRaw (zstd level 1,
+// uninitialized buffer); compare BM_Sha256PlusZlib1Zeroed, what it did up to schema 2.
+void BM_EncodeRaw(benchmark::State& state) {
+  const std::string& body = ProtocolBody(state.range(0));
+  std::size_t stored = 0;
+  for (auto _ : state) {
+    const magcal::storage::EncodedRaw raw = magcal::storage::EncodeRaw(body, "");
+    stored = raw.deflated_bytes.size();
+    benchmark::DoNotOptimize(raw.deflated_bytes.data());
+  }
+  SetCodecCounters(state, body, stored);
+}
+
+void BM_Sha256PlusZlib1Zeroed(benchmark::State& state) {
+  const std::string& body = ProtocolBody(state.range(0));
+  std::size_t stored = 0;
+  for (auto _ : state) {
+    const std::string digest = magcal::Sha256Hex(body);
+    const std::string packed = Compress(Codec::kZlib, 1, body);
+    stored = packed.size();
+    benchmark::DoNotOptimize(packed.data());
+    benchmark::DoNotOptimize(digest.data());
+  }
+  SetCodecCounters(state, body, stored);
+}
+
+// zlib: level 1 is what the store used (level 6 for scale). zstd: a fast negative level,
+// 1 (its fastest positive level), 2 and 3 (its default).
+BENCHMARK_CAPTURE(BM_RawCompress, zlib, Codec::kZlib)
+    ->ArgsProduct({{kJson, kCsv}, {1}, {kZeroed, kUninitialized, kReused}})
+    ->Args({kJson, 6, kZeroed})
+    ->ArgNames({"csv", "level", "buffer"})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_RawCompress, zstd, Codec::kZstd)
+    ->ArgsProduct({{kJson, kCsv}, {-1, 1, 2, 3}, {kZeroed, kUninitialized, kReused}})
+    ->ArgNames({"csv", "level", "buffer"})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_RawDecompress, zlib, Codec::kZlib)
+    ->ArgsProduct({{kJson, kCsv}, {1}})
+    ->ArgNames({"csv", "level"})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
+BENCHMARK_CAPTURE(BM_RawDecompress, zstd, Codec::kZstd)
+    ->ArgsProduct({{kJson, kCsv}, {-1, 1, 3}})
+    ->ArgNames({"csv", "level"})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
+BENCHMARK(BM_EncodeRaw)
+    ->Arg(kJson)
+    ->Arg(kCsv)
+    ->ArgName("csv")
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
+BENCHMARK(BM_Sha256PlusZlib1Zeroed)
+    ->Arg(kJson)
+    ->Arg(kCsv)
+    ->ArgName("csv")
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
 
 }  // namespace
 
