@@ -47,7 +47,8 @@ struct RawSamples {
 /// lets a caller compute it ahead, on another thread, while it parses and solves).
 struct EncodedSamples {
   std::string sha256_hex;  ///< of the bytes as received
-  bool deflated = false;   ///< true: `deflated_bytes` holds the zlib stream; false: as is
+  bool deflated = false;   ///< true: `deflated_bytes` holds the store's compressed form
+                           ///< (a zstd frame, storage/src/raw_codec.h); false: as is
   std::string deflated_bytes;
 };
 
