@@ -53,6 +53,7 @@ add_library(magcal_client_objects OBJECT
   ${PROJECT_SOURCE_DIR}/core/src/common/digest.cc
   ${PROJECT_SOURCE_DIR}/core/src/common/number_format.cc
   ${PROJECT_SOURCE_DIR}/core/src/common/iso_date.cc
+  ${PROJECT_SOURCE_DIR}/core/src/common/memory_advice.cc
   ${PROJECT_SOURCE_DIR}/core/src/common/samples.cc
   ${PROJECT_SOURCE_DIR}/core/src/geomag/site_inputs.cc
   ${PROJECT_SOURCE_DIR}/core/src/model/frames.cc

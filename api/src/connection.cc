@@ -12,6 +12,7 @@
 #include <cstring>
 
 #include "connection_util.h"
+#include "magcal/common/memory_advice.h"
 
 namespace magcal::api::detail {
 
@@ -267,6 +268,7 @@ bool ConnStream::PrefetchBody(std::size_t n, Clock::time_point deadline) {
     // and nothing after the body (a pipelined request) is read into it.
     std::string body;
     body.reserve(n + kBodyPadding);
+    AdviseHugePages(body.data(), body.capacity());
     body.resize(n);
     std::memcpy(body.data(), buf_.data() + pos_, have);
     buf_.swap(body);

@@ -15,7 +15,7 @@ add_library(fuzz_subject_date OBJECT ${core_src}/geomag/site_inputs.cc
 add_library(fuzz_subject_wire OBJECT
   ${wire_src}/validation.cc ${wire_src}/request_common.cc ${wire_src}/request_json.cc
   ${wire_src}/request_csv.cc ${wire_src}/request_csv_table.cc
-  ${core_src}/common/samples.cc ${core_src}/model/site.cc
+  ${core_src}/common/samples.cc ${core_src}/common/memory_advice.cc ${core_src}/model/site.cc
   ${core_src}/estimate/calibration_options.cc)
 add_library(fuzz_subject_query OBJECT ${PROJECT_SOURCE_DIR}/api/src/query.cc)
 foreach(subject date wire query)

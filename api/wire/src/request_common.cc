@@ -1,8 +1,6 @@
 // Format-independent checks of a calibration request, value sets, and the
 // renderers (request JSON, samples CSV) used for content negotiation.
 
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -11,6 +9,7 @@
 #include <unordered_map>
 
 #include "fast_number.h"
+#include "magcal/common/memory_advice.h"
 #include "magcal/common/number_format.h"
 #include "magcal/estimate/calibration_options.h"
 #include "magcal/geomag/field_model.h"
@@ -54,18 +53,9 @@ namespace internal {
 
 void ReserveRows(std::vector<magcal::Sample>& rows, std::size_t n) {
   rows.reserve(n);
-#if defined(MADV_HUGEPAGE)
   // Address space only, touched row by row: 4 KiB pages cost a page fault each (half the
-  // parse on a virtual machine), 2 MiB ones one per 37 000 rows. Advice only: ignored
-  // where transparent huge pages are off.
-  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
-  const auto first = (reinterpret_cast<std::uintptr_t>(rows.data()) + kHuge - 1) & ~(kHuge - 1);
-  const auto last =
-      (reinterpret_cast<std::uintptr_t>(rows.data() + rows.capacity())) & ~(kHuge - 1);
-  if (last > first) {
-    (void)madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
-  }
-#endif
+  // parse on a virtual machine), 2 MiB ones one per 37 000 rows.
+  magcal::AdviseHugePages(rows.data(), rows.capacity() * sizeof(magcal::Sample));
 }
 
 ColumnMap MapColumns(const std::vector<std::string>& names, bool allow_kind_role,
