@@ -50,14 +50,16 @@ wire::QueryParams QueryOf(const httplib::Request& req) {
   return q;
 }
 
-/// What makes two submissions "the same body": media type, the CSV query, the bytes.
-std::string Fingerprint(const std::string& media_type, const httplib::Request& req,
-                        const std::string& body) {
+/// What makes two submissions "the same body": media type, the CSV query (this head),
+/// and the bytes.
+std::string FingerprintHead(const std::string& media_type, const httplib::Request& req) {
   std::string head = media_type + "\n";
   if (media_type == kCsv) {
     for (const auto& [k, v] : req.params) head += k + "=" + v + "&";
   }
-  head += "\n";
+  return head + "\n";
+}
+std::string Fingerprint(std::string_view head, std::string_view body) {
   return "sha256:" + Sha256Hex({head, body});  // the body is hashed where it lies
 }
 
@@ -136,32 +138,47 @@ wire::CalibrationResource Resource(const store::NewCalibration& c, const store::
   return r;
 }
 
-/// Hashing and compressing the raw body for storage costs about as much as parsing it: a
-/// large body's runs on a thread of its own meanwhile. (A small one's is done after the
-/// parse, by AddCalibration, so that the compressor's working memory is not added to the
-/// parse's peak where it would show: a 1 MiB body of empty rows parses at 8x its size.)
-/// The body must outlive the future (whose destructor waits for the thread). Without a
-/// thread to be had, AddCalibration does it.
-std::future<std::optional<store::EncodedSamples>> EncodeAhead(const store::Store& store,
-                                                              const std::string& body) {
+/// What storing a submission needs besides its body: the store's encoding of it and, with
+/// an Idempotency-Key, its fingerprint. Both hash the whole body and the encoding
+/// compresses it, about as costly as parsing it: for a large body they run on a thread of
+/// their own while it is parsed and solved. A small body's are done after the parse, on
+/// this thread (the encoding by AddCalibration), so that the compressor's working memory
+/// does not add to the parse's peak, where it would show: 1 MiB of empty rows parses at
+/// 8x its size. The body must outlive the future (a thread's future waits for it).
+struct Prepared {
+  std::optional<store::EncodedSamples> encoded;  ///< none: AddCalibration encodes
+  std::string fingerprint;                       ///< of an idempotent submission
+};
+
+std::future<Prepared> PrepareAhead(const store::Store& store, std::string head,
+                                   const std::string& body, bool idempotent) {
   constexpr std::size_t kAheadFrom = std::size_t{8} << 20;
-  if (body.size() < kAheadFrom) return {};
-  try {
-    return std::async(std::launch::async, [&store, bytes = std::string_view(body)] {
-      return store.EncodeSamples(bytes, "");
-    });
-  } catch (const std::system_error&) {
-    return {};
+  const bool large = body.size() >= kAheadFrom;
+  auto work = [&store, head = std::move(head), bytes = std::string_view(body), idempotent, large] {
+    Prepared p;
+    if (idempotent) p.fingerprint = Fingerprint(head, bytes);
+    if (large) p.encoded = store.EncodeSamples(bytes, "");
+    return p;
+  };
+  if (large) {
+    try {
+      return std::async(std::launch::async, std::move(work));
+    } catch (const std::system_error&) {
+      // no thread to be had: done on this thread when asked for
+    }
   }
+  return std::async(std::launch::deferred, std::move(work));
 }
 
-std::optional<store::EncodedSamples> Joined(
-    std::future<std::optional<store::EncodedSamples>>& encoded) {
-  if (!encoded.valid()) return std::nullopt;
+/// The prepared parts; what failed on the thread is redone here (or by AddCalibration).
+Prepared Joined(std::future<Prepared>& ahead, std::string_view head, std::string_view body,
+                bool idempotent) {
   try {
-    return encoded.get();
+    return ahead.get();
   } catch (const std::exception&) {
-    return std::nullopt;  // AddCalibration encodes (and reports a failure) itself
+    Prepared p;
+    if (idempotent) p.fingerprint = Fingerprint(head, body);
+    return p;
   }
 }
 
@@ -194,17 +211,19 @@ void HandleSubmitCalibration(Call& call) {
   }
   const std::optional<std::string> key = IdempotencyKey(call.req);
   std::string body = ReadBody(call);
-  const std::string fingerprint = Fingerprint(media, call.req, body);
+  call.state.Step("receive");
+  const std::string head = FingerprintHead(media, call.req);
   if (key) {
     auto earlier =
         TimedStore(s, "find_idempotency", [&] { return s.store->FindIdempotency(serial, *key); });
-    if (earlier) return Replay(call, *earlier, fingerprint);
+    if (earlier) return Replay(call, *earlier, Fingerprint(head, body));
   }
-  std::future<std::optional<store::EncodedSamples>> encoded = EncodeAhead(*s.store, body);
+  std::future<Prepared> ahead = PrepareAhead(*s.store, head, body, key.has_value());
 
   wire::CalibrationRequest request = media == kJson
                                          ? wire::ParseCalibrationJson(body)
                                          : wire::ParseCalibrationCsv(body, QueryOf(call.req));
+  call.state.Step("parse");
   const std::string station_id = request.station_id;
   const std::string unit = request.output_unit;
   const Site site = request.site;
@@ -217,6 +236,7 @@ void HandleSubmitCalibration(Call& call) {
       return service::RunCalibration(*s.field_model, JobFrom(std::move(request)), "", "");
     });
   }
+  call.state.Step("solve");
   const std::string method(ToString(run.outcome.method_used));
   s.metrics->ObserveSolve(method, run.solve_seconds);
 
@@ -230,9 +250,11 @@ void HandleSubmitCalibration(Call& call) {
   c.reference = run.reference;  // its ReferenceFieldUsed part
   c.parameters = {unit, run.outcome.model};
   c.quality_passed = run.outcome.quality.passed;
-  c.encoded = Joined(encoded);  // before the body moves: the thread reads it in place
+  Prepared prepared = Joined(ahead, head, body, key.has_value());  // before the body moves
+  c.encoded = std::move(prepared.encoded);
+  const std::string& fingerprint = prepared.fingerprint;
   c.samples = {media, "", std::move(body)};
-
+  call.state.Step("prepare_wait");
   std::optional<store::NewIdempotency> idem;
   if (key) idem = store::NewIdempotency{serial, *key, fingerprint, 201};
   const auto render = [&](const store::NewCalibration& nc, const store::Assigned& a) {
@@ -250,6 +272,7 @@ void HandleSubmitCalibration(Call& call) {
   if (result.replayed && result.idempotency) {
     return Replay(call, *result.idempotency, fingerprint);  // a concurrent twin won the race
   }
+  call.state.Step("store");
   s.metrics->ObserveCalibration(method, c.status == store::CalibrationStatus::kAccepted);
   WarmFigures(result.calibration, std::move(run.table));
   SendStoredAnswer(call, 201, result.calibration.id, result.calibration.document);

@@ -39,6 +39,15 @@ struct RequestState {
   std::string key_id;
   std::string internal_error;  ///< text of a 5xx failure, for the log only
   std::size_t body_bytes = 0;  ///< request body bytes as received (after inflating gzip)
+  /// Where a submission's time went, for its log line: (step, milliseconds) in order.
+  std::vector<std::pair<const char*, double>> steps;
+  /// Records the time since the previous step (or the request's start) as `step`.
+  void Step(const char* step) {
+    const auto now = std::chrono::steady_clock::now();
+    steps.emplace_back(step, std::chrono::duration<double, std::milli>(now - last_step).count());
+    last_step = now;
+  }
+  std::chrono::steady_clock::time_point last_step;
 };
 
 /// The state of `req` (fresh if the thread's state belonged to another request).

@@ -44,6 +44,7 @@ RequestState& StateOf(const httplib::Request& req) {
     tls_state = RequestState{};
     tls_state.request = &req;
     tls_state.start = std::chrono::steady_clock::now();
+    tls_state.last_step = tls_state.start;
   }
   return tls_state;
 }
@@ -202,6 +203,14 @@ struct HttpServer::Impl {
     line += ",\"latency_ms\":" + FormatFixed(seconds * 1e3, 3);
     line +=
         ",\"serial\":" + (state.serial.empty() ? std::string("null") : JsonString(state.serial));
+    if (!state.steps.empty()) {
+      line += ",\"steps_ms\":{";
+      for (std::size_t i = 0; i < state.steps.size(); ++i) {
+        line += (i > 0 ? ",\"" : "\"") + std::string(state.steps[i].first) +
+                "\":" + FormatFixed(state.steps[i].second, 1);
+      }
+      line += "}";
+    }
     line += ",\"bytes_in\":" + std::to_string(state.body_bytes);
     line += ",\"bytes_out\":" + std::to_string(res.body.size());
     if (!state.key_id.empty()) line += ",\"key_id\":" + JsonString(state.key_id);
