@@ -18,3 +18,6 @@ magcal_add_benchmark(magcal-http-make-body SOURCES http_make_body.cc LIBS magcal
 magcal_add_benchmark(wire_benchmark SOURCES wire_benchmark.cc LIBS magcal::core magcal::wire)
 add_executable(wire_peak_rss wire_peak_rss.cc)
 target_link_libraries(wire_peak_rss PRIVATE magcal::options magcal::core magcal::wire)
+# cpp-httplib's own ceiling (compare.sh): its stock Server, no magcal code.
+add_executable(magcal-httplib-ceiling httplib_ceiling.cc)
+target_link_libraries(magcal-httplib-ceiling PRIVATE magcal::options magcal::httplib)

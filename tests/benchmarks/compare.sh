@@ -8,7 +8,9 @@
 #      Debian's python3-numpy and python3-scipy), and the ratio;
 #   3. GET of the current parameters (200 and 304) and GET /v1/field with wrk at 32 and
 #      256 keep-alive connections, and nginx (Debian's nginx-light, started here on a
-#      loopback port) serving the same bytes from files, and the ratios.
+#      loopback port) serving the same bytes from files, and the ratios; beside them
+#      cpp-httplib's stock Server answering the same bytes (magcal-httplib-ceiling: what
+#      the library allows before magcal adds anything).
 #
 #   tests/benchmarks/compare.sh BUILD_DIR [REPEATS [SECONDS]]
 #
@@ -24,14 +26,15 @@ seconds=${3:-10}
 here=$(cd "$(dirname "$0")" && pwd)
 server_bin=$build/server/magcal-server
 make_body=$build/tests/benchmarks/magcal-http-make-body
+ceiling_bin=$build/tests/benchmarks/magcal-httplib-ceiling
 need() { echo "compare: $1 is missing ($2)" >&2; exit 2; }
-for f in "$server_bin" "$make_body"; do [[ -x $f ]] || need "$f" "build BUILD_DIR with the benchmarks"; done
+for f in "$server_bin" "$make_body" "$ceiling_bin"; do [[ -x $f ]] || need "$f" "build BUILD_DIR with the benchmarks"; done
 [[ -x /usr/sbin/nginx ]] || need nginx "apt-get install nginx-light"
 for c in wrk curl gzip; do command -v "$c" >/dev/null || need "$c" "apt-get install $c"; done
 /usr/bin/python3 -c 'import numpy, scipy' 2>/dev/null || need "numpy/scipy" "apt-get install python3-numpy python3-scipy"
 
 work=$(mktemp -d)
-pid="" nginx_pid=""
+pid="" nginx_pid="" ceiling_pid=""
 stop_server() {
   if [[ -n $pid ]]; then
     kill -TERM "$pid" 2>/dev/null || true
@@ -42,6 +45,7 @@ stop_server() {
 cleanup() {
   stop_server
   [[ -n $nginx_pid ]] && kill -QUIT "$nginx_pid" 2>/dev/null && wait "$nginx_pid" 2>/dev/null
+  [[ -n $ceiling_pid ]] && kill -TERM "$ceiling_pid" 2>/dev/null && wait "$ceiling_pid" 2>/dev/null
   rm -rf "$work"
 }
 trap cleanup EXIT
@@ -129,7 +133,9 @@ curl -s -o /dev/null -H 'Content-Type: application/json' --data-binary @"$work/b
   "$base/v1/sensors/BENCH-1/calibrations"
 params=/v1/sensors/BENCH-1/parameters
 field='/v1/field?latitude_deg=30.67&longitude_deg=104.06&altitude_m=500&date=2020-01-01'
+# nginx's workers run as another user: the files they serve are in a folder they can read.
 mkdir -p "$work/www/v1/sensors/BENCH-1"
+chmod 755 "$work"
 curl -s -D "$work/params.headers" -o "$work/www/v1/sensors/BENCH-1/parameters" "$base$params"
 curl -s -o "$work/www/field" "$base$field"
 etag=$(awk -F': ' 'tolower($1) == "etag" {sub(/\r$/, "", $2); print $2}' "$work/params.headers")
@@ -166,6 +172,10 @@ cmp -s <(curl -s "$nginx$params") "$work/www/v1/sensors/BENCH-1/parameters" || {
 [[ $(curl -s -o /dev/null -w '%{http_code}' -H "If-None-Match: $etag" "$base$params") == 304 ]] \
   || { echo "compare: the server does not answer 304 to its own ETag" >&2; exit 1; }
 nginx_etag=$(curl -s -D - -o /dev/null "$nginx$params" | awk -F': ' 'tolower($1) == "etag" {sub(/\r$/, "", $2); print $2}')
+"$ceiling_bin" "$work/www/v1/sensors/BENCH-1/parameters" "$work/ceiling.port" &
+ceiling_pid=$!
+for _ in $(seq 200); do [[ -s $work/ceiling.port ]] && break; sleep 0.05; done
+ceiling="http://127.0.0.1:$(cat "$work/ceiling.port")"
 
 # bench NAME URL CONNECTIONS [HEADER]: one wrk run; prints and records requests/s and p99.
 bench() {
@@ -188,6 +198,7 @@ printf '%-34s %5s %12s %10s %10s\n' what conns "requests/s" p50 p99
 for conns in 32 256; do
   bench "magcal parameters 200" "$base$params" "$conns"
   bench "nginx parameters 200" "$nginx$params" "$conns"
+  bench "httplib parameters 200" "$ceiling$params" "$conns"
   bench "magcal parameters 304" "$base$params" "$conns" "If-None-Match: $etag"
   bench "nginx parameters 304" "$nginx$params" "$conns" "If-None-Match: $nginx_etag"
   bench "magcal field" "$base$field" "$conns"
@@ -206,5 +217,8 @@ for conns in 32 256; do
     awk -v m="$(rate "magcal $what" "$conns")" -v n="$(rate "nginx $what" "$conns")" -v w="$what" -v c="$conns" \
       'BEGIN { printf "GET %-15s %3d connections: magcal/nginx = %.2f\n", w, c, m / n }'
   done
+  awk -v m="$(rate "magcal parameters 200" "$conns")" -v h="$(rate "httplib parameters 200" "$conns")" \
+    -v n="$(rate "nginx parameters 200" "$conns")" -v c="$conns" \
+    'BEGIN { printf "    stock cpp-httplib %3d connections: httplib/nginx = %.2f, magcal/httplib = %.2f\n", c, h / n, m / h }'
 done
 echo "load average at end: $(cut -d' ' -f1-3 /proc/loadavg)"
