@@ -104,11 +104,12 @@ inline constexpr std::size_t kMinSampleRows = 10;
 
 // Caps checked while parsing, before anything is allocated for the values beyond them, so
 // that no body shape costs more memory than a few times its size (JSON and CSV alike).
-/// Sample rows per request (a full 1-degree turntable repetition is ~400 000), and at most
+/// Sample rows per request (a full 1-degree turntable repetition is ~400 000, a run of two
+/// at half a degree ~1 600 000; 2 000 000 rows are a 112 MB table), and at most
 /// one per `min_row_bytes` of body: a usable row holds 4 numbers at least ("0,1,1,1\n" is
 /// 8 bytes of CSV, "[0,1,1,1]," 10 of JSON), so a body of empty or short rows cannot make
 /// 56-byte samples by the million (MaxRowsFor).
-inline constexpr std::size_t kMaxSampleRows = 1'000'000;
+inline constexpr std::size_t kMaxSampleRows = 2'000'000;
 [[nodiscard]] constexpr std::size_t MaxRowsFor(std::size_t body_bytes, std::size_t min_row_bytes) {
   const std::size_t n = body_bytes / min_row_bytes + 16;
   return n < kMaxSampleRows ? n : kMaxSampleRows;
