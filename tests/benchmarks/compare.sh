@@ -34,14 +34,9 @@ for c in wrk curl gzip; do command -v "$c" >/dev/null || need "$c" "apt-get inst
 /usr/bin/python3 -c 'import numpy, scipy' 2>/dev/null || need "numpy/scipy" "apt-get install python3-numpy python3-scipy"
 
 work=$(mktemp -d)
-pid="" nginx_pid="" ceiling_pid=""
-stop_server() {
-  if [[ -n $pid ]]; then
-    kill -TERM "$pid" 2>/dev/null || true
-    wait "$pid" 2>/dev/null || true
-    pid=""
-  fi
-}
+bench_name=compare
+source "$here/lib/bench_server.sh"
+nginx_pid="" ceiling_pid=""
 cleanup() {
   stop_server
   [[ -n $nginx_pid ]] && kill -QUIT "$nginx_pid" 2>/dev/null && wait "$nginx_pid" 2>/dev/null
@@ -49,24 +44,8 @@ cleanup() {
   rm -rf "$work"
 }
 trap cleanup EXIT
-
-start_server() {  # a fresh server and database; sets pid and base
-  rm -f "$work/port" "$work"/magcal.db*
-  "$server_bin" --listen 127.0.0.1:0 --port-file "$work/port" --db "$work/magcal.db" \
-    --max-connections-per-client 1024 >>"$work/server.log" 2>&1 &
-  pid=$!
-  for _ in $(seq 300); do
-    if [[ -s $work/port ]]; then
-      base="http://127.0.0.1:$(cat "$work/port")"
-      [[ $(curl -s -o /dev/null -w '%{http_code}' "$base/readyz") == 200 ]] && return 0
-    fi
-    sleep 0.05
-  done
-  echo "compare: the server did not become ready" >&2
-  tail -n 20 "$work/server.log" >&2
-  exit 1
-}
-kib() { awk -v k="$1" '$1 == k ":" {print $2}' "/proc/$pid/status"; }
+# All of wrk's connections come from one loopback address: the per-client cap goes up.
+server_args=(--max-connections-per-client 1024)
 median() { sort -g | awk '{v[NR] = $1} END {print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}'; }
 
 echo "machine: $(nproc) cores, $(awk -F': ' '/model name/ {print $2; exit}' /proc/cpuinfo), $(free -g | awk '/Mem:/ {print $2}') GiB"
@@ -93,7 +72,7 @@ for variant in json csv json.gz csv.gz; do
   decoded=$(stat -c %s "$work/body.${variant%.gz}")
   : >"$work/times"
   for run in $(seq "$repeats"); do
-    start_server
+    start_server "${server_args[@]}"
     idle=$(kib VmRSS)
     read -r code t < <(curl -s -o "$work/answer.json" -w '%{http_code} %{time_total}\n' \
       -H "Content-Type: $type" "${enc[@]}" --data-binary @"$work/body.$variant" \
@@ -112,7 +91,7 @@ echo "the last answer: quality passed = $passed"
 
 # ---------------------------------------------------------------------------------------
 # 2. The numpy/scipy peer, with the reference field the service used for the same site.
-start_server
+start_server "${server_args[@]}"
 curl -s -o "$work/field.json" "$base/v1/field?latitude_deg=30.67&longitude_deg=104.06&altitude_m=500&date=2020-01-01&model=igrf13"
 read -r F I < <(python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print(d["total_nT"], d["inclination_deg"])' "$work/field.json")
 stop_server
@@ -128,7 +107,7 @@ peer=$(median <"$work/peer_times")
 
 # ---------------------------------------------------------------------------------------
 # 3. GET: magcal and nginx serving the same bytes.
-start_server
+start_server "${server_args[@]}"
 curl -s -o /dev/null -H 'Content-Type: application/json' --data-binary @"$work/body.json" \
   "$base/v1/sensors/BENCH-1/calibrations"
 params=/v1/sensors/BENCH-1/parameters

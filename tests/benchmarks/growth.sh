@@ -22,33 +22,11 @@ done
 command -v curl >/dev/null || { echo "growth: curl is missing (apt-get install curl)" >&2; exit 2; }
 
 work=$(mktemp -d)
-pid=""
-stop_server() {
-  if [[ -n $pid ]]; then
-    kill -TERM "$pid" 2>/dev/null || true
-    wait "$pid" 2>/dev/null || true
-    pid=""
-  fi
-}
+bench_name=growth
+source "$(dirname "$0")/lib/bench_server.sh"
 trap 'stop_server; rm -rf "$work"' EXIT
-start_server() {
-  rm -f "$work/port" "$work"/magcal.db*
-  "$server_bin" --listen 127.0.0.1:0 --port-file "$work/port" --db "$work/magcal.db" \
-    --max-body-bytes $((256 << 20)) --max-decompressed-bytes $((256 << 20)) \
-    --max-inflight-body-bytes $((4 << 30)) >>"$work/server.log" 2>&1 &
-  pid=$!
-  for _ in $(seq 300); do
-    if [[ -s $work/port ]]; then
-      base="http://127.0.0.1:$(cat "$work/port")"
-      [[ $(curl -s -o /dev/null -w '%{http_code}' "$base/readyz") == 200 ]] && return 0
-    fi
-    sleep 0.05
-  done
-  echo "growth: the server did not become ready" >&2
-  tail -n 20 "$work/server.log" >&2
-  exit 1
-}
-kib() { awk -v k="$1" '$1 == k ":" {print $2}' "/proc/$pid/status"; }
+limits=(--max-body-bytes $((256 << 20)) --max-decompressed-bytes $((256 << 20))
+  --max-inflight-body-bytes $((4 << 30)))
 
 echo "machine: $(nproc) cores, $(awk -F': ' '/model name/ {print $2; exit}' /proc/cpuinfo); load $(cut -d' ' -f1-3 /proc/loadavg)"
 printf '%9s %11s %9s %9s %12s %12s\n' samples "body bytes" "time (s)" "peak MiB" "us/sample" "bytes/sample"
@@ -60,7 +38,7 @@ for shape in "23 1" "68 1" "227 1" "360 2" "360 6" "909 5"; do
   bytes=$(stat -c %s "$work/body.json")
   best="" best_peak=""
   for _ in $(seq "$repeats"); do
-    start_server
+    start_server "${limits[@]}"
     idle=$(kib VmRSS)
     read -r code t < <(curl -s -o "$work/answer.json" -w '%{http_code} %{time_total}\n' \
       -H 'Content-Type: application/json' --data-binary @"$work/body.json" \

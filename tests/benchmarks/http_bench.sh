@@ -24,34 +24,9 @@ done
 command -v wrk >/dev/null || { echo "http_bench: wrk is missing (apt-get install wrk)" >&2; exit 2; }
 
 work=$(mktemp -d)
-pid=""
-stop_server() {
-  if [[ -n $pid ]]; then
-    kill -TERM "$pid" 2>/dev/null || true
-    wait "$pid" 2>/dev/null || true
-    pid=""
-  fi
-}
+bench_name=http_bench
+source "$(dirname "$0")/lib/bench_server.sh"
 trap 'stop_server; rm -rf "$work"' EXIT
-
-# start_server THREADS: a fresh server and database; sets pid and base.
-start_server() {
-  rm -f "$work/port" "$work"/magcal.db*
-  "$server_bin" --listen 127.0.0.1:0 --port-file "$work/port" --db "$work/magcal.db" \
-    --threads "$1" >>"$work/server.log" 2>&1 &
-  pid=$!
-  for _ in $(seq 300); do
-    if [[ -s $work/port ]]; then
-      base="http://127.0.0.1:$(cat "$work/port")"
-      [[ $(curl -s -o /dev/null -w '%{http_code}' "$base/readyz") == 200 ]] && return 0
-    fi
-    sleep 0.05
-  done
-  echo "http_bench: the server did not become ready" >&2
-  tail -n 20 "$work/server.log" >&2
-  exit 1
-}
-kib() { awk -v k="$1" '$1 == k ":" {print $2}' "/proc/$pid/status"; }
 
 echo "machine: $(nproc) cores, $(awk '/model name/ {$1=$2=$3=""; print; exit}' /proc/cpuinfo | sed 's/^ *//'), load $(cut -d' ' -f1-3 /proc/loadavg)"
 "$make_body" json "$work/body.json" 2>/dev/null
@@ -69,7 +44,7 @@ for format in json csv; do
     type=text/csv; url_suffix="?$site"; bytes=$csv_bytes
   fi
   for run in $(seq "$repeats"); do
-    start_server 8
+    start_server --threads 8
     idle_kib=$(kib VmRSS)
     read -r code seconds < <(curl -s -o "$work/answer.json" -w '%{http_code} %{time_total}\n' \
       -H "Content-Type: $type" --data-binary @"$work/body.$format" \
@@ -84,7 +59,7 @@ done
 
 echo
 echo "GET /v1/sensors/BENCH-1/parameters, keep-alive, 32 connections (server --threads 40):"
-start_server 40
+start_server --threads 40
 curl -s -o /dev/null -H 'Content-Type: application/json' --data-binary @"$work/body.json" \
   "$base/v1/sensors/BENCH-1/calibrations"
 [[ $(curl -s -o /dev/null -w '%{http_code}' "$base/v1/sensors/BENCH-1/parameters") == 200 ]] \

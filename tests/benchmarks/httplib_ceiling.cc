@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
   std::stringstream bytes;
   bytes << in.rdbuf();
   const std::string body = bytes.str();
-  const int threads = argc > 3 ? std::stoi(argv[3]) : 64;
+  const std::size_t threads = argc > 3 ? std::stoul(argv[3]) : 64;
   httplib::Server server;
   server.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
   server.set_tcp_nodelay(true);

@@ -21,9 +21,9 @@
 #include <string>
 
 #include "magcal/common/digest.h"
-#include "magcal/sim/simulator.h"
 #include "magcal/storage/sqlite_store.h"
 #include "magcal/wire/calibration_request.h"
+#include "paper_protocol_body.h"
 #include "raw_codec.h"
 
 namespace {
@@ -138,24 +138,14 @@ BENCHMARK(BM_ReadCurrentParameters);
 
 // ---------------------------------------------------------------- the raw-sample codec
 
-// The body of tests/benchmarks/http_make_body.cc with 2 repetitions: kJson (~44 MB) or kCsv.
+// The body magcal-http-make-body writes with 2 repetitions (paper_protocol_body.h): kJson
+// (~44 MB) or kCsv.
 enum BodyFormat : std::int64_t { kJson = 0, kCsv = 1 };
 
 const std::string& ProtocolBody(std::int64_t format) {
-  static const std::array<std::string, 2> bodies = [] {
-    magcal::sim::SimulationOptions o = magcal::sim::SimulationOptions::ScenarioA();
-    o.evaluation_repetition = true;
-    magcal::sim::Simulation s = magcal::sim::SimulateProtocol(magcal::sim::ErrorProfile{}, o);
-    for (magcal::Sample& row : s.table.rows) row.v = (row.v * 1e6).array().round() / 1e6;
-    magcal::wire::CalibrationRequest r;
-    r.station_id = "bench";
-    r.site = {30.67, 104.06, 500.0, "2020-01-01"};
-    r.reference.model = "igrf13";
-    r.method = "auto";
-    r.table = s.table;
-    return std::array<std::string, 2>{magcal::wire::RenderCalibrationJson(r),
-                                      magcal::wire::RenderSamplesCsv(r.table)};
-  }();
+  static const std::array<std::string, 2> bodies = {
+      magcal::bench::PaperProtocolBody(false, true, "auto"),
+      magcal::bench::PaperProtocolBody(true, true, "auto")};
   return bodies[static_cast<std::size_t>(format)];
 }
 
