@@ -42,6 +42,7 @@ add_library(magcal_storage
   src/api_key_token.cc
   src/store_rules.cc
   src/sqlite_connection.cc
+  src/sqlite_checkpointer.cc
   src/sqlite_store.cc
   src/sqlite_calibrations.cc
   src/sqlite_api_keys.cc

@@ -8,6 +8,7 @@
 #include "magcal/storage/sqlite_store.h"
 #include "raw_codec.h"
 #include "reader_lease.h"
+#include "sqlite_checkpointer.h"
 #include "sqlite_connection.h"
 #include "store_rows.h"
 #include "store_rules.h"
@@ -213,7 +214,7 @@ store::AddCalibrationResult SqliteStore::AddCalibration(
         .Run();
   }
   tx.Commit();
-
+  if (checkpointer_) checkpointer_->Request();  // the WAL's new frames, off this request
   result.calibration = StoredCalibration(calibration, assigned, std::move(rendered));
   result.idempotency = StoredIdempotency(idempotency, result.calibration);
   return result;

@@ -11,6 +11,7 @@
 
 #include "magcal/storage/migrations.h"
 #include "reader_lease.h"
+#include "sqlite_checkpointer.h"
 #include "sqlite_connection.h"
 #include "store_rules.h"
 
@@ -101,6 +102,9 @@ std::unique_ptr<SqliteStore> SqliteStore::Open(const SqliteStoreOptions& options
     }
     // After a 25 MB calibration the WAL file would otherwise stay that large.
     w.Exec("PRAGMA journal_size_limit = 67108864");
+    // Checkpoints are WalCheckpointer's, after each calibration; the automatic one (in the
+    // committing request, every 1000 pages by default) only as a backstop at 64 MiB.
+    w.Exec("PRAGMA wal_autocheckpoint = 16384");
   }
   Migrate(w, options.path);
   if (!s->in_memory_) {
@@ -110,6 +114,10 @@ std::unique_ptr<SqliteStore> SqliteStore::Open(const SqliteStoreOptions& options
       s->idle_readers_.push_back(reader.get());
       s->readers_.push_back(std::move(reader));
     }
+  }
+  if (!s->in_memory_) {
+    s->checkpointer_ =
+        std::make_unique<WalCheckpointer>(options.path, kOpenFlags, options.busy_timeout_ms);
   }
   return s;
 }

@@ -5,8 +5,9 @@
 // a pool of reader connections, WAL journal, synchronous=FULL (a commit is on disk when
 // AddCalibration returns), foreign keys on for every connection, busy_timeout so that
 // lock waits never surface as SQLITE_BUSY under normal load, prepared statements cached
-// per connection. The schema is migrated on Open (storage/migrations/, PRAGMA user_version);
-// a database written by a newer magcal is refused.
+// per connection. WAL checkpoints run on a thread of their own after each calibration
+// (sqlite_checkpointer.h), not inside the request. The schema is migrated on Open
+// (storage/migrations/, PRAGMA user_version); a database written by a newer magcal is refused.
 //
 // ":memory:" opens a private in-memory database served by ONE connection for reads and
 // writes: separate connections would each see their own empty database, and sharing one
@@ -24,6 +25,7 @@
 namespace magcal::storage {
 
 class Connection;
+class WalCheckpointer;
 
 struct SqliteStoreOptions {
   /// A file path, or ":memory:" for a private in-memory database.
@@ -91,6 +93,8 @@ class SqliteStore final : public store::Store {
   std::condition_variable pool_cv_;
   std::vector<std::unique_ptr<Connection>> readers_;
   std::vector<Connection*> idle_readers_;
+  // Last: stopped before the connections close (a file database only).
+  std::unique_ptr<WalCheckpointer> checkpointer_;
 };
 
 }  // namespace magcal::storage
