@@ -147,6 +147,12 @@ log "built in ${build_s}s, image size $((size / 1000000)) MB"
 
 work=$(mktemp -d /tmp/magcal-smoke.XXXXXX)
 ctr=$(buildah from --pull=never --name "magcal-smoke-$$" "$image")
+# The image declares VOLUME /var/lib/magcal. Every run here binds $volume there; a run with a
+# second -v (the key-file start) sometimes got buildah's anonymous volume over the bind
+# instead (seen in /proc/PID/mountinfo: .../buildah-volumes/..., a fresh empty database,
+# the first start's calibration 404). The working container drops the declaration; the
+# image keeps it.
+buildah config --volume /var/lib/magcal- "$ctr"
 mnt=$(buildah mount "$ctr")
 user=$(podman image inspect --format '{{.Config.User}}' "$image")
 uid=${user%%:*}
