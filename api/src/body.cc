@@ -44,11 +44,11 @@ std::string ReadBody(Call& call) {
   const std::string& length = call.req.get_header_value("Content-Length");
   // The pre-routing guard has checked Content-Length against max_body_bytes.
   // A gzip body is reserved at the inflated size its trailer declares (no regrowth while
-  // inflating), plus room for a parser that reads past the end.
+  // inflating).
   if (declared) {
-    body.reserve(conn->inflate_cap + ConnStream::kBodyPadding);
+    body.reserve(conn->inflate_cap);
   } else if (!length.empty()) {
-    body.reserve(std::min<std::size_t>(std::stoull(length), cap) + ConnStream::kBodyPadding);
+    body.reserve(std::min<std::size_t>(std::stoull(length), cap));
   }
   bool too_large = false;
   // cpp-httplib 0.11.4 built with CPPHTTPLIB_ZLIB_SUPPORT (Debian) inflates a

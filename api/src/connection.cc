@@ -267,7 +267,7 @@ bool ConnStream::PrefetchBody(std::size_t n, Clock::time_point deadline) {
     // A buffer of exactly the body: it is received in place, never regrown or copied,
     // and nothing after the body (a pipelined request) is read into it.
     std::string body;
-    body.reserve(n + kBodyPadding);
+    body.reserve(n);
     AdviseHugePages(body.data(), body.capacity());
     body.resize(n);
     std::memcpy(body.data(), buf_.data() + pos_, have);
@@ -286,11 +286,10 @@ bool ConnStream::PrefetchBody(std::size_t n, Clock::time_point deadline) {
 std::string ConnStream::TakeBody(std::size_t n) {
   n = std::min(n, end_ - pos_);
   std::string body;
-  if (pos_ == 0 && end_ == n && buf_.size() == n && buf_.capacity() >= n + kBodyPadding) {
+  if (pos_ == 0 && end_ == n && buf_.size() == n) {
     body.swap(buf_);  // the body's own buffer (PrefetchBody): handed over as it is
     pos_ = end_ = 0;
   } else {
-    body.reserve(n + kBodyPadding);
     body.assign(buf_.data() + pos_, n);
     pos_ += n;
   }

@@ -84,14 +84,12 @@ class ConnStream final : public httplib::Stream {
   /// cpp-httplib yet); checks its syntax strictly and keeps its fields, values as sent.
   HeaderResult ReadHeader(Clock::time_point deadline, std::string* why);
   /// Waits until `n` body bytes are in the buffer (the body deadline); false on EOF/timeout.
-  /// A large body is received into a buffer of its own exact size, with kBodyPadding bytes
-  /// of spare capacity after it, so that TakeBody can hand it over without a copy.
+  /// A large body is received into a buffer of its own exact size, so that TakeBody can
+  /// hand it over without a copy.
   bool PrefetchBody(std::size_t n, Clock::time_point deadline);
-  /// The `n` prefetched body bytes, consumed (they count as read); the string's capacity
-  /// is at least n + kBodyPadding. Only after PrefetchBody(n).
+  /// The `n` prefetched body bytes, consumed (they count as read). Only after
+  /// PrefetchBody(n).
   std::string TakeBody(std::size_t n);
-  /// Spare bytes after a taken body: what a SIMD parser may read past the end.
-  static constexpr std::size_t kBodyPadding = 64;
   /// Sends what write() has held back (small answers go out in one send: cpp-httplib
   /// writes the header block and the body separately). Every read flushes first, too.
   bool Flush();
