@@ -24,14 +24,7 @@ std::string ToHex(const unsigned char* bytes, std::size_t n) {
 
 }  // namespace
 
-std::string Sha256Hex(std::string_view data) {
-  std::array<unsigned char, EVP_MAX_MD_SIZE> md{};
-  unsigned int len = 0;
-  if (EVP_Digest(data.data(), data.size(), md.data(), &len, EVP_sha256(), nullptr) != 1) {
-    throw Error(ErrorKind::kInternal, "SHA-256 computation failed in libcrypto");
-  }
-  return ToHex(md.data(), len);
-}
+std::string Sha256Hex(std::string_view data) { return Sha256Hex({data}); }
 
 std::string Sha256Hex(std::initializer_list<std::string_view> parts) {
   std::array<unsigned char, EVP_MAX_MD_SIZE> md{};
