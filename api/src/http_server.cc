@@ -3,8 +3,6 @@
 #include <unistd.h>
 
 #include <charconv>
-#include <cstdio>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <stdexcept>
