@@ -20,6 +20,13 @@ if(MAGCAL_SANITIZE)
     target_compile_options(magcal_options INTERFACE -Wno-maybe-uninitialized)
   endif()
 endif()
+# Debug information of RelWithDebInfo builds (CMake's default flags there are -O2 -g): line
+# tables only (-g1) unless asked otherwise. That is enough for backtraces, sanitizer reports and
+# perf, and costs 30-45 % less compile CPU than -g (docs/operations.md §10); the packages and the
+# image are stripped anyway. -DMAGCAL_DEBUG_LEVEL=2 gives gdb its variables back.
+set(MAGCAL_DEBUG_LEVEL 1 CACHE STRING "-g level of magcal's own code in RelWithDebInfo builds")
+set_property(CACHE MAGCAL_DEBUG_LEVEL PROPERTY STRINGS 0 1 2 3)
+target_compile_options(magcal_options INTERFACE $<$<CONFIG:RelWithDebInfo>:-g${MAGCAL_DEBUG_LEVEL}>)
 if(CMAKE_BUILD_TYPE STREQUAL "Debug" OR MAGCAL_SANITIZE)
   # basalt-headers habit: uninitialised Eigen matrices show up as NaN in checking builds.
   target_compile_definitions(magcal_options INTERFACE EIGEN_INITIALIZE_MATRICES_BY_NAN)
