@@ -37,6 +37,7 @@ endif()
 
 include(GNUInstallDirs)
 include(cmake/MagcalWarnings.cmake)
+include(cmake/MagcalUnity.cmake)
 include(cmake/MagcalDependencies.cmake)
 include(cmake/MagcalVersion.cmake)
 

@@ -33,6 +33,7 @@ add_library(magcal::api ALIAS magcal_api)
 set_source_files_properties(src/figures.cc PROPERTIES
   COMPILE_DEFINITIONS "MAGCAL_VERSION=\"${PROJECT_VERSION}\"")
 target_include_directories(magcal_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+magcal_unity(magcal_api)
 target_link_libraries(magcal_api
   PUBLIC magcal::service magcal::store magcal::calib magcal::wire magcal::httplib
   PRIVATE magcal::options magcal::version nlohmann_json::nlohmann_json Threads::Threads

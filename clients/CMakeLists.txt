@@ -32,6 +32,8 @@ target_link_libraries(magcal PRIVATE magcal::clients magcal::sim magcal::geomag 
 # --as-needed: the CLI uses core's simulator and field model but no estimator, so it
 # needs GeographicLib and not Ceres (the magcal-client package then does not depend on it).
 target_link_options(magcal PRIVATE LINKER:--as-needed)
+magcal_unity(magcal_clients)
+magcal_unity(magcal)
 # GCC 12 reports a false -Wnull-dereference inside CLI11 2.1.2's CLI::detail::split
 # (libstdc++ vector relocation inlined into App::parse); the code is third-party.
 set_source_files_properties(cli/main.cc PROPERTIES COMPILE_OPTIONS -Wno-null-dereference)
@@ -70,6 +72,7 @@ add_library(magcal_client_objects OBJECT
   ${PROJECT_SOURCE_DIR}/api/wire/src/resources_parse.cc
   ${PROJECT_SOURCE_DIR}/api/wire/src/validation.cc)
 set_target_properties(magcal_client_objects PROPERTIES POSITION_INDEPENDENT_CODE ON)
+magcal_unity(magcal_client_objects)
 target_include_directories(magcal_client_objects
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
          $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/core/include>

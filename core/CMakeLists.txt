@@ -39,6 +39,7 @@ function(magcal_core_area target)
   endif()
   target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${staged}>)
   target_link_libraries(${target} PUBLIC ${A_AREAS} ${A_PUBLIC} PRIVATE magcal::options ${A_PRIVATE})
+  magcal_unity(${target})
 endfunction()
 
 add_subdirectory(src/common)   # errors, units, sample tables, digests, number text, dates

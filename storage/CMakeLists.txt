@@ -64,3 +64,14 @@ target_include_directories(magcal_storage
 target_link_libraries(magcal_storage
   PUBLIC magcal::store
   PRIVATE magcal::options SQLite::SQLite3 ZLIB::ZLIB PkgConfig::ZSTD PkgConfig::LIBPQ)
+# One batch per backend: the SQLite and PostgreSQL files each name their own Connection,
+# statements and migration list. The two dump files see both backends' Connection (through
+# store_dump.h), so each is compiled alone.
+magcal_unity(magcal_storage
+  GROUP shared src/api_key_token.cc src/store_rules.cc src/raw_codec.cc src/store_migration.cc
+  GROUP sqlite src/sqlite_connection.cc src/sqlite_checkpointer.cc src/sqlite_store.cc
+               src/sqlite_calibrations.cc src/sqlite_api_keys.cc
+               ${CMAKE_CURRENT_BINARY_DIR}/migrations_embedded.cc
+  GROUP postgres src/postgres_connection.cc src/postgres_pool.cc src/postgres_store.cc
+                 src/postgres_calibrations.cc src/postgres_api_keys.cc
+                 ${CMAKE_CURRENT_BINARY_DIR}/postgres_migrations_embedded.cc)

@@ -12,6 +12,7 @@ add_library(magcal_wire
   src/resources_parse.cc)
 add_library(magcal::wire ALIAS magcal_wire)
 target_include_directories(magcal_wire PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+magcal_unity(magcal_wire)
 target_link_libraries(magcal_wire
   PUBLIC magcal::model magcal::geomag_inputs magcal::estimate_options nlohmann_json::nlohmann_json
   PRIVATE magcal::options ZLIB::ZLIB)

@@ -14,13 +14,13 @@ constexpr const char* kCreateVersionTable =
     "CREATE TABLE IF NOT EXISTS magcal_schema_version ("
     "version integer PRIMARY KEY, name text NOT NULL, "
     "applied_at timestamptz NOT NULL DEFAULT now())";
-constexpr const char* kSelectVersion =
+constexpr const char* kSelectSchemaVersion =
     "SELECT coalesce(max(version), 0) FROM magcal_schema_version";
 constexpr const char* kRecordVersion =
     "INSERT INTO magcal_schema_version (version, name) VALUES ($1, $2)";
 
 int CurrentVersion(pg::Connection& c) {
-  return static_cast<int>(c.Exec(kSelectVersion, {}, "reading the schema version").Int(0, 0));
+  return static_cast<int>(c.Exec(kSelectSchemaVersion, {}, "reading the schema version").Int(0, 0));
 }
 
 // Brings the database to PostgresLatestSchemaVersion(), one migration per transaction, on a

@@ -15,7 +15,7 @@ using Matrix10d = Eigen::Matrix<double, 10, 10>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 
-[[noreturn]] void Refuse(const std::string& what) {
+[[noreturn]] void RefuseFit(const std::string& what) {
   throw Error(ErrorKind::kUnprocessable, "Ellipsoid fit: " + what);
 }
 
@@ -38,11 +38,11 @@ struct Normalisation {
 
 Normalisation Normalise(std::span<const Eigen::Vector3d> points) {
   if (points.size() < 10) {
-    Refuse("needs at least 10 three-axis samples, got " + std::to_string(points.size()) + ".");
+    RefuseFit("needs at least 10 three-axis samples, got " + std::to_string(points.size()) + ".");
   }
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (const auto& p : points) {
-    if (!p.allFinite()) Refuse("a sample is not a finite number.");
+    if (!p.allFinite()) RefuseFit("a sample is not a finite number.");
     mean += p;
   }
   const double n = static_cast<double>(points.size());
@@ -51,7 +51,7 @@ Normalisation Normalise(std::span<const Eigen::Vector3d> points) {
   for (const auto& p : points) spread += (p - mean).squaredNorm();
   const double scale = std::sqrt(spread / n);
   if (!(scale > 0.0) || scale < 1e-12 * (1.0 + mean.norm())) {
-    Refuse("all samples are (nearly) identical; turn the sensor through several orientations.");
+    RefuseFit("all samples are (nearly) identical; turn the sensor through several orientations.");
   }
   return {mean, scale};
 }
@@ -101,7 +101,7 @@ Vector6d ConstrainedEigenvector(const Matrix6d& reduced) {
     }
   }
   if (best < 0) {
-    Refuse(
+    RefuseFit(
         "no quadric satisfies the ellipsoid constraint; the samples do not lie on an "
         "ellipsoid (check for a saturated axis or a stuck channel).");
   }
@@ -115,7 +115,7 @@ Quadric SolveQuadric(const Matrix10d& s) {
 
   const Eigen::VectorXd s22_eig = DecomposeSymmetric(s22, /*with_vectors=*/false).values;
   if (s22_eig(0) <= 1e-10 * s22_eig(3)) {
-    Refuse(
+    RefuseFit(
         "the samples lie (nearly) in one plane, which fixes no ellipsoid; add orientations "
         "about a second axis.");
   }
@@ -144,14 +144,14 @@ NormalisedEllipsoid EllipsoidOf(const Quadric& quadric) {
   const Eigen::Vector3d u = quadric.v2.head<3>();
   const double d = quadric.v2(3);
   const Eigen::FullPivLU<Eigen::Matrix3d> q_lu(q);
-  if (!q_lu.isInvertible()) Refuse("the fitted quadric has no centre (it is not an ellipsoid).");
+  if (!q_lu.isInvertible()) RefuseFit("the fitted quadric has no centre (it is not an ellipsoid).");
   const Eigen::Vector3d centre_n = -q_lu.solve(u);
   const double rhs = centre_n.dot(q * centre_n) - d;
   Eigen::Matrix3d shape_n = q / rhs;
   shape_n = 0.5 * (shape_n + shape_n.transpose()).eval();
   const Eigen::VectorXd shape_eig = DecomposeSymmetric(shape_n, /*with_vectors=*/false).values;
   if (!std::isfinite(rhs) || !(shape_eig(0) > 0.0)) {
-    Refuse(
+    RefuseFit(
         "the best-fitting quadric is not an ellipsoid (a hyperboloid or cylinder); the "
         "samples do not cover enough orientations or are dominated by disturbances.");
   }
@@ -188,7 +188,7 @@ EllipsoidFit FitEllipsoid(std::span<const Eigen::Vector3d> points) {
   for (int i = 0; i < 3; ++i) fit.radii(i) = 1.0 / std::sqrt(eigenvalues(2 - i));
   fit.rms_radial_residual = RmsRadialResidual(points, fit);
   if (!(fit.rms_radial_residual <= kMaxRadialResidual)) {
-    Refuse("the samples do not lie on an ellipsoid (rms radial residual " +
+    RefuseFit("the samples do not lie on an ellipsoid (rms radial residual " +
            std::to_string(static_cast<int>(100.0 * fit.rms_radial_residual)) +
            " %); check for a saturated axis, a stuck channel or a moving magnetic disturbance.");
   }
