@@ -30,8 +30,10 @@ else
   export CCACHE_DIR="${CCACHE_DIR:-/var/cache/magcal/ccache}" CCACHE_BASEDIR="$PWD" \
     CCACHE_NOHASHDIR=1 CCACHE_COMPILERCHECK=content CCACHE_MAXSIZE=20G LANG=C.UTF-8
 fi
+# -O1 -g1, as the sanitized test tree (deploy/test.sh) and libFuzzer's documentation have it:
+# assertions on, line tables for the reports, and half the compile time of -O2 -g.
 cmake -S . -B build/fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
+  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
   -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link" -DMAGCAL_WERROR=ON \
   -DMAGCAL_SANITIZE=ON -DMAGCAL_FUZZ=ON -DMAGCAL_BUILD_BENCHMARKS=OFF >/dev/null
 nice -n 19 ninja -C build/fuzz -j2 "${targets[@]/#/fuzz_}"
