@@ -12,6 +12,12 @@
 # See docs/operations.md for start, keys, backup and upgrade.
 
 ARG DEBIAN_IMAGE=docker.io/library/debian:bookworm-slim
+# Where the server comes from. "build" (the default) compiles it in the build stage below, from
+# this repository alone. "prebuilt" takes a server compiled before on a Debian 12 machine from
+# prebuilt/ in the build context, laid out as the build stage's /out (deploy/lib/image-input.sh
+# stages it): CI puts there the very binary its plain suite has just tested, and the build
+# stage with its compiler toolchain is then never built (docs/operations.md §10).
+ARG MAGCAL_SERVER_FROM=build
 
 # ---- build -------------------------------------------------------------------------------
 FROM ${DEBIAN_IMAGE} AS build
@@ -51,8 +57,16 @@ RUN CCACHE_DIR="$MAGCAL_CCACHE_DIR" CCACHE_BASEDIR=/src CCACHE_NOHASHDIR=1 \
 COPY deploy/container/magcal-entrypoint /out/usr/local/bin/magcal-entrypoint
 RUN chmod 0755 /out/usr/local/bin/magcal-entrypoint
 
+# ---- prebuilt: the same /out, compiled elsewhere -------------------------------------------
+FROM scratch AS prebuilt
+COPY prebuilt/ /out/
+
+FROM ${MAGCAL_SERVER_FROM} AS server
+
 # ---- runtime -----------------------------------------------------------------------------
-FROM ${DEBIAN_IMAGE} AS runtime
+# runtime-base holds everything but magcal itself, so that it can be built (and cached) before
+# the server exists: deploy/ci-prepare.sh does, while CI compiles.
+FROM ${DEBIAN_IMAGE} AS runtime-base
 COPY deploy/install-deps.sh /tmp/install-deps.sh
 # tini is PID 1: it forwards SIGTERM to the server (which then drains and stops)
 # and reaps any zombie, so the server never has to be an init process.
@@ -63,7 +77,9 @@ RUN /tmp/install-deps.sh --runtime \
  && useradd --system --uid 10001 --gid 10001 --home-dir /var/lib/magcal --no-create-home \
       --shell /usr/sbin/nologin magcal \
  && install -d -o 10001 -g 10001 -m 0750 /var/lib/magcal
-COPY --from=build /out/ /
+
+FROM runtime-base AS runtime
+COPY --from=server /out/ /
 
 ENV MAGCAL_LISTEN=0.0.0.0:8080 \
     MAGCAL_DB=/var/lib/magcal/magcal.db \

@@ -20,11 +20,15 @@
 #   MAGCAL_SMOKE_KEEP=1 deploy/...     # keep the container and volume for a look
 #   MAGCAL_SMOKE_SKIP_BUILD=1 MAGCAL_SMOKE_IMAGE=localhost/magcal:dev deploy/...
 #                                      # check an image built before, without rebuilding
+#   MAGCAL_SMOKE_SERVER_BUILD=build/plain deploy/...
+#                                      # the image's server is that build tree's, not compiled
+#                                      # again (the Dockerfile's "prebuilt" flavour; .ci/run)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source deploy/lib/bookworm-rootfs.sh
 source deploy/lib/ci-stage.sh
 source deploy/lib/ccache.sh
+source deploy/lib/image-input.sh
 
 cache=${MAGCAL_SMOKE_CACHE:-/var/cache/magcal-smoke}
 image=${MAGCAL_SMOKE_IMAGE:-localhost/magcal:smoke}
@@ -34,6 +38,7 @@ ctr=""
 server_pid=""
 run_pid=""
 work=""
+context=""
 
 checks=0
 log() { echo "== container-smoke [$((SECONDS - t0))s]: $*"; }
@@ -64,6 +69,7 @@ cleanup() {
   else
     [[ -n $ctr ]] && buildah rm "$ctr" >/dev/null 2>&1
     [[ -n $work ]] && rm -rf --one-file-system "$work"
+    [[ -n $context ]] && rm -rf --one-file-system "$context"
   fi
   exit "$rc"
 }
@@ -110,13 +116,7 @@ listening_pid() { ss -Hltnp "sport = :$port" | grep -o 'pid=[0-9]*' | head -n1 |
 
 # ---- tools and base image ----------------------------------------------------------------
 magcal_install_missing podman buildah debootstrap curl iproute2
-if podman image exists "$base"; then
-  log "base image $base present"
-else
-  tarball=$(magcal_bookworm_tarball "$cache")
-  log "importing $tarball as $base"
-  podman import --quiet - "$base" <"$tarball" >/dev/null
-fi
+magcal_podman_base_image "$cache" "$base" || fail "could not make the base image $base"
 
 # ---- build ---------------------------------------------------------------------------------
 build_start=$SECONDS
@@ -124,17 +124,24 @@ if [[ ${MAGCAL_SMOKE_SKIP_BUILD:-0} == 1 ]]; then
   log "MAGCAL_SMOKE_SKIP_BUILD=1: checking the existing $image"
   podman image exists "$image" || fail "no image $image to check"
 else
-  log "building $image from deploy/Dockerfile (log: $cache/build.log)"
   # --format docker: the OCI image format has no HEALTHCHECK, podman would drop it.
-  # --jobs 2: the runtime stage's apt-get runs while the build stage compiles.
-  # The machine's compiler cache (deploy/lib/ci-stage.sh: /var/cache/magcal/ccache), kept
-  # between runs: the image's own objects from the previous image build are hits (the
-  # host's rarely are: the image's system headers are newer, docs/operations.md §8).
-  magcal_ccache_env
-  ccache_dir=$CCACHE_DIR
-  if ! podman build --isolation=chroot --network=host --pull=never --format docker --jobs 2 \
-      -v "$ccache_dir:/ccache" --build-arg MAGCAL_CCACHE_DIR=/ccache \
-      -f deploy/Dockerfile -t "$image" . >"$cache/build.log" 2>&1; then
+  if [[ -n ${MAGCAL_SMOKE_SERVER_BUILD:-} ]]; then
+    # The prebuilt flavour: a context of its own with the server of that build tree.
+    log "building $image from deploy/Dockerfile with the server of $MAGCAL_SMOKE_SERVER_BUILD (log: $cache/build.log)"
+    context=$(mktemp -d /tmp/magcal-image-input.XXXXXX)
+    magcal_image_input "$MAGCAL_SMOKE_SERVER_BUILD" "$context" || fail "staging the prebuilt server failed"
+    flavour=(--build-arg MAGCAL_SERVER_FROM=prebuilt "$context")
+  else
+    log "building $image from deploy/Dockerfile (log: $cache/build.log)"
+    # --jobs 2: the runtime stage's apt-get runs while the build stage compiles.
+    # The machine's compiler cache (deploy/lib/ci-stage.sh: /var/cache/magcal/ccache), kept
+    # between runs: the image's own objects from the previous image build are hits (the
+    # host's rarely are: the image's system headers are newer, docs/operations.md §8).
+    magcal_ccache_env
+    flavour=(--jobs 2 -v "$CCACHE_DIR:/ccache" --build-arg MAGCAL_CCACHE_DIR=/ccache .)
+  fi
+  if ! podman build --isolation=chroot --network=host --pull=never --format docker \
+      -f deploy/Dockerfile -t "$image" "${flavour[@]}" >"$cache/build.log" 2>&1; then
     tail -n 40 "$cache/build.log" >&2
     fail "podman build failed (full log: $cache/build.log)"
   fi

@@ -79,22 +79,7 @@ so=$(dpkg-deb -c "$build"/packages/magcal-client_*.deb | awk '{print $6}' | grep
 # ---- 2. a fresh root filesystem, the packages installed there with apt
 # The root filesystem: debootstrap's minbase plus the consumer's build tools (cmake, g++,
 # make, pkg-config), cached as a second tarball; nothing of magcal is in it.
-tarball=$cache/bookworm-minbase-cxx.tar
-if [[ ! -s $tarball ]]; then
-  base=$(magcal_bookworm_tarball "$cache")
-  tools=$(mktemp -d /var/tmp/magcal-tools.XXXXXX)
-  log "making $tarball (minbase + cmake g++ make pkg-config)"
-  tar -C "$tools" -xf "$base"
-  chmod 0755 "$tools"
-  cp /etc/resolv.conf "$tools/etc/resolv.conf"
-  chroot "$tools" /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin DEBIAN_FRONTEND=noninteractive \
-    sh -c 'apt-get update -qq && apt-get install -y -qq --no-install-recommends cmake g++ make pkg-config >/dev/null &&
-           apt-get clean && rm -rf /var/lib/apt/lists/* && install -d -m 0700 -o _apt -g root /var/lib/apt/lists/partial' ||
-    { rm -rf --one-file-system "$tools"; fail "could not install the build tools into $tools"; }
-  tar -C "$tools" -cf "$tarball.tmp" .
-  mv "$tarball.tmp" "$tarball"
-  rm -rf --one-file-system "$tools"
-fi
+tarball=$(magcal_bookworm_cxx_tarball "$cache") || fail "could not make the root filesystem with the build tools"
 root=$(mktemp -d /var/tmp/magcal-package.XXXXXX)
 chmod 0755 "$root"
 log "unpacking $tarball into $root"

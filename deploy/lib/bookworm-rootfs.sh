@@ -1,4 +1,5 @@
-# Sourced by deploy/container-smoke.sh and deploy/clean-machine-check.sh.
+# Sourced by deploy/container-smoke.sh, deploy/package-check.sh, deploy/ci-prepare.sh and
+# deploy/clean-machine-check.sh.
 # A minimal Debian 12 root filesystem made by debootstrap, cached as a tarball
 # outside the repository so that only the first run on a machine pays for it
 # (about a minute and 60 MB of downloads).
@@ -59,9 +60,53 @@ SOURCES
   local apt_uid
   apt_uid=$(awk -F: '$1 == "_apt" { print $3 }' "$tree/etc/passwd")
   install -d -m 0700 -o "${apt_uid:-0}" -g 0 "$tree/var/lib/apt/lists/partial"
-  tar -C "$tree" -cf "$tarball.tmp" .
-  mv "$tarball.tmp" "$tarball"
+  tar -C "$tree" -cf "$tarball.tmp.$$" .
+  mv "$tarball.tmp.$$" "$tarball"
   rm -rf --one-file-system "$tree"
+  echo "$tarball"
+}
+
+# magcal_podman_base_image CACHE_DIR NAME: podman's image NAME (debian:bookworm-slim, which
+# deploy/Dockerfile starts from: there is no registry here) from the minbase tarball, unless
+# podman has it already.
+magcal_podman_base_image() {
+  local cache=$1 name=$2 tarball
+  if podman image exists "$name"; then
+    echo "== base image $name present" >&2
+    return 0
+  fi
+  tarball=$(magcal_bookworm_tarball "$cache") || return 1
+  echo "== importing $tarball as $name" >&2
+  podman import --quiet - "$name" <"$tarball" >/dev/null
+}
+
+# magcal_bookworm_cxx_tarball CACHE_DIR: prints the path of CACHE_DIR/bookworm-minbase-cxx.tar,
+# making it first if it is missing: the minbase tree of magcal_bookworm_tarball with a C++
+# consumer's build tools (cmake, g++, make, pkg-config) installed from Debian, and nothing of
+# magcal (deploy/package-check.sh builds tests/consumer in it).
+magcal_bookworm_cxx_tarball() {
+  local cache=$1
+  local tarball=$cache/bookworm-minbase-cxx.tar base tools
+  if [[ -s $tarball ]]; then
+    echo "$tarball"
+    return 0
+  fi
+  base=$(magcal_bookworm_tarball "$cache") || return 1
+  tools=$(mktemp -d /var/tmp/magcal-tools.XXXXXX)
+  echo "== making $tarball (minbase + cmake g++ make pkg-config)" >&2
+  tar -C "$tools" -xf "$base"
+  chmod 0755 "$tools"
+  cp /etc/resolv.conf "$tools/etc/resolv.conf"
+  if ! chroot "$tools" /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin DEBIAN_FRONTEND=noninteractive \
+    sh -c 'apt-get update -qq && apt-get install -y -qq --no-install-recommends cmake g++ make pkg-config >/dev/null &&
+           apt-get clean && rm -rf /var/lib/apt/lists/* && install -d -m 0700 -o _apt -g root /var/lib/apt/lists/partial'; then
+    rm -rf --one-file-system "$tools"
+    echo "could not install the build tools into $tools" >&2
+    return 1
+  fi
+  tar -C "$tools" -cf "$tarball.tmp.$$" .
+  mv "$tarball.tmp.$$" "$tarball"
+  rm -rf --one-file-system "$tools"
   echo "$tarball"
 }
 
