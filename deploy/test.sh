@@ -47,7 +47,10 @@ echo "== ccache: $(ccache --print-stats | awk -F'\t' '$1=="direct_cache_hit"{d=$
 printf 'subdirs("%s")\n' "${suites[@]}" >build/CTestTestfile.cmake
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-stage test ctest --test-dir build --output-on-failure -j"$jobs" --timeout 900 | tee build/ctest.log
+# Twice as many tests at once as there are cores: many of them wait (servers starting, fsync,
+# deliberate slow clients), and at one per core the plain suite kept the cores only half busy
+# (user+sys 177 s in 177 s of wall time on 2 cores, /usr/bin/time ctest -j2).
+stage test ctest --test-dir build --output-on-failure -j"$((2 * jobs))" --timeout 900 | tee build/ctest.log
 # Per-suite sums of the test times (the two suites ran interleaved, so these add up to
 # more than the stage's wall time).
 awk '/Test +#[0-9]+: /{name=$4; t=$(NF-1); if (name ~ /^asan:/) a+=t; else p+=t}
