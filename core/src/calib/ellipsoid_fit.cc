@@ -189,8 +189,8 @@ EllipsoidFit FitEllipsoid(std::span<const Eigen::Vector3d> points) {
   fit.rms_radial_residual = RmsRadialResidual(points, fit);
   if (!(fit.rms_radial_residual <= kMaxRadialResidual)) {
     RefuseFit("the samples do not lie on an ellipsoid (rms radial residual " +
-           std::to_string(static_cast<int>(100.0 * fit.rms_radial_residual)) +
-           " %); check for a saturated axis, a stuck channel or a moving magnetic disturbance.");
+              std::to_string(static_cast<int>(100.0 * fit.rms_radial_residual)) +
+              " %); check for a saturated axis, a stuck channel or a moving magnetic disturbance.");
   }
   return fit;
 }
