@@ -31,7 +31,7 @@ else
     CCACHE_NOHASHDIR=1 CCACHE_COMPILERCHECK=content CCACHE_MAXSIZE=20G LANG=C.UTF-8
 fi
 # -O1 -g1, as the sanitized test tree (deploy/test.sh) and libFuzzer's documentation have it:
-# assertions on, line tables for the reports, and half the compile time of -O2 -g.
+# assertions on, line tables for the reports, and a cheaper compile than -O2 -g.
 cmake -S . -B build/fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
   -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link" -DMAGCAL_WERROR=ON \
