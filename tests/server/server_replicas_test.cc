@@ -178,10 +178,8 @@ TEST_F(Replicas, EightWritersOnThreeReplicasGetVersionsOneToNPerSerial) {
 
 TEST_F(Replicas, AReplicaKilledDuringItsPostsLeavesNothingPartialAndTheOthersServe) {
   const auto serving = StartReplicas(conninfo_, 2);
-  // How long one POST takes on this build (ASan: several times the plain one): the kills
-  // land from half of it to 3.4 times it into a victim's POSTs, so some complete and some
-  // are cut.
-  // The second of two POSTs (the first also loads what a server loads once).
+  // How long one POST takes on this build (ASan: several times the plain one), the second
+  // of two (the first also loads what a server loads once).
   double post_ms = 0.0;
   for (int i = 0; i < 2; ++i) {
     const auto t0 = Clock::now();
@@ -197,6 +195,7 @@ TEST_F(Replicas, AReplicaKilledDuringItsPostsLeavesNothingPartialAndTheOthersSer
     o.db = conninfo_;
     ServerProcess victim(o);
     std::atomic<bool> stop{false};
+    std::atomic<int> victim_answered{0};
     std::mutex mu;
     std::vector<std::thread> posters;
     for (int p = 0; p < 2; ++p) {
@@ -209,18 +208,29 @@ TEST_F(Replicas, AReplicaKilledDuringItsPostsLeavesNothingPartialAndTheOthersSer
           if (res && res->status == 201) {
             acknowledged.insert(json::parse(res->body)["id"].get<std::string>());
             ++answered;
+            ++victim_answered;
           } else {
             ++cut;
           }
         }
       });
     }
-    // Kill it 0.5-3.35 POST times into its POSTs, while the others answer.
+    // The kill is timed by what the victim has done, not by the clock alone, so a loaded
+    // machine (a slow first POST) still gets rounds with completed POSTs: wait until the
+    // victim has answered 0, 1 or 2 POSTs (bounded: 60 s), then kill it 0-0.9 POST times
+    // later, while the posters' next requests are in flight and the others answer.
+    const int need = round % 3;
+    const auto deadline = Clock::now() + std::chrono::seconds(60);
+    while (victim_answered.load() < need && Clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
     std::this_thread::sleep_for(
-        std::chrono::duration<double, std::milli>(post_ms * (0.5 + 0.15 * round)));
+        std::chrono::duration<double, std::milli>(post_ms * 0.15 * (round % 7)));
     ::kill(victim.pid(), SIGKILL);
     stop = true;
     for (std::thread& t : posters) t.join();
+    EXPECT_GE(victim_answered.load(), need) << "round " << round << ": the victim answered "
+                                            << victim_answered.load() << " POSTs in 60 s";
     for (const auto& r : serving) ASSERT_EQ(ReadyStatus(*r), 200) << "round " << round;
   }
   std::printf("[kill] 20 SIGKILLs (one POST: %.0f ms): %d POSTs acknowledged, %d cut\n", post_ms,
