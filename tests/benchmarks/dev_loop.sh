@@ -14,13 +14,18 @@ file=${2:-core/src/calib/staged.cc}
 [[ -f $build/build.ninja || -f $build/Makefile ]] || { echo "dev_loop: no build tree $build" >&2; exit 2; }
 [[ -f $file ]] || { echo "dev_loop: no file $file" >&2; exit 2; }
 backup=$(mktemp)
+log=$(mktemp)
 cp -p "$file" "$backup"
-trap 'cp "$backup" "$file"; rm -f "$backup"' EXIT  # a new mtime: the next build recompiles it (a cache hit)
+trap 'cp "$backup" "$file"; rm -f "$backup" "$log"' EXIT  # a new mtime: the next build recompiles it (a cache hit)
 cmake --build "$build" -j"$(nproc)" >/dev/null  # start from an up-to-date tree
 echo "[[maybe_unused]] static int magcal_dev_loop_$(date +%s%N)() { return $RANDOM; }" >>"$file"
 t0=$SECONDS
 cmake --build "$build" -j"$(nproc)" | tail -n 1
 t1=$SECONDS
-ctest --test-dir "$build" -j"$(nproc)" --timeout 900 | tail -n 3
+status=0
+ctest --test-dir "$build" -j"$((2 * $(nproc)))" --timeout 900 >"$log" 2>&1 || status=$?  # as deploy/test.sh
 t2=$SECONDS
+# The summary line ("100% tests passed, 0 tests failed out of N") and the failed tests.
+grep -E 'tests passed|\((Failed|Timeout|SEGFAULT|Subprocess aborted|Not Run)\)' "$log" | head -n 20
 echo "dev_loop: one-line change in $file: rebuild $((t1 - t0)) s, plain suite $((t2 - t1)) s, total $((t2 - t0)) s (load average $(cut -d' ' -f1-3 /proc/loadavg))"
+exit "$status"
