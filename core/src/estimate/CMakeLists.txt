@@ -17,6 +17,7 @@ magcal_core_area(magcal_estimate AREA estimate
     noise_model.cc
     quality_gates.cc
     robust.cc
+    robust_costs.cc
     staged_std.cc
     sweep_summary.cc
   AREAS magcal_calib magcal_estimate_options

@@ -14,6 +14,7 @@
 #include "magcal/estimate/fit_data.h"
 #include "magcal/estimate/noise_model.h"
 #include "options_check.h"
+#include "robust_costs.h"
 #include "robust_residuals.h"
 
 namespace magcal {
@@ -25,8 +26,8 @@ using detail::MakeSweep;
 using detail::ModelFrom;
 using detail::Params;
 using detail::ParamsFrom;
-using detail::SampleResidual;
-using detail::SweepResidual;
+using detail::SampleCost;
+using detail::SweepCost;
 
 ceres::LossFunction* MakeLoss(const RobustOptions& o) {
   switch (o.loss) {
@@ -132,9 +133,7 @@ Blocks AddResidualBlocks(const SampleTable& table, const std::vector<SweepSummar
     block_cluster.push_back(clusters++);
     // No loss here: the summary has already rejected its outliers, and a
     // 9-vector's squared norm is ~9 for a perfectly good sweep.
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SweepResidual, 9, 9, 3, 2, 1>(
-                                 new SweepResidual(MakeSweep(w, inv_sigma))),
-                             nullptr, p.m, p.c, p.id, p.a0);
+    problem.AddResidualBlock(new SweepCost(MakeSweep(w, inv_sigma)), nullptr, p.m, p.c, p.id, p.a0);
   }
   // One loss shared by the sample blocks; the problem deletes it once.
   ceres::LossFunction* loss = rows.empty() ? nullptr : MakeLoss(o);
@@ -148,9 +147,8 @@ Blocks AddResidualBlocks(const SampleTable& table, const std::vector<SweepSummar
     } else {
       block_cluster.push_back(clusters++);
     }
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SampleResidual, 3, 9, 3, 2, 1>(
-                                 new SampleResidual(MakeSample(table.rows[i], inv_sigma))),
-                             loss, p.m, p.c, p.id, p.a0);
+    problem.AddResidualBlock(new SampleCost(MakeSample(table.rows[i], inv_sigma)), loss, p.m, p.c,
+                             p.id, p.a0);
   }
   return blocks;
 }

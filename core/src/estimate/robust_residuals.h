@@ -27,10 +27,17 @@ struct SampleResidual {
   Eigen::Vector3d v;
   double inv_sigma;
 
+  /// The unit field direction in the body frame: the part that depends on id and a0.
+  /// NavToBody · u, as matrix-vector products (RotX(roll) · RotZ(pitch) · RotY(yaw)).
+  template <typename T>
+  Vec3<T> Body(const T& incl, const T& decl, const T& a0) const {
+    const Vec3<T> u = FieldNseFromFid(T(1.0), incl, decl);
+    return RotX(T(roll_rad)) * (RotZ(T(pitch_rad) + a0) * (RotY(T(yaw_rad)) * u));
+  }
+
   template <typename T>
   bool operator()(const T* m, const T* c, const T* id, const T* a0, T* r) const {
-    const Vec3<T> u = FieldNseFromFid(T(1.0), id[0], id[1]);
-    const Vec3<T> body = NavToBody(T(yaw_rad), T(pitch_rad) + a0[0], T(roll_rad)) * u;
+    const Vec3<T> body = Body(id[0], id[1], a0[0]);
     const Vec3<T> pred = MatrixFromBlock(m) * body + Vec3<T>(c[0], c[1], c[2]);
     for (int i = 0; i < 3; ++i) r[i] = (T(v(i)) - pred(i)) * T(inv_sigma);
     return true;
@@ -47,24 +54,24 @@ struct SweepResidual {
   Eigen::Matrix3d sqrt_gram;            // R, G = RᵀR
   double inv_sigma;
 
+  /// k[l] = A_l u: the part that depends on id and a0.
   template <typename T>
-  bool operator()(const T* m, const T* c, const T* id, const T* a0, T* r) const {
-    const Vec3<T> u = FieldNseFromFid(T(1.0), id[0], id[1]);
-    Vec3<T> k[3] = {Vec3<T>::Zero(), Vec3<T>::Zero(), Vec3<T>::Zero()};  // A0 u, A1 u, A2 u
+  void Harmonics(const T& incl, const T& decl, const T& a0, Vec3<T> k[3]) const {
+    const Vec3<T> u = FieldNseFromFid(T(1.0), incl, decl);
     switch (kind) {
       case SegmentKind::kRollSweep: {
-        const Vec3<T> w = RotZ(T(pitch_rad) + a0[0]) * RotY(T(yaw_rad)) * u;
+        const Vec3<T> w = RotZ(T(pitch_rad) + a0) * (RotY(T(yaw_rad)) * u);
         k[0] = Vec3<T>(w(0), T(0), T(0));
         k[1] = Vec3<T>(T(0), w(1), w(2));
         k[2] = Vec3<T>(T(0), w(2), -w(1));
-        break;
+        return;
       }
       case SegmentKind::kYawSweep: {
-        const Mat3<T> p = RotX(T(roll_rad)) * RotZ(T(pitch_rad) + a0[0]);
+        const Mat3<T> p = RotX(T(roll_rad)) * RotZ(T(pitch_rad) + a0);
         k[0] = p * Vec3<T>(T(0), u(1), T(0));
         k[1] = p * Vec3<T>(u(0), T(0), u(2));
         k[2] = p * Vec3<T>(-u(2), T(0), u(0));
-        break;
+        return;
       }
       case SegmentKind::kPitchSweep:
       case SegmentKind::kStatic: {
@@ -72,14 +79,21 @@ struct SweepResidual {
         using std::sin;
         const Vec3<T> y = RotY(T(yaw_rad)) * u;
         const Vec3<T> z0(T(0), T(0), y(2)), z1(y(0), y(1), T(0)), z2(y(1), -y(0), T(0));
-        const T ca = cos(a0[0]), sa = sin(a0[0]);
+        const T ca = cos(a0), sa = sin(a0);
         const Mat3<T> x = RotX(T(roll_rad));
         k[0] = x * z0;
         k[1] = x * (ca * z1 + sa * z2);
         k[2] = x * (ca * z2 - sa * z1);
-        break;
+        return;
       }
     }
+    k[0] = k[1] = k[2] = Vec3<T>::Zero();  // not a segment kind
+  }
+
+  template <typename T>
+  bool operator()(const T* m, const T* c, const T* id, const T* a0, T* r) const {
+    Vec3<T> k[3];  // A0 u, A1 u, A2 u
+    Harmonics(id[0], id[1], a0[0], k);
     const Mat3<T> mm = MatrixFromBlock(m);
     for (int i = 0; i < 3; ++i) {
       const Vec3<T> p(mm.row(i).dot(k[0]) + c[i], mm.row(i).dot(k[1]), mm.row(i).dot(k[2]));

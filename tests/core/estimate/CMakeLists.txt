@@ -6,3 +6,9 @@ magcal_add_test(estimate_uncertainty_test SOURCES uncertainty_test.cc LIBS magca
 magcal_add_test(estimate_real_data_test SOURCES real_data_test.cc LIBS magcal::core)
 target_compile_definitions(estimate_real_data_test PRIVATE
   MAGCAL_TEST_REAL_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data/real")
+# robust_costs_test.cc tests the robust fit's private cost functions
+# (core/src/estimate/robust_costs.h) against Ceres' automatic differentiation.
+magcal_add_test(estimate_robust_costs_test SOURCES robust_costs_test.cc
+  LIBS magcal::core Ceres::ceres)
+target_include_directories(estimate_robust_costs_test PRIVATE
+  ${PROJECT_SOURCE_DIR}/core/src/estimate)
