@@ -4,7 +4,6 @@
 magcal_add_test(magcal_server_smoke_test
   SOURCES server_smoke_test.cc
   LIBS magcal_test_support magcal::version nlohmann_json::nlohmann_json)
-target_compile_definitions(magcal_server_smoke_test PRIVATE MAGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # `magcal-server --version`: the release version and the revision, one line, nothing else.
 string(REPLACE "." "\\." _magcal_version_re "${PROJECT_VERSION}")
@@ -30,7 +29,6 @@ magcal_add_test(magcal_hostile_input_test
   SOURCES hostile_input_test.cc
   LIBS magcal_test_support magcal::wire nlohmann_json::nlohmann_json
   COST 50)
-target_compile_definitions(magcal_hostile_input_test PRIVATE MAGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Issue 18: three replicas on one PostgreSQL that the test starts itself (concurrent writers,
 # SIGKILLed replicas, a database outage).
@@ -47,13 +45,8 @@ magcal_add_test(magcal_server_migrate_store_test
        nlohmann_json::nlohmann_json SQLite::SQLite3 ZLIB::ZLIB
   COST 15)
 
-# Issue 15: a /metrics scrape parsed by Prometheus' own text parser. python3-prometheus-client
-# installs the parser for Debian's interpreter, so that one is used (a python3 earlier on PATH,
-# from pyenv or a virtual environment, need not see it).
-find_program(MAGCAL_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+# Issue 15: a /metrics scrape parsed by Prometheus' own text parser (parse_metrics.py, run by
+# Debian's python3: tests/support/CMakeLists.txt).
 magcal_add_test(magcal_server_metrics_test
   SOURCES server_metrics_test.cc
   LIBS magcal_test_support magcal::wire magcal::core nlohmann_json::nlohmann_json)
-target_compile_definitions(magcal_server_metrics_test PRIVATE
-  MAGCAL_PYTHON3="${MAGCAL_SYSTEM_PYTHON3}"
-  MAGCAL_PARSE_METRICS="${CMAKE_CURRENT_SOURCE_DIR}/parse_metrics.py")

@@ -28,6 +28,7 @@
 #include <thread>
 #include <vector>
 
+#include "magcal/testing/build_paths.h"
 #include "magcal/testing/server_process.h"
 #include "magcal/wire/gzip.h"
 
@@ -231,7 +232,8 @@ std::string Token(const RunResult& r) {
 class Nginx {
  public:
   Nginx(const std::filesystem::path& dir, int upstream_port) : dir_(dir) {
-    const std::filesystem::path src = MAGCAL_SOURCE_DIR "/deploy/nginx";
+    const std::filesystem::path src =
+        std::filesystem::path(build_paths::kSourceDir) / "deploy/nginx";
     std::filesystem::create_directories(dir_ / "site");
     std::string conf = ReadFile(src / "nginx.conf");
     std::string site = ReadFile(src / "magcal.d/http.conf");

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "calibration_bodies.h"
+#include "magcal/testing/build_paths.h"
 #include "magcal/testing/server_process.h"
 
 namespace magcal::testing {
@@ -33,8 +34,9 @@ json ParseExposition(const ServerProcess& server, const std::string& body) {
   const std::filesystem::path in = server.directory() / "metrics.txt";
   const std::filesystem::path err = server.directory() / "parse_metrics.err";
   std::ofstream(in) << body;
-  const std::string command = std::string("'") + MAGCAL_PYTHON3 + "' '" + MAGCAL_PARSE_METRICS +
-                              "' < '" + in.string() + "' 2> '" + err.string() + "'";
+  const std::string command = std::string("'") + build_paths::kPython3 + "' '" +
+                              build_paths::kSourceDir + "/tests/server/parse_metrics.py' < '" +
+                              in.string() + "' 2> '" + err.string() + "'";
   FILE* pipe = ::popen(command.c_str(), "r");
   if (pipe == nullptr) {
     ADD_FAILURE() << "cannot run " << command;

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "magcal/common/version.h"
+#include "magcal/testing/build_paths.h"
 #include "magcal/testing/server_process.h"
 
 namespace magcal::testing {
@@ -209,7 +210,8 @@ TEST(ServerLifecycle, RejectsAMalformedListenAddress) {
 // short static-only run, 144 attitudes twice) and needs it accepted; checked here too,
 // so a gate change that rejects it fails the plain suite, not only the image check.
 TEST_F(ServerSmoke, TheContainerSmokeRequestIsAccepted) {
-  const std::string cmd = "awk -f " MAGCAL_SOURCE_DIR "/deploy/lib/smoke-fixture.awk";
+  const std::string cmd =
+      std::string("awk -f ") + build_paths::kSourceDir + "/deploy/lib/smoke-fixture.awk";
   FILE* p = popen(cmd.c_str(), "r");
   ASSERT_NE(p, nullptr) << cmd;
   std::string body;

@@ -12,11 +12,11 @@
 #include "magcal/common/angles.h"
 #include "magcal/common/error.h"
 
-#ifndef MAGCAL_GEOMAG_BUILD_DIR
-#define MAGCAL_GEOMAG_BUILD_DIR ""
-#endif
-
 namespace magcal {
+namespace detail {
+/// The build tree's models (generated: core/src/geomag/CMakeLists.txt).
+extern const char kGeomagBuildDir[];
+}  // namespace detail
 
 struct FieldModel::Impl {
   std::filesystem::path directory;
@@ -193,7 +193,7 @@ std::filesystem::path DefaultGeomagDirectory() {
     installed = exe.parent_path().parent_path() / "share" / "magcal" / "geomag";
     if (std::filesystem::exists(installed / "igrf14.wmm", ec)) return installed;
   }
-  const std::filesystem::path built = MAGCAL_GEOMAG_BUILD_DIR;
+  const std::filesystem::path built = detail::kGeomagBuildDir;
   if (!built.empty() && std::filesystem::exists(built / "igrf14.wmm", ec)) return built;
   std::string tried = "MAGCAL_GEOMAG_DIR is unset";
   if (!built.empty()) tried += ", the build directory \"" + built.string() + "\"";

@@ -16,6 +16,7 @@
 
 #include "fast_number.h"
 #include "magcal/common/error.h"
+#include "magcal/testing/build_paths.h"
 #include "magcal/wire/calibration_request.h"
 #include "magcal/wire/validation.h"
 #include "request_internal.h"
@@ -229,7 +230,9 @@ TEST(JsonFastPath, FallsBackToNlohmannForEverySyntaxError) {
 
 TEST(JsonFastPath, AgreesWithNlohmannOnTheFuzzCorpus) {
   std::size_t files = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(MAGCAL_JSON_FUZZ_CORPUS)) {
+  for (const auto& entry : std::filesystem::directory_iterator(
+           std::filesystem::path(magcal::testing::build_paths::kSourceDir) /
+           "tests/fuzz/corpus/json")) {
     std::ifstream in(entry.path(), std::ios::binary);
     std::ostringstream text;
     text << in.rdbuf();

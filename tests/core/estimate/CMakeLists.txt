@@ -3,9 +3,8 @@ magcal_add_test(estimate_estimators_test SOURCES estimators_test.cc LIBS magcal:
 magcal_add_test(estimate_acceptance_test SOURCES acceptance_test.cc LIBS magcal::core)
 magcal_add_test(estimate_gates_test SOURCES gates_test.cc LIBS magcal::core)
 magcal_add_test(estimate_uncertainty_test SOURCES uncertainty_test.cc LIBS magcal::core COST 50)
-magcal_add_test(estimate_real_data_test SOURCES real_data_test.cc LIBS magcal::core)
-target_compile_definitions(estimate_real_data_test PRIVATE
-  MAGCAL_TEST_REAL_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data/real")
+magcal_add_test(estimate_real_data_test SOURCES real_data_test.cc
+  LIBS magcal::core magcal_test_paths)
 # robust_costs_test.cc tests the robust fit's private cost functions
 # (core/src/estimate/robust_costs.h) against Ceres' automatic differentiation.
 magcal_add_test(estimate_robust_costs_test SOURCES robust_costs_test.cc

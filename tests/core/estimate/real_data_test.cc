@@ -18,12 +18,13 @@
 #include "magcal/estimate/calibrate.h"
 #include "magcal/estimate/ellipsoid.h"
 #include "magcal/model/frames.h"
+#include "magcal/testing/build_paths.h"
 #include "test_support.h"
 
 namespace magcal {
 namespace {
 
-const std::string kDataDir = MAGCAL_TEST_REAL_DATA_DIR;
+const std::string kDataDir = std::string(testing::build_paths::kSourceDir) + "/tests/data/real";
 
 /// Numeric CSV with one header line; "nan" cells parse to NaN.
 std::vector<std::vector<double>> ReadCsv(const std::string& path, std::size_t columns) {

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "magcal/geomag/field_model.h"
+#include "magcal/testing/build_paths.h"
 
 namespace magcal::testing {
 
@@ -23,7 +24,9 @@ inline const FieldModel& SharedFieldModel() {
 }
 
 /// data/geomag/ of the source tree.
-inline std::filesystem::path SourceDataDir() { return MAGCAL_TEST_GEOMAG_DATA_DIR; }
+inline std::filesystem::path SourceDataDir() {
+  return std::filesystem::path(build_paths::kSourceDir) / "data" / "geomag";
+}
 
 inline std::string ReadBytes(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);

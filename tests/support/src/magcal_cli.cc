@@ -2,11 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include "magcal/testing/build_paths.h"
+
 namespace magcal::testing {
 
 RunResult Magcal(const std::vector<std::string>& args, std::map<std::string, std::string> env,
                  const std::string& stdin_path) {
-  std::vector<std::string> argv = {MAGCAL_CLI_BINARY};
+  std::vector<std::string> argv = {build_paths::kCliBinary};
   argv.insert(argv.end(), args.begin(), args.end());
   for (const char* name : {"MAGCAL_SERVER", "MAGCAL_KEY", "MAGCAL_CACHE_DIR"}) {
     env.emplace(name, "");

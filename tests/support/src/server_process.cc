@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include "magcal/testing/build_paths.h"
+
 namespace magcal::testing {
 namespace {
 
@@ -16,7 +18,7 @@ constexpr std::chrono::seconds kStopTimeout{60};
 }  // namespace
 
 RunResult RunServerCommand(const std::vector<std::string>& args) {
-  std::vector<std::string> argv = {MAGCAL_SERVER_BINARY};
+  std::vector<std::string> argv = {build_paths::kServerBinary};
   argv.insert(argv.end(), args.begin(), args.end());
   return RunProcess(argv);
 }
@@ -34,7 +36,7 @@ void ServerProcess::Start(const Options& options) {
   }
   const auto port_file = directory_ / "port";
   std::filesystem::remove(port_file);
-  std::vector<std::string> argv = {MAGCAL_SERVER_BINARY,
+  std::vector<std::string> argv = {build_paths::kServerBinary,
                                    "--listen",
                                    "127.0.0.1:0",
                                    "--db",

@@ -1,6 +1,6 @@
 #pragma once
 // The `magcal` command-line tool in a test. Its path is compiled into this library
-// (MAGCAL_CLI_BINARY).
+// (build_paths.h).
 
 #include <map>
 #include <string>

@@ -2,7 +2,7 @@
 // The real magcal-server binary in a test: started on a free loopback port
 // (--listen 127.0.0.1:0 --port-file …) with a fresh database in a temporary directory, or run
 // once as a command (`keys create`, `migrate-store`, …). The binary's path is compiled into this
-// library (MAGCAL_SERVER_BINARY); the geomagnetic models come from $MAGCAL_GEOMAG_DIR.
+// library (build_paths.h); the geomagnetic models come from $MAGCAL_GEOMAG_DIR.
 
 #include <sys/types.h>
 
