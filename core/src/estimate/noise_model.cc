@@ -5,6 +5,7 @@
 #include <cmath>
 #include <optional>
 
+#include "robust_costs.h"
 #include "robust_residuals.h"
 
 namespace magcal {
@@ -46,30 +47,37 @@ double Mahalanobis(const Eigen::Matrix<double, N, 1>& r, const Eigen::Matrix<dou
 /// The model parameters a refit may move: m[9], c[3], (I, D), the pitch zero.
 constexpr int kParams = 15;
 
-double* ParamSlot(Params& p, int k) {
-  if (k < 9) return &p.m[k];
-  if (k < 12) return &p.c[k - 9];
-  if (k < 14) return &p.id[k - 12];
-  return &p.a0[0];
+/// ∂r/∂p (N × kParams) from the fit's own cost function (robust_costs.h: exact, the
+/// residuals are linear in m and c), in the parameter order m, c, (I, D), pitch zero.
+template <int N>
+Eigen::Matrix<double, N, kParams> ParamJacobian(const ceres::CostFunction& cost, const Params& p) {
+  Eigen::Matrix<double, N, 9, Eigen::RowMajor> jm;
+  Eigen::Matrix<double, N, 3, Eigen::RowMajor> jc;
+  Eigen::Matrix<double, N, 2, Eigen::RowMajor> jid;
+  Eigen::Matrix<double, N, 1> ja;
+  Eigen::Matrix<double, N, 1> r;
+  const double* parameters[4] = {p.m, p.c, p.id, p.a0};
+  double* jacobians[4] = {jm.data(), jc.data(), jid.data(), ja.data()};
+  cost.Evaluate(parameters, r.data(), jacobians);
+  Eigen::Matrix<double, N, kParams> a;
+  a << jm, jc, jid, ja;
+  return a;
 }
 
-/// ∂r/∂p (N × kParams) of a residual functor by forward differences; the
-/// residuals are linear in m and c, smooth in the angles.
-template <int N, typename F>
-Eigen::Matrix<double, N, kParams> ParamJacobian(const F& f, Params p,
-                                                const Eigen::Matrix<double, N, 1>& r0) {
-  Eigen::Matrix<double, N, kParams> a;
-  for (int k = 0; k < kParams; ++k) {
-    double* x = ParamSlot(p, k);
-    const double saved = *x;
-    const double h = kStep * std::max(1.0, std::abs(saved));
-    *x = saved + h;
-    Eigen::Matrix<double, N, 1> r;
-    f(p.m, p.c, p.id, p.a0, r.data());
-    *x = saved;
-    a.col(k) = (r - r0) / h;
+using Normal = Eigen::Matrix<double, kParams, kParams>;
+
+/// n += sign · Y Yᵀ on the lower triangle only (Y: kParams × k), the only part the refit's
+/// LDLT reads. A plain loop: Eigen's rankUpdate and lazy products go through general kernels
+/// that cost more than the arithmetic for a 15 × 3 operand.
+template <typename Derived>
+void AddLowerGram(const Eigen::MatrixBase<Derived>& y, double sign, Normal* n) {
+  for (int c = 0; c < kParams; ++c) {
+    for (int r = c; r < kParams; ++r) {
+      double sum = 0.0;
+      for (Eigen::Index k = 0; k < y.cols(); ++k) sum += y(r, k) * y(c, k);
+      (*n)(r, c) += sign * sum;
+    }
   }
-  return a;
 }
 
 /// Residual of a sweep, its Jacobian over the sweep's two fixed angles and
@@ -84,7 +92,7 @@ SweepTerm SweepTermOf(const SweepSummary& w, const Params& p, double inv_sigma, 
   SweepTerm t;
   detail::SweepResidual f = MakeSweep(w, inv_sigma);
   f(p.m, p.c, p.id, p.a0, t.r.data());
-  if (refit) t.a = ParamJacobian<9>(f, p, t.r);
+  if (refit) t.a = ParamJacobian<9>(detail::SweepCost(f), p);
   double* fixed[2] = {nullptr, nullptr};
   switch (w.kind) {
     case SegmentKind::kRollSweep:
@@ -121,7 +129,7 @@ SampleTerm SampleTermOf(const Sample& s, const Params& p, double inv_sigma, bool
   SampleTerm t;
   detail::SampleResidual f = MakeSample(s, inv_sigma);
   f(p.m, p.c, p.id, p.a0, t.r.data());
-  if (refit) t.a = ParamJacobian<3>(f, p, t.r);
+  if (refit) t.a = ParamJacobian<3>(detail::SampleCost(f), p);
   double* angles[3] = {&f.yaw_rad, &f.pitch_rad, &f.roll_rad};
   for (int a = 0; a < 3; ++a) {
     Eigen::Vector3d r2;
@@ -164,7 +172,7 @@ struct Terms {
   std::vector<SampleTerm> samples;
   std::vector<Projection<2>> sweep_projections;   ///< refit only
   std::vector<Projection<3>> sample_projections;  ///< refit only
-  Eigen::Matrix<double, kParams, kParams> ata = Eigen::Matrix<double, kParams, kParams>::Zero();
+  Normal ata = Normal::Zero();  ///< Σ AᵀA, the lower triangle only (AddLowerGram)
   Eigen::Matrix<double, kParams, 1> atr = Eigen::Matrix<double, kParams, 1>::Zero();
   bool refit = false;
   int params = 14;  ///< refitted parameters: 14, or 15 with the pitch zero
@@ -192,36 +200,37 @@ Terms TermsOf(const SampleTable& table, const SweepSummaries& summaries,
   if (m.refit) {
     for (const SweepTerm& w : t.sweeps) {
       t.sweep_projections.push_back(ProjectionOf<9, 2>(w.r, w.j, w.a));
-      t.ata.noalias() += w.a.transpose().lazyProduct(w.a);
+      AddLowerGram(w.a.transpose(), 1.0, &t.ata);
       t.atr.noalias() += w.a.transpose().lazyProduct(w.r);
     }
     for (const SampleTerm& x : t.samples) {
       t.sample_projections.push_back(ProjectionOf<3, 3>(x.r, x.j, x.a));
-      t.ata.noalias() += x.a.transpose().lazyProduct(x.a);
+      AddLowerGram(x.a.transpose(), 1.0, &t.ata);
       t.atr.noalias() += x.a.transpose().lazyProduct(x.r);
     }
   }
   return t;
 }
 
-/// One term's angle part at s > 0: G = JᵀJ + I/s² factored, G⁻¹ Jᵀr, and
-/// the term's d² = rᵀ Σ⁻¹ r before the step.
+/// One term's angle part at s > 0: G = JᵀJ + I/s² = L Lᵀ (positive definite), and the
+/// term's d² = rᵀ Σ⁻¹ r = rᵀr − |L⁻¹ Jᵀr|² before the step.
 template <int K>
 struct AngleSolve {
-  Eigen::LDLT<Eigen::Matrix<double, K, K>> g;
-  Eigen::Matrix<double, K, 1> gjr;
+  Eigen::LLT<Eigen::Matrix<double, K, K>> g;
+  Eigen::Matrix<double, K, 1> z;  // L⁻¹ Jᵀr
   double d2 = 0.0;
 
   AngleSolve(const Projection<K>& p, double s)
-      : g(p.jtj + Eigen::Matrix<double, K, K>::Identity() / (s * s)), gjr(g.solve(p.jtr)) {
-    d2 = p.rtr - p.jtr.dot(gjr);
+      : g(p.jtj + Eigen::Matrix<double, K, K>::Identity() / (s * s)), z(g.matrixL().solve(p.jtr)) {
+    d2 = p.rtr - z.squaredNorm();
   }
-  /// n −= (AᵀJ) G⁻¹ (JᵀA), b −= (AᵀJ) G⁻¹ (Jᵀr).
-  void Subtract(const Projection<K>& p, Eigen::Matrix<double, kParams, kParams>* n,
-                Eigen::Matrix<double, kParams, 1>* b) const {
-    const Eigen::Matrix<double, K, kParams> gja = g.solve(p.atj.transpose());
-    n->noalias() -= p.atj.lazyProduct(gja);
-    b->noalias() -= p.atj.lazyProduct(gjr);
+  /// n −= (AᵀJ) G⁻¹ (JᵀA) = Y Yᵀ (the lower triangle only) and b −= (AᵀJ) G⁻¹ (Jᵀr) = Y z,
+  /// Y = (AᵀJ) L⁻ᵀ: a rank-K update instead of a full kParams × kParams product.
+  void Subtract(const Projection<K>& p, Normal* n, Eigen::Matrix<double, kParams, 1>* b) const {
+    const Eigen::Matrix<double, kParams, K> y =
+        g.matrixL().solve(p.atj.transpose()).transpose();  // (L⁻¹ (AᵀJ)ᵀ)ᵀ
+    AddLowerGram(y, -1.0, n);
+    b->noalias() -= y * z;
   }
 };
 
@@ -229,7 +238,6 @@ struct AngleSolve {
 /// parameters under σ_angle = s (zero without a refit, or if the normal
 /// matrix is singular).
 Eigen::Matrix<double, kParams, 1> RefitStep(const Terms& t, double s) {
-  using Normal = Eigen::Matrix<double, kParams, kParams>;
   using Rhs = Eigen::Matrix<double, kParams, 1>;
   Rhs delta = Rhs::Zero();
   if (!t.refit) return delta;
@@ -245,14 +253,15 @@ Eigen::Matrix<double, kParams, 1> RefitStep(const Terms& t, double s) {
     if ((angles ? angles->d2 : p.rtr) > kRefitSpikeD2) {
       // A spike must not steer the step (the fit's own loss discounts it).
       const SampleTerm& x = t.samples[i];
-      n.noalias() -= x.a.transpose().lazyProduct(x.a);
+      AddLowerGram(x.a.transpose(), -1.0, &n);
       b.noalias() -= x.a.transpose().lazyProduct(x.r);
     } else if (angles) {
       angles->Subtract(p, &n, &b);
     }
   }
   const int k = t.params;
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(n.topLeftCorner(k, k));
+  // Only n's lower triangle is kept up to date (AddLowerGram); LDLT reads no other.
+  const Eigen::LDLT<Eigen::MatrixXd, Eigen::Lower> ldlt(n.topLeftCorner(k, k));
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return delta;
   const Eigen::VectorXd d = ldlt.solve(b.head(k));
   if (!d.allFinite()) return delta;
