@@ -12,12 +12,16 @@
 # See docs/operations.md for start, keys, backup and upgrade.
 
 ARG DEBIAN_IMAGE=docker.io/library/debian:bookworm-slim
-# Where the server comes from. "build" (the default) compiles it in the build stage below, from
-# this repository alone. "prebuilt" takes a server compiled before on a Debian 12 machine from
-# prebuilt/ in the build context, laid out as the build stage's /out (deploy/lib/image-input.sh
-# stages it): CI puts there the very binary its plain suite has just tested, and the build
-# stage with its compiler toolchain is then never built (docs/operations.md §10).
-ARG MAGCAL_SERVER_FROM=build
+# Two final stages, the same but for where the server comes from:
+#   runtime (the default, the last stage) compiles it in the build stage below, from this
+#     repository alone;
+#   runtime-prebuilt (--target runtime-prebuilt) takes a server compiled before on a Debian 12
+#     machine from prebuilt/ in the build context, laid out as the build stage's /out
+#     (deploy/lib/image-input.sh stages it): CI puts there the very binary its plain suite has
+#     just tested, and the build stage with its compiler toolchain is then never built
+#     (docs/operations.md §10).
+# Not one stage chosen by an ARG (FROM ${ARG}): buildah 1.28 (Debian 12's podman 4.3) skips the
+# stages it thinks unused without expanding an ARG's default, and then finds no "build" stage.
 
 # ---- build -------------------------------------------------------------------------------
 FROM ${DEBIAN_IMAGE} AS build
@@ -61,11 +65,10 @@ RUN chmod 0755 /out/usr/local/bin/magcal-entrypoint
 FROM scratch AS prebuilt
 COPY prebuilt/ /out/
 
-FROM ${MAGCAL_SERVER_FROM} AS server
-
 # ---- runtime -----------------------------------------------------------------------------
-# runtime-base holds everything but magcal itself, so that it can be built (and cached) before
-# the server exists: deploy/ci-prepare.sh does, while CI compiles.
+# runtime-base holds everything but magcal itself (the image's settings included), so that it
+# can be built (and cached) before the server exists: deploy/ci-prepare.sh does, while CI
+# compiles.
 FROM ${DEBIAN_IMAGE} AS runtime-base
 COPY deploy/install-deps.sh /tmp/install-deps.sh
 # tini is PID 1: it forwards SIGTERM to the server (which then drains and stops)
@@ -77,9 +80,6 @@ RUN /tmp/install-deps.sh --runtime \
  && useradd --system --uid 10001 --gid 10001 --home-dir /var/lib/magcal --no-create-home \
       --shell /usr/sbin/nologin magcal \
  && install -d -o 10001 -g 10001 -m 0750 /var/lib/magcal
-
-FROM runtime-base AS runtime
-COPY --from=server /out/ /
 
 ENV MAGCAL_LISTEN=0.0.0.0:8080 \
     MAGCAL_DB=/var/lib/magcal/magcal.db \
@@ -97,3 +97,9 @@ HEALTHCHECK --interval=15s --timeout=5s --start-period=20s --retries=3 \
 STOPSIGNAL SIGTERM
 ENTRYPOINT ["/usr/bin/tini", "--", "/usr/local/bin/magcal-entrypoint"]
 CMD []
+
+FROM runtime-base AS runtime-prebuilt
+COPY --from=prebuilt /out/ /
+
+FROM runtime-base AS runtime
+COPY --from=build /out/ /

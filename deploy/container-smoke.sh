@@ -130,7 +130,7 @@ else
     log "building $image from deploy/Dockerfile with the server of $MAGCAL_SMOKE_SERVER_BUILD (log: $cache/build.log)"
     context=$(mktemp -d /tmp/magcal-image-input.XXXXXX)
     magcal_image_input "$MAGCAL_SMOKE_SERVER_BUILD" "$context" || fail "staging the prebuilt server failed"
-    flavour=(--build-arg MAGCAL_SERVER_FROM=prebuilt "$context")
+    flavour=(--target runtime-prebuilt "$context")
   else
     log "building $image from deploy/Dockerfile (log: $cache/build.log)"
     # --jobs 2: the runtime stage's apt-get runs while the build stage compiles.

@@ -1,6 +1,6 @@
 # Sourced by deploy/container-smoke.sh.
 # magcal_image_input BUILD_DIR CONTEXT: makes CONTEXT a build context for deploy/Dockerfile's
-# "prebuilt" flavour (--build-arg MAGCAL_SERVER_FROM=prebuilt): the server of the build tree
+# "prebuilt" flavour (--target runtime-prebuilt): the server of the build tree
 # BUILD_DIR (brought up to date first, a no-op after deploy/test.sh), stripped, with its
 # geomagnetic models and the entrypoint, in CONTEXT/prebuilt/ laid out as the Dockerfile's
 # build stage lays out /out; and CONTEXT/deploy/install-deps.sh, which the runtime stage runs.
