@@ -136,7 +136,12 @@ TEST_F(Replicas, EightWritersOnThreeReplicasGetVersionsOneToNPerSerial) {
     writers.emplace_back([&, w] {
       for (int k = 0; k < kPostsEach; ++k) {
         const std::string& serial = serials[static_cast<std::size_t>((w + k) % 3)];
-        const std::string key = "w" + std::to_string(w) + "-" + std::to_string(k);
+        // Appended piecewise: GCC 12 at -O3 warns (-Wrestrict, a false positive) on the
+        // "w" + to_string(w) + … chain.
+        std::string key = "w";
+        key += std::to_string(w);
+        key += '-';
+        key += std::to_string(k);
         const std::string& body = Bodies()[static_cast<std::size_t>((w * kPostsEach + k) % 4)];
         const ServerProcess& first = *replicas[static_cast<std::size_t>(w % kReplicas)];
         auto res = Post(first, serial, body, key);
