@@ -1,5 +1,6 @@
 # magcal-server: config, wiring of concrete storage to the HTTP layer.
-add_library(magcal_server_cli STATIC src/listen_address.cc src/server_commands.cc)
+add_library(magcal_server_cli STATIC src/huge_pages.cc src/listen_address.cc
+  src/server_commands.cc)
 magcal_unity(magcal_server_cli)
 target_include_directories(magcal_server_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(magcal_server_cli

@@ -25,6 +25,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "huge_pages.h"
 #include "listen_address.h"
 #include "magcal/api/http_server.h"
 #include "magcal/common/error.h"
@@ -134,6 +135,7 @@ int Serve(const ServeConfig& config, const sigset_t& signals) {
   }
   options.open_mode = keys == 0;
 
+  const HugePagesState huge_pages = CurrentHugePages();
   api::HttpServer server(options, {&field_model, store.get(), {}});
   ListenAddress bound = listen;
   bound.port = server.Bind();
@@ -148,6 +150,8 @@ int Serve(const ServeConfig& config, const sigset_t& signals) {
            {"version", magcal::Version()},
            {"revision", magcal::SourceRevision()},
            {"threads", options.threads},
+           {"huge_pages", huge_pages.on},
+           {"huge_pages_why", huge_pages.reason},
            {"auth", options.open_mode ? "open (loopback, until the first key is created)"
                                       : "bearer keys"}});
 
@@ -181,6 +185,8 @@ int Serve(const ServeConfig& config, const sigset_t& signals) {
 }  // namespace magcal::server
 
 int main(int argc, char** argv) {
+  // First, while there is one thread: huge pages for the large blocks (huge_pages.h).
+  magcal::server::ReexecForHugePages(argv);
   // Request bodies and their parses are large, short-lived blocks on many threads. glibc's
   // default raises its mmap threshold after each large free, after which such blocks come
   // from per-thread arenas that keep their pages: RSS then climbs with every concurrent

@@ -5,6 +5,11 @@ magcal_add_test(magcal_server_smoke_test
   SOURCES server_smoke_test.cc
   LIBS magcal_test_support magcal::version nlohmann_json::nlohmann_json)
 
+# Issue 16: when the server re-executes itself for huge pages (white-box, server/src).
+magcal_add_test(magcal_huge_pages_test
+  SOURCES huge_pages_test.cc
+  LIBS magcal_server_cli)
+
 # `magcal-server --version`: the release version and the revision, one line, nothing else.
 string(REPLACE "." "\\." _magcal_version_re "${PROJECT_VERSION}")
 add_test(NAME ${MAGCAL_TEST_PREFIX}magcal_server_version COMMAND magcal-server --version)

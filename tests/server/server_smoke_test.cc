@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -192,6 +193,67 @@ TEST(ServerLifecycle, SigtermStopsWithExitZeroAndRemovesNothing) {
   EXPECT_EQ(server.Terminate(), 0) << server.Log();
   EXPECT_NE(server.Log().find("\"stopped\""), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(server.db_path()));
+}
+
+// Issue 16: large blocks in huge pages (server/src/huge_pages.h). Where the kernel offers
+// them on request, the server re-executes itself with glibc.malloc.hugetlb=1 added to
+// GLIBC_TUNABLES and says so in its "listening" line; MAGCAL_HUGE_PAGES=off keeps 4 KiB pages.
+std::string TunablesOf(pid_t pid) {
+  const std::string env = ReadFile("/proc/" + std::to_string(pid) + "/environ");
+  std::size_t at = 0;
+  while (at < env.size()) {
+    const std::size_t end = std::min(env.find('\0', at), env.size());
+    const std::string entry = env.substr(at, end - at);
+    if (entry.rfind("GLIBC_TUNABLES=", 0) == 0) return entry.substr(15);
+    at = end + 1;
+  }
+  return "(unset)";
+}
+
+json ListeningLine(const ServerProcess& server) {
+  std::istringstream lines(server.Log());
+  for (std::string line; std::getline(lines, line);) {
+    const json entry = json::parse(line, nullptr, false);
+    if (entry.is_object() && entry.value("msg", "") == "listening") return entry;
+  }
+  return json::object();
+}
+
+TEST(ServerLifecycle, RunsWithHugePagesWhereTheKernelOffersThemOnRequest) {
+  const std::string thp = ReadFile("/sys/kernel/mm/transparent_hugepage/enabled");
+  if (thp.find("[madvise]") == std::string::npos) {
+    GTEST_SKIP() << "the kernel's transparent huge pages are not 'madvise' here: " << thp;
+  }
+  ServerProcess::Options plain;
+  plain.env = {{"GLIBC_TUNABLES", ""}, {"MAGCAL_HUGE_PAGES", ""}};
+  ServerProcess on(plain);
+  EXPECT_EQ(TunablesOf(on.pid()), "glibc.malloc.hugetlb=1");
+  EXPECT_EQ(ListeningLine(on)["huge_pages"], true) << on.Log();
+  auto res = on.Client()->Get("/readyz");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200);
+
+  ServerProcess::Options others = plain;
+  others.env["GLIBC_TUNABLES"] = "glibc.malloc.arena_max=4";
+  ServerProcess kept(others);
+  // Not /proc/PID/environ here: glibc cuts the string there at the ':' while parsing it.
+  EXPECT_EQ(ListeningLine(kept)["huge_pages_why"],
+            "GLIBC_TUNABLES=glibc.malloc.arena_max=4:glibc.malloc.hugetlb=1");
+
+  ServerProcess::Options refused = plain;
+  refused.env["MAGCAL_HUGE_PAGES"] = "off";
+  ServerProcess off(refused);
+  EXPECT_EQ(TunablesOf(off.pid()), "(unset)");
+  const json line = ListeningLine(off);
+  EXPECT_EQ(line["huge_pages"], false) << off.Log();
+  EXPECT_EQ(line["huge_pages_why"], "MAGCAL_HUGE_PAGES=off");
+
+  // An operator's own choice of the tunable is left as it is.
+  ServerProcess::Options chosen = plain;
+  chosen.env["GLIBC_TUNABLES"] = "glibc.malloc.hugetlb=0";
+  ServerProcess theirs(chosen);
+  EXPECT_EQ(ListeningLine(theirs)["huge_pages_why"], "GLIBC_TUNABLES=glibc.malloc.hugetlb=0");
+  EXPECT_EQ(ListeningLine(theirs)["huge_pages"], false);
 }
 
 TEST(ServerLifecycle, RefusesToListenBeyondLoopbackWithoutKeys) {

@@ -47,7 +47,7 @@ void ServerProcess::Start(const Options& options) {
                                    "8"};
   argv.insert(argv.end(), options.extra_args.begin(), options.extra_args.end());
   process_ = std::make_unique<ChildProcess>(
-      argv, SpawnOptions{{}, {}, directory_ / "server.out", directory_ / "server.log"});
+      argv, SpawnOptions{options.env, {}, directory_ / "server.out", directory_ / "server.log"});
   if (!options.expect_start) return;
   const auto deadline = std::chrono::steady_clock::now() + kStartTimeout;
   while (std::chrono::steady_clock::now() < deadline) {

@@ -7,6 +7,7 @@
 #include <sys/types.h>
 
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -28,6 +29,8 @@ class ServerProcess {
     bool expect_start = true;             ///< false: the server is expected to exit instead
     /// `--db` target: a PostgreSQL connection string; empty: magcal.db in `directory`.
     std::string db;
+    /// Set in the server's environment on top of the test's; an empty value unsets one.
+    std::map<std::string, std::string> env;
   };
 
   ServerProcess();

@@ -1,0 +1,39 @@
+#pragma once
+// Transparent huge pages for the server's large, short-lived blocks (issue 16).
+//
+// A two-repetition POST allocates ~45–60 MB blocks several times over (the body, its inflate,
+// the parsed samples, the compressed copy for the store). On a VM, faulting such a block in
+// 4 KiB pages costs ~100–150 ms per 50 MB (docs/benchmarks.md, "Raw-sample codec"); in 2 MiB
+// pages it costs a small fraction of that. Debian 12's kernels offer huge pages on request
+// (/sys/kernel/mm/transparent_hugepage/enabled = "madvise"), and glibc 2.35+ requests them
+// for its mmap'd blocks of 2 MiB or more when started with GLIBC_TUNABLES containing
+// glibc.malloc.hugetlb=1. A tunable is read only at process start, hence the re-exec.
+
+#include <string>
+
+namespace magcal::server {
+
+/// Where huge pages stand for this process.
+struct HugePagesState {
+  bool on = false;     ///< large blocks are backed by huge pages when the kernel has them
+  std::string reason;  ///< one sentence, for the "listening" log line
+};
+
+/// Runs before anything else in main(), while the process has one thread. If the kernel
+/// offers huge pages only on request, GLIBC_TUNABLES does not yet mention
+/// glibc.malloc.hugetlb, and MAGCAL_HUGE_PAGES is not "off", re-executes /proc/self/exe with
+/// the same arguments and glibc.malloc.hugetlb=1 added to GLIBC_TUNABLES (same pid, same open
+/// descriptors). Returns when there is nothing to do or the exec failed; the server then runs
+/// with 4 KiB pages.
+void ReexecForHugePages(char** argv);
+
+/// The state after ReexecForHugePages, from the environment and the kernel's setting.
+HugePagesState CurrentHugePages();
+
+/// Exposed for tests: the decision from its three inputs. `thp_enabled` is the text of
+/// /sys/kernel/mm/transparent_hugepage/enabled ("" if unreadable); `tunables` and `choice`
+/// the values of GLIBC_TUNABLES and MAGCAL_HUGE_PAGES (nullptr if unset).
+bool ShouldReexecForHugePages(const std::string& thp_enabled, const char* tunables,
+                              const char* choice);
+
+}  // namespace magcal::server
