@@ -37,5 +37,5 @@ magcal_unity(magcal_api)
 target_link_libraries(magcal_api
   PUBLIC magcal::service magcal::store magcal::calib magcal::wire magcal::httplib
   PRIVATE magcal::options magcal::version nlohmann_json::nlohmann_json Threads::Threads
-          prometheus-cpp::core)
+          prometheus-cpp::core PkgConfig::LIBDEFLATE)
 include(${CMAKE_CURRENT_SOURCE_DIR}/web/web.cmake)

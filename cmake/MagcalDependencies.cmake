@@ -11,6 +11,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 # The store's raw-sample codec (storage/src/raw_codec.cc); Debian 12 ships 1.5.4.
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd>=1.4)
+# Whole-buffer inflate of a gzip request body (api/src/body.cc); Debian 12 ships 1.14.
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate>=1.8)
 pkg_check_modules(GEOGRAPHICLIB REQUIRED IMPORTED_TARGET geographiclib)
 # Debian builds cpp-httplib as a shared library; its .pc file carries the
 # CPPHTTPLIB_*_SUPPORT defines, which change class layouts and so must match.

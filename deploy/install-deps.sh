@@ -9,6 +9,7 @@ build_pkgs=(
   build-essential cmake ninja-build pkg-config git ca-certificates ccache
   libeigen3-dev libceres-dev libgeographiclib-dev libcpp-httplib-dev
   nlohmann-json3-dev libcli11-dev libsqlite3-dev libpq-dev zlib1g-dev libzstd-dev libssl-dev
+  libdeflate-dev
   prometheus-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
@@ -26,6 +27,7 @@ test_pkgs=(nginx-light clang-14 libclang-rt-14-dev postgresql python3 python3-ya
 # libstdc++) come with them. No ca-certificates: the server makes no outgoing TLS calls.
 runtime_pkgs=(
   libceres3 libgeographiclib23 libcpp-httplib0.11 libsqlite3-0 libpq5 zlib1g libzstd1 libssl3
+  libdeflate0
   libprometheus-cpp-core1.0
 )
 

@@ -1,6 +1,9 @@
 #include "body.h"
 
+#include <libdeflate.h>
+
 #include <algorithm>
+#include <memory>
 
 #include "connection.h"
 #include "magcal/api/problem.h"
@@ -8,6 +11,46 @@
 #include "magcal/wire/gzip.h"
 
 namespace magcal::api::detail {
+namespace {
+
+/// Inflates a whole gzip body (one or more members, then at most zero padding) into at most
+/// `cap` bytes, with libdeflate: its whole-buffer inflate is 2–3× zlib's streaming one
+/// (docs/benchmarks.md, issue 16). Throws HttpError 413 as soon as the output would pass
+/// `cap` (the size the trailer declares), and Error (400) for a body that is not a well-formed gzip
+/// stream.
+std::string InflateWhole(std::string_view gz, std::size_t cap) {
+  std::unique_ptr<libdeflate_decompressor, decltype(&libdeflate_free_decompressor)> d(
+      libdeflate_alloc_decompressor(), &libdeflate_free_decompressor);
+  if (!d) throw Error(ErrorKind::kUnavailable, "No memory to inflate the gzip request body.");
+  std::string out(cap, '\0');
+  std::size_t in = 0;
+  std::size_t produced = 0;
+  auto corrupt = [](const std::string& why) {
+    return Error(ErrorKind::kInvalidArgument, "The gzip request body is corrupt: " + why + ".");
+  };
+  do {
+    std::size_t used_in = 0;
+    std::size_t used_out = 0;
+    const libdeflate_result r =
+        libdeflate_gzip_decompress_ex(d.get(), gz.data() + in, gz.size() - in,
+                                      out.data() + produced, cap - produced, &used_in, &used_out);
+    if (r == LIBDEFLATE_INSUFFICIENT_SPACE) {
+      throw HttpError(HttpFailure::kPayloadTooLarge,
+                      "The request body inflates to more than " + std::to_string(cap) +
+                          " bytes, the size its gzip trailer declares.");
+    }
+    if (r != LIBDEFLATE_SUCCESS) {
+      throw corrupt(in == 0 ? "it is not a gzip stream, or its data, checksum or size is wrong"
+                            : "the data after its first member is not a gzip member");
+    }
+    in += used_in;
+    produced += used_out;
+  } while (in < gz.size() && gz.substr(in).find_first_not_of('\0') != std::string_view::npos);
+  out.resize(produced);
+  return out;
+}
+
+}  // namespace
 
 std::string MediaType(const httplib::Request& req) {
   std::string type = req.get_header_value("Content-Type");
@@ -37,6 +80,17 @@ std::string ReadBody(Call& call) {
     // against Content-Length): take it over instead of copying it through cpp-httplib.
     std::string body = conn->TakeBody(conn->declared_body);
     call.body_consumed = true;
+    call.state.body_bytes = body.size();
+    return body;
+  }
+  // (inflate_cap is set for a gzip body only: http_server.cc, Admit.)
+  if (declared && conn->declared_body > 0 && conn->BodyBytesRead() == 0 &&
+      conn->Buffered(conn->declared_body).size() == conn->declared_body) {
+    // A gzip body that is all in the buffer (it was, to read its trailer): inflated in one
+    // call instead of 16 KiB at a time through cpp-httplib's zlib decompressor.
+    const std::string gz = conn->TakeBody(conn->declared_body);
+    call.body_consumed = true;
+    std::string body = InflateWhole(gz, cap);
     call.state.body_bytes = body.size();
     return body;
   }

@@ -256,6 +256,56 @@ TEST_F(Calibrations, CsvAndGzipBodiesAreAccepted) {
   EXPECT_EQ(zres->status, 201) << zres->body;
 }
 
+// Issue 16: a gzip body that is all in the connection's buffer is inflated in one call
+// (api/src/body.cc, libdeflate) and held to the size its trailer declares.
+std::string WithTrailerSize(std::string gz, std::uint32_t size) {
+  for (int i = 0; i < 4; ++i)
+    gz[gz.size() - 4 + static_cast<std::size_t>(i)] = static_cast<char>(size >> (8 * i));
+  return gz;
+}
+
+TEST_F(Calibrations, AGzipBodyIsInflatedWholeAndHeldToItsTrailer) {
+  const std::string body = CalibrationBody(*sim_, "linear");
+  const std::string gz = wire::GzipCompress(body, 1);
+  const httplib::Headers enc = {{"Content-Encoding", "gzip"}};
+  // Accepted, and the stored samples read back as the inflated bytes.
+  auto ok = Post("SN-GZW-1", gz, enc);
+  ASSERT_TRUE(ok);
+  ASSERT_EQ(ok->status, 201) << ok->body;
+  auto back = server_->Client()->Get(
+      ("/v1/calibrations/" + json::parse(ok->body)["id"].get<std::string>() + "/samples").c_str());
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->status, 200);
+  EXPECT_TRUE(back->body == body) << "the samples read back differ from the inflated body";
+  const auto size = static_cast<std::uint32_t>(body.size());
+  // A trailer that declares less than the stream holds: refused once the output passes it.
+  auto smaller = Post("SN-GZW-2", WithTrailerSize(gz, size - 1), enc);
+  ASSERT_TRUE(smaller);
+  EXPECT_EQ(smaller->status, 413) << smaller->body;
+  EXPECT_NE(smaller->body.find("the size its gzip trailer declares"), std::string::npos)
+      << smaller->body;
+  // One that declares more: the size check fails, a corrupt stream.
+  auto larger = Post("SN-GZW-3", WithTrailerSize(gz, size + 1000), enc);
+  ASSERT_TRUE(larger);
+  EXPECT_EQ(larger->status, 400) << larger->body;
+  EXPECT_NE(larger->body.find("corrupt"), std::string::npos) << larger->body;
+  // Bytes after the member that are not a gzip member (their last four read as a size).
+  auto trailing = Post("SN-GZW-4", WithTrailerSize(gz + "garbage!", size + 64), enc);
+  ASSERT_TRUE(trailing);
+  EXPECT_EQ(trailing->status, 400) << trailing->body;
+  EXPECT_NE(trailing->body.find("after its first member"), std::string::npos) << trailing->body;
+  // Two members: the output is both, over the second's declared size.
+  const std::string two = wire::GzipCompress(body.substr(0, body.size() / 2), 1) +
+                          wire::GzipCompress(body.substr(body.size() / 2), 1);
+  auto members = Post("SN-GZW-5", two, enc);
+  ASSERT_TRUE(members);
+  EXPECT_EQ(members->status, 413) << members->body;
+  // Nothing of the refused ones was stored.
+  auto listed = server_->Client()->Get("/v1/sensors/SN-GZW-3/calibrations");
+  ASSERT_TRUE(listed);
+  EXPECT_EQ(listed->status, 404) << listed->body;
+}
+
 struct BadRequest {
   std::string name;
   std::string serial;
