@@ -10,7 +10,9 @@
 #      256 keep-alive connections, and nginx (Debian's nginx-light, started here on a
 #      loopback port) serving the same bytes from files, and the ratios; beside them
 #      cpp-httplib's stock Server answering the same bytes (magcal-httplib-ceiling: what
-#      the library allows before magcal adds anything).
+#      the library allows before magcal adds anything), and a 200 asked with a header as
+#      long as the 304s' If-None-Match (what the longer request costs by itself). Each
+#      connection count starts with an unrecorded 2 s run that starts the server's threads.
 #
 #   tests/benchmarks/compare.sh BUILD_DIR [REPEATS [SECONDS]]
 #
@@ -177,8 +179,14 @@ echo
 echo "GET, wrk 1 thread, ${seconds} s each (magcal-server defaults but --max-connections-per-client 1024; nginx worker_processes auto)"
 printf '%-34s %5s %12s %10s %10s\n' what conns "requests/s" p50 p99
 : >"$work/rates"
+# A 200 asked with a header as long as the If-None-Match of the 304s: what the 304's
+# longer request costs by itself (cpp-httplib parses and stores every header).
+pad="X-Padding: $(printf '%*s' "$((${#etag} + 3))" '' | tr ' ' x)"
 for conns in 32 256; do
+  # Not recorded: the server's threads for this many connections are started here.
+  wrk -t1 -c"$conns" -d2s "$base$params" >/dev/null
   bench "magcal parameters 200" "$base$params" "$conns"
+  bench "magcal parameters 200, padded" "$base$params" "$conns" "$pad"
   bench "nginx parameters 200" "$nginx$params" "$conns"
   bench "httplib parameters 200" "$ceiling$params" "$conns"
   bench "magcal parameters 304" "$base$params" "$conns" "If-None-Match: $etag"
@@ -199,6 +207,9 @@ for conns in 32 256; do
     awk -v m="$(rate "magcal $what" "$conns")" -v n="$(rate "nginx $what" "$conns")" -v w="$what" -v c="$conns" \
       'BEGIN { printf "GET %-15s %3d connections: magcal/nginx = %.2f\n", w, c, m / n }'
   done
+  awk -v m="$(rate "magcal parameters 304" "$conns")" -v p="$(rate "magcal parameters 200, padded" "$conns")" \
+    -v f="$(rate "magcal parameters 200" "$conns")" -v c="$conns" \
+    'BEGIN { printf "    304 %3d connections: 304/200 = %.2f; 304/(200 with a header as long as If-None-Match) = %.2f\n", c, m / f, m / p }'
   awk -v m="$(rate "magcal parameters 200" "$conns")" -v h="$(rate "httplib parameters 200" "$conns")" \
     -v n="$(rate "nginx parameters 200" "$conns")" -v c="$conns" \
     'BEGIN { printf "    stock cpp-httplib %3d connections: httplib/nginx = %.2f, magcal/httplib = %.2f\n", c, h / n, m / h }'
