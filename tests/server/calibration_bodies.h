@@ -28,7 +28,9 @@ inline std::string CalibrationBody(const sim::Simulation& s, const std::string& 
   // simulated turntable's yaw zero points to geographic north.
   r.yaw_zero = wire::YawZero::kGeographicNorth;
   r.method = method;
-  r.output_unit = "V";
+  // Moved in, not assigned from the literal: GCC 12 at -O3 warns there (-Wrestrict, a false
+  // positive) in the Release build.
+  r.output_unit = std::string("V");
   r.table = s.table;
   return wire::RenderCalibrationJson(r);
 }
