@@ -19,6 +19,17 @@ namespace {
 /// `cap` (the size the trailer declares), and Error (400) for a body that is not a well-formed gzip
 /// stream.
 std::string InflateWhole(std::string_view gz, std::size_t cap) {
+  // DEFLATE emits at most 258 bytes per 2 bits of stream (a length and a distance code of one
+  // bit each): no gzip stream inflates past 1032x its size. The output buffer below is
+  // written in full before inflating, so a trailer declaring more is refused here, before
+  // a small body can make the server touch the memory it declares.
+  constexpr std::size_t kMaxRatio = 1032;
+  if (cap / kMaxRatio > gz.size()) {
+    throw Error(ErrorKind::kInvalidArgument,
+                "The gzip request body is corrupt: its trailer declares " + std::to_string(cap) +
+                    " bytes inflated, more than its " + std::to_string(gz.size()) +
+                    " bytes can hold (DEFLATE expands at most 1032:1).");
+  }
   std::unique_ptr<libdeflate_decompressor, decltype(&libdeflate_free_decompressor)> d(
       libdeflate_alloc_decompressor(), &libdeflate_free_decompressor);
   if (!d) throw Error(ErrorKind::kUnavailable, "No memory to inflate the gzip request body.");

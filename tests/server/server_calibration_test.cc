@@ -289,6 +289,12 @@ TEST_F(Calibrations, AGzipBodyIsInflatedWholeAndHeldToItsTrailer) {
   ASSERT_TRUE(larger);
   EXPECT_EQ(larger->status, 400) << larger->body;
   EXPECT_NE(larger->body.find("corrupt"), std::string::npos) << larger->body;
+  // A trailer declaring more than any gzip stream of that length can hold: refused before
+  // the server touches the memory it declares.
+  auto impossible = Post("SN-GZW-6", WithTrailerSize(wire::GzipCompress("{}"), 1u << 20), enc);
+  ASSERT_TRUE(impossible);
+  EXPECT_EQ(impossible->status, 400) << impossible->body;
+  EXPECT_NE(impossible->body.find("expands at most 1032:1"), std::string::npos) << impossible->body;
   // Bytes after the member that are not a gzip member (their last four read as a size).
   auto trailing = Post("SN-GZW-4", WithTrailerSize(gz + "garbage!", size + 64), enc);
   ASSERT_TRUE(trailing);
