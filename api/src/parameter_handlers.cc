@@ -31,19 +31,17 @@ wire::ParameterSet Render(const store::ParameterSetVersion& v) {
 }
 
 /// RFC 9110 §13.1.2: If-None-Match matches with the weak comparison; "*" matches any.
-bool NoneMatchHits(const std::string& header, const std::string& etag) {
-  if (header.empty()) return false;
-  std::size_t pos = 0;
-  while (pos < header.size()) {
-    std::size_t end = header.find(',', pos);
-    if (end == std::string::npos) end = header.size();
-    std::string tag = header.substr(pos, end - pos);
-    while (!tag.empty() && (tag.front() == ' ' || tag.front() == '\t')) tag.erase(0, 1);
-    while (!tag.empty() && (tag.back() == ' ' || tag.back() == '\t')) tag.pop_back();
+/// Views only: the path of every 304 allocates nothing here.
+bool NoneMatchHits(std::string_view header, std::string_view etag) {
+  while (!header.empty()) {
+    const std::size_t comma = header.find(',');
+    std::string_view tag = header.substr(0, comma);
+    header = comma == std::string_view::npos ? std::string_view() : header.substr(comma + 1);
+    while (!tag.empty() && (tag.front() == ' ' || tag.front() == '\t')) tag.remove_prefix(1);
+    while (!tag.empty() && (tag.back() == ' ' || tag.back() == '\t')) tag.remove_suffix(1);
     if (tag == "*") return true;
-    if (tag.rfind("W/", 0) == 0) tag = tag.substr(2);
+    if (tag.substr(0, 2) == "W/") tag.remove_prefix(2);
     if (tag == etag) return true;
-    pos = end + 1;
   }
   return false;
 }

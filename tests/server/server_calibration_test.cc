@@ -140,6 +140,21 @@ TEST_F(Calibrations, StationFlowEndToEnd) {
   EXPECT_EQ(nm->status, 304);
   EXPECT_TRUE(nm->body.empty());
   EXPECT_FALSE(p->get_header_value("Cache-Control").empty());
+  // RFC 9110 §13.1.2: a list, weak comparison, "*", blanks around a tag; no match is a 200.
+  const std::string etag = p->get_header_value("ETag");
+  for (const auto& [header, status] : std::vector<std::pair<std::string, int>>{
+           {"\"sha256:0\", " + etag, 304},
+           {"W/" + etag, 304},
+           {"*", 304},
+           {" \t" + etag + " ,\"x\"", 304},
+           {"\"sha256:0\", W/\"x\"", 200},
+           {etag.substr(0, etag.size() - 2) + "\"", 200},
+       }) {
+    auto r =
+        server_->Client()->Get("/v1/sensors/SN-FLOW-1/parameters", {{"If-None-Match", header}});
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, status) << "If-None-Match: " << header;
+  }
 
   // The calibration and its raw samples read back; the samples byte for byte.
   auto g = server_->Client()->Get(("/v1/calibrations/" + cal["id"].get<std::string>()).c_str());
