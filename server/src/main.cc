@@ -194,6 +194,13 @@ int main(int argc, char** argv) {
   // 256 KiB or more in its own mapping, given back to the kernel when freed (measured by
   // tests/server/hostile_input_test.cc, "20 concurrent uploads"; docs/benchmarks.md).
   mallopt(M_MMAP_THRESHOLD, 256 * 1024);
+  // Fixing the mmap threshold also fixes the trim threshold at its 128 KiB default: every
+  // free at the top of an arena then gave its pages back, and the next request's small
+  // blocks (a solve's per-sweep arrays, the parser's state) faulted them in again. Up to
+  // 16 MiB stays at the top of each arena instead: a POST of both repetitions on a fresh
+  // server took a median 0.295 s instead of 0.324 s (8 runs each, docs/benchmarks.md), for
+  // ~20-35 MiB more resident after the first POSTs.
+  mallopt(M_TRIM_THRESHOLD, 16 * 1024 * 1024);
   using namespace magcal::server;
   // Block the stop signals in every thread (threads inherit the mask); one thread waits for them.
   sigset_t signals;
