@@ -1,13 +1,14 @@
 #pragma once
 // Transparent huge pages for the server's large, short-lived blocks (issue 16).
 //
-// A two-repetition POST allocates ~45–60 MB blocks several times over (the body, its inflate,
-// the parsed samples, the compressed copy for the store). On a VM, faulting such a block in
-// 4 KiB pages costs ~100–150 ms per 50 MB (docs/benchmarks.md, "Raw-sample codec"); in 2 MiB
-// pages it costs a small fraction of that. Debian 12's kernels offer huge pages on request
-// (/sys/kernel/mm/transparent_hugepage/enabled = "madvise"), and glibc 2.35+ requests them
-// for its mmap'd blocks of 2 MiB or more when started with GLIBC_TUNABLES containing
-// glibc.malloc.hugetlb=1. A tunable is read only at process start, hence the re-exec.
+// A two-repetition POST allocates blocks of megabytes many times over. On a VM, faulting a
+// block in 4 KiB pages costs ~100–150 ms per 50 MB (docs/benchmarks.md, "Raw-sample codec");
+// in 2 MiB pages a small fraction of that. The receive buffer and the sample table ask for
+// huge pages themselves (common/memory_advice.h); every other block of 2 MiB or more (the
+// inflated gzip body, the store's compressed copy, the solve's arrays, SQLite's) gets them
+// when glibc 2.35+ runs with glibc.malloc.hugetlb=1 in GLIBC_TUNABLES, on kernels that give
+// huge pages on request (/sys/kernel/mm/transparent_hugepage/enabled = "madvise", Debian
+// 12's default). A tunable is read only at process start, hence the re-exec.
 
 #include <string>
 
