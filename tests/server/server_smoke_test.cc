@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -210,11 +211,16 @@ std::string TunablesOf(pid_t pid) {
   return "(unset)";
 }
 
+/// The server's "listening" line; it is written just after the port file the test waited
+/// for, so it is waited for too (at most 10 s).
 json ListeningLine(const ServerProcess& server) {
-  std::istringstream lines(server.Log());
-  for (std::string line; std::getline(lines, line);) {
-    const json entry = json::parse(line, nullptr, false);
-    if (entry.is_object() && entry.value("msg", "") == "listening") return entry;
+  for (int attempt = 0; attempt < 500; ++attempt) {
+    std::istringstream lines(server.Log());
+    for (std::string line; std::getline(lines, line);) {
+      const json entry = json::parse(line, nullptr, false);
+      if (entry.is_object() && entry.value("msg", "") == "listening") return entry;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   return json::object();
 }
