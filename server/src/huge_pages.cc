@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <array>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -43,10 +44,15 @@ void ReexecForHugePages(char** argv) {
   if (!ShouldReexecForHugePages(ReadThpSetting(), tunables, std::getenv("MAGCAL_HUGE_PAGES"))) {
     return;
   }
+  // The binary's own path, not /proc/self/exe: the kernel names a process after the file
+  // it executes, and ps, pgrep and the container's checks should keep seeing magcal-server.
+  std::array<char, 4096> self{};
+  const ssize_t n = ::readlink("/proc/self/exe", self.data(), self.size() - 1);
+  if (n <= 0 || static_cast<std::size_t>(n) >= self.size() - 1) return;
   std::string value = std::string(kTunable) + "=1";
   if (tunables != nullptr && *tunables != '\0') value = std::string(tunables) + ":" + value;
   if (::setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
-  ::execv("/proc/self/exe", argv);
+  ::execv(self.data(), argv);
   // Only reached if the exec failed (no /proc, say): carry on with 4 KiB pages, and say so.
   if (tunables != nullptr) {
     ::setenv("GLIBC_TUNABLES", tunables, 1);

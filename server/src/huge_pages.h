@@ -22,10 +22,10 @@ struct HugePagesState {
 
 /// Runs before anything else in main(), while the process has one thread. If the kernel
 /// offers huge pages only on request, GLIBC_TUNABLES does not yet mention
-/// glibc.malloc.hugetlb, and MAGCAL_HUGE_PAGES is not "off", re-executes /proc/self/exe with
-/// the same arguments and glibc.malloc.hugetlb=1 added to GLIBC_TUNABLES (same pid, same open
-/// descriptors). Returns when there is nothing to do or the exec failed; the server then runs
-/// with 4 KiB pages.
+/// glibc.malloc.hugetlb, and MAGCAL_HUGE_PAGES is not "off", re-executes its own binary (the
+/// path /proc/self/exe links to, so the process keeps its name) with the same arguments and
+/// glibc.malloc.hugetlb=1 added to GLIBC_TUNABLES (same pid, same open descriptors). Returns when
+/// there is nothing to do or the exec failed; the server then runs with 4 KiB pages.
 void ReexecForHugePages(char** argv);
 
 /// The state after ReexecForHugePages, from the environment and the kernel's setting.

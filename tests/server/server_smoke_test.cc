@@ -234,6 +234,8 @@ TEST(ServerLifecycle, RunsWithHugePagesWhereTheKernelOffersThemOnRequest) {
   plain.env = {{"GLIBC_TUNABLES", ""}, {"MAGCAL_HUGE_PAGES", ""}};
   ServerProcess on(plain);
   EXPECT_EQ(TunablesOf(on.pid()), "glibc.malloc.hugetlb=1");
+  // Re-executed under its own name: ps, pgrep and deploy/container-smoke.sh look for it.
+  EXPECT_EQ(ReadFile("/proc/" + std::to_string(on.pid()) + "/comm"), "magcal-server\n");
   EXPECT_EQ(ListeningLine(on)["huge_pages"], true) << on.Log();
   auto res = on.Client()->Get("/readyz");
   ASSERT_TRUE(res);
