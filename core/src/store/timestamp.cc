@@ -21,8 +21,13 @@ std::string FormatTimestamp(Timestamp t) {
                     FormatZeroPadded(hms.minutes().count(), 2) + ":" +
                     FormatZeroPadded(hms.seconds().count(), 2);
   const long long frac = hms.subseconds().count();
-  if (frac != 0) out += "." + FormatZeroPadded(frac, 6);
-  return out + "Z";
+  // Appended piecewise: GCC 12 at -O3 warns on `"." + …` here (-Wrestrict, a false positive).
+  if (frac != 0) {
+    out += '.';
+    out += FormatZeroPadded(frac, 6);
+  }
+  out += 'Z';
+  return out;
 }
 
 std::optional<Timestamp> ParseTimestamp(std::string_view s) {
