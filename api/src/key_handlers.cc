@@ -69,7 +69,8 @@ void HandleCreateKey(Call& call) {
   }
   for (const auto& [name, value] : doc.items()) {
     if (name != "role" && name != "label") {
-      errors.Malformed("/" + wire::EscapePointerToken(name), "Unknown member '" + name + "'.");
+      errors.Malformed(std::string("/") + wire::EscapePointerToken(name),
+                       "Unknown member '" + name + "'.");
     }
   }
   errors.ThrowIfAny();

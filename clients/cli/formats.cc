@@ -9,7 +9,7 @@ namespace {
 
 void AppendMatrix(std::string& out, const Eigen::Matrix3d& m) {
   for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) out += "," + FormatShortest(m(i, j));
+    for (int j = 0; j < 3; ++j) out += std::string(",") + FormatShortest(m(i, j));
   }
 }
 

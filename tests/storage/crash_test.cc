@@ -41,7 +41,7 @@ int RowsFor(int seed) { return 200 + (seed * 131) % 3000; }
       const bool accepted = seed % 5 != 0;
       const auto r = store->AddCalibration(
           testing::MakeCalibration(kSerial, accepted, seed, RowsFor(seed)), testing::Render,
-          store::NewIdempotency{kSerial, "k" + std::to_string(seed), "f", 201});
+          store::NewIdempotency{kSerial, std::string("k") + std::to_string(seed), "f", 201});
       Ack ack{};
       ack.seed = seed;
       ack.version = r.calibration.version.value_or(0);

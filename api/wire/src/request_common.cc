@@ -272,7 +272,7 @@ void CheckRequest(const CalibrationRequest& request, const CommonLocs& locs, boo
   for (const auto& [name, limit] : request.gate_overrides) {
     Loc loc = locs.gates;
     if (!loc.pointer.empty())
-      loc.pointer += "/" + EscapePointerToken(name);
+      loc.pointer += std::string("/") + EscapePointerToken(name);
     else
       loc.parameter = "gate." + name;
     if (FindGate(name) == nullptr) {

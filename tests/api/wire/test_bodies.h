@@ -10,8 +10,8 @@ inline std::string ValidJson() {
   std::string rows;
   for (int i = 0; i < 12; ++i) {
     if (i > 0) rows += ",";
-    rows += "[" + std::to_string(i < 8 ? 0 : 1) + ", 0.0, 10.5, " + std::to_string(i * 30) +
-            ".25, 2.5313, 2.2241, 2.695]";
+    rows += std::string("[") + std::to_string(i < 8 ? 0 : 1) + ", 0.0, 10.5, " +
+            std::to_string(i * 30) + ".25, 2.5313, 2.2241, 2.695]";
   }
   return R"({"station_id": "line2-table1",
   "site": {"latitude_deg": 30.67, "longitude_deg": 104.06, "altitude_m": 500, "date": "2020-01-01"},
