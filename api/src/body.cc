@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <memory>
+#include <optional>
 
 #include "connection.h"
 #include "magcal/api/problem.h"
@@ -78,30 +79,29 @@ std::string MediaType(const httplib::Request& req) {
 
 std::string ReadBody(Call& call) {
   std::size_t cap = call.services.options->max_decompressed_bytes;
-  // A gzip body is held to the inflated size its trailer declares: that is what the
-  // server-wide body budget reserved for it (http_server.cc, Admit).
+  // A gzip body is held to the inflated size its trailer declares, 0 included: that is what
+  // the server-wide body budget reserved for it (http_server.cc, Admit, which declares a
+  // size for gzip bodies only).
   ConnStream* conn = CurrentConnection();
-  const bool declared = conn != nullptr && conn->inflate_cap > 0;
-  if (declared) cap = std::min(cap, conn->inflate_cap);
+  const std::optional<std::size_t> declared =
+      conn != nullptr ? conn->inflate_cap : std::optional<std::size_t>();
+  if (declared) cap = std::min(cap, *declared);
   const std::string encoding = call.req.get_header_value("Content-Encoding");
-  if (conn != nullptr && (encoding.empty() || encoding == "identity") && conn->declared_body > 0 &&
-      conn->declared_body <= cap && conn->BodyBytesRead() == 0 &&
-      conn->Buffered(conn->declared_body).size() == conn->declared_body) {
-    // The whole body is in the connection's buffer (prefetched before routing, checked
-    // against Content-Length): take it over instead of copying it through cpp-httplib.
-    std::string body = conn->TakeBody(conn->declared_body);
-    call.body_consumed = true;
-    call.state.body_bytes = body.size();
-    return body;
-  }
-  // (inflate_cap is set for a gzip body only: http_server.cc, Admit.)
-  if (declared && conn->declared_body > 0 && conn->BodyBytesRead() == 0 &&
-      conn->Buffered(conn->declared_body).size() == conn->declared_body) {
-    // A gzip body that is all in the buffer (it was, to read its trailer): inflated in one
-    // call instead of 16 KiB at a time through cpp-httplib's zlib decompressor.
+  // The whole body is in the connection's buffer (prefetched before routing, checked against
+  // Content-Length): taken over instead of copied through cpp-httplib, and a gzip body
+  // inflated in one call instead of 16 KiB at a time through its zlib decompressor.
+  const bool buffered = conn != nullptr && conn->declared_body > 0 && conn->BodyBytesRead() == 0 &&
+                        conn->Buffered(conn->declared_body).size() == conn->declared_body;
+  if (buffered && declared) {
     const std::string gz = conn->TakeBody(conn->declared_body);
     call.body_consumed = true;
     std::string body = InflateWhole(gz, cap);
+    call.state.body_bytes = body.size();
+    return body;
+  }
+  if (buffered && (encoding.empty() || encoding == "identity") && conn->declared_body <= cap) {
+    std::string body = conn->TakeBody(conn->declared_body);
+    call.body_consumed = true;
     call.state.body_bytes = body.size();
     return body;
   }
@@ -111,7 +111,7 @@ std::string ReadBody(Call& call) {
   // A gzip body is reserved at the inflated size its trailer declares (no regrowth while
   // inflating).
   if (declared) {
-    body.reserve(conn->inflate_cap);
+    body.reserve(*declared);
   } else if (!length.empty()) {
     body.reserve(std::min<std::size_t>(std::stoull(length), cap));
   }

@@ -189,7 +189,7 @@ ConnStream::HeaderResult ConnStream::ReadHeader(Clock::time_point deadline, std:
   must_close = false;
   headers_adopted = false;
   declared_body = 0;
-  inflate_cap = 0;
+  inflate_cap.reset();
   reserved_bytes = 0;
   holds_slot = false;
   fields_.clear();

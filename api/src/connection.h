@@ -19,6 +19,7 @@
 #include <functional>
 #include <list>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <thread>
@@ -119,7 +120,8 @@ class ConnStream final : public httplib::Stream {
   bool must_close = false;       ///< the connection ends after this answer
   bool headers_adopted = false;  ///< the raw fields replaced cpp-httplib's decoded ones
   std::size_t declared_body = 0;
-  std::size_t inflate_cap = 0;     ///< gzip: the inflated size the body declares (0: none)
+  /// gzip: the inflated size the body's trailer declares (Admit); none for other bodies.
+  std::optional<std::size_t> inflate_cap;
   std::size_t reserved_bytes = 0;  ///< of the in-flight body budget
   bool holds_slot = false;         ///< of the request slots
   Clock::time_point write_deadline;

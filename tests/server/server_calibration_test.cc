@@ -310,6 +310,13 @@ TEST_F(Calibrations, AGzipBodyIsInflatedWholeAndHeldToItsTrailer) {
   ASSERT_TRUE(impossible);
   EXPECT_EQ(impossible->status, 400) << impossible->body;
   EXPECT_NE(impossible->body.find("expands at most 1032:1"), std::string::npos) << impossible->body;
+  // A trailer declaring 0 bytes holds the stream to 0 bytes too: the budget reserved no more.
+  auto zero = Post("SN-GZW-7", WithTrailerSize(gz, 0), enc);
+  ASSERT_TRUE(zero);
+  EXPECT_EQ(zero->status, 413) << zero->body;
+  EXPECT_NE(zero->body.find("more than 0 bytes, the size its gzip trailer declares"),
+            std::string::npos)
+      << zero->body;
   // Bytes after the member that are not a gzip member (their last four read as a size).
   auto trailing = Post("SN-GZW-4", WithTrailerSize(gz + "garbage!", size + 64), enc);
   ASSERT_TRUE(trailing);
