@@ -63,28 +63,22 @@ echo "bodies: $samples samples; JSON $(stat -c %s "$work/body.json") B (gzip $(s
 
 # ---------------------------------------------------------------------------------------
 # 1. POST
-site='latitude_deg=30.67&longitude_deg=104.06&altitude_m=500&date=2020-01-01&model=igrf13&method=auto'
 echo
 printf '%-10s %4s %6s %9s %9s %9s  %s\n' POST run status "time (s)" "peak MiB" "peak/body" "server's steps (ms, its log's steps_ms)"
 declare -A post_median
 for variant in json csv json.gz csv.gz; do
-  type=application/json suffix="" enc=()
-  [[ $variant == csv* ]] && type=text/csv suffix="?$site"
-  [[ $variant == *.gz ]] && enc=(-H 'Content-Encoding: gzip')
   decoded=$(stat -c %s "$work/body.${variant%.gz}")
   : >"$work/times"
   for run in $(seq "$repeats"); do
     start_server "${server_args[@]}"
     idle=$(kib VmRSS)
-    read -r code t < <(curl -s -o "$work/answer.json" -w '%{http_code} %{time_total}\n' \
-      -H "Content-Type: $type" "${enc[@]}" --data-binary @"$work/body.$variant" \
-      "$base/v1/sensors/BENCH-$run/calibrations$suffix")
+    read -r code t < <(post_calibration "$variant" "$work/body.$variant" "BENCH-$run")
     peak=$(kib VmHWM)
     stop_server
     [[ $code == 201 ]] || { echo "compare: POST $variant answered $code: $(head -c 400 "$work/answer.json")" >&2; exit 1; }
     echo "$t" >>"$work/times"
     # Where the server says the time went (receive includes the inflate of a gzip body).
-    steps=$(grep -o '"steps_ms":{[^}]*}' "$work/server.log" | tail -n 1 | sed 's/"steps_ms"://; s/"//g' || true)
+    steps=$(server_steps)
     awk -v f="$variant" -v r="$run" -v c="$code" -v s="$t" -v p="$peak" -v i="$idle" -v b="$decoded" \
       -v st="$steps" \
       'BEGIN { printf "%-10s %4s %6s %9.3f %9.1f %9.2f  %s\n", f, r, c, s, (p - i) / 1024, (p - i) * 1024 / b, st }'

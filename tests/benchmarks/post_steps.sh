@@ -40,18 +40,12 @@ else
   "$make_body" csv "$work/body.csv" 2 2>/dev/null
 fi
 [[ $variant == *.gz ]] && gzip -1 -k "$work/body.$base_format"
-type=application/json suffix="" enc=()
-site='latitude_deg=30.67&longitude_deg=104.06&altitude_m=500&date=2020-01-01&model=igrf13&method=auto'
-[[ $base_format == csv ]] && type=text/csv suffix="?$site"
-[[ $variant == *.gz ]] && enc=(-H 'Content-Encoding: gzip')
 
 echo "load average at start: $(cut -d' ' -f1-3 /proc/loadavg); $variant, $n POSTs, ${same:-a fresh server each}"
 [[ -n $same ]] && start_server "${server_args[@]}"
 for run in $(seq "$n"); do
   [[ -z $same ]] && start_server "${server_args[@]}"
-  read -r code t < <(curl -s -o "$work/answer.json" -w '%{http_code} %{time_total}\n' \
-    -H "Content-Type: $type" "${enc[@]}" --data-binary @"$work/body.$variant" \
-    "$base/v1/sensors/STEPS-$run/calibrations$suffix")
+  read -r code t < <(post_calibration "$variant" "$work/body.$variant" "STEPS-$run")
   [[ $code == 201 ]] || { echo "post_steps: POST answered $code: $(head -c 400 "$work/answer.json")" >&2; exit 1; }
   # The log line of the POST is written once its answer is out; give it a moment.
   expected=1
@@ -60,7 +54,7 @@ for run in $(seq "$n"); do
     [[ $(grep -c '"steps_ms"' "$work/server.log" || true) -ge $expected ]] && break
     sleep 0.02
   done
-  steps=$(grep -o '"steps_ms":{[^}]*}' "$work/server.log" | tail -n 1 | sed 's/"steps_ms"://; s/"//g' || true)
+  steps=$(server_steps)
   memory=""
   [[ -n $same ]] && memory="  rss $(($(kib VmRSS) / 1024)) MiB, peak $(($(kib VmHWM) / 1024)) MiB"
   printf '%3d  %s s  %s%s\n' "$run" "$t" "$steps" "$memory"
