@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 namespace magcal::server {
@@ -49,13 +50,16 @@ void ReexecForHugePages(char** argv) {
   std::array<char, 4096> self{};
   const ssize_t n = ::readlink("/proc/self/exe", self.data(), self.size() - 1);
   if (n <= 0 || static_cast<std::size_t>(n) >= self.size() - 1) return;
+  // A copy: setenv replaces the string `tunables` points into.
+  const std::optional<std::string> before =
+      tunables != nullptr ? std::optional<std::string>(tunables) : std::nullopt;
   std::string value = std::string(kTunable) + "=1";
-  if (tunables != nullptr && *tunables != '\0') value = std::string(tunables) + ":" + value;
+  if (before && !before->empty()) value = *before + ":" + value;
   if (::setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
   ::execv(self.data(), argv);
   // Only reached if the exec failed (no /proc, say): carry on with 4 KiB pages, and say so.
-  if (tunables != nullptr) {
-    ::setenv("GLIBC_TUNABLES", tunables, 1);
+  if (before) {
+    ::setenv("GLIBC_TUNABLES", before->c_str(), 1);
   } else {
     ::unsetenv("GLIBC_TUNABLES");
   }
