@@ -107,14 +107,9 @@ std::string ReadBody(Call& call) {
   }
   std::string body;
   const std::string& length = call.req.get_header_value("Content-Length");
-  // The pre-routing guard has checked Content-Length against max_body_bytes.
-  // A gzip body is reserved at the inflated size its trailer declares (no regrowth while
-  // inflating).
-  if (declared) {
-    body.reserve(*declared);
-  } else if (!length.empty()) {
-    body.reserve(std::min<std::size_t>(std::stoull(length), cap));
-  }
+  // The pre-routing guard has checked Content-Length against max_body_bytes. (A declared gzip
+  // body is always whole in the buffer by now: Admit answers 408 otherwise.)
+  if (!length.empty()) body.reserve(std::min<std::size_t>(std::stoull(length), cap));
   bool too_large = false;
   // cpp-httplib 0.11.4 built with CPPHTTPLIB_ZLIB_SUPPORT (Debian) inflates a
   // "Content-Encoding: gzip" body before it reaches this receiver and has no limit of its
@@ -130,10 +125,8 @@ std::string ReadBody(Call& call) {
   });
   call.body_consumed = ok;
   if (too_large) {
-    throw HttpError(
-        HttpFailure::kPayloadTooLarge,
-        "The request body inflates to more than " + std::to_string(cap) +
-            (declared ? " bytes, the size its gzip trailer declares." : " bytes, the limit."));
+    throw HttpError(HttpFailure::kPayloadTooLarge, "The request body inflates to more than " +
+                                                       std::to_string(cap) + " bytes, the limit.");
   }
   if (!ok) {
     throw Error(ErrorKind::kInvalidArgument,
