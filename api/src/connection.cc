@@ -265,12 +265,15 @@ bool ConnStream::PrefetchBody(std::size_t n, Clock::time_point deadline) {
   const std::size_t have = end_ - pos_;
   if (n > (std::size_t{256} << 10) && have < n) {
     // A buffer of exactly the body: it is received in place, never regrown or copied,
-    // and nothing after the body (a pipelined request) is read into it.
+    // and nothing after the body (a pipelined request) is read into it. Its length grows
+    // with what arrives (Fill: at most 1 MiB ahead, within the capacity reserved here), so
+    // each page is first touched just before the bytes meant for it come: touching all of
+    // a fresh 44 MB buffer up front took 20-75 ms on this VM, during which the client
+    // could not send (docs/benchmarks.md, "A body's buffer touched as it fills").
     std::string body;
     body.reserve(n);
     AdviseHugePages(body.data(), body.capacity());
-    body.resize(n);
-    std::memcpy(body.data(), buf_.data() + pos_, have);
+    body.assign(buf_.data() + pos_, have);
     buf_.swap(body);
     pos_ = 0;
     end_ = have;
