@@ -3,6 +3,7 @@
 #include <zlib.h>
 #include <zstd.h>
 
+#include <algorithm>
 #include <memory>
 
 #include "magcal/common/digest.h"
@@ -58,15 +59,35 @@ EncodedRaw EncodeRaw(std::string_view bytes, std::string_view content_encoding) 
   const bool already_compressed = !(content_encoding.empty() || content_encoding == "identity");
   if (already_compressed || bytes.size() < 64) return out;
 
-  // Not a std::string of the bound's size: zero-filling it would touch (and fault in) more
-  // pages than the body has, where the frame needs about a fourth of them; the copy of the
-  // frame costs less (storage_benchmark, BM_RawCompress buffer:0 against buffer:1).
+  // The frame is written straight into its string, whose length follows the output 1 MiB
+  // at a time within a capacity of the codec's bound. The capacity is address space only:
+  // pages are touched as the frame reaches them (about a fourth of the body's), and there is
+  // no scratch buffer to copy the frame out of. Faulting that scratch in and copying it cost
+  // the encoding thread ~35 ms of a two-repetition POST on this VM (docs/benchmarks.md,
+  // "The encoding written in place").
   const std::size_t bound = ZSTD_compressBound(bytes.size());
-  const auto scratch = std::make_unique_for_overwrite<char[]>(bound);
-  const std::size_t len =
-      ZSTD_compress(scratch.get(), bound, bytes.data(), bytes.size(), kZstdLevel);
-  if (ZSTD_isError(len) != 0 || len >= bytes.size()) return out;
-  out.deflated_bytes.assign(scratch.get(), len);
+  const std::unique_ptr<ZSTD_CCtx, decltype(&ZSTD_freeCCtx)> cctx(ZSTD_createCCtx(),
+                                                                  &ZSTD_freeCCtx);
+  if (!cctx ||
+      ZSTD_isError(ZSTD_CCtx_setParameter(cctx.get(), ZSTD_c_compressionLevel, kZstdLevel)) ||
+      ZSTD_isError(ZSTD_CCtx_setPledgedSrcSize(cctx.get(), bytes.size()))) {
+    return out;
+  }
+  std::string frame;
+  frame.reserve(bound);
+  ZSTD_inBuffer in{bytes.data(), bytes.size(), 0};
+  std::size_t written = 0;
+  for (;;) {
+    frame.resize(std::min(bound, written + (std::size_t{1} << 20)));
+    ZSTD_outBuffer dst{frame.data(), frame.size(), written};
+    const std::size_t left = ZSTD_compressStream2(cctx.get(), &dst, &in, ZSTD_e_end);
+    written = dst.pos;
+    if (ZSTD_isError(left) != 0 || written >= bytes.size()) return out;  // stored as sent
+    if (left == 0) break;
+    if (written == bound) return out;  // cannot happen within the bound; never loop on it
+  }
+  frame.resize(written);
+  out.deflated_bytes = std::move(frame);
   out.deflated = true;
   return out;
 }
