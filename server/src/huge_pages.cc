@@ -15,6 +15,19 @@ namespace {
 constexpr const char* kThpSetting = "/sys/kernel/mm/transparent_hugepage/enabled";
 constexpr const char* kTunable = "glibc.malloc.hugetlb";
 
+/// What the re-exec adds to GLIBC_TUNABLES, each unless the operator's value names it.
+/// glibc backs only the main arena (and blocks of their own mapping) with huge pages:
+/// the other arenas, one per busy thread, grow in 4 KiB pages, which cost a fault each
+/// (~2 ms per MB on a VM) and were most of a solve's small arrays. One arena puts every
+/// thread's blocks on huge pages; a larger per-thread cache of small blocks keeps the
+/// GETs' many small allocations off that arena's lock (docs/benchmarks.md, "One arena").
+struct Setting {
+  const char* name;
+  const char* value;
+};
+constexpr std::array<Setting, 3> kSettings{
+    {{kTunable, "1"}, {"glibc.malloc.arena_max", "1"}, {"glibc.malloc.tcache_count", "64"}}};
+
 std::string ReadThpSetting() {
   std::ifstream in(kThpSetting);
   std::stringstream text;
@@ -27,8 +40,8 @@ bool Selected(const std::string& thp_enabled, const char* word) {
   return thp_enabled.find(std::string("[") + word + "]") != std::string::npos;
 }
 
-bool Mentions(const char* tunables) {
-  return tunables != nullptr && std::strstr(tunables, kTunable) != nullptr;
+bool Mentions(const char* tunables, const char* name = kTunable) {
+  return tunables != nullptr && std::strstr(tunables, name) != nullptr;
 }
 
 bool TurnedOff(const char* choice) { return choice != nullptr && std::strcmp(choice, "off") == 0; }
@@ -38,6 +51,16 @@ bool TurnedOff(const char* choice) { return choice != nullptr && std::strcmp(cho
 bool ShouldReexecForHugePages(const std::string& thp_enabled, const char* tunables,
                               const char* choice) {
   return Selected(thp_enabled, "madvise") && !Mentions(tunables) && !TurnedOff(choice);
+}
+
+std::string TunablesForReexec(const char* tunables) {
+  std::string value = tunables != nullptr ? tunables : "";
+  for (const Setting& setting : kSettings) {
+    if (Mentions(tunables, setting.name)) continue;
+    if (!value.empty()) value += ':';
+    value = value + setting.name + "=" + setting.value;
+  }
+  return value;
 }
 
 void ReexecForHugePages(char** argv) {
@@ -53,8 +76,7 @@ void ReexecForHugePages(char** argv) {
   // A copy: setenv replaces the string `tunables` points into.
   const std::optional<std::string> before =
       tunables != nullptr ? std::optional<std::string>(tunables) : std::nullopt;
-  std::string value = std::string(kTunable) + "=1";
-  if (before && !before->empty()) value = *before + ":" + value;
+  const std::string value = TunablesForReexec(tunables);
   if (::setenv("GLIBC_TUNABLES", value.c_str(), 1) != 0) return;
   ::execv(self.data(), argv);
   // Only reached if the exec failed (no /proc, say): carry on with 4 KiB pages, and say so.

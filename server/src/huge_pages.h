@@ -8,7 +8,9 @@
 // inflated gzip body, the store's compressed copy, the solve's arrays, SQLite's) gets them
 // when glibc 2.35+ runs with glibc.malloc.hugetlb=1 in GLIBC_TUNABLES, on kernels that give
 // huge pages on request (/sys/kernel/mm/transparent_hugepage/enabled = "madvise", Debian
-// 12's default). A tunable is read only at process start, hence the re-exec.
+// 12's default). glibc backs only its main arena that way, so the re-exec also asks for one
+// arena for all threads, and for a larger per-thread cache of small blocks to keep that
+// arena's lock off the GETs' path. A tunable is read only at process start, hence the re-exec.
 
 #include <string>
 
@@ -24,7 +26,9 @@ struct HugePagesState {
 /// offers huge pages only on request, GLIBC_TUNABLES does not yet mention
 /// glibc.malloc.hugetlb, and MAGCAL_HUGE_PAGES is not "off", re-executes its own binary (the
 /// path /proc/self/exe links to, so the process keeps its name) with the same arguments and
-/// glibc.malloc.hugetlb=1 added to GLIBC_TUNABLES (same pid, same open descriptors). Returns when
+/// glibc.malloc.hugetlb=1, glibc.malloc.arena_max=1 and glibc.malloc.tcache_count=64 added to
+/// GLIBC_TUNABLES, each unless it names that tunable already (same pid, same open
+/// descriptors). Returns when
 /// there is nothing to do or the exec failed; the server then runs with 4 KiB pages.
 void ReexecForHugePages(char** argv);
 
@@ -36,5 +40,9 @@ HugePagesState CurrentHugePages();
 /// the values of GLIBC_TUNABLES and MAGCAL_HUGE_PAGES (nullptr if unset).
 bool ShouldReexecForHugePages(const std::string& thp_enabled, const char* tunables,
                               const char* choice);
+
+/// Exposed for tests: GLIBC_TUNABLES for the re-exec, from its value now (nullptr if unset):
+/// that value, then each of the re-exec's settings it does not name.
+std::string TunablesForReexec(const char* tunables);
 
 }  // namespace magcal::server

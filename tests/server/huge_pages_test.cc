@@ -27,5 +27,20 @@ TEST(HugePages, LeavesAnOperatorsTunableAndTheirRefusalAlone) {
   EXPECT_TRUE(ShouldReexecForHugePages(kMadvise, nullptr, ""));
 }
 
+TEST(HugePages, AsksForOneArenaAndALargerSmallBlockCacheUnlessTheOperatorChose) {
+  EXPECT_EQ(TunablesForReexec(nullptr),
+            "glibc.malloc.hugetlb=1:glibc.malloc.arena_max=1:glibc.malloc.tcache_count=64");
+  EXPECT_EQ(TunablesForReexec(""),
+            "glibc.malloc.hugetlb=1:glibc.malloc.arena_max=1:glibc.malloc.tcache_count=64");
+  // An operator's own values stay first and win: theirs are not repeated or overridden.
+  EXPECT_EQ(TunablesForReexec("glibc.malloc.arena_max=4"),
+            "glibc.malloc.arena_max=4:glibc.malloc.hugetlb=1:glibc.malloc.tcache_count=64");
+  EXPECT_EQ(TunablesForReexec("glibc.malloc.tcache_count=7:glibc.malloc.arena_max=8"),
+            "glibc.malloc.tcache_count=7:glibc.malloc.arena_max=8:glibc.malloc.hugetlb=1");
+  EXPECT_EQ(TunablesForReexec("glibc.pthread.rseq=0"),
+            "glibc.pthread.rseq=0:glibc.malloc.hugetlb=1:glibc.malloc.arena_max=1:"
+            "glibc.malloc.tcache_count=64");
+}
+
 }  // namespace
 }  // namespace magcal::server

@@ -237,6 +237,9 @@ TEST(ServerLifecycle, RunsWithHugePagesWhereTheKernelOffersThemOnRequest) {
   // Re-executed under its own name: ps, pgrep and deploy/container-smoke.sh look for it.
   EXPECT_EQ(ReadFile("/proc/" + std::to_string(on.pid()) + "/comm"), "magcal-server\n");
   EXPECT_EQ(ListeningLine(on)["huge_pages"], true) << on.Log();
+  EXPECT_EQ(ListeningLine(on)["huge_pages_why"],
+            "GLIBC_TUNABLES=glibc.malloc.hugetlb=1:glibc.malloc.arena_max=1:"
+            "glibc.malloc.tcache_count=64");
   auto res = on.Client()->Get("/readyz");
   ASSERT_TRUE(res);
   EXPECT_EQ(res->status, 200);
@@ -246,7 +249,8 @@ TEST(ServerLifecycle, RunsWithHugePagesWhereTheKernelOffersThemOnRequest) {
   ServerProcess kept(others);
   // Not /proc/PID/environ here: glibc cuts the string there at the ':' while parsing it.
   EXPECT_EQ(ListeningLine(kept)["huge_pages_why"],
-            "GLIBC_TUNABLES=glibc.malloc.arena_max=4:glibc.malloc.hugetlb=1");
+            "GLIBC_TUNABLES=glibc.malloc.arena_max=4:glibc.malloc.hugetlb=1:"
+            "glibc.malloc.tcache_count=64");
 
   ServerProcess::Options refused = plain;
   refused.env["MAGCAL_HUGE_PAGES"] = "off";
