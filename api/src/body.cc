@@ -100,6 +100,7 @@ std::string ReadBody(Call& call) {
     return body;
   }
   if (buffered && (encoding.empty() || encoding == "identity") && conn->declared_body <= cap) {
+    call.body_sha256 = std::move(conn->body_sha256);  // of exactly these bytes, if set
     std::string body = conn->TakeBody(conn->declared_body);
     call.body_consumed = true;
     call.state.body_bytes = body.size();

@@ -151,13 +151,14 @@ struct Prepared {
 };
 
 std::future<Prepared> PrepareAhead(const store::Store& store, std::string head,
-                                   const std::string& body, bool idempotent) {
-  constexpr std::size_t kAheadFrom = std::size_t{8} << 20;
-  const bool large = body.size() >= kAheadFrom;
-  auto work = [&store, head = std::move(head), bytes = std::string_view(body), idempotent, large] {
+                                   const std::string& body, bool idempotent,
+                                   std::optional<std::string> sha256_hex) {
+  const bool large = body.size() >= kLargeBodyBytes;
+  auto work = [&store, head = std::move(head), bytes = std::string_view(body), idempotent, large,
+               sha256_hex = std::move(sha256_hex)] {
     Prepared p;
     if (idempotent) p.fingerprint = Fingerprint(head, bytes);
-    if (large) p.encoded = store.EncodeSamples(bytes, "");
+    if (large) p.encoded = store.EncodeSamples(bytes, "", sha256_hex);
     return p;
   };
   if (large) {
@@ -218,7 +219,8 @@ void HandleSubmitCalibration(Call& call) {
         TimedStore(s, "find_idempotency", [&] { return s.store->FindIdempotency(serial, *key); });
     if (earlier) return Replay(call, *earlier, Fingerprint(head, body));
   }
-  std::future<Prepared> ahead = PrepareAhead(*s.store, head, body, key.has_value());
+  std::future<Prepared> ahead =
+      PrepareAhead(*s.store, head, body, key.has_value(), std::move(call.body_sha256));
 
   wire::CalibrationRequest request = media == kJson
                                          ? wire::ParseCalibrationJson(body)

@@ -72,6 +72,8 @@ struct Call {
   Services& services;
   RequestState& state;
   bool body_consumed = false;
+  /// SHA-256 of the body ReadBody returned, if it was hashed as it arrived (body.h).
+  std::optional<std::string> body_sha256{};
 
   /// The i-th path parameter ({serial}, {id}, …), in template order.
   [[nodiscard]] std::string PathParam(std::size_t i) const { return req.matches[i + 1].str(); }

@@ -12,6 +12,7 @@
 #include <cstring>
 
 #include "connection_util.h"
+#include "magcal/common/digest.h"
 #include "magcal/common/memory_advice.h"
 
 namespace magcal::api::detail {
@@ -190,6 +191,7 @@ ConnStream::HeaderResult ConnStream::ReadHeader(Clock::time_point deadline, std:
   headers_adopted = false;
   declared_body = 0;
   inflate_cap.reset();
+  body_sha256.reset();
   reserved_bytes = 0;
   holds_slot = false;
   fields_.clear();
@@ -260,9 +262,10 @@ ConnStream::HeaderResult ConnStream::ReadHeader(Clock::time_point deadline, std:
   return HeaderResult::kOk;
 }
 
-bool ConnStream::PrefetchBody(std::size_t n, Clock::time_point deadline) {
+bool ConnStream::PrefetchBody(std::size_t n, Clock::time_point deadline, bool hash) {
   // The header has been handed to cpp-httplib: pos_ is at the body's first byte.
   const std::size_t have = end_ - pos_;
+  std::optional<Sha256Stream> hasher;
   if (n > (std::size_t{256} << 10) && have < n) {
     // A buffer of exactly the body: it is received in place, never regrown or copied,
     // and nothing after the body (a pipelined request) is read into it. Its length grows
@@ -277,12 +280,22 @@ bool ConnStream::PrefetchBody(std::size_t n, Clock::time_point deadline) {
     buf_.swap(body);
     pos_ = 0;
     end_ = have;
+    // Hashed while the client is still sending: on the encoding thread (calibration
+    // handlers, PrepareAhead) the 25 ms of SHA-256 came after the receive and were the
+    // last part of it to finish, behind the parse and the solve.
+    if (hash) {
+      hasher.emplace();
+      hasher->Update({buf_.data(), end_});
+    }
   }
   while (end_ - pos_ < n) {
+    const std::size_t before = end_;  // pos_ stays 0 in the body's own buffer: no move
     if (!Fill(deadline, std::min<std::size_t>(n - (end_ - pos_), std::size_t{1} << 20))) {
       return false;
     }
+    if (hasher) hasher->Update({buf_.data() + before, end_ - before});
   }
+  if (hasher) body_sha256 = hasher->Hex();
   return true;
 }
 

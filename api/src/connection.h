@@ -86,8 +86,9 @@ class ConnStream final : public httplib::Stream {
   HeaderResult ReadHeader(Clock::time_point deadline, std::string* why);
   /// Waits until `n` body bytes are in the buffer (the body deadline); false on EOF/timeout.
   /// A large body is received into a buffer of its own exact size, so that TakeBody can
-  /// hand it over without a copy.
-  bool PrefetchBody(std::size_t n, Clock::time_point deadline);
+  /// hand it over without a copy. With `hash`, such a body is also hashed piece by piece
+  /// as it arrives, into body_sha256.
+  bool PrefetchBody(std::size_t n, Clock::time_point deadline, bool hash = false);
   /// The `n` prefetched body bytes, consumed (they count as read). Only after
   /// PrefetchBody(n).
   std::string TakeBody(std::size_t n);
@@ -123,7 +124,9 @@ class ConnStream final : public httplib::Stream {
   /// gzip: the inflated size the body's trailer declares (Admit); none for other bodies.
   std::optional<std::size_t> inflate_cap;
   std::size_t reserved_bytes = 0;  ///< of the in-flight body budget
-  bool holds_slot = false;         ///< of the request slots
+  /// SHA-256 of the body PrefetchBody received in its own buffer, when it was asked to hash.
+  std::optional<std::string> body_sha256;
+  bool holds_slot = false;  ///< of the request slots
   Clock::time_point write_deadline;
 
  private:

@@ -7,6 +7,7 @@
 #include <regex>
 #include <stdexcept>
 
+#include "body.h"
 #include "call.h"
 #include "connection.h"
 #include "log_writer.h"
@@ -240,7 +241,7 @@ struct HttpServer::Impl {
       };
       reserve(length);  // the raw body in the connection's buffer
       conn.declared_body = length;
-      if (!conn.PrefetchBody(length, deadline)) {
+      if (!conn.PrefetchBody(length, deadline, !gzip && length >= detail::kLargeBodyBytes)) {
         throw HttpError(HttpFailure::kRequestTimeout,
                         "The request body did not arrive whole within " +
                             std::to_string(options.body_timeout_s) + " s.");

@@ -161,8 +161,9 @@ std::int64_t InsertAll(Connection& w, const store::NewCalibration& c, const stor
 }  // namespace
 
 std::optional<store::EncodedSamples> PostgresStore::EncodeSamples(
-    std::string_view bytes, std::string_view content_encoding) const {
-  return EncodeRaw(bytes, content_encoding);
+    std::string_view bytes, std::string_view content_encoding,
+    const std::optional<std::string>& sha256_hex) const {
+  return EncodeRaw(bytes, content_encoding, sha256_hex);
 }
 
 store::AddCalibrationResult PostgresStore::AddCalibration(

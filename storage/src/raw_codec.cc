@@ -53,9 +53,10 @@ void Unzstd(std::string& bytes, std::string_view stored, std::size_t size,
 
 }  // namespace
 
-EncodedRaw EncodeRaw(std::string_view bytes, std::string_view content_encoding) {
+EncodedRaw EncodeRaw(std::string_view bytes, std::string_view content_encoding,
+                     const std::optional<std::string>& sha256_hex) {
   EncodedRaw out;
-  out.sha256_hex = Sha256Hex(bytes);
+  out.sha256_hex = sha256_hex ? *sha256_hex : Sha256Hex(bytes);
   const bool already_compressed = !(content_encoding.empty() || content_encoding == "identity");
   if (already_compressed || bytes.size() < 64) return out;
 

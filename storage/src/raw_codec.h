@@ -6,6 +6,7 @@
 // checked on every read, so a damaged blob is reported instead of served.
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -26,8 +27,10 @@ inline std::string_view CodecOf(const EncodedRaw& raw) {
 }
 
 /// Prepares `bytes` for storage. `content_encoding` is the HTTP Content-Encoding the bytes
-/// arrived with ("" or "identity" = uncompressed).
-EncodedRaw EncodeRaw(std::string_view bytes, std::string_view content_encoding);
+/// arrived with ("" or "identity" = uncompressed); `sha256_hex` their digest if the caller
+/// computed it already (else it is computed here).
+EncodedRaw EncodeRaw(std::string_view bytes, std::string_view content_encoding,
+                     const std::optional<std::string>& sha256_hex = std::nullopt);
 
 /// The calibration's raw samples as prepared ahead by the caller (Store::EncodeSamples), or
 /// EncodeRaw of them now, into `scratch`.

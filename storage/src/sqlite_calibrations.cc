@@ -135,8 +135,9 @@ void InsertRawRow(Connection& w, std::int64_t seq, const store::RawSamples& s,
 }  // namespace
 
 std::optional<store::EncodedSamples> SqliteStore::EncodeSamples(
-    std::string_view bytes, std::string_view content_encoding) const {
-  return EncodeRaw(bytes, content_encoding);
+    std::string_view bytes, std::string_view content_encoding,
+    const std::optional<std::string>& sha256_hex) const {
+  return EncodeRaw(bytes, content_encoding, sha256_hex);
 }
 
 store::AddCalibrationResult SqliteStore::AddCalibration(

@@ -334,6 +334,25 @@ TEST_F(Calibrations, AGzipBodyIsInflatedWholeAndHeldToItsTrailer) {
   EXPECT_EQ(listed->status, 404) << listed->body;
 }
 
+// From 8 MiB on, an uncompressed body is hashed while it arrives (api/src/body.h), and the
+// store takes that digest as it is. Reading the samples back checks them against it: a
+// piece hashed twice or missed would make them read back as damaged (500).
+TEST_F(Calibrations, ALargeBodyHashedWhileItArrivesReadsBackWhole) {
+  std::string body = CalibrationBody(*sim_, "linear");
+  const std::size_t size = (std::size_t{9} << 20) + 12345;  // not a whole number of pieces
+  ASSERT_LT(body.size(), size);
+  body.append(size - body.size() - 1, ' ');  // JSON allows white space after the value
+  body += '\n';
+  auto ok = Post("SN-HASH-1", body, {});
+  ASSERT_TRUE(ok);
+  ASSERT_EQ(ok->status, 201) << ok->body.substr(0, 600);
+  auto back = server_->Client()->Get(
+      ("/v1/calibrations/" + json::parse(ok->body)["id"].get<std::string>() + "/samples").c_str());
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->status, 200) << back->body.substr(0, 600);
+  EXPECT_TRUE(back->body == body) << "the samples read back differ from the body sent";
+}
+
 struct BadRequest {
   std::string name;
   std::string serial;

@@ -38,6 +38,30 @@ std::string Sha256Hex(std::initializer_list<std::string_view> parts) {
   return ToHex(md.data(), len);
 }
 
+void Sha256Stream::Free::operator()(evp_md_ctx_st* ctx) const { EVP_MD_CTX_free(ctx); }
+
+Sha256Stream::Sha256Stream() : ctx_(EVP_MD_CTX_new()) {
+  if (!ctx_ || EVP_DigestInit_ex(ctx_.get(), EVP_sha256(), nullptr) != 1) {
+    throw Error(ErrorKind::kInternal, "SHA-256 computation failed in libcrypto");
+  }
+}
+
+void Sha256Stream::Update(std::string_view piece) {
+  if (EVP_DigestUpdate(ctx_.get(), piece.data(), piece.size()) != 1) {
+    throw Error(ErrorKind::kInternal, "SHA-256 computation failed in libcrypto");
+  }
+}
+
+std::string Sha256Stream::Hex() {
+  std::array<unsigned char, EVP_MAX_MD_SIZE> md{};
+  unsigned int len = 0;
+  if (EVP_DigestFinal_ex(ctx_.get(), md.data(), &len) != 1 ||
+      EVP_DigestInit_ex(ctx_.get(), EVP_sha256(), nullptr) != 1) {
+    throw Error(ErrorKind::kInternal, "SHA-256 computation failed in libcrypto");
+  }
+  return ToHex(md.data(), len);
+}
+
 std::string RandomHex(std::size_t n) {
   std::vector<unsigned char> buf(n);
   if (RAND_bytes(buf.data(), static_cast<int>(n)) != 1) {

@@ -63,11 +63,14 @@ class Store {
   /// What AddCalibration would compute from these raw samples before writing them (the
   /// digest and the compressed form: the costly part, tens of ms per 10 MB), computed now
   /// so that a caller can overlap it with other work; thread-safe, touches no data.
-  /// nullopt: this store has nothing to prepare.
+  /// `sha256_hex`: the bytes' SHA-256 if the caller has it already (hashed as they
+  /// arrived), taken as it is. nullopt: this store has nothing to prepare.
   [[nodiscard]] virtual std::optional<EncodedSamples> EncodeSamples(
-      std::string_view bytes, std::string_view content_encoding) const {
+      std::string_view bytes, std::string_view content_encoding,
+      const std::optional<std::string>& sha256_hex) const {
     (void)bytes;
     (void)content_encoding;
+    (void)sha256_hex;
     return std::nullopt;
   }
 

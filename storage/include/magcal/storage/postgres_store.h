@@ -71,7 +71,8 @@ class PostgresStore final : public store::Store {
   ~PostgresStore() override;
 
   [[nodiscard]] std::optional<store::EncodedSamples> EncodeSamples(
-      std::string_view bytes, std::string_view content_encoding) const override;
+      std::string_view bytes, std::string_view content_encoding,
+      const std::optional<std::string>& sha256_hex) const override;
   store::AddCalibrationResult AddCalibration(
       const store::NewCalibration& calibration, const store::CalibrationRenderer& render,
       const std::optional<store::NewIdempotency>& idempotency) override;
