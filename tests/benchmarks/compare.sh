@@ -3,7 +3,8 @@
 # docs/benchmarks.md, section "Side by side with the peers"):
 #   1. POST of a full two-repetition run (the protocol's second repetition as "validate",
 #      method auto) as JSON and CSV, plain and gzip, each on a freshly started server:
-#      wall time as curl sees it and the peak memory above idle (VmHWM − idle RSS);
+#      wall time as curl sees it and the peak memory above idle (VmHWM − idle RSS); then
+#      the JSON POST REPEATS times on one running server (after one not counted);
 #   2. the same job done by a numpy/scipy script (tests/benchmarks/peer/calibrate_peer.py,
 #      Debian's python3-numpy and python3-scipy), and the ratio;
 #   3. GET of the current parameters (200 and 304) and GET /v1/field with wrk at 32 and
@@ -13,6 +14,8 @@
 #      the library allows before magcal adds anything), and a 200 asked with a header as
 #      long as the 304s' If-None-Match (what the longer request costs by itself). Each
 #      connection count starts with an unrecorded 2 s run that starts the server's threads.
+#      Then 200, 304 and the padded 200 in three interleaved rounds, for their ratio, and
+#      the Little's-law bound on the p99 at 256 connections.
 #
 #   tests/benchmarks/compare.sh BUILD_DIR [REPEATS [SECONDS]]
 #
@@ -64,7 +67,7 @@ echo "bodies: $samples samples; JSON $(stat -c %s "$work/body.json") B (gzip $(s
 # ---------------------------------------------------------------------------------------
 # 1. POST
 echo
-printf '%-10s %4s %6s %9s %9s %9s  %s\n' POST run status "time (s)" "peak MiB" "peak/body" "server's steps (ms, its log's steps_ms)"
+printf '%-16s %4s %6s %9s %9s %9s  %s\n' POST run status "time (s)" "peak MiB" "peak/body" "server's steps (ms, its log's steps_ms)"
 declare -A post_median
 for variant in json csv json.gz csv.gz; do
   decoded=$(stat -c %s "$work/body.${variant%.gz}")
@@ -81,10 +84,27 @@ for variant in json csv json.gz csv.gz; do
     steps=$(server_steps)
     awk -v f="$variant" -v r="$run" -v c="$code" -v s="$t" -v p="$peak" -v i="$idle" -v b="$decoded" \
       -v st="$steps" \
-      'BEGIN { printf "%-10s %4s %6s %9.3f %9.1f %9.2f  %s\n", f, r, c, s, (p - i) / 1024, (p - i) * 1024 / b, st }'
+      'BEGIN { printf "%-16s %4s %6s %9.3f %9.1f %9.2f  %s\n", f, r, c, s, (p - i) / 1024, (p - i) * 1024 / b, st }'
   done
   post_median[$variant]=$(median <"$work/times")
 done
+# The same JSON POSTs to one running server (what a station sees after the first POST of
+# the day): REPEATS + 1 of them, the first not counted. On this VM memory a process frees
+# is handed back to the host within seconds (virtio-balloon free page reporting) and costs
+# ~1 ms per MB to touch again, so a fresh server's POST pays for more first touches.
+start_server "${server_args[@]}"
+: >"$work/running_times"
+for run in $(seq 0 "$repeats"); do
+  read -r code t < <(post_calibration json "$work/body.json" "RUNNING-$run")
+  [[ $code == 201 ]] || { echo "compare: POST json (running server) answered $code" >&2; exit 1; }
+  label=$run
+  [[ $run == 0 ]] && label="0*"
+  printf '%-16s %4s %6s %9.3f %9s %9s  %s\n' "json, one server" "$label" "$code" "$t" "" "" "$(server_steps)"
+  [[ $run == 0 ]] || echo "$t" >>"$work/running_times"
+done
+stop_server
+echo "(0*: the running server's first POST, not counted)"
+running_median=$(median <"$work/running_times")
 passed=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["quality"]["passed"])' "$work/answer.json" 2>/dev/null || echo "?")
 echo "the last answer: quality passed = $passed"
 
@@ -168,11 +188,13 @@ bench() {
   non2xx=$(awk '/Non-2xx or 3xx responses:/ {print $5}' "$work/wrk.out")
   printf '%-34s %5d %12.0f %10s %10s %s\n' "$name" "$conns" "$rps" "$p50" "$p99" "${non2xx:+($non2xx non-2xx/3xx)}"
   echo "$name $conns $rps" >>"$work/rates"
+  echo "$name $conns $p99" >>"$work/p99s"
 }
 echo
 echo "GET, wrk 1 thread, ${seconds} s each (magcal-server defaults but --max-connections-per-client 1024; nginx worker_processes auto)"
 printf '%-34s %5s %12s %10s %10s\n' what conns "requests/s" p50 p99
 : >"$work/rates"
+: >"$work/p99s"
 # A 200 asked with a header as long as the If-None-Match of the 304s: what the 304's
 # longer request costs by itself (cpp-httplib parses and stores every header).
 pad="X-Padding: $(printf '%*s' "$((${#etag} + 3))" '' | tr ' ' x)"
@@ -188,6 +210,22 @@ for conns in 32 256; do
   bench "magcal field" "$base$field" "$conns"
   bench "nginx field" "$nginx/v1/field" "$conns"
 done
+# 304 against 200 side by side: three rounds of 200, 304 and the padded 200, a third of
+# SECONDS each, at each connection count; the medians of the three rounds are compared.
+slice=$(((seconds + 2) / 3))
+: >"$work/rounds"
+for conns in 32 256; do
+  for round in 1 2 3; do
+    for what in 200 304 padded; do
+      header=""
+      [[ $what == 304 ]] && header="If-None-Match: $etag"
+      [[ $what == padded ]] && header=$pad
+      args=(-t1 -c"$conns" -d"${slice}s")
+      [[ -n $header ]] && args+=(-H "$header")
+      wrk "${args[@]}" "$base$params" | awk -v w="$what" -v c="$conns" '/^Requests\/sec:/ {print w, c, $2}' >>"$work/rounds"
+    done
+  done
+done
 stop_server
 
 rate() { awk -v n="$1" -v c="$2" '$0 ~ "^" n " " c " " {print $NF}' "$work/rates"; }
@@ -196,16 +234,28 @@ echo "== ratios"
 awk -v p="$peer" -v j="${post_median[json]}" -v c="${post_median[csv]}" -v jg="${post_median[json.gz]}" -v cg="${post_median[csv.gz]}" 'BEGIN {
   printf "POST median: JSON %.3f s, CSV %.3f s, JSON gzip %.3f s, CSV gzip %.3f s (target <= 0.55 s)\n", j, c, jg, cg
   printf "peer median %.2f s: magcal JSON is %.1fx faster (target >= 20x)\n", p, p / j }'
+awk -v p="$peer" -v r="$running_median" 'BEGIN {
+  printf "  on one running server: JSON median %.3f s, %.1fx the peer\n", r, p / r }'
 for conns in 32 256; do
   for what in "parameters 200" "parameters 304" field; do
     awk -v m="$(rate "magcal $what" "$conns")" -v n="$(rate "nginx $what" "$conns")" -v w="$what" -v c="$conns" \
       'BEGIN { printf "GET %-15s %3d connections: magcal/nginx = %.2f\n", w, c, m / n }'
   done
-  awk -v m="$(rate "magcal parameters 304" "$conns")" -v p="$(rate "magcal parameters 200, padded" "$conns")" \
-    -v f="$(rate "magcal parameters 200" "$conns")" -v c="$conns" \
-    'BEGIN { printf "    304 %3d connections: 304/200 = %.2f; 304/(200 with a header as long as If-None-Match) = %.2f\n", c, m / f, m / p }'
+  r200=$(awk -v c="$conns" '$1 == "200" && $2 == c {print $3}' "$work/rounds" | median)
+  r304=$(awk -v c="$conns" '$1 == "304" && $2 == c {print $3}' "$work/rounds" | median)
+  rpad=$(awk -v c="$conns" '$1 == "padded" && $2 == c {print $3}' "$work/rounds" | median)
+  awk -v m="$r304" -v p="$rpad" -v f="$r200" -v c="$conns" -v s="$slice" \
+    'BEGIN { printf "    304 %3d connections, 3 interleaved rounds of %d s: 304/200 = %.3f; 304/(200 with a header as long as If-None-Match) = %.3f\n", c, s, m / f, m / p }'
   awk -v m="$(rate "magcal parameters 200" "$conns")" -v h="$(rate "httplib parameters 200" "$conns")" \
     -v n="$(rate "nginx parameters 200" "$conns")" -v c="$conns" \
     'BEGIN { printf "    stock cpp-httplib %3d connections: httplib/nginx = %.2f, magcal/httplib = %.2f\n", c, h / n, m / h }'
 done
+# Why no server meets a 5 ms p99 at 256 connections here: wrk keeps every connection busy
+# (a closed loop), so by Little's law the mean latency is 256 / throughput, and a p99 under
+# 5 ms needs a mean under it: more than 51 200 requests/s, which nginx itself is compared to.
+p99of() { awk -v n="$1" -v c="$2" '$0 ~ "^" n " " c " " {print $NF}' "$work/p99s"; }
+awk -v m="$(rate "magcal parameters 200" 256)" -v n="$(rate "nginx parameters 200" 256)" \
+  -v mp="$(p99of "magcal parameters 200" 256)" -v np="$(p99of "nginx parameters 200" 256)" 'BEGIN {
+  printf "p99 <= 5 ms at 256 connections needs a mean latency under 5 ms: > %d requests/s (Little'"'"'s law, 256 / 5 ms).\n", 256 / 0.005
+  printf "    magcal %.0f requests/s (mean %.1f ms, p99 %s); nginx %.0f requests/s (mean %.1f ms, p99 %s)\n", m, 256000 / m, mp, n, 256000 / n, np }'
 echo "load average at end: $(cut -d' ' -f1-3 /proc/loadavg)"
