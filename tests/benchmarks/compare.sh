@@ -43,10 +43,14 @@ bench_name=compare
 source "$here/lib/bench_server.sh"
 nginx_pid="" ceiling_pid=""
 cleanup() {
+  local status=$?
   stop_server
-  [[ -n $nginx_pid ]] && kill -QUIT "$nginx_pid" 2>/dev/null && wait "$nginx_pid" 2>/dev/null
-  [[ -n $ceiling_pid ]] && kill -TERM "$ceiling_pid" 2>/dev/null && wait "$ceiling_pid" 2>/dev/null
+  # The stopped servers' exit statuses (143 after SIGTERM) are not the script's: under
+  # set -e a failing wait here ended the trap before the rm, with 143 as the script's status.
+  if [[ -n $nginx_pid ]]; then kill -QUIT "$nginx_pid" 2>/dev/null && wait "$nginx_pid" 2>/dev/null || true; fi
+  if [[ -n $ceiling_pid ]]; then kill -TERM "$ceiling_pid" 2>/dev/null && wait "$ceiling_pid" 2>/dev/null || true; fi
   rm -rf "$work"
+  exit "$status"
 }
 trap cleanup EXIT
 # All of wrk's connections come from one loopback address: the per-client cap goes up.
