@@ -272,7 +272,7 @@ bool ConnStream::PrefetchBody(std::size_t n, Clock::time_point deadline, bool ha
     // with what arrives (Fill: at most 1 MiB ahead, within the capacity reserved here), so
     // each page is first touched just before the bytes meant for it come: touching all of
     // a fresh 44 MB buffer up front took 20-75 ms on this VM, during which the client
-    // could not send (docs/benchmarks.md, "A body's buffer touched as it fills").
+    // could not send (docs/benchmarks.md, "First touches on this VM").
     std::string body;
     body.reserve(n);
     AdviseHugePages(body.data(), body.capacity());
@@ -281,8 +281,8 @@ bool ConnStream::PrefetchBody(std::size_t n, Clock::time_point deadline, bool ha
     pos_ = 0;
     end_ = have;
     // Hashed while the client is still sending: on the encoding thread (calibration
-    // handlers, PrepareAhead) the 25 ms of SHA-256 came after the receive and were the
-    // last part of it to finish, behind the parse and the solve.
+    // handlers, PrepareAhead) its ~25 ms came after the receive, and that thread was the
+    // last to finish, after the parse and the solve.
     if (hash) {
       hasher.emplace();
       hasher->Update({buf_.data(), end_});

@@ -20,7 +20,8 @@ constexpr const char* kTunable = "glibc.malloc.hugetlb";
 /// the other arenas, one per busy thread, grow in 4 KiB pages, which cost a fault each
 /// (~2 ms per MB on a VM) and were most of a solve's small arrays. One arena puts every
 /// thread's blocks on huge pages; a larger per-thread cache of small blocks keeps the
-/// GETs' many small allocations off that arena's lock (docs/benchmarks.md, "One arena").
+/// GETs' many small allocations off that arena's lock (docs/benchmarks.md,
+/// "First touches on this VM").
 struct Setting {
   const char* name;
   const char* value;

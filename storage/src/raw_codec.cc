@@ -64,8 +64,8 @@ EncodedRaw EncodeRaw(std::string_view bytes, std::string_view content_encoding,
   // at a time within a capacity of the codec's bound. The capacity is address space only:
   // pages are touched as the frame reaches them (about a fourth of the body's), and there is
   // no scratch buffer to copy the frame out of. Faulting that scratch in and copying it cost
-  // the encoding thread ~35 ms of a two-repetition POST on this VM (docs/benchmarks.md,
-  // "The encoding written in place").
+  // the encoding thread ~30 ms of a two-repetition POST on this VM (docs/benchmarks.md,
+  // "First touches on this VM").
   const std::size_t bound = ZSTD_compressBound(bytes.size());
   const std::unique_ptr<ZSTD_CCtx, decltype(&ZSTD_freeCCtx)> cctx(ZSTD_createCCtx(),
                                                                   &ZSTD_freeCCtx);
