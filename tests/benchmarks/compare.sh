@@ -232,7 +232,9 @@ for conns in 32 256; do
 done
 stop_server
 
-rate() { awk -v n="$1" -v c="$2" '$0 ~ "^" n " " c " " {print $NF}' "$work/rates"; }
+# recorded FILE NAME CONNECTIONS: what bench() recorded for that run (requests/s or p99).
+recorded() { awk -v n="$2" -v c="$3" '$0 ~ "^" n " " c " " {print $NF}' "$1"; }
+rate() { recorded "$work/rates" "$1" "$2"; }
 echo
 echo "== ratios"
 awk -v p="$peer" -v j="${post_median[json]}" -v c="${post_median[csv]}" -v jg="${post_median[json.gz]}" -v cg="${post_median[csv.gz]}" 'BEGIN {
@@ -257,7 +259,7 @@ done
 # Why no server meets a 5 ms p99 at 256 connections here: wrk keeps every connection busy
 # (a closed loop), so by Little's law the mean latency is 256 / throughput, and a p99 under
 # 5 ms needs a mean under it: more than 51 200 requests/s, which nginx itself is compared to.
-p99of() { awk -v n="$1" -v c="$2" '$0 ~ "^" n " " c " " {print $NF}' "$work/p99s"; }
+p99of() { recorded "$work/p99s" "$1" "$2"; }
 awk -v m="$(rate "magcal parameters 200" 256)" -v n="$(rate "nginx parameters 200" 256)" \
   -v mp="$(p99of "magcal parameters 200" 256)" -v np="$(p99of "nginx parameters 200" 256)" 'BEGIN {
   printf "p99 <= 5 ms at 256 connections needs a mean latency under 5 ms: > %d requests/s (Little'"'"'s law, 256 / 5 ms).\n", 256 / 0.005
