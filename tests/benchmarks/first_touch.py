@@ -5,10 +5,19 @@ MADV_HUGEPAGE, and the huge-page case again after 0 to 8 s of idle. On a VM whos
 reports free pages to the host, memory freed a few seconds ago has been handed back and
 costs a host fault again; memory freed just now has not.
 
+Then glibc's arenas: 15 MiB of 72 KiB blocks (a solve's per-sweep arrays are that kind)
+written on the main thread and on a second one, with the page faults each took. Run it
+under the tunables to compare, e.g.
+    GLIBC_TUNABLES=glibc.malloc.hugetlb=1 /usr/bin/python3 tests/benchmarks/first_touch.py
+    GLIBC_TUNABLES=glibc.malloc.hugetlb=1:glibc.malloc.arena_max=1 /usr/bin/python3 ...
+
     /usr/bin/python3 tests/benchmarks/first_touch.py [MiB]
 """
 import mmap
+import os
+import resource
 import sys
+import threading
 import time
 
 size = (int(sys.argv[1]) if len(sys.argv) > 1 else 64) << 20
@@ -43,5 +52,28 @@ def main() -> None:
         print(f"{mib} MiB first touch, huge pages, after {idle:.1f} s idle: {touch(True):.1f} ms")
 
 
+def small_blocks(where: str) -> list:
+    block = b"\x02" * (72 << 10)
+    kept = []
+    faults = resource.getrusage(resource.RUSAGE_THREAD).ru_minflt
+    start = time.perf_counter()
+    for _ in range(15 * 1024 // 72):
+        kept.append(bytearray(block))  # malloc'd (beyond Python's small-object pools), written
+    elapsed = (time.perf_counter() - start) * 1e3
+    faults = resource.getrusage(resource.RUSAGE_THREAD).ru_minflt - faults
+    print(f"15 MiB in 72 KiB blocks, {where}: {faults} page faults, {elapsed:.1f} ms")
+    return kept
+
+
+def arenas() -> None:
+    print(f"GLIBC_TUNABLES={os.environ.get('GLIBC_TUNABLES', '(unset)')}")
+    held = small_blocks("main thread")  # kept: the second thread's memory is fresh too
+    second = threading.Thread(target=small_blocks, args=("second thread",))
+    second.start()
+    second.join()
+    del held
+
+
 if __name__ == "__main__":
     main()
+    arenas()
