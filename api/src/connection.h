@@ -88,7 +88,7 @@ class ConnStream final : public httplib::Stream {
   /// A large body is received into a buffer of its own exact size, so that TakeBody can
   /// hand it over without a copy. With `hash`, such a body is also hashed piece by piece
   /// as it arrives, into body_sha256.
-  bool PrefetchBody(std::size_t n, Clock::time_point deadline, bool hash = false);
+  bool PrefetchBody(std::size_t n, Clock::time_point deadline, bool hash);
   /// The `n` prefetched body bytes, consumed (they count as read). Only after
   /// PrefetchBody(n).
   std::string TakeBody(std::size_t n);

@@ -28,8 +28,8 @@ struct HugePagesState {
 /// path /proc/self/exe links to, so the process keeps its name) with the same arguments and
 /// glibc.malloc.hugetlb=1, glibc.malloc.arena_max=1 and glibc.malloc.tcache_count=64 added to
 /// GLIBC_TUNABLES, each unless it names that tunable already (same pid, same open
-/// descriptors). Returns when
-/// there is nothing to do or the exec failed; the server then runs with 4 KiB pages.
+/// descriptors). Returns when there is nothing to do or the exec failed; the server then
+/// runs with 4 KiB pages.
 void ReexecForHugePages(char** argv);
 
 /// The state after ReexecForHugePages, from the environment and the kernel's setting.

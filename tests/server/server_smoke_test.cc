@@ -236,8 +236,9 @@ TEST(ServerLifecycle, RunsWithHugePagesWhereTheKernelOffersThemOnRequest) {
   EXPECT_EQ(TunablesOf(on.pid()), "glibc.malloc.hugetlb=1");
   // Re-executed under its own name: ps, pgrep and deploy/container-smoke.sh look for it.
   EXPECT_EQ(ReadFile("/proc/" + std::to_string(on.pid()) + "/comm"), "magcal-server\n");
-  EXPECT_EQ(ListeningLine(on)["huge_pages"], true) << on.Log();
-  EXPECT_EQ(ListeningLine(on)["huge_pages_why"],
+  const json listening = ListeningLine(on);
+  EXPECT_EQ(listening["huge_pages"], true) << on.Log();
+  EXPECT_EQ(listening["huge_pages_why"],
             "GLIBC_TUNABLES=glibc.malloc.hugetlb=1:glibc.malloc.arena_max=1:"
             "glibc.malloc.tcache_count=64");
   auto res = on.Client()->Get("/readyz");

@@ -26,18 +26,6 @@ std::string ToHex(const unsigned char* bytes, std::size_t n) {
 
 std::string Sha256Hex(std::string_view data) { return Sha256Hex({data}); }
 
-std::string Sha256Hex(std::initializer_list<std::string_view> parts) {
-  std::array<unsigned char, EVP_MAX_MD_SIZE> md{};
-  unsigned int len = 0;
-  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
-  bool ok = ctx != nullptr && EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr) == 1;
-  for (std::string_view p : parts) ok = ok && EVP_DigestUpdate(ctx, p.data(), p.size()) == 1;
-  ok = ok && EVP_DigestFinal_ex(ctx, md.data(), &len) == 1;
-  EVP_MD_CTX_free(ctx);
-  if (!ok) throw Error(ErrorKind::kInternal, "SHA-256 computation failed in libcrypto");
-  return ToHex(md.data(), len);
-}
-
 void Sha256Stream::Free::operator()(evp_md_ctx_st* ctx) const { EVP_MD_CTX_free(ctx); }
 
 Sha256Stream::Sha256Stream() : ctx_(EVP_MD_CTX_new()) {
@@ -60,6 +48,12 @@ std::string Sha256Stream::Hex() {
     throw Error(ErrorKind::kInternal, "SHA-256 computation failed in libcrypto");
   }
   return ToHex(md.data(), len);
+}
+
+std::string Sha256Hex(std::initializer_list<std::string_view> parts) {
+  Sha256Stream stream;
+  for (std::string_view p : parts) stream.Update(p);
+  return stream.Hex();
 }
 
 std::string RandomHex(std::size_t n) {
