@@ -7,11 +7,13 @@ set(MAGCAL_MIGRATIONS
   migrations/0001_initial.sql
   migrations/0002_api_keys.sql
   migrations/0003_zstd_codec.sql
-  migrations/0004_stations.sql)
+  migrations/0004_stations.sql
+  migrations/0005_station_run_ordinals.sql)
 set(MAGCAL_POSTGRES_MIGRATIONS
   migrations/postgresql/0001_initial.sql
   migrations/postgresql/0002_zstd_codec.sql
-  migrations/postgresql/0003_stations.sql)
+  migrations/postgresql/0003_stations.sql
+  migrations/postgresql/0004_station_run_ordinals.sql)
 
 # Writes ${output} from src/migrations_embedded.cc.in: the migrations of `list` as the
 # functions ${list_function}() and ${latest_function}() (declared in migrations.h).

@@ -65,7 +65,12 @@ constexpr const char* kSetCurrent =
     "WHERE serial = $1";
 constexpr const char* kInsertStationRun =
     "INSERT INTO station_runs (calibration_seq, station_id, kind, serial, calibration_id, "
-    "quality_passed, created_us, monitored) VALUES ($1, $2, $3, $4, $5, $6, $7, $8)";
+    "quality_passed, created_us, monitored, series_ordinal) VALUES ($1, $2, $3, $4, $5, $6, $7, "
+    "$8, $9)";
+constexpr const char* kNewestProductionOrdinal =
+    MAGCAL_SERIES_NEWEST(MAGCAL_PRODUCTION_SERIES("$1"));
+constexpr const char* kNewestStandardOrdinal =
+    MAGCAL_SERIES_NEWEST(MAGCAL_STANDARD_SERIES("$1", "$2"));
 constexpr const char* kInsertRaw =
     "INSERT INTO raw_samples (calibration_seq, content_type, content_encoding, codec, "
     "size_bytes, sha256, data) VALUES ($1, $2, $3, $4, $5, $6, $7)";
@@ -148,6 +153,16 @@ std::int64_t InsertAll(Connection& w, const store::NewCalibration& c, const stor
           .Bytes(raw.deflated ? std::string_view(raw.deflated_bytes) : std::string_view(s.bytes)),
       "storing raw samples");
   if (c.station_run && !c.station_id.empty()) {
+    std::optional<std::int64_t> ordinal;
+    if (c.quality_passed) {
+      const bool production = *c.station_run == store::StationRunKind::kProduction;
+      const Result r =
+          production ? w.Exec(kNewestProductionOrdinal, Params().Text(c.station_id),
+                              "numbering a station run")
+                     : w.Exec(kNewestStandardOrdinal, Params().Text(c.station_id).Text(c.serial),
+                              "numbering a station run");
+      ordinal = (r.Rows() > 0 ? r.Int(0, 0) : 0) + 1;
+    }
     w.Exec(kInsertStationRun,
            Params()
                .Int(seq)
@@ -157,7 +172,8 @@ std::int64_t InsertAll(Connection& w, const store::NewCalibration& c, const stor
                .Text(a.id)
                .Bool(c.quality_passed)
                .Int(now_us)
-               .Text(rows::EncodeMonitored(c.monitored)),
+               .Text(rows::EncodeMonitored(c.monitored))
+               .OptionalInt(ordinal),
            "storing a station run");
   }
   if (idempotency) {

@@ -35,6 +35,10 @@ constexpr const char* kPgRunsNewest =
     "SELECT " MAGCAL_STATION_RUN_COLUMNS
     " FROM station_runs WHERE station_id = $1 AND kind = $2 AND ($3 = '' OR serial = $3) "
     "AND quality_passed AND created_us > $4 ORDER BY created_us DESC LIMIT $5";
+constexpr const char* kPgCountProductionSeries =
+    MAGCAL_SERIES_COUNT_AFTER(MAGCAL_PRODUCTION_SERIES("$1"), "$2");
+constexpr const char* kPgCountStandardSeries =
+    MAGCAL_SERIES_COUNT_AFTER(MAGCAL_STANDARD_SERIES("$1", "$3"), "$2");
 constexpr const char* kPgCountRuns =
     "SELECT count(*) FROM station_runs WHERE station_id = $1 AND kind = $2 AND ($3 = '' OR "
     "serial = $3) AND quality_passed AND created_us > $4";
@@ -156,14 +160,26 @@ std::vector<store::StationRun> PostgresStore::ListStationRuns(const store::Stati
 
 std::int64_t PostgresStore::CountStationRuns(const store::StationRunQuery& q) {
   rows::CheckStationQuery(q.station_id, 1, 1);
+  const std::int64_t after = q.after ? store::ToUnixMicros(*q.after) : -1;
+  const rows::SeriesShape shape = rows::ShapeOf(q.kind, q.serial);
   return Read<std::int64_t>([&](Connection& c) {
+    switch (shape) {
+      case rows::SeriesShape::kProduction:
+        return c
+            .Exec(kPgCountProductionSeries, Params().Text(q.station_id).Int(after),
+                  "counting a station's runs")
+            .Int(0, 0);
+      case rows::SeriesShape::kCheckStandard:
+        return c
+            .Exec(kPgCountStandardSeries, Params().Text(q.station_id).Int(after).Text(q.serial),
+                  "counting a station's runs")
+            .Int(0, 0);
+      case rows::SeriesShape::kCounted:
+        break;
+    }
     return c
         .Exec(kPgCountRuns,
-              Params()
-                  .Text(q.station_id)
-                  .Text(store::WireName(q.kind))
-                  .Text(q.serial)
-                  .Int(q.after ? store::ToUnixMicros(*q.after) : -1),
+              Params().Text(q.station_id).Text(store::WireName(q.kind)).Text(q.serial).Int(after),
               "counting a station's runs")
         .Int(0, 0);
   });

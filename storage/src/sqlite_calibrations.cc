@@ -65,7 +65,12 @@ constexpr const char* kSetCurrent =
     "WHERE serial = ?1";
 constexpr const char* kInsertStationRun =
     "INSERT INTO station_runs (calibration_seq, station_id, kind, serial, calibration_id, "
-    "quality_passed, created_us, monitored) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)";
+    "quality_passed, created_us, monitored, series_ordinal) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, "
+    "?8, ?9)";
+constexpr const char* kNewestProductionOrdinal =
+    MAGCAL_SERIES_NEWEST(MAGCAL_PRODUCTION_SERIES("?1"));
+constexpr const char* kNewestStandardOrdinal =
+    MAGCAL_SERIES_NEWEST(MAGCAL_STANDARD_SERIES("?1", "?2"));
 constexpr const char* kInsertRaw =
     "INSERT INTO raw_samples (calibration_seq, content_type, content_encoding, codec, "
     "size_bytes, sha256, data) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)";
@@ -140,6 +145,14 @@ void InsertRawRow(Connection& w, std::int64_t seq, const store::RawSamples& s,
 void InsertStationRunRow(Connection& w, std::int64_t seq, const store::NewCalibration& c,
                          const std::string& id, std::int64_t now_us) {
   if (!c.station_run || c.station_id.empty()) return;
+  std::optional<std::int64_t> ordinal;
+  if (c.quality_passed) {
+    const bool production = *c.station_run == store::StationRunKind::kProduction;
+    Statement st = w.Prepare(production ? kNewestProductionOrdinal : kNewestStandardOrdinal);
+    st.BindText(1, c.station_id);
+    if (!production) st.BindText(2, c.serial);
+    ordinal = (st.Step() ? st.Int(0) : 0) + 1;
+  }
   w.Prepare(kInsertStationRun)
       .Bind(1, seq)
       .BindText(2, c.station_id)
@@ -149,6 +162,7 @@ void InsertStationRunRow(Connection& w, std::int64_t seq, const store::NewCalibr
       .Bind(6, std::int64_t{c.quality_passed ? 1 : 0})
       .Bind(7, now_us)
       .BindText(8, rows::EncodeMonitored(c.monitored))
+      .BindOptional(9, ordinal)
       .Run();
 }
 

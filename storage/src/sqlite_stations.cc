@@ -32,6 +32,10 @@ constexpr const char* kRunsNewest =
     "SELECT " MAGCAL_STATION_RUN_COLUMNS
     " FROM station_runs WHERE station_id = ?1 AND kind = ?2 AND (?3 = '' OR serial = ?3) "
     "AND quality_passed = 1 AND created_us > ?4 ORDER BY created_us DESC LIMIT ?5";
+constexpr const char* kCountProductionSeries =
+    MAGCAL_SERIES_COUNT_AFTER(MAGCAL_PRODUCTION_SERIES("?1"), "?3");
+constexpr const char* kCountStandardSeries =
+    MAGCAL_SERIES_COUNT_AFTER(MAGCAL_STANDARD_SERIES("?1", "?2"), "?3");
 constexpr const char* kCountRuns =
     "SELECT count(*) FROM station_runs WHERE station_id = ?1 AND kind = ?2 AND (?3 = '' OR "
     "serial = ?3) AND quality_passed = 1 AND created_us > ?4";
@@ -154,9 +158,19 @@ std::vector<store::StationRun> SqliteStore::ListStationRuns(const store::Station
 std::int64_t SqliteStore::CountStationRuns(const store::StationRunQuery& q) {
   rows::CheckStationQuery(q.station_id, 1, 1);
   ReaderLease c(*this);
-  Statement st = c->Prepare(kCountRuns);
-  st.BindText(1, q.station_id).BindText(2, store::WireName(q.kind)).BindText(3, q.serial);
-  st.Bind(4, q.after ? store::ToUnixMicros(*q.after) : std::int64_t{-1});
+  const std::int64_t after = q.after ? store::ToUnixMicros(*q.after) : std::int64_t{-1};
+  const rows::SeriesShape shape = rows::ShapeOf(q.kind, q.serial);
+  if (shape == rows::SeriesShape::kCounted) {
+    Statement st = c->Prepare(kCountRuns);
+    st.BindText(1, q.station_id).BindText(2, store::WireName(q.kind)).BindText(3, q.serial);
+    st.Bind(4, after);
+    return st.Step() ? st.Int(0) : 0;
+  }
+  const bool production = shape == rows::SeriesShape::kProduction;
+  Statement st = c->Prepare(production ? kCountProductionSeries : kCountStandardSeries);
+  st.BindText(1, q.station_id);
+  if (!production) st.BindText(2, q.serial);
+  st.Bind(3, after);
   return st.Step() ? st.Int(0) : 0;
 }
 

@@ -1,6 +1,7 @@
 #pragma once
-// The rows of the station tables (storage/migrations/0004_stations.sql), shared by the SQLite
-// and PostgreSQL stores: the monitored values' text form and the row readers.
+// The rows of the station tables (storage/migrations/0004_stations.sql and
+// 0005_station_run_ordinals.sql), shared by the SQLite and PostgreSQL stores: the monitored
+// values' text form, the row readers and the series queries.
 
 #include <charconv>
 #include <cstdio>
@@ -22,6 +23,36 @@ inline constexpr int kMaxStations = 1000;
   "calibration_id, serial, created_us, kind, quality_passed, monitored"
 #define MAGCAL_CHECK_STANDARD_COLUMNS "station_id, serial, interval_s, registered_by, created_us"
 #define MAGCAL_STATION_EVENT_COLUMNS "seq, station_id, kind, text, who, at_us, created_us"
+
+// The quality-passed runs of a series (`station` and `serial` are the dialect's placeholders),
+// served newest first by station_runs_by_kind and station_runs_by_serial; the ordinal of the
+// newest one, and a series' runs after a time as the newest ordinal minus the last at or
+// before it (created_us strictly increases in commit order: `Assign` in both stores).
+#define MAGCAL_PRODUCTION_SERIES(station)                               \
+  "SELECT series_ordinal FROM station_runs WHERE station_id = " station \
+  " AND kind = 'production' AND quality_passed = TRUE"
+#define MAGCAL_STANDARD_SERIES(station, serial)                         \
+  "SELECT series_ordinal FROM station_runs WHERE station_id = " station \
+  " AND kind = 'check_standard' AND serial = " serial " AND quality_passed = TRUE"
+#define MAGCAL_SERIES_NEWEST(series) series " ORDER BY created_us DESC LIMIT 1"
+#define MAGCAL_SERIES_COUNT_AFTER(series, time)                                \
+  "SELECT coalesce((" MAGCAL_SERIES_NEWEST(series) "), 0) - coalesce((" series \
+                                                   " AND created_us <= " time  \
+                                                   " ORDER BY created_us DESC LIMIT 1), 0)"
+
+/// The control series a run or a count query belongs to (migrations 0005_station_run_ordinals
+/// .sql, postgresql/0004): the production series is a station's production runs, a check
+/// standard's series its serial's runs at that station. Their quality-passed runs carry their
+/// place in the series (`series_ordinal`), so a series is counted by two lookups; a query of
+/// another shape (every check standard together, one serial's production runs) is counted.
+enum class SeriesShape { kProduction, kCheckStandard, kCounted };
+
+inline SeriesShape ShapeOf(store::StationRunKind kind, std::string_view serial) {
+  if (kind == store::StationRunKind::kProduction) {
+    return serial.empty() ? SeriesShape::kProduction : SeriesShape::kCounted;
+  }
+  return serial.empty() ? SeriesShape::kCounted : SeriesShape::kCheckStandard;
+}
 
 /// "quantity=value;…" with values as %.17g (exact round trip); names have no '=' or ';'.
 inline std::string EncodeMonitored(const std::vector<store::MonitoredValue>& values) {

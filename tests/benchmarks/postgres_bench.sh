@@ -10,7 +10,9 @@
 #   4. a station's bookkeeping with 1 000 and 10 000 runs in its history on PostgreSQL
 #      (station_benchmark with MAGCAL_BENCH_POSTGRES; docs/benchmarks.md "Stations").
 #
-#   tests/benchmarks/postgres_bench.sh BUILD_DIR [REPEATS] [SECONDS]
+#   tests/benchmarks/postgres_bench.sh BUILD_DIR [REPEATS] [SECONDS] [STEPS]
+#
+# STEPS (default 1234) names the steps to run: `... build/plain 1 5 4` measures the stations only.
 #
 # Starts its own PostgreSQL 15 (initdb in a temporary directory, 127.0.0.1 on a free port,
 # fsync on; as root the server runs as the `postgres` user), its own servers and nginx, all
@@ -20,6 +22,8 @@ set -euo pipefail
 build=${1:?usage: postgres_bench.sh BUILD_DIR [REPEATS] [SECONDS]}
 repeats=${2:-3}
 seconds=${3:-10}
+steps=${4:-1234}
+[[ $steps =~ ^[1-4]+$ ]] || { echo "postgres_bench: STEPS is digits of 1-4, not '$steps'" >&2; exit 2; }
 src=$(cd "$(dirname "$0")/../.." && pwd)
 server_bin=$build/server/magcal-server
 make_body=$build/tests/benchmarks/magcal-http-make-body
@@ -90,6 +94,7 @@ echo "machine: $(nproc) cores, $(awk '/model name/ {$1=$2=$3=""; print; exit}' /
 "$make_body" json "$work/body.json" 2>/dev/null
 echo "body: JSON $(stat -c %s "$work/body.json") bytes (one repetition)"
 
+if [[ $steps == *1* ]]; then
 # ---- 1. POST ------------------------------------------------------------------------------------
 printf '\n%-11s %-4s %7s %9s\n' store run status "time (s)"
 n=0
@@ -112,6 +117,9 @@ for store in sqlite postgresql; do
   done
 done
 
+fi
+
+if [[ $steps == *[23]* ]]; then
 # ---- 2. and 3. GET -------------------------------------------------------------------------------
 measure() {  # measure LABEL URL
   local out
@@ -169,7 +177,9 @@ for _ in 1 2; do
 done
 nginx_run "PostgreSQL, nginx, 3 replicas"
 stop_servers
+fi
 
+[[ $steps == *4* ]] || exit 0
 # ---- 4. Stations ---------------------------------------------------------------------------------
 # The histories are seeded by a first, short run; then the tables are vacuumed and analysed
 # as autovacuum does after that many inserts (autovacuum_vacuum_insert_threshold), so that the

@@ -117,6 +117,20 @@ void BM_LoadStationPostWindow(benchmark::State& state) {
 }
 BENCHMARK(BM_LoadStationPostWindow)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 
+// Counting the production series since the baseline's start (what aligns the window to whole
+// groups): the newest run's ordinal minus the last one's before the start, flat in N
+// (storage/migrations/0005_station_run_ordinals.sql).
+void BM_CountProductionSeries(benchmark::State& state) {
+  store::Store& s = Seeded(static_cast<int>(state.range(0)));
+  store::StationRunQuery q;
+  q.station_id = StationOf(static_cast<int>(state.range(0)));
+  q.kind = store::StationRunKind::kProduction;
+  q.after = store::FromUnixMicros(0);
+  for (auto _ : state) benchmark::DoNotOptimize(s.CountStationRuns(q));
+  state.counters["runs"] = static_cast<double>(s.CountStationRuns(q));
+}
+BENCHMARK(BM_CountProductionSeries)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
+
 // A POST's whole station bookkeeping: the window load before the calibration is stored
 // (JudgeStation) and the second assessment with its own run after (RecordStation).
 void BM_PostBookkeeping(benchmark::State& state) {

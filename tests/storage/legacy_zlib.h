@@ -1,12 +1,18 @@
 #pragma once
-// Raw-sample rows as magcal wrote them up to SQLite schema version 2 / PostgreSQL schema
-// version 1: codec 'zlib', the body deflated by compress2 at level 1 (zlib format). For the
-// tests that put such rows into a database by SQL and read them back through a store.
+// Rows as older schemas stored them, for the tests that put such rows into a database by SQL
+// and read them back through a store after its migrations: raw samples as magcal wrote them up
+// to SQLite schema version 2 / PostgreSQL schema version 1 (codec 'zlib', the body deflated by
+// compress2 at level 1, zlib format), and station runs before their series ordinals.
 
+#include <gtest/gtest.h>
 #include <zlib.h>
 
+#include <map>
 #include <string>
 #include <string_view>
+#include <vector>
+
+#include "magcal/store/store.h"
 
 namespace magcal::storage::testing {
 
@@ -57,6 +63,91 @@ inline std::string OldCalibrationSql(const std::string& serial, const std::strin
          "size_bytes, sha256, data) SELECT seq, 'text/csv', '', 'zlib', " +
          std::to_string(body.size()) + ", '" + sha256_hex + "', " + blob +
          " FROM calibrations WHERE id = '" + id + "';";
+}
+
+/// One run of a station history as schema versions before the series ordinals (SQLite 4,
+/// PostgreSQL 3) stored it.
+struct OldStationRun {
+  std::string id, station, kind, serial;
+  bool passed = false;
+  long long created_us = 0;
+};
+
+/// Twelve runs of two kinds, two check standards, another station and failed runs between.
+inline std::vector<OldStationRun> OldStationHistory() {
+  std::vector<OldStationRun> out;
+  for (int i = 0; i < 12; ++i) {
+    const bool production = i % 3 == 2;
+    out.push_back({"old-run-" + std::to_string(i), i == 6 ? "line2-table2" : "line2-table1",
+                   production ? "production" : "check_standard",
+                   production ? "P-" + std::to_string(i) : (i % 2 ? "CS-2" : "CS-1"), i % 4 != 1,
+                   2000000 + 1000LL * i});
+  }
+  return out;
+}
+
+/// Each run's place in its series (0 for none), counted here the plain way.
+inline std::vector<long long> SeriesOrdinals(const std::vector<OldStationRun>& runs) {
+  std::map<std::string, long long> next;
+  std::vector<long long> out;
+  for (const auto& r : runs) {
+    const std::string series =
+        r.station + "/" + r.kind + "/" + (r.kind == "check_standard" ? r.serial : "");
+    out.push_back(r.passed ? ++next[series] : 0);
+  }
+  return out;
+}
+
+/// The SQL of `runs` with their calibrations (OldCalibrationSql, a sensor each); `yes` and `no`
+/// are the dialect's literals of quality_passed.
+inline std::string OldStationHistorySql(const std::vector<OldStationRun>& runs,
+                                        const std::string& blob_of_empty, const std::string& yes,
+                                        const std::string& no) {
+  std::string sql;
+  for (const auto& r : runs) {
+    sql += OldCalibrationSql("S-" + r.id, r.id, "",
+                             "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855",
+                             blob_of_empty);
+    sql +=
+        "INSERT INTO station_runs (calibration_seq, station_id, kind, serial, calibration_id, "
+        "quality_passed, created_us, monitored) SELECT seq, '" +
+        r.station + "', '" + r.kind + "', '" + r.serial + "', id, " + (r.passed ? yes : no) + ", " +
+        std::to_string(r.created_us) + ", 'gain_x=1' FROM calibrations WHERE id = '" + r.id + "';";
+  }
+  return sql;
+}
+
+/// `ordinals` as the tests' SQL reads the column back: in time order, '-' for none.
+inline std::string OrdinalsText(const std::vector<long long>& ordinals) {
+  std::string out;
+  for (const long long o : ordinals)
+    out += (out.empty() ? "" : ",") + (o ? std::to_string(o) : "-");
+  return out;
+}
+
+/// After the upgrade: every series of `runs` counted right from every start, and a run stored
+/// now continues its series.
+inline void ExpectOldHistoryCounted(store::Store& s, const std::vector<OldStationRun>& runs) {
+  for (const auto& series : runs) {
+    store::StationRunQuery q;
+    q.station_id = series.station;
+    q.kind = series.kind == "production" ? store::StationRunKind::kProduction
+                                         : store::StationRunKind::kCheckStandard;
+    if (series.kind == "check_standard") q.serial = series.serial;
+    for (const auto& start : runs) {
+      q.after = store::FromUnixMicros(start.created_us);
+      long long expected = 0;
+      for (const auto& r : runs) {
+        expected += r.passed && r.station == series.station && r.kind == series.kind &&
+                            (q.serial.empty() || r.serial == q.serial) &&
+                            r.created_us > start.created_us
+                        ? 1
+                        : 0;
+      }
+      EXPECT_EQ(s.CountStationRuns(q), expected)
+          << series.kind << " " << q.serial << " after " << start.id;
+    }
+  }
 }
 
 }  // namespace magcal::storage::testing

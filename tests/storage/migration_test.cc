@@ -157,6 +157,44 @@ TEST(Migrations, UpgradeAVersionTwoDatabaseKeepingItsZlibRowsReadableAndAdmittin
   sqlite3_close(early);
 }
 
+// A file at schema version 4 with a station history: 0005 numbers each series in time order
+// (a failed run in none), the counts from every start are right, and a run stored after the
+// upgrade continues its series.
+TEST(Migrations, UpgradeAVersionFourDatabaseNumberingItsStationSeries) {
+  testing::TempDir dir;
+  const std::string path = dir / "v4.db";
+  const auto runs = testing::OldStationHistory();
+  std::string sql;
+  for (std::size_t v = 0; v < 4; ++v) sql += std::string(Migrations()[v].sql) + ";";
+  ExecRaw(path, sql + "PRAGMA user_version = 4;" +
+                    testing::OldStationHistorySql(
+                        runs, "X'" + testing::Hex(testing::OldZlib("")) + "'", "1", "0"));
+  ASSERT_EQ(UserVersion(path), 4);
+  auto store = SqliteStore::Open({path, 1, 1000});
+  EXPECT_EQ(store->SchemaVersion(), LatestSchemaVersion());
+  EXPECT_EQ(QueryRaw(path,
+                     "SELECT group_concat(coalesce(series_ordinal, '-'), ',') FROM (SELECT "
+                     "series_ordinal FROM station_runs ORDER BY created_us)"),
+            testing::OrdinalsText(testing::SeriesOrdinals(runs)));
+  testing::ExpectOldHistoryCounted(*store, runs);
+  store::StationRunQuery q;
+  q.station_id = "line2-table1";
+  const std::int64_t before = store->CountStationRuns(q);
+  auto c = testing::MakeCalibration("P-NEW", true, 1);
+  c.station_id = "line2-table1";
+  c.station_run = store::StationRunKind::kProduction;
+  store->AddCalibration(c, testing::Render, std::nullopt);
+  EXPECT_EQ(store->CountStationRuns(q), before + 1);
+  EXPECT_EQ(
+      QueryRaw(path, "SELECT series_ordinal FROM station_runs ORDER BY created_us DESC LIMIT 1"),
+      std::to_string(before + 1));
+  // The numbering left the rows as immutable as they were.
+  EXPECT_NE(QueryRaw(path,
+                     "SELECT sql FROM sqlite_schema WHERE name = "
+                     "'station_runs_are_immutable'"),
+            "");
+}
+
 TEST(Migrations, AZstdMigrationThatCannotFindTheCodecConstraintChangesNothing) {
   // A version-2 file whose raw_samples text is not 0001_initial.sql's (edited by hand): the
   // migration must fail, name itself, and leave the file at version 2.

@@ -188,7 +188,7 @@ TEST_F(PostgresStoreTest, UpgradesAVersionOneDatabaseKeepingItsZlibRowsReadable)
   auto store = OpenOn(conninfo_);
   EXPECT_EQ(store->SchemaVersion(), PostgresLatestSchemaVersion());
   EXPECT_EQ(RawExec(conninfo_, "SELECT max(name) FROM magcal_schema_version").value,
-            "0003_stations");  // the newest migration
+            "0004_station_run_ordinals");  // the newest migration
   const auto old = store->FindRawSamples("old-zlib-pg");
   ASSERT_TRUE(old);
   EXPECT_TRUE(old->bytes == old_body);
@@ -206,6 +206,42 @@ TEST_F(PostgresStoreTest, UpgradesAVersionOneDatabaseKeepingItsZlibRowsReadable)
       RawExec(conninfo_, "INSERT INTO raw_samples VALUES (999, 'text/csv', '', 'lz4', 0, 'x', '')")
           .sqlstate,
       "23514");
+}
+
+// A database at schema version 3 with a station history: 0004 numbers each series in time
+// order (a failed run in none), the counts from every start are right, a run stored after the
+// upgrade continues its series, and the rows are as immutable as before.
+TEST_F(PostgresStoreTest, UpgradesAVersionThreeDatabaseNumberingItsStationSeries) {
+  const auto runs = OldStationHistory();
+  std::string sql =
+      "CREATE TABLE magcal_schema_version (version integer PRIMARY KEY, name text NOT NULL, "
+      "applied_at timestamptz NOT NULL DEFAULT now());";
+  for (std::size_t v = 0; v < 3; ++v) {
+    const auto& m = PostgresMigrations()[v];
+    sql += std::string(m.sql) + ";INSERT INTO magcal_schema_version (version, name) VALUES (" +
+           std::to_string(m.version) + ", '" + std::string(m.name) + "');";
+  }
+  ASSERT_EQ(RawScript(conninfo_,
+                      sql + OldStationHistorySql(runs, "decode('" + Hex(OldZlib("")) + "', 'hex')",
+                                                 "true", "false")),
+            "");
+  auto store = OpenOn(conninfo_);
+  EXPECT_EQ(store->SchemaVersion(), PostgresLatestSchemaVersion());
+  EXPECT_EQ(RawExec(conninfo_,
+                    "SELECT string_agg(coalesce(series_ordinal::text, '-'), ',' ORDER BY "
+                    "created_us) FROM station_runs")
+                .value,
+            OrdinalsText(SeriesOrdinals(runs)));
+  ExpectOldHistoryCounted(*store, runs);
+  store::StationRunQuery q;
+  q.station_id = "line2-table1";
+  const std::int64_t before = store->CountStationRuns(q);
+  auto c = MakeCalibration("P-NEW", true, 1);
+  c.station_id = "line2-table1";
+  c.station_run = store::StationRunKind::kProduction;
+  store->AddCalibration(c, Render, std::nullopt);
+  EXPECT_EQ(store->CountStationRuns(q), before + 1);
+  EXPECT_EQ(RawExec(conninfo_, "UPDATE station_runs SET series_ordinal = 99").sqlstate, "23001");
 }
 
 // A damaged zstd blob (edited with the immutability trigger disabled) is reported, not served.

@@ -98,6 +98,50 @@ TEST_P(StoreTest, StationRunsAreKeptWithTheirCalibrationAndReadInOrder) {
   EXPECT_THROW(store_->ListStationRuns(q), Error);
 }
 
+// A series is counted from the places its runs carry (0005_station_run_ordinals.sql): the count
+// agrees with the runs read back, for every series and every start time, with failed runs,
+// another station's runs and another standard's runs in between; the shapes that are no series
+// (every check standard together, one serial's production runs) are counted by scanning.
+TEST_P(StoreTest, StationRunsAreCountedByTheirSeriesFromAnyStart) {
+  std::vector<store::Timestamp> times;
+  int passed_production = 0;
+  for (int i = 0; i < 36; ++i) {
+    const bool production = i % 3 == 2;
+    const std::string serial =
+        production ? "P-" + std::to_string(i % 2) : (i % 3 ? "CS-2" : "CS-1");
+    store::NewCalibration c = StationCalibration(
+        serial, i + 1,
+        production ? store::StationRunKind::kProduction : store::StationRunKind::kCheckStandard);
+    const bool passed = i % 4 != 1;
+    c.status = passed ? store::CalibrationStatus::kAccepted : store::CalibrationStatus::kRejected;
+    c.quality_passed = passed;
+    if (i % 7 == 3) c.station_id = "line2-table2";
+    passed_production += production && passed && c.station_id == "line2-table1" ? 1 : 0;
+    times.push_back(store_->AddCalibration(c, Render, std::nullopt).calibration.created_at);
+  }
+  store::StationRunQuery q;
+  q.station_id = "line2-table1";
+  q.limit = 1000;
+  EXPECT_EQ(store_->CountStationRuns(q), passed_production);
+  ASSERT_GT(passed_production, 5);
+  const std::vector<std::pair<store::StationRunKind, std::string>> shapes = {
+      {store::StationRunKind::kProduction, ""},
+      {store::StationRunKind::kCheckStandard, "CS-1"},
+      {store::StationRunKind::kCheckStandard, "CS-2"},
+      {store::StationRunKind::kCheckStandard, ""},
+      {store::StationRunKind::kProduction, "P-1"}};
+  for (const auto& [kind, serial] : shapes) {
+    q.kind = kind;
+    q.serial = serial;
+    for (std::size_t k = 0; k <= times.size(); ++k) {
+      q.after = k == 0 ? std::nullopt : std::optional<store::Timestamp>(times[k - 1]);
+      EXPECT_EQ(store_->CountStationRuns(q),
+                static_cast<std::int64_t>(store_->ListStationRuns(q).size()))
+          << store::WireName(kind) << " '" << serial << "' after run " << k;
+    }
+  }
+}
+
 TEST_P(StoreTest, StationEventsAreAppendedAndListedNewestFirst) {
   store::NewStationEvent e{"line2-table1", store::StationEventKind::kStatus,
                            "out_of_control: beyond_3sigma on declination_offset_deg", "magcal",
