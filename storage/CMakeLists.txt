@@ -61,6 +61,7 @@ add_library(magcal_storage
   src/sqlite_dump.cc
   src/postgres_dump.cc
   src/store_migration.cc
+  src/plain_tables.cc
   ${CMAKE_CURRENT_BINARY_DIR}/migrations_embedded.cc
   ${CMAKE_CURRENT_BINARY_DIR}/postgres_migrations_embedded.cc)
 add_library(magcal::storage ALIAS magcal_storage)
@@ -75,6 +76,7 @@ target_link_libraries(magcal_storage
 # store_dump.h), so each is compiled alone.
 magcal_unity(magcal_storage
   GROUP shared src/api_key_token.cc src/store_rules.cc src/raw_codec.cc src/store_migration.cc
+               src/plain_tables.cc
   GROUP sqlite src/sqlite_connection.cc src/sqlite_checkpointer.cc src/sqlite_store.cc
                src/sqlite_calibrations.cc src/sqlite_api_keys.cc src/sqlite_stations.cc
                ${CMAKE_CURRENT_BINARY_DIR}/migrations_embedded.cc

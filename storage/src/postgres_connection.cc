@@ -117,7 +117,16 @@ Params& Params::Bytes(std::string_view value) { return Add(kByteaOid, value.data
 
 Params& Params::OptionalInt(const std::optional<std::int64_t>& value) {
   if (value) return Int(*value);
-  types_.push_back(kInt8Oid);
+  return Null(kInt8Oid);
+}
+
+Params& Params::OptionalText(const std::optional<std::string>& value) {
+  if (value) return Text(*value);
+  return Null(kTextOid);
+}
+
+Params& Params::Null(Oid type) {
+  types_.push_back(type);
   values_.push_back(nullptr);
   lengths_.push_back(0);
   formats_.push_back(kBinary);

@@ -29,6 +29,7 @@ class Params {
   Params& Text(std::string_view value);
   Params& Bytes(std::string_view value);
   Params& OptionalInt(const std::optional<std::int64_t>& value);
+  Params& OptionalText(const std::optional<std::string>& value);
 
   [[nodiscard]] int size() const { return static_cast<int>(values_.size()); }
   [[nodiscard]] const Oid* types() const { return types_.data(); }
@@ -38,6 +39,7 @@ class Params {
 
  private:
   Params& Add(Oid type, const char* data, std::size_t length);
+  Params& Null(Oid type);
   Params& AddScratch(Oid type, std::uint64_t big_endian_bits, std::size_t length);
 
   std::vector<Oid> types_;
@@ -87,6 +89,9 @@ struct RowView {
   [[nodiscard]] double Real(int col) const { return r.Real(row, col); }
   [[nodiscard]] bool Bool(int col) const { return r.Bool(row, col); }
   [[nodiscard]] std::string Text(int col) const { return r.Text(row, col); }
+  [[nodiscard]] std::optional<std::string> OptionalText(int col) const {
+    return r.IsNull(row, col) ? std::nullopt : std::optional<std::string>(r.Text(row, col));
+  }
   [[nodiscard]] std::string Bytes(int col) const { return r.Text(row, col); }
 };
 

@@ -29,8 +29,8 @@ constexpr const char* kInsertRaw =
 constexpr const char* kInsertIdempotency =
     "INSERT INTO idempotency (" MAGCAL_DUMP_IDEMPOTENCY_COLUMNS
     ") VALUES ($1, $2, $3, $4, $5, $6, $7)";
-constexpr const char* kInsertApiKey =
-    "INSERT INTO api_keys (" MAGCAL_DUMP_API_KEY_COLUMNS ") VALUES ($1, $2, $3, $4, $5, $6, $7)";
+constexpr const char* kInsertApiKey = "INSERT INTO api_keys (" MAGCAL_DUMP_API_KEY_COLUMNS
+                                      ") VALUES ($1, $2, $3, $4, $5, $6, $7, $8)";
 constexpr const char* kContinueSeq =
     "SELECT setval(pg_get_serial_sequence('calibrations', 'seq'), $1)";
 
@@ -109,7 +109,8 @@ void PostgresDumpTarget::InsertApiKey(const ApiKeyRow& row) {
               .Text(row.salt)
               .Text(row.secret_sha256)
               .Int(row.created_us)
-              .OptionalInt(row.revoked_us),
+              .OptionalInt(row.revoked_us)
+              .OptionalText(row.station_id),
           "copying an API key");
 }
 
@@ -149,6 +150,64 @@ std::optional<ApiKeyRow> PostgresDumpTarget::FindApiKey(const std::string& id) {
   const Result r = c_.Exec(kSelectApiKey, Params().Text(id), "reading a migrated API key");
   if (r.Rows() == 0) return std::nullopt;
   return ReadApiKeyRow(pg::RowView{r, 0});
+}
+
+namespace {
+
+void AddCell(Params& p, CellType type, const PlainCell& cell) {
+  if (std::holds_alternative<std::monostate>(cell)) {
+    p.OptionalInt(std::nullopt);  // NULL; only kOptionalInt columns hold one
+  } else if (const auto* text = std::get_if<std::string>(&cell)) {
+    p.Text(*text);
+  } else if (type == CellType::kBool) {
+    p.Bool(std::get<std::int64_t>(cell) != 0);
+  } else {
+    p.Int(std::get<std::int64_t>(cell));
+  }
+}
+
+}  // namespace
+
+void PostgresDumpTarget::InsertRow(const PlainTable& table, const PlainRow& row) {
+  Params p;
+  for (std::size_t i = 0; i < row.size(); ++i) AddCell(p, table.columns[i].type, row[i]);
+  c_.Exec(table.insert.c_str(), p, "copying a row of " + std::string(table.name));
+}
+
+void PostgresDumpTarget::ContinueIdentityAfter(const PlainTable& table, std::int64_t max_key) {
+  if (!table.identity_key || max_key < 1) return;
+  c_.Exec(table.continue_identity.c_str(), Params().Int(max_key),
+          "moving the sequence of " + std::string(table.name));
+}
+
+std::optional<PlainRow> PostgresDumpTarget::FindRow(const PlainTable& table, const PlainRow& row) {
+  Params p;
+  for (std::size_t i = 0; i < table.key_columns; ++i) AddCell(p, table.columns[i].type, row[i]);
+  const Result r =
+      c_.Exec(table.select_by_key.c_str(), p, "reading back a row of " + std::string(table.name));
+  if (r.Rows() == 0) return std::nullopt;
+  PlainRow out(table.columns.size());
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const int col = static_cast<int>(i);
+    if (r.IsNull(0, col)) continue;
+    switch (table.columns[i].type) {
+      case CellType::kText:
+        out[i] = r.Text(0, col);
+        break;
+      case CellType::kBool:
+        out[i] = std::int64_t{r.Bool(0, col) ? 1 : 0};
+        break;
+      case CellType::kInt:
+      case CellType::kOptionalInt:
+        out[i] = r.Int(0, col);
+        break;
+    }
+  }
+  return out;
+}
+
+std::int64_t PostgresDumpTarget::CountRows(const PlainTable& table) {
+  return c_.Exec(table.count.c_str(), {}, "counting rows").Int(0, 0);
 }
 
 }  // namespace magcal::storage::dump

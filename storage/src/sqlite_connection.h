@@ -75,6 +75,9 @@ struct StatementRow {
   [[nodiscard]] double Real(int col) const { return st.Real(col); }
   [[nodiscard]] bool Bool(int col) const { return st.Int(col) != 0; }
   [[nodiscard]] std::string Text(int col) const { return st.Text(col); }
+  [[nodiscard]] std::optional<std::string> OptionalText(int col) const {
+    return st.IsNull(col) ? std::nullopt : std::optional<std::string>(st.Text(col));
+  }
   [[nodiscard]] std::string Bytes(int col) const { return std::string(st.Blob(col)); }
 };
 

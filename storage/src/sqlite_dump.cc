@@ -94,4 +94,23 @@ void SqliteDumpSource::ForEachApiKey(const std::function<void(const ApiKeyRow&)>
   while (st.Step()) visit(ReadApiKeyRow(StatementRow{st}));
 }
 
+void SqliteDumpSource::ForEachRow(const PlainTable& table,
+                                  const std::function<void(const PlainRow&)>& visit) {
+  Statement st = connection_->Prepare(table.select_all.c_str());
+  PlainRow row(table.columns.size());
+  while (st.Step()) {
+    for (std::size_t i = 0; i < row.size(); ++i) {
+      const int col = static_cast<int>(i);
+      if (st.IsNull(col)) {
+        row[i] = std::monostate{};
+      } else if (table.columns[i].type == CellType::kText) {
+        row[i] = st.Text(col);
+      } else {
+        row[i] = st.Int(col);
+      }
+    }
+    visit(row);
+  }
+}
+
 }  // namespace magcal::storage::dump

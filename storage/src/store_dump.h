@@ -6,9 +6,9 @@
 // sequence numbers (page tokens name them), versions, stored times, raw sample blobs as
 // stored (compressed or not), idempotency answers, and API keys' salted hashes.
 //
-// Both schemas have the same tables, columns and codec names (storage/migrations/0001_initial.sql,
-// 0002_api_keys.sql, 0003_zstd_codec.sql and storage/migrations/postgresql/0001_initial.sql,
-// 0002_zstd_codec.sql). Rows compare with ==.
+// Both schemas have the same tables, columns and codec names (storage/migrations/*.sql and
+// storage/migrations/postgresql/*.sql). Rows compare with ==. The station tables, which carry
+// no logic of their own, are copied as plain tables (plain_tables.h).
 
 #include <array>
 #include <cstdint>
@@ -16,6 +16,8 @@
 #include <memory>
 #include <optional>
 #include <string>
+
+#include "plain_tables.h"
 
 namespace magcal::storage {
 
@@ -88,6 +90,7 @@ struct ApiKeyRow {
   std::string secret_sha256;
   std::int64_t created_us = 0;
   std::optional<std::int64_t> revoked_us;
+  std::optional<std::string> station_id;  ///< the station a station key is bound to
   bool operator==(const ApiKeyRow&) const = default;
 };
 
@@ -103,7 +106,8 @@ struct ApiKeyRow {
   "calibration_seq, content_type, content_encoding, codec, size_bytes, sha256, data"
 #define MAGCAL_DUMP_IDEMPOTENCY_COLUMNS \
   "scope, key, fingerprint, calibration_seq, answer_status, answer_body, created_us"
-#define MAGCAL_DUMP_API_KEY_COLUMNS "id, role, label, salt, secret_sha256, created_us, revoked_us"
+#define MAGCAL_DUMP_API_KEY_COLUMNS \
+  "id, role, label, salt, secret_sha256, created_us, revoked_us, station_id"
 
 // Row readers over either backend's result row: `Row` has Int, OptionalInt, Real, Bool, Text
 // and Bytes by column index.
@@ -136,7 +140,8 @@ IdempotencyRow ReadIdempotencyRow(const Row& r) {
 
 template <typename Row>
 ApiKeyRow ReadApiKeyRow(const Row& r) {
-  return {r.Text(0), r.Text(1), r.Text(2), r.Text(3), r.Text(4), r.Int(5), r.OptionalInt(6)};
+  return {r.Text(0), r.Text(1), r.Text(2),        r.Text(3),
+          r.Text(4), r.Int(5),  r.OptionalInt(6), r.OptionalText(7)};
 }
 
 /// Reads a magcal SQLite database in one read transaction (one consistent snapshot, even
@@ -155,6 +160,8 @@ class SqliteDumpSource {
   void ForEachCalibration(const std::function<void(const CalibrationRow&, const RawRow&)>& visit);
   void ForEachIdempotency(const std::function<void(const IdempotencyRow&)>& visit);
   void ForEachApiKey(const std::function<void(const ApiKeyRow&)>& visit);
+  /// The rows of a plain table, by its key.
+  void ForEachRow(const PlainTable& table, const std::function<void(const PlainRow&)>& visit);
 
  private:
   std::string path_;
@@ -183,6 +190,12 @@ class PostgresDumpTarget {
   std::optional<RawRow> FindRaw(std::int64_t calibration_seq);
   std::optional<IdempotencyRow> FindIdempotency(const std::string& scope, const std::string& key);
   std::optional<ApiKeyRow> FindApiKey(const std::string& id);
+  /// A plain table's row as copied; its identity sequence moved past the copied keys.
+  void InsertRow(const PlainTable& table, const PlainRow& row);
+  void ContinueIdentityAfter(const PlainTable& table, std::int64_t max_key);
+  /// The row whose key is `row`'s, read back.
+  std::optional<PlainRow> FindRow(const PlainTable& table, const PlainRow& row);
+  std::int64_t CountRows(const PlainTable& table);
   /// Rows of each table: sensors, calibrations, raw_samples, idempotency, api_keys.
   std::array<std::int64_t, 5> CountRows();
 

@@ -4,6 +4,7 @@
 #include "magcal/storage/store_migration.h"
 
 #include <algorithm>
+#include <variant>
 
 #include "magcal/common/digest.h"
 #include "postgres_store_internal.h"
@@ -27,7 +28,9 @@ using dump::SensorRow;
 
 void RefuseNonEmpty(dump::PostgresDumpTarget& target, const std::string& where) {
   const std::array<std::int64_t, 5> n = target.CountRows();
-  if (n[0] == 0 && n[1] == 0 && n[2] == 0 && n[3] == 0 && n[4] == 0) return;
+  std::int64_t plain = 0;
+  for (const dump::PlainTable& t : dump::PlainTables()) plain += target.CountRows(t);
+  if (n[0] == 0 && n[1] == 0 && n[2] == 0 && n[3] == 0 && n[4] == 0 && plain == 0) return;
   throw Error(ErrorKind::kConflict,
               "the target " + where + " is not empty: it holds " + std::to_string(n[1]) +
                   " calibrations, " + std::to_string(n[4]) + " API keys and " +
@@ -64,6 +67,16 @@ StoreMigrationSummary Copy(dump::SqliteDumpSource& source, dump::PostgresDumpTar
     ++s.api_keys;
     if (row.revoked_us) ++s.revoked_api_keys;
   });
+  for (const dump::PlainTable& t : dump::PlainTables()) {
+    std::int64_t rows = 0, max_key = 0;
+    source.ForEachRow(t, [&](const dump::PlainRow& row) {
+      target.InsertRow(t, row);
+      ++rows;
+      if (const auto* key = std::get_if<std::int64_t>(&row[0])) max_key = std::max(max_key, *key);
+    });
+    target.ContinueIdentityAfter(t, max_key);
+    s.plain_rows.emplace_back(t.name, rows);
+  }
   return s;
 }
 
@@ -107,6 +120,16 @@ void Verify(dump::SqliteDumpSource& source, dump::PostgresDumpTarget& target,
     const auto got = target.FindApiKey(row.id);
     if (!got || !(*got == row)) Mismatch("API key " + row.id + " differs from the source's");
   });
+  for (std::size_t i = 0; i < dump::PlainTables().size(); ++i) {
+    const dump::PlainTable& t = dump::PlainTables()[i];
+    source.ForEachRow(t, [&](const dump::PlainRow& row) {
+      const auto got = target.FindRow(t, row);
+      if (!got || *got != row) Mismatch("the row " + dump::DescribeKey(t, row) + " differs");
+    });
+    if (target.CountRows(t) != s.plain_rows[i].second) {
+      Mismatch("the target holds another number of " + std::string(t.name) + " rows");
+    }
+  }
   const std::array<std::int64_t, 5> want = {s.sensors, s.calibrations, s.raw_sample_sets,
                                             s.idempotency_records, s.api_keys};
   if (target.CountRows() != want) {
@@ -140,12 +163,18 @@ StoreMigrationSummary MigrateSqliteToPostgres(const std::string& sqlite_path,
 }
 
 std::string FormatStoreMigrationSummary(const StoreMigrationSummary& s) {
-  return std::to_string(s.calibrations) + " calibrations (" + std::to_string(s.accepted) +
-         " accepted = parameter-set versions, " + std::to_string(s.rejected) + " rejected), " +
-         std::to_string(s.raw_sample_sets) + " raw sample sets, " + std::to_string(s.sensors) +
-         " sensors, " + std::to_string(s.idempotency_records) + " idempotency records, " +
-         std::to_string(s.api_keys) + " API keys (" + std::to_string(s.revoked_api_keys) +
-         " revoked)";
+  std::string out =
+      std::to_string(s.calibrations) + " calibrations (" + std::to_string(s.accepted) +
+      " accepted = parameter-set versions, " + std::to_string(s.rejected) + " rejected), " +
+      std::to_string(s.raw_sample_sets) + " raw sample sets, " + std::to_string(s.sensors) +
+      " sensors, " + std::to_string(s.idempotency_records) + " idempotency records, " +
+      std::to_string(s.api_keys) + " API keys (" + std::to_string(s.revoked_api_keys) + " revoked)";
+  for (const auto& [table, rows] : s.plain_rows) {
+    std::string name = table;
+    std::replace(name.begin(), name.end(), '_', ' ');
+    out += ", " + std::to_string(rows) + " " + name;
+  }
+  return out;
 }
 
 }  // namespace magcal::storage

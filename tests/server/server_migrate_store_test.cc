@@ -1,8 +1,10 @@
 // `magcal-server migrate-store --from FILE.db --to postgresql://…`, black-box: a server on an
-// SQLite file stores accepted and rejected calibrations (some with Idempotency-Key) and keys
-// (one revoked); every resource is recorded over HTTP; after the migration a server on the
+// SQLite file stores accepted and rejected calibrations (some with Idempotency-Key), keys
+// (one revoked, the station key bound to its station) and a station's check standard, runs and
+// events; every resource is recorded over HTTP; after the migration a server on the
 // PostgreSQL database (tests/storage/postgres_test_server.h, loopback only) must answer every
-// one identically (bodies, ETags, content types, page tokens), authenticate the same keys,
+// one identically (bodies, ETags, content types, page tokens, the station's charts and status),
+// authenticate the same keys (the station key still bound: posting as another station is 403),
 // replay an idempotent retry and give a new calibration the next version; raw samples stored
 // by earlier versions as zlib rows are carried as they are, next to the zstd rows. A second
 // migration into the now non-empty database, and a source that is no database, fail clearly and
@@ -100,6 +102,10 @@ std::map<std::string, std::string> Record(const ServerProcess& s, const std::str
   FetchPages(s, "/v1/sensors?page_size=1", admin, out);
   FetchPages(s, "/v1/parameters?page_size=1", admin, out);
   out["/v1/keys"] = Fetch(s, "/v1/keys", Auth(admin));
+  for (const char* path :
+       {"/v1/stations", "/v1/stations/line2-table1", "/v1/stations/line2-table1?points=all"}) {
+    out[path] = Fetch(s, path, Auth(admin));
+  }
   return out;
 }
 
@@ -118,7 +124,10 @@ class MigrateStore : public ::testing::Test {
   /// Keys (one revoked) and calibrations on the SQLite file; records every resource.
   void StoreOnSqlite() {
     admin_ = CreateKey(db_, "admin");
-    station_ = CreateKey(db_, "station");
+    const RunResult bound = RunServerCommand(
+        {"keys", "create", "--role", "station", "--station", "line2-table1", "--db", db_});
+    ASSERT_EQ(bound.exit_code, 0) << bound.err;
+    station_ = Trimmed(bound.out);
     reader_ = CreateKey(db_, "reader");
     const std::string reader_id = reader_.substr(0, reader_.find('.'));
     ASSERT_EQ(RunServerCommand({"keys", "revoke", reader_id, "--db", db_}).exit_code, 0);
@@ -145,7 +154,19 @@ class MigrateStore : public ::testing::Test {
       if (c["status"] == "accepted") ++accepted_[p.serial];
       p.answer = res->body;
       posted_.push_back(p);
+      if (posted_.size() == 1) {  // SN-MIG-1 is calibrated: the station's check standard
+        auto cs = sqlite.Client()->Post("/v1/stations/line2-table1/check-standards", Auth(admin_),
+                                        R"({"serial": "SN-MIG-1", "interval_days": 7})",
+                                        "application/json");
+        ASSERT_TRUE(cs);
+        ASSERT_EQ(cs->status, 201) << cs->body;
+      }
     }
+    auto action = sqlite.Client()->Post("/v1/stations/line2-table1/actions", Auth(admin_),
+                                        R"({"text": "encoder cleaned", "who": "A. Operator"})",
+                                        "application/json");
+    ASSERT_TRUE(action);
+    ASSERT_EQ(action->status, 201) << action->body;
     ASSERT_EQ(json::parse(posted_[2].answer)["status"], "rejected");
     before_ = Record(sqlite, admin_, ids_, accepted_);
     ASSERT_EQ(sqlite.Terminate(), 0);
@@ -206,7 +227,9 @@ TEST_F(MigrateStore, EveryResourceIsIdenticalOnPostgresAfterTheMigration) {
   std::printf("%s", m.out.c_str());
   EXPECT_NE(m.out.find("copied and verified 6 calibrations (4 accepted"), std::string::npos)
       << m.out;
-  EXPECT_NE(m.out.find("3 idempotency records, 3 API keys (1 revoked)"), std::string::npos)
+  EXPECT_NE(m.out.find("3 idempotency records, 3 API keys (1 revoked), 1 check standards, 6 "
+                       "station runs, 2 station events"),
+            std::string::npos)
       << m.out;
   const std::string& password = PostgresTestServer::Instance().password();
   EXPECT_EQ(m.out.find(password), std::string::npos) << "the password was printed";
@@ -227,6 +250,17 @@ TEST_F(MigrateStore, EveryResourceIsIdenticalOnPostgresAfterTheMigration) {
   auto refused = postgres.Client()->Get("/v1/sensors/SN-MIG-1/parameters", Auth(reader_));
   ASSERT_TRUE(refused);
   EXPECT_EQ(refused->status, 401);
+  // The station key is still bound to its station: posting as another is 403 naming both.
+  auto elsewhere = Post(postgres, {"SN-MIG-1", StationBody(6, false, "line9"), "", ""});
+  ASSERT_TRUE(elsewhere);
+  EXPECT_EQ(elsewhere->status, 403) << elsewhere->body;
+  EXPECT_NE(elsewhere->body.find("line9"), std::string::npos) << elsewhere->body;
+  // A new station event is numbered after the migrated ones.
+  auto action = postgres.Client()->Post("/v1/stations/line2-table1/actions", Auth(admin_),
+                                        R"({"text": "after the move", "who": "B. Engineer"})",
+                                        "application/json");
+  ASSERT_TRUE(action);
+  EXPECT_EQ(action->status, 201) << action->body;
   // An idempotent retry of a migrated request returns the first answer.
   for (const Posted& p : posted_) {
     if (p.key.empty()) continue;

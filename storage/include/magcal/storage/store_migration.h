@@ -2,8 +2,9 @@
 // `magcal-server migrate-store`: moves a service from its SQLite file to PostgreSQL by copying
 // the stored rows (not the Store interface's view of them): calibrations with their ids,
 // sequence numbers, versions, stored times and documents; raw samples as stored; sensors and
-// their current parameter sets; idempotency records; API keys with their salted hashes and
-// revocation times. Clients see the same resources, ETags and page tokens afterwards, the same
+// their current parameter sets; idempotency records; API keys with their salted hashes,
+// revocation times and stations; the stations' check standards, runs (with their series
+// ordinals) and events. Clients see the same resources, ETags and page tokens afterwards, the same
 // tokens authenticate, and an idempotent retry gets its first answer.
 //
 //  - The source is read in one SQLite read transaction (one snapshot); it is never written.
@@ -17,6 +18,8 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "magcal/storage/postgres_store.h"
 
@@ -32,6 +35,9 @@ struct StoreMigrationSummary {
   std::int64_t idempotency_records = 0;
   std::int64_t api_keys = 0;
   std::int64_t revoked_api_keys = 0;
+  /// Rows of each table copied as it is (check standards, station runs, station events), by
+  /// table name, in the order copied.
+  std::vector<std::pair<std::string, std::int64_t>> plain_rows;
 };
 
 /// Copies the SQLite database `sqlite_path` into the empty PostgreSQL database of `target`.

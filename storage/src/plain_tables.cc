@@ -1,0 +1,93 @@
+// The tables migrate-store copies cell by cell (plain_tables.h).
+
+#include "plain_tables.h"
+
+namespace magcal::storage::dump {
+
+namespace {
+
+std::vector<PlainTable> WithQueries(std::vector<PlainTable> tables) {
+  for (PlainTable& t : tables) {
+    std::string order;
+    for (std::size_t i = 0; i < t.key_columns; ++i) {
+      order += (i ? ", " : "") + std::string(t.columns[i].name);
+    }
+    const std::string columns = ColumnList(t);
+    std::string values;
+    for (std::size_t i = 0; i < t.columns.size(); ++i) {
+      values += (i ? ", $" : "$") + std::to_string(i + 1);
+    }
+    t.select_all = "SELECT " + columns + " FROM " + t.name + " ORDER BY " + order;
+    t.insert = "INSERT INTO " + std::string(t.name) + " (" + columns + ")" +
+               (t.identity_key ? " OVERRIDING SYSTEM VALUE" : "") + " VALUES (" + values + ")";
+    t.select_by_key = "SELECT " + columns + " FROM " + t.name + " WHERE " + KeyCondition(t);
+    t.count = "SELECT count(*) FROM " + std::string(t.name);
+    t.continue_identity = "SELECT setval(pg_get_serial_sequence('" + std::string(t.name) + "', '" +
+                          t.columns[0].name + "'), $1)";
+  }
+  return tables;
+}
+
+}  // namespace
+
+const std::vector<PlainTable>& PlainTables() {
+  using enum CellType;
+  static const std::vector<PlainTable> tables = WithQueries({
+      {"check_standards",
+       {{"station_id", kText},
+        {"serial", kText},
+        {"interval_s", kInt},
+        {"registered_by", kText},
+        {"created_us", kInt}},
+       2},
+      {"station_runs",
+       {{"calibration_seq", kInt},
+        {"station_id", kText},
+        {"kind", kText},
+        {"serial", kText},
+        {"calibration_id", kText},
+        {"quality_passed", kBool},
+        {"created_us", kInt},
+        {"monitored", kText},
+        {"series_ordinal", kOptionalInt}},
+       1},
+      {"station_events",
+       {{"seq", kInt},
+        {"station_id", kText},
+        {"kind", kText},
+        {"text", kText},
+        {"who", kText},
+        {"at_us", kInt},
+        {"created_us", kInt}},
+       1,
+       true},
+  });
+  return tables;
+}
+
+std::string ColumnList(const PlainTable& t) {
+  std::string out;
+  for (const PlainColumn& c : t.columns) out += (out.empty() ? "" : ", ") + std::string(c.name);
+  return out;
+}
+
+std::string KeyCondition(const PlainTable& t, int first) {
+  std::string out;
+  for (std::size_t i = 0; i < t.key_columns; ++i) {
+    out += (i ? " AND " : "") + std::string(t.columns[i].name) + " = $" +
+           std::to_string(first + static_cast<int>(i));
+  }
+  return out;
+}
+
+std::string DescribeKey(const PlainTable& t, const PlainRow& row) {
+  std::string out = std::string(t.name) + " (";
+  for (std::size_t i = 0; i < t.key_columns && i < row.size(); ++i) {
+    out += (i ? ", " : "") + std::string(t.columns[i].name) + " ";
+    if (const auto* n = std::get_if<std::int64_t>(&row[i])) out += std::to_string(*n);
+    if (const auto* s = std::get_if<std::string>(&row[i])) out += "'" + *s + "'";
+  }
+  return out + ")";
+}
+
+}  // namespace magcal::storage::dump
