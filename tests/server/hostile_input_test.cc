@@ -1117,13 +1117,20 @@ void DeadAndNonFiniteOutputs(int port, const std::string& station) {
     return o.replies.empty() ? Reply{} : o.replies[0];
   };
   // Refused: named by row and column, or as not a number.
-  const std::vector<std::tuple<std::string, std::string, int, std::string>> refused = {
+  std::vector<std::tuple<std::string, std::string, int, std::string>> refused = {
       {"big", BodyWithOutput(1, [](std::size_t) { return 1e300; }), 422,
        "sample row 0, column vy: the value 1e+300 is beyond"},
       {"nan-text", BodyWithOutput(1, nullptr, "NaN"), 400, ""},
       {"infinity-text", BodyWithOutput(1, nullptr, "Infinity"), 400, ""},
       {"overflow-text", BodyWithOutput(1, nullptr, "1e400"), 422, "too large for a double"},
   };
+  // Yaw and roll columns swapped: every sweep contradicts its kind, refused before any fit.
+  std::string swapped = BodyWithOutput(1, nullptr);
+  const std::string columns = R"("yaw_deg","pitch_deg","roll_deg")";
+  ASSERT_NE(swapped.find(columns), std::string::npos);
+  swapped.replace(swapped.find(columns), columns.size(), R"("roll_deg","pitch_deg","yaw_deg")");
+  refused.emplace_back("swapped-angles", swapped, 422,
+                       "the yaw_deg and roll_deg columns look swapped");
   for (const auto& [name, body, status, says] : refused) {
     const Reply r = post("DEAD-" + name, "application/json", body);
     EXPECT_EQ(r.status, status) << name << ": " << r.body;

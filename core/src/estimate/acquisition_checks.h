@@ -1,7 +1,7 @@
 #pragma once
 // Checks of the raw outputs before and beside a fit (private to core/src/estimate, used by
-// calibrate.cc): flat extremes (the clipping gate) and outputs that do not respond (the
-// channels gate, docs/spec/model.md §9.4).
+// calibrate.cc): flat extremes (the clipping gate), outputs that do not respond (the
+// channels gate, docs/spec/model.md §9.4) and sweeps that do not sweep (docs/spec/api.md §3.1).
 
 #include <vector>
 
@@ -19,5 +19,14 @@ void FindFlatExtremes(const SampleTable& table, double noise_estimate, GateInput
 /// without attitudes its samples lie on a plane, which fixes no ellipsoid.
 void CheckChannels(const CalibrationInput& in, const std::vector<std::size_t>& fit_rows,
                    const std::vector<std::size_t>& validate_rows, Method method, GateInputs& gi);
+
+/// A sweep segment turns its swept angle (api.md §3.1: one setting of the fixed angles and
+/// full turns of the swept one). Throws magcal::Error (kUnprocessable) naming the first
+/// segment whose swept angle stays within kSweepThatDoesNotTurnDeg: the angle columns swapped
+/// when another of its angles turns through kSweepThatTurnsDeg or more, else an encoder that
+/// reads nothing or a static segment declared as a sweep. A table without attitudes passes.
+inline constexpr double kSweepThatDoesNotTurnDeg = 5.0;
+inline constexpr double kSweepThatTurnsDeg = 90.0;
+void CheckSweepsTurn(const SampleTable& table);
 
 }  // namespace magcal::detail

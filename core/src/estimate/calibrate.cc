@@ -401,6 +401,7 @@ CalibrationOutcome Calibrate(const CalibrationInput& in) {
   RequireFinite(table, fit_rows);
   const std::vector<std::size_t> validate_rows = RowsWithRole(table, SegmentRole::kValidate);
   RequireFinite(table, validate_rows);
+  detail::CheckSweepsTurn(table);
 
   CalibrationOutcome out;
   out.method_used = method;

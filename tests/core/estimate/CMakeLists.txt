@@ -21,3 +21,7 @@ magcal_add_test(estimate_acceptance_check_test SOURCES acceptance_check_test.cc 
 magcal_add_test(estimate_thermal_fit_test SOURCES thermal_fit_test.cc LIBS magcal::core)
 target_include_directories(estimate_thermal_fit_test PRIVATE
   ${PROJECT_SOURCE_DIR}/core/src/estimate)
+# sweep_checks_test.cc tests the private check of the raw angles (core/src/estimate/acquisition_checks.h).
+magcal_add_test(estimate_sweep_checks_test SOURCES sweep_checks_test.cc LIBS magcal::core)
+target_include_directories(estimate_sweep_checks_test PRIVATE
+  ${PROJECT_SOURCE_DIR}/core/src/estimate)
