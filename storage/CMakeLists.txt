@@ -7,11 +7,13 @@ set(MAGCAL_MIGRATIONS
   migrations/0001_initial.sql
   migrations/0002_api_keys.sql
   migrations/0003_zstd_codec.sql
-  migrations/0004_stations.sql)
+  migrations/0004_stations.sql
+  migrations/0005_thermal_sets.sql)
 set(MAGCAL_POSTGRES_MIGRATIONS
   migrations/postgresql/0001_initial.sql
   migrations/postgresql/0002_zstd_codec.sql
-  migrations/postgresql/0003_stations.sql)
+  migrations/postgresql/0003_stations.sql
+  migrations/postgresql/0004_thermal_sets.sql)
 
 # Writes ${output} from src/migrations_embedded.cc.in: the migrations of `list` as the
 # functions ${list_function}() and ${latest_function}() (declared in migrations.h).
@@ -47,12 +49,14 @@ add_library(magcal_storage
   src/sqlite_checkpointer.cc
   src/sqlite_store.cc
   src/sqlite_calibrations.cc
+  src/sqlite_thermal.cc
   src/sqlite_api_keys.cc
   src/sqlite_stations.cc
   src/postgres_connection.cc
   src/postgres_pool.cc
   src/postgres_store.cc
   src/postgres_calibrations.cc
+  src/postgres_thermal.cc
   src/postgres_api_keys.cc
   src/postgres_stations.cc
   src/raw_codec.cc
@@ -74,8 +78,10 @@ target_link_libraries(magcal_storage
 magcal_unity(magcal_storage
   GROUP shared src/api_key_token.cc src/store_rules.cc src/raw_codec.cc src/store_migration.cc
   GROUP sqlite src/sqlite_connection.cc src/sqlite_checkpointer.cc src/sqlite_store.cc
-               src/sqlite_calibrations.cc src/sqlite_api_keys.cc src/sqlite_stations.cc
+               src/sqlite_calibrations.cc
+  src/sqlite_thermal.cc src/sqlite_api_keys.cc src/sqlite_stations.cc
                ${CMAKE_CURRENT_BINARY_DIR}/migrations_embedded.cc
   GROUP postgres src/postgres_connection.cc src/postgres_pool.cc src/postgres_store.cc
-                 src/postgres_calibrations.cc src/postgres_api_keys.cc src/postgres_stations.cc
+                 src/postgres_calibrations.cc
+  src/postgres_thermal.cc src/postgres_api_keys.cc src/postgres_stations.cc
                  ${CMAKE_CURRENT_BINARY_DIR}/postgres_migrations_embedded.cc)

@@ -18,10 +18,22 @@
 namespace magcal::api::detail {
 namespace {
 
+/// A thermal set's stored temperature block (none for a calibration's set).
+std::optional<wire::ThermalBlock> ThermalBlockOf(const store::ParameterSetVersion& v) {
+  if (v.temperature.empty()) return std::nullopt;
+  try {
+    return wire::ThermalBlockFromJson(nlohmann::json::parse(v.temperature), "");
+  } catch (const std::exception& e) {
+    throw Error(ErrorKind::kInternal, "the stored temperature block of " + v.serial + " v" +
+                                          std::to_string(v.version) +
+                                          " is unreadable: " + e.what());
+  }
+}
+
 wire::ParameterSet Render(const store::ParameterSetVersion& v) {
   wire::ParameterSet set = wire::MakeParameterSet(
       v.serial, v.version, v.calibration_id, store::FormatTimestamp(v.created_at),
-      v.parameters.unit, v.parameters.model.matrix, v.parameters.model.offset);
+      v.parameters.unit, v.parameters.model.matrix, v.parameters.model.offset, ThermalBlockOf(v));
   // The digest was computed when the set was stored; a mismatch means the stored
   // parameters changed under us (corruption, or a canonical form that drifted).
   if (!v.digest.empty() && v.digest != set.digest) {

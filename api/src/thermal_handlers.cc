@@ -1,6 +1,8 @@
 // POST /v1/sensors/{serial}/thermal-models (docs/spec/api.md §10): a thermal model of the
 // sensor fitted across stored plateau calibrations (docs/spec/model.md §18), answered with
-// its verdict. It is computed, not stored: the parameter set stays the sensor's current one.
+// its verdict. A model that passes is stored as a thermal parameter set, the sensor's next
+// version and its current set (201); one that fails, or any with "dry_run": true, is only
+// answered (200) and the current set stays as it was.
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -10,6 +12,7 @@
 #include "call.h"
 #include "magcal/common/error.h"
 #include "magcal/estimate/thermal_fit.h"
+#include "magcal/store/store.h"
 #include "magcal/wire/resources.h"
 #include "magcal/wire/validation.h"
 
@@ -22,7 +25,7 @@ constexpr std::size_t kMaxPlateaus = 50;
 /// a covariance; every other case is reported at /calibrations/k and yields none.
 std::optional<PlateauCalibration> Plateau(Services& s, const std::string& serial,
                                           const std::string& id, std::size_t k,
-                                          wire::ErrorCollector& errors) {
+                                          wire::ErrorCollector& errors, std::string& unit) {
   const std::string at = "/calibrations/" + std::to_string(k);
   const auto record =
       TimedStore(s, "find_calibration", [&] { return s.store->FindCalibration(id); });
@@ -49,6 +52,12 @@ std::optional<PlateauCalibration> Plateau(Services& s, const std::string& serial
                             serial + " takes its own accepted plateau calibrations.");
     return std::nullopt;
   }
+  if (!unit.empty() && r.parameters.unit != unit) {
+    errors.Unusable(at, "Calibration " + id + " is in " + r.parameters.unit + ", plateau 0 in " +
+                            unit + "; a thermal model takes plateaus of one output unit.");
+    return std::nullopt;
+  }
+  unit = r.parameters.unit;
   PlateauCalibration p;
   p.id = id;
   p.temperature_C = r.temperature->mean_C;
@@ -99,17 +108,31 @@ ThermalFitOptions OptionsOf(const nlohmann::json& doc, wire::ErrorCollector& err
   return o;
 }
 
-nlohmann::json Columns(const Eigen::Matrix<double, 12, Eigen::Dynamic>& m) {
-  nlohmann::json rows = nlohmann::json::array();
+/// The parameter set's `temperature` block of a model (docs/spec/api.md §4.3).
+wire::ThermalBlock BlockOf(const calib::ThermalModel& m) {
+  wire::ThermalBlock b;
+  b.t0_C = m.t0_C;
+  b.min_C = m.min_C;
+  b.max_C = m.max_C;
+  b.order = m.order;
+  b.coefficients.resize(12);
+  b.std.resize(12);
   for (int i = 0; i < 12; ++i) {
-    nlohmann::json row = nlohmann::json::array();
-    for (Eigen::Index k = 0; k < m.cols(); ++k) row.push_back(m(i, k));
-    rows.push_back(std::move(row));
+    for (Eigen::Index k = 0; k < m.coefficients.cols(); ++k) {
+      b.coefficients[static_cast<std::size_t>(i)].push_back(m.coefficients(i, k));
+      b.std[static_cast<std::size_t>(i)].push_back(m.std(i, k));
+    }
   }
-  return rows;
+  return b;
 }
 
 nlohmann::json Vec3(const Eigen::Vector3d& v) { return {v(0), v(1), v(2)}; }
+
+nlohmann::json BlockJson(const calib::ThermalModel& m, const std::string& order_reason) {
+  nlohmann::json out = wire::ToJson(BlockOf(m));
+  out["order_reason"] = order_reason;
+  return out;
+}
 
 nlohmann::json FitJson(const std::string& serial, const ThermalFit& f) {
   nlohmann::json gates = nlohmann::json::array();
@@ -133,13 +156,7 @@ nlohmann::json FitJson(const std::string& serial, const ThermalFit& f) {
   const calib::ThermalModel& m = f.model;
   return {{"serial", serial},
           {"passed", f.passed},
-          {"temperature",
-           {{"t0_C", m.t0_C},
-            {"range_C", {m.min_C, m.max_C}},
-            {"order", m.order},
-            {"order_reason", f.order_reason},
-            {"coefficients", Columns(m.coefficients)},
-            {"std", Columns(m.std)}}},
+          {"temperature", BlockJson(m, f.order_reason)},
           {"tempcos",
            {{"gain_ppm_per_C", Vec3(f.gain_tempco_ppm_per_C)},
             {"offset_nT_per_C", Vec3(f.offset_tempco_nT_per_C)}}},
@@ -147,6 +164,37 @@ nlohmann::json FitJson(const std::string& serial, const ThermalFit& f) {
           {"plateau_residual_ratio", f.plateau_residual_ratio},
           {"gates", gates},
           {"reasons", f.reasons}};
+}
+
+/// Stores a passing fit as the sensor's next parameter-set version and answers 201 with it.
+void StoreThermalSet(Call& call, const std::string& serial, const ThermalFit& fit,
+                     const std::string& unit, std::vector<std::string> ids) {
+  store::NewThermalSet set;
+  set.serial = serial;
+  set.parameters.unit = unit;
+  set.parameters.model = FromParameterVector(fit.model.coefficients.col(0));
+  set.plateau_ids = std::move(ids);
+  set.request = call.req.body;
+  const wire::ThermalBlock block = BlockOf(fit.model);
+  const auto render = [&](const store::NewThermalSet& t, const store::Assigned& a) {
+    const wire::ParameterSet p =
+        wire::MakeParameterSet(serial, *a.version, a.id, store::FormatTimestamp(a.created_at), unit,
+                               t.parameters.model.matrix, t.parameters.model.offset, block);
+    nlohmann::json answer = FitJson(serial, fit);
+    answer["id"] = a.id;
+    answer["version"] = *a.version;
+    answer["created_at"] = p.created_at;
+    answer["status"] = "accepted";
+    answer["calibrations"] = t.plateau_ids;
+    answer["parameter_set"] = wire::ToJson(p);
+    return store::RenderedThermalSet{wire::Dump(answer), wire::Dump(wire::ToJson(block)), p.digest};
+  };
+  Services& s = call.services;
+  const store::ThermalSetRecord stored =
+      TimedStore(s, "add_thermal_set", [&] { return s.store->AddThermalSet(set, render); });
+  call.res.set_header("Location", "/v1/sensors/" + serial +
+                                      "/parameters?version=" + std::to_string(stored.version));
+  SendJson(call.res, 201, stored.document);
 }
 
 }  // namespace
@@ -157,9 +205,17 @@ void HandleFitThermalModel(Call& call) {
   call.state.serial = serial;
   const nlohmann::json doc = JsonBody(call, "{\"calibrations\": [\"<id>\", …], \"t0_C\": 20}");
   wire::ErrorCollector errors;
-  RefuseUnknown(doc, {"calibrations", "t0_C", "order", "sensor_class", "min_plateau_separation_C"},
-                errors);
+  RefuseUnknown(
+      doc, {"calibrations", "t0_C", "order", "sensor_class", "min_plateau_separation_C", "dry_run"},
+      errors);
   const ThermalFitOptions options = OptionsOf(doc, errors);
+  bool dry_run = false;
+  if (doc.contains("dry_run")) {
+    if (doc["dry_run"].is_boolean())
+      dry_run = doc["dry_run"].get<bool>();
+    else
+      errors.Malformed("/dry_run", "dry_run must be true or false.");
+  }
   const nlohmann::json* ids = doc.contains("calibrations") ? &doc["calibrations"] : nullptr;
   if (ids == nullptr || !ids->is_array() || ids->size() > kMaxPlateaus) {
     errors.Malformed("/calibrations", "calibrations must be an array of at most " +
@@ -167,18 +223,25 @@ void HandleFitThermalModel(Call& call) {
   }
   errors.ThrowIfAny();
   std::vector<PlateauCalibration> plateaus;
+  std::vector<std::string> names;
+  std::string unit;
   for (std::size_t k = 0; k < ids->size(); ++k) {
     if (!(*ids)[k].is_string()) {
       errors.Malformed("/calibrations/" + std::to_string(k), "A calibration id must be a string.");
       continue;
     }
-    if (auto p = Plateau(call.services, serial, (*ids)[k].get<std::string>(), k, errors))
+    names.push_back((*ids)[k].get<std::string>());
+    if (auto p = Plateau(call.services, serial, names.back(), k, errors, unit))
       plateaus.push_back(std::move(*p));
   }
   errors.ThrowIfAny();
   // Fewer than 3 plateaus, plateaus too close, a covariance unusable: 422 naming them.
   const ThermalFit fit = FitThermalModel(plateaus, options);
-  SendJson(call.res, 200, wire::Dump(FitJson(serial, fit)));
+  if (dry_run || !fit.passed) {
+    SendJson(call.res, 200, wire::Dump(FitJson(serial, fit)));
+    return;
+  }
+  StoreThermalSet(call, serial, fit, unit, std::move(names));
 }
 
 }  // namespace magcal::api::detail

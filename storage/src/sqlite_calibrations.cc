@@ -27,15 +27,9 @@ constexpr const char* kListCalibrations =
     "SELECT " MAGCAL_CALIBRATION_COLUMNS
     ", c.seq FROM calibrations c "
     "WHERE c.serial = ?1 AND c.seq < ?2 ORDER BY c.seq DESC LIMIT ?3";
-constexpr const char* kSelectCurrent =
-    "SELECT " MAGCAL_PARAMETER_SET_COLUMNS
-    " FROM sensors s JOIN calibrations c ON c.seq = s.current_seq WHERE s.serial = ?1";
-constexpr const char* kSelectVersion =
-    "SELECT " MAGCAL_PARAMETER_SET_COLUMNS
-    " FROM calibrations c WHERE c.serial = ?1 AND c.version = ?2";
-constexpr const char* kListCurrent =
-    "SELECT " MAGCAL_PARAMETER_SET_COLUMNS
-    " FROM sensors s JOIN calibrations c ON c.seq = s.current_seq "
+constexpr const char* kSelectCurrent = MAGCAL_CURRENT_SET_SELECT "WHERE s.serial = ?1";
+constexpr const char* kSelectVersion = MAGCAL_VERSION_SELECT("?1", "?2");
+constexpr const char* kListCurrent = MAGCAL_CURRENT_SET_SELECT
     "WHERE s.current_version IS NOT NULL AND s.updated_us >= ?1 "
     "AND (s.updated_us, s.serial) > (?2, ?3) ORDER BY s.updated_us, s.serial LIMIT ?4";
 constexpr const char* kSelectSensor = MAGCAL_SENSOR_SUMMARY "WHERE s.serial = ?1";
@@ -47,9 +41,8 @@ constexpr const char* kSelectRaw =
 constexpr const char* kSelectIdempotency =
     MAGCAL_IDEMPOTENCY_SELECT "WHERE i.scope = ?1 AND i.key = ?2";
 
-constexpr const char* kLastCreated =
-    "SELECT created_us FROM calibrations ORDER BY seq DESC LIMIT 1";
-constexpr const char* kMaxVersion = "SELECT max(version) FROM calibrations WHERE serial = ?1";
+constexpr const char* kLastCreated = MAGCAL_LAST_CREATED;
+constexpr const char* kMaxVersion = MAGCAL_MAX_VERSION("?1");
 constexpr const char* kInsertSensor =
     "INSERT INTO sensors (serial, first_seen_us) VALUES (?1, ?2) ON CONFLICT (serial) DO NOTHING";
 constexpr const char* kInsertCalibration =

@@ -94,4 +94,9 @@ void SqliteDumpSource::ForEachApiKey(const std::function<void(const ApiKeyRow&)>
   while (st.Step()) visit(ReadApiKeyRow(StatementRow{st}));
 }
 
+std::int64_t SqliteDumpSource::CountThermalSets() {
+  Statement st = connection_->Prepare("SELECT count(*) FROM thermal_sets");
+  return st.Step() ? st.Int(0) : 0;
+}
+
 }  // namespace magcal::storage::dump

@@ -155,6 +155,8 @@ class SqliteDumpSource {
   void ForEachCalibration(const std::function<void(const CalibrationRow&, const RawRow&)>& visit);
   void ForEachIdempotency(const std::function<void(const IdempotencyRow&)>& visit);
   void ForEachApiKey(const std::function<void(const ApiKeyRow&)>& visit);
+  /// How many thermal parameter sets the source holds (migrate-store does not copy them yet).
+  std::int64_t CountThermalSets();
 
  private:
   std::string path_;

@@ -122,6 +122,13 @@ StoreMigrationSummary MigrateSqliteToPostgres(const std::string& sqlite_path,
   if (!target.IsValid(&why)) throw Error(ErrorKind::kInvalidArgument, why);
   const std::string where = RedactPostgresConninfo(target.conninfo);
   dump::SqliteDumpSource source(sqlite_path);  // refuses a source that is not one first
+  if (const std::int64_t n = source.CountThermalSets(); n > 0) {
+    // Copying only the calibrations would leave sensors whose current version is missing.
+    throw Error(ErrorKind::kUnprocessable,
+                "the source holds " + std::to_string(n) +
+                    " thermal parameter sets, which migrate-store does not copy yet; nothing "
+                    "was changed");
+  }
   // Brings the target to this binary's schema (or refuses a newer one), as a replica would.
   PostgresStore::Open(target).reset();
 

@@ -26,6 +26,42 @@
 // A parameter-set version (ReadParameterSet).
 #define MAGCAL_PARAMETER_SET_COLUMNS \
   "c.serial, c.version, c.id, c.created_us, c.parameter_digest, " MAGCAL_PARAMETER_COLUMNS
+// The current set of a sensor: its latest version, a thermal set's (t) when one holds it, else
+// the accepted calibration's (c) that current_seq names (ReadParameterSet). A WHERE follows.
+#define MAGCAL_CURRENT_SET_SELECT                                                                  \
+  "SELECT s.serial, s.current_version, coalesce(t.id, c.id), coalesce(t.created_us, "              \
+  "c.created_us), "                                                                                \
+  "coalesce(t.parameter_digest, c.parameter_digest), coalesce(t.unit, c.unit), "                   \
+  "coalesce(t.m11, c.m11), coalesce(t.m12, c.m12), coalesce(t.m13, c.m13), "                       \
+  "coalesce(t.m21, c.m21), coalesce(t.m22, c.m22), coalesce(t.m23, c.m23), "                       \
+  "coalesce(t.m31, c.m31), coalesce(t.m32, c.m32), coalesce(t.m33, c.m33), "                       \
+  "coalesce(t.c1, c.c1), coalesce(t.c2, c.c2), coalesce(t.c3, c.c3), coalesce(t.temperature, '') " \
+  "FROM sensors s JOIN calibrations c ON c.seq = s.current_seq "                                   \
+  "LEFT JOIN thermal_sets t ON t.serial = s.serial AND t.version = s.current_version "
+// One pinned version of a serial (placeholders P1 serial, P2 version): a calibration's or a
+// thermal set's, whichever holds it (ReadParameterSet).
+#define MAGCAL_VERSION_SELECT(P1, P2)                                                    \
+  "SELECT " MAGCAL_PARAMETER_SET_COLUMNS ", '' FROM calibrations c WHERE c.serial = " P1 \
+  " AND c.version = " P2 " UNION ALL SELECT " MAGCAL_PARAMETER_SET_COLUMNS               \
+  ", c.temperature FROM thermal_sets c WHERE c.serial = " P1 " AND c.version = " P2
+// The serial's latest version in its one sequence (placeholder P: the serial); NULL for none.
+#define MAGCAL_MAX_VERSION(P)                                                        \
+  "SELECT max(v) FROM (SELECT max(version) AS v FROM calibrations WHERE serial = " P \
+  " UNION ALL SELECT max(version) FROM thermal_sets WHERE serial = " P ") AS x"
+// The last stored time of the whole store (calibrations and thermal sets), 0 for none.
+#define MAGCAL_LAST_CREATED                                                                     \
+  "SELECT coalesce(max(u), 0) FROM (SELECT (SELECT created_us FROM calibrations ORDER BY seq "  \
+  "DESC LIMIT 1) AS u UNION ALL SELECT (SELECT created_us FROM thermal_sets ORDER BY seq DESC " \
+  "LIMIT 1)) AS x"
+// Every column of a thermal set (aliased c, so the parameter columns read it), then its seq
+// (ReadThermalSet).
+#define MAGCAL_THERMAL_SET_COLUMNS                                                           \
+  "c.id, c.serial, c.version, c.created_us, c.parameter_digest, c.temperature, c.document, " \
+  "c.request, " MAGCAL_PARAMETER_COLUMNS ", c.seq"
+// The plateau calibration ids of a thermal set, in order. Its seq is the one parameter.
+#define MAGCAL_THERMAL_PLATEAUS_SELECT                                                        \
+  "SELECT k.id FROM thermal_set_plateaus p JOIN calibrations k ON k.seq = p.calibration_seq " \
+  "WHERE p.thermal_seq = "
 // A sensor's summary: its row, its calibration count and its newest calibration (the largest
 // seq of its serial, from the calibrations_by_serial index); ReadSensorSummary. A WHERE follows.
 #define MAGCAL_SENSOR_SUMMARY                                                        \
@@ -88,8 +124,26 @@ store::ParameterSetVersion ReadParameterSet(const Row& row) {
   p.created_at = store::FromUnixMicros(row.Int(3));
   p.digest = row.Text(4);
   p.parameters = ReadParameters(row, 5);
+  p.temperature = row.Text(18);
   return p;
 }
+
+/// A thermal set's columns (MAGCAL_THERMAL_SET_COLUMNS) but its plateaus; the seq is at 21.
+template <typename Row>
+store::ThermalSetRecord ReadThermalSet(const Row& row) {
+  store::ThermalSetRecord t;
+  t.id = row.Text(0);
+  t.serial = row.Text(1);
+  t.version = row.Int(2);
+  t.created_at = store::FromUnixMicros(row.Int(3));
+  t.parameter_digest = row.Text(4);
+  t.temperature = row.Text(5);
+  t.document = row.Text(6);
+  t.request = row.Text(7);
+  t.parameters = ReadParameters(row, 8);
+  return t;
+}
+inline constexpr int kThermalSeqColumn = 21;
 
 template <typename Row>
 store::SensorSummary ReadSensorSummary(const Row& row) {

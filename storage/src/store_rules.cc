@@ -69,6 +69,40 @@ void ValidateNumbers(const store::NewCalibration& c) {
   if (!c.parameters.model.offset.allFinite()) RequireFinite(NAN, "parameter offset");
 }
 
+void ValidateThermalSet(const store::NewThermalSet& t) {
+  ValidateSerial(t.serial);
+  if (!t.parameters.model.matrix.allFinite()) RequireFinite(NAN, "parameter matrix");
+  if (!t.parameters.model.offset.allFinite()) RequireFinite(NAN, "parameter offset");
+  if (t.plateau_ids.empty() || t.plateau_ids.size() > 50) {
+    throw Error(ErrorKind::kInvalidArgument,
+                "a thermal set names 1 to 50 plateau calibrations, not " +
+                    std::to_string(t.plateau_ids.size()));
+  }
+}
+
+Error NotAPlateau(std::size_t k, const std::string& id, const std::string& serial) {
+  return Error(ErrorKind::kUnprocessable, "plateau " + std::to_string(k) + " (" + id +
+                                              ") is not an accepted calibration of " + serial +
+                                              "; nothing was stored");
+}
+
+store::ThermalSetRecord StoredThermalSet(const store::NewThermalSet& set,
+                                         const store::Assigned& assigned,
+                                         store::RenderedThermalSet&& rendered) {
+  store::ThermalSetRecord r;
+  r.id = assigned.id;
+  r.serial = set.serial;
+  r.version = assigned.version.value_or(0);
+  r.created_at = assigned.created_at;
+  r.parameters = set.parameters;
+  r.plateau_ids = set.plateau_ids;
+  r.parameter_digest = std::move(rendered.parameter_digest);
+  r.temperature = std::move(rendered.temperature);
+  r.document = std::move(rendered.document);
+  r.request = set.request;
+  return r;
+}
+
 int ValidatePageSize(int page_size) {
   if (page_size < 1 || page_size > store::kMaxPageSize) {
     throw Error(ErrorKind::kInvalidArgument, "page_size must be between 1 and " +

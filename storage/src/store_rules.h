@@ -15,6 +15,7 @@
 #include <string_view>
 #include <utility>
 
+#include "magcal/common/error.h"
 #include "magcal/store/records.h"
 #include "magcal/store/store.h"
 
@@ -25,6 +26,19 @@ void ValidateSerial(std::string_view serial);
 
 /// Throws kInvalidArgument naming the field if a number of `c` is not finite.
 void ValidateNumbers(const store::NewCalibration& c);
+
+/// Throws kInvalidArgument naming the field if a thermal set's serial, numbers or plateau
+/// list (1 … 50 ids) are unusable.
+void ValidateThermalSet(const store::NewThermalSet& t);
+
+/// The error AddThermalSet throws when plateau `k` (`id`) is not an accepted calibration of
+/// `serial`.
+Error NotAPlateau(std::size_t k, const std::string& id, const std::string& serial);
+
+/// The record AddThermalSet returns.
+store::ThermalSetRecord StoredThermalSet(const store::NewThermalSet& set,
+                                         const store::Assigned& assigned,
+                                         store::RenderedThermalSet&& rendered);
 
 /// Returns `page_size` if it is 1 … kMaxPageSize, else throws kInvalidArgument.
 int ValidatePageSize(int page_size);

@@ -207,15 +207,25 @@ nlohmann::json ToJson(const CalibrationResource& r) {
 }
 
 nlohmann::json ToJson(const ParameterSet& s) {
-  return {{"serial", s.serial},
-          {"version", s.version},
-          {"calibration_id", s.calibration_id},
-          {"created_at", s.created_at},
-          {"unit", s.unit},
-          {"matrix", MatrixJson(s.matrix)},
-          {"offset", VectorJson(s.offset)},
-          {"compensation_matrix", MatrixJson(s.compensation_matrix)},
-          {"digest", s.digest}};
+  json out = {{"serial", s.serial},
+              {"version", s.version},
+              {"calibration_id", s.calibration_id},
+              {"created_at", s.created_at},
+              {"unit", s.unit},
+              {"matrix", MatrixJson(s.matrix)},
+              {"offset", VectorJson(s.offset)},
+              {"compensation_matrix", MatrixJson(s.compensation_matrix)},
+              {"digest", s.digest}};
+  if (s.temperature) out["temperature"] = ToJson(*s.temperature);
+  return out;
+}
+
+nlohmann::json ToJson(const ThermalBlock& b) {
+  return {{"t0_C", b.t0_C},
+          {"range_C", {b.min_C, b.max_C}},
+          {"order", b.order},
+          {"coefficients", b.coefficients},
+          {"std", b.std}};
 }
 
 nlohmann::json ToJson(const Problem& p) {
@@ -270,11 +280,12 @@ std::string Dump(const nlohmann::json& document) {
 
 std::string CanonicalParameterJson(const ParameterSet& set) {
   // nlohmann's default object is a std::map: keys come out sorted bytewise.
-  const json canonical = {{"matrix", MatrixJson(set.matrix)},
-                          {"offset", VectorJson(set.offset)},
-                          {"serial", set.serial},
-                          {"unit", set.unit},
-                          {"version", set.version}};
+  json canonical = {{"matrix", MatrixJson(set.matrix)},
+                    {"offset", VectorJson(set.offset)},
+                    {"serial", set.serial},
+                    {"unit", set.unit},
+                    {"version", set.version}};
+  if (set.temperature) canonical["temperature"] = ToJson(*set.temperature);
   return canonical.dump();
 }
 
@@ -285,7 +296,15 @@ std::string ParameterDigest(const ParameterSet& set) {
 ParameterSet MakeParameterSet(std::string serial, std::int64_t version, std::string calibration_id,
                               std::string created_at, std::string unit, const Matrix3& matrix,
                               const Vector3& offset) {
+  return MakeParameterSet(std::move(serial), version, std::move(calibration_id),
+                          std::move(created_at), std::move(unit), matrix, offset, std::nullopt);
+}
+
+ParameterSet MakeParameterSet(std::string serial, std::int64_t version, std::string calibration_id,
+                              std::string created_at, std::string unit, const Matrix3& matrix,
+                              const Vector3& offset, std::optional<ThermalBlock> temperature) {
   ParameterSet set;
+  set.temperature = std::move(temperature);
   set.serial = std::move(serial);
   set.version = version;
   set.calibration_id = std::move(calibration_id);

@@ -245,6 +245,45 @@ CalibrationResource CalibrationResourceFromJson(const nlohmann::json& document) 
   return r;
 }
 
+namespace {
+
+/// `coefficients` or `std` of a thermal block: 12 rows of `width` numbers.
+std::vector<std::vector<double>> Rows12(const Doc& d, const char* name, std::size_t width) {
+  const json& v = d.At(name);
+  const std::string shape = "must be 12 rows of " + std::to_string(width) + " numbers";
+  if (!v.is_array() || v.size() != 12) Doc::Fail(d.Ptr(name), shape);
+  std::vector<std::vector<double>> out(12);
+  for (std::size_t r = 0; r < 12; ++r) {
+    const std::string rp = d.Ptr(name) + "/" + std::to_string(r);
+    if (!v[r].is_array() || v[r].size() != width) Doc::Fail(rp, shape);
+    for (std::size_t k = 0; k < width; ++k) {
+      out[r].push_back(Doc::NumberOf(v[r][k], rp + "/" + std::to_string(k)));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+ThermalBlock ThermalBlockFromJson(const nlohmann::json& document, const std::string& pointer) {
+  const Doc d(document, pointer);
+  ThermalBlock b;
+  b.t0_C = d.Number("t0_C");
+  const json& range = d.At("range_C");
+  if (!range.is_array() || range.size() != 2) {
+    Doc::Fail(d.Ptr("range_C"), "must be [lowest, highest] in °C");
+  }
+  b.min_C = Doc::NumberOf(range[0], d.Ptr("range_C") + "/0");
+  b.max_C = Doc::NumberOf(range[1], d.Ptr("range_C") + "/1");
+  if (!(b.min_C <= b.max_C)) Doc::Fail(d.Ptr("range_C"), "must have its lowest first");
+  const std::int64_t order = d.Integer("order");
+  if (order != 1 && order != 2) Doc::Fail(d.Ptr("order"), "must be 1 or 2");
+  b.order = static_cast<int>(order);
+  b.coefficients = Rows12(d, "coefficients", static_cast<std::size_t>(b.order) + 1);
+  b.std = Rows12(d, "std", static_cast<std::size_t>(b.order) + 1);
+  return b;
+}
+
 ParameterSet ParameterSetFromJson(const nlohmann::json& document) {
   const Doc d(document, "");
   ParameterSet s;
@@ -257,6 +296,7 @@ ParameterSet ParameterSetFromJson(const nlohmann::json& document) {
   s.offset = d.Vec("offset");
   s.compensation_matrix = d.Mat("compensation_matrix");
   s.digest = d.String("digest");
+  if (d.Has("temperature")) s.temperature = ThermalBlockFromJson(d.At("temperature"));
   return s;
 }
 

@@ -181,6 +181,42 @@ struct ParameterSetVersion {
   Timestamp created_at;  ///< when this version was stored (= its calibration's created_at)
   ParameterSet parameters;
   std::string digest;  ///< "sha256:…", the parameter_digest of the calibration
+  /// A thermal set's `temperature` block as the API rendered it (docs/spec/api.md §4.3),
+  /// opaque to the store; "" for the set of a calibration. `calibration_id` is then the
+  /// thermal set's id.
+  std::string temperature;
+};
+
+/// A thermal parameter set to be written (docs/spec/api.md §10, model.md §18): the thermal
+/// model fitted across accepted plateau calibrations of one sensor, whose verdict passed. It
+/// takes the next version of the sensor's one version sequence (shared with its accepted
+/// calibrations) and becomes its current parameter set.
+struct NewThermalSet {
+  std::string serial;
+  ParameterSet parameters;               ///< M and c at T₀ (the model's value there)
+  std::vector<std::string> plateau_ids;  ///< accepted calibrations of `serial`, in body order
+  std::string request;                   ///< the request body exactly as received (JSON)
+};
+
+/// What the API renders once the store has assigned id, version and time.
+struct RenderedThermalSet {
+  std::string document;          ///< the full thermal-model answer, opaque to the store
+  std::string temperature;       ///< the parameter set's `temperature` block
+  std::string parameter_digest;  ///< "sha256:…" of the canonical parameter JSON
+};
+
+/// A stored thermal set. Immutable once written.
+struct ThermalSetRecord {
+  std::string id;
+  std::string serial;
+  std::int64_t version = 0;
+  Timestamp created_at;
+  ParameterSet parameters;
+  std::vector<std::string> plateau_ids;
+  std::string parameter_digest;
+  std::string temperature;
+  std::string document;
+  std::string request;
 };
 
 /// The newest calibration of a sensor (accepted or rejected).

@@ -32,6 +32,9 @@ struct RenderedCalibration {
 using CalibrationRenderer =
     std::function<RenderedCalibration(const NewCalibration&, const Assigned&)>;
 
+/// AddThermalSet's renderer: the same contract as CalibrationRenderer.
+using ThermalSetRenderer = std::function<RenderedThermalSet(const NewThermalSet&, const Assigned&)>;
+
 /// The outcome of AddCalibration.
 struct AddCalibrationResult {
   /// True when an idempotency record with the same (scope, key) already existed:
@@ -84,10 +87,11 @@ class Store {
   virtual Page<CalibrationRecord> ListCalibrations(std::string_view serial,
                                                    const PageRequest& page) = 0;
 
-  /// The current parameter set (latest accepted calibration) of a serial.
+  /// The current parameter set of a serial: its latest version, an accepted calibration's
+  /// or a thermal set's.
   virtual std::optional<ParameterSetVersion> FindCurrentParameters(std::string_view serial) = 0;
 
-  /// One pinned version of a serial's parameter set.
+  /// One pinned version of a serial's parameter set (a calibration's or a thermal set's).
   virtual std::optional<ParameterSetVersion> FindParameters(std::string_view serial,
                                                             std::int64_t version) = 0;
 
@@ -109,6 +113,19 @@ class Store {
   /// if its serial sorts after the token). Each page is one ordered index walk of at
   /// most page_size + 1 sensors, bounded in time and memory by the page size.
   virtual Page<SensorSummary> ListSensors(const PageRequest& page) = 0;
+
+  // ---- thermal parameter sets (docs/spec/api.md §10) ------------------------------------
+
+  /// Writes one thermal set and its links to its plateau calibrations in ONE transaction.
+  /// The store assigns the id, the time and the next version of the serial's one sequence
+  /// (the one AddCalibration takes versions from: no gaps, no duplicates), calls `render`,
+  /// and makes the set the serial's current one. Throws magcal::Error(kUnprocessable),
+  /// writing nothing, when a plateau id is not an accepted calibration of the serial.
+  virtual ThermalSetRecord AddThermalSet(const NewThermalSet& set,
+                                         const ThermalSetRenderer& render) = 0;
+
+  /// The thermal set with this id.
+  virtual std::optional<ThermalSetRecord> FindThermalSet(std::string_view id) = 0;
 
   // ---- idempotency ---------------------------------------------------------------------
 

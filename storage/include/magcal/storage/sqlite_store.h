@@ -54,6 +54,9 @@ class SqliteStore final : public store::Store {
       const store::NewCalibration& calibration, const store::CalibrationRenderer& render,
       const std::optional<store::NewIdempotency>& idempotency) override;
   std::optional<store::CalibrationRecord> FindCalibration(std::string_view id) override;
+  store::ThermalSetRecord AddThermalSet(const store::NewThermalSet& set,
+                                        const store::ThermalSetRenderer& render) override;
+  std::optional<store::ThermalSetRecord> FindThermalSet(std::string_view id) override;
   std::optional<store::RawSamples> FindRawSamples(std::string_view calibration_id) override;
   store::Page<store::CalibrationRecord> ListCalibrations(std::string_view serial,
                                                          const store::PageRequest& page) override;

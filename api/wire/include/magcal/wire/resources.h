@@ -186,6 +186,25 @@ struct CalibrationResource {
 };
 
 // --------------------------------------------------- GET /v1/sensors/{s}/parameters
+/// `temperature` of a thermal parameter set (docs/spec/api.md §4.3, model.md §18): each of
+/// the 12 parameters (M row by row, then c) is θ_i(T) = Σ_k coefficients[i][k] (T − t0_C)^k
+/// over [min_C, max_C]; coefficients[i][0] is the set's matrix/offset entry (the value at T₀).
+struct ThermalBlock {
+  double t0_C = 20.0;
+  double min_C = 20.0;                            ///< range_C[0]
+  double max_C = 20.0;                            ///< range_C[1]
+  int order = 1;                                  ///< p: each row holds p + 1 coefficients
+  std::vector<std::vector<double>> coefficients;  ///< 12 rows of order + 1
+  std::vector<std::vector<double>> std;           ///< one standard deviation of each, same shape
+  bool operator==(const ThermalBlock&) const = default;
+};
+/// The block's JSON: {"t0_C", "range_C": [min, max], "order", "coefficients", "std"}.
+nlohmann::json ToJson(const ThermalBlock& block);
+/// Parses and checks a block (shape, order 1 or 2, finite numbers, min ≤ max); throws
+/// ValidationError naming the pointer under `pointer`.
+ThermalBlock ThermalBlockFromJson(const nlohmann::json& document,
+                                  const std::string& pointer = "/temperature");
+
 /// The parameter answer. compensation_matrix = matrix⁻¹ (nT per output unit).
 struct ParameterSet {
   std::string serial;
@@ -197,6 +216,8 @@ struct ParameterSet {
   Vector3 offset = Vector3::Zero();
   Matrix3 compensation_matrix = Matrix3::Identity();
   std::string digest;  ///< "sha256:<64 hex>" of CanonicalParameterJson
+  /// Present for a thermal set only; then calibration_id is the thermal set's id.
+  std::optional<ThermalBlock> temperature;
   bool operator==(const ParameterSet&) const = default;
 };
 
@@ -206,7 +227,9 @@ struct ParameterSet {
 ///    "offset":[c0,c1,c2],"serial":"<serial>","unit":"<unit>","version":<int>}
 /// with every double in nlohmann-json 3.11's shortest round-trip form
 /// (e.g. 1.0, -0.000125, 1e-05, 2.5313). The serial and version are part of it
-/// so two different parameter answers never share a strong ETag.
+/// so two different parameter answers never share a strong ETag. A thermal set's
+/// canonical JSON also holds its "temperature" block (ToJson(ThermalBlock)), between
+/// "serial" and "unit" in the sorted order; a set without one is exactly the form above.
 std::string CanonicalParameterJson(const ParameterSet& set);
 /// "sha256:" + lower-case hex SHA-256 of CanonicalParameterJson(set).
 std::string ParameterDigest(const ParameterSet& set);
@@ -215,6 +238,10 @@ std::string ParameterDigest(const ParameterSet& set);
 ParameterSet MakeParameterSet(std::string serial, std::int64_t version, std::string calibration_id,
                               std::string created_at, std::string unit, const Matrix3& matrix,
                               const Vector3& offset);
+/// The same for a thermal set: `temperature` is part of the digest.
+ParameterSet MakeParameterSet(std::string serial, std::int64_t version, std::string calibration_id,
+                              std::string created_at, std::string unit, const Matrix3& matrix,
+                              const Vector3& offset, std::optional<ThermalBlock> temperature);
 /// True when set.digest equals ParameterDigest(set) (constant-time compare).
 bool VerifyParameterDigest(const ParameterSet& set);
 /// The strong ETag value: the digest in double quotes.
