@@ -83,6 +83,7 @@ set(MAGCAL_CLIENT_PUBLIC_HEADERS
   clients/include/magcal/client/trust.h
   core/include/magcal/common/samples.h
   core/include/magcal/common/version.h
+  core/include/magcal/calib/thermal_model.h
   core/include/magcal/model/frames.h
   core/include/magcal/model/sensor_model.h
   core/include/magcal/model/site.h

@@ -5,6 +5,11 @@
 // Output: every input column, then bx_nT,by_nT,bz_nT (B_body = matrix⁻¹(V −
 // offset)) and, when yaw_deg and pitch_deg are present, roll_deg_measured
 // (docs/spec/model.md §9, from the compensated Y/Z and the site field).
+// A thermal set (one with a temperature block, model.md §18) is applied at each row's
+// temperature, read from --temperature-column NAME; outside its calibrated range a row is
+// refused (exit 2, naming the row, the column and the range) unless --clamp-temperature
+// says to use the nearest edge (a warning on stderr). A set without the block is applied
+// exactly as before: the temperature column is then not read, the output is the same bytes.
 
 #include <charconv>
 #include <cmath>
@@ -30,6 +35,8 @@ struct ApplyOptions {
   SiteOptions site;
   std::string yaw_zero = "magnetic_north";
   bool summary = false;
+  std::string temperature_column;
+  bool clamp_temperature = false;
 };
 
 std::vector<std::string> SplitCsv(const std::string& line) {
@@ -110,10 +117,13 @@ struct InputColumns {
   int vx = -1, vy = -1, vz = -1;
   int yaw = -1, pitch = -1, roll = -1;
   bool attitude = false;  ///< yaw_deg and pitch_deg present: roll is computed
+  int temperature = -1;   ///< the --temperature-column of a thermal set, else -1
+  std::string temperature_name;
 };
 
 /// Reads up to the first non-blank line, the CSV header, and finds its columns.
-InputColumns ReadHeader(std::istream& in, std::size_t& line_number) {
+InputColumns ReadHeader(std::istream& in, std::size_t& line_number,
+                        const std::string& temperature_name) {
   InputColumns c;
   std::string line;
   while (c.names.empty() && std::getline(in, line)) {
@@ -135,6 +145,14 @@ InputColumns ReadHeader(std::istream& in, std::size_t& line_number) {
   }
   c.yaw = column("yaw_deg"), c.pitch = column("pitch_deg"), c.roll = column("roll_deg");
   c.attitude = c.yaw >= 0 && c.pitch >= 0;
+  if (!temperature_name.empty()) {
+    c.temperature = column(temperature_name);
+    c.temperature_name = temperature_name;
+    if (c.temperature < 0) {
+      BadInput("the input header \"" + line + "\" has no column \"" + temperature_name +
+               "\" (--temperature-column)");
+    }
+  }
   return c;
 }
 
@@ -142,12 +160,35 @@ InputColumns ReadHeader(std::istream& in, std::size_t& line_number) {
 struct ApplyTotals {
   std::size_t rows = 0;
   calib::ErrorAccumulator field_error, roll_error;
+  std::size_t clamped = 0;  ///< rows of a thermal set applied at a range edge
 };
+
+/// B_body of one row: at the row's temperature for a thermal set (c.temperature ≥ 0).
+Eigen::Vector3d FieldOfRow(const std::vector<std::string>& cells, const InputColumns& c,
+                           std::size_t line_number, const client::Compensator& compensator,
+                           calib::OutsideRange outside, ApplyTotals& t) {
+  const Eigen::Vector3d v(ParseCell(cells, c.vx, "vx", line_number),
+                          ParseCell(cells, c.vy, "vy", line_number),
+                          ParseCell(cells, c.vz, "vz", line_number));
+  if (c.temperature < 0) return compensator.FieldBody_nT(v);
+  const double temperature_C = ParseCell(cells, c.temperature, c.temperature_name, line_number);
+  try {
+    const client::Compensator::Applied a = compensator.Apply(v, temperature_C, outside);
+    if (a.clamped && t.clamped++ == 0) {
+      std::cerr << "magcal: warning: input line " << line_number << ", column "
+                << c.temperature_name << ": " << a.warning << '\n';
+    }
+    return a.field_nT;
+  } catch (const client::ClientError& e) {
+    BadInput("input line " + std::to_string(line_number) + ", column " + c.temperature_name + ": " +
+             e.what());
+  }
+}
 
 /// Writes every data row with its compensated field (and measured roll) appended.
 ApplyTotals ApplyRows(std::istream& in, std::ostream& out, const InputColumns& c,
                       std::size_t line_number, const client::Compensator& compensator,
-                      const std::optional<ReferenceField>& site) {
+                      const std::optional<ReferenceField>& site, calib::OutsideRange outside) {
   ApplyTotals t;
   std::string line;
   while (std::getline(in, line)) {
@@ -160,10 +201,7 @@ ApplyTotals ApplyRows(std::istream& in, std::ostream& out, const InputColumns& c
                std::to_string(cells.size()) + " columns, the header " +
                std::to_string(c.names.size()));
     }
-    const Eigen::Vector3d v(ParseCell(cells, c.vx, "vx", line_number),
-                            ParseCell(cells, c.vy, "vy", line_number),
-                            ParseCell(cells, c.vz, "vz", line_number));
-    const Eigen::Vector3d b = compensator.FieldBody_nT(v);
+    const Eigen::Vector3d b = FieldOfRow(cells, c, line_number, compensator, outside, t);
     out << line << ',' << FormatShortest(b(0)) << ',' << FormatShortest(b(1)) << ','
         << FormatShortest(b(2));
     if (site) t.field_error.Add(b.norm() - site->total_nT());
@@ -196,6 +234,7 @@ void PrintSummary(const wire::ParameterSet& set, const ApplyTotals& t,
     const calib::ErrorStats r = t.roll_error.Stats();
     text += "; roll error: rms " + FormatFixed(r.rms, 4) + " max " + FormatFixed(r.max, 4) + " deg";
   }
+  if (t.clamped > 0) text += "; " + std::to_string(t.clamped) + " rows clamped to the range";
   std::cerr << "magcal: " << text << '\n';
 }
 
@@ -217,8 +256,20 @@ ExitCode Run(const ApplyOptions& o, const GlobalOptions& global) {
   }
   std::ostream& out = o.output == "-" ? std::cout : out_file;
 
+  // The temperature column is read only for a thermal set; for any other the output stays
+  // byte for byte what it was without the flag.
+  if (compensator.thermal() && o.temperature_column.empty()) {
+    BadInput(o.params +
+             " is a thermal parameter set: give --temperature-column NAME, the "
+             "input column of the sensor's temperature in °C");
+  }
+  if (!compensator.thermal() && !o.temperature_column.empty()) {
+    std::cerr << "magcal: note: " << o.params << " has no temperature block; --temperature-column "
+              << o.temperature_column << " is not used\n";
+  }
   std::size_t line_number = 0;
-  const InputColumns columns = ReadHeader(in, line_number);
+  const InputColumns columns =
+      ReadHeader(in, line_number, compensator.thermal() ? o.temperature_column : "");
   if (columns.attitude && !site) {
     BadInput(
         "the input has yaw_deg and pitch_deg, so roll needs the site field: give "
@@ -226,7 +277,13 @@ ExitCode Run(const ApplyOptions& o, const GlobalOptions& global) {
   }
   out << columns.header_line << ",bx_nT,by_nT,bz_nT"
       << (columns.attitude ? ",roll_deg_measured" : "") << '\n';
-  const ApplyTotals totals = ApplyRows(in, out, columns, line_number, compensator, site);
+  const ApplyTotals totals =
+      ApplyRows(in, out, columns, line_number, compensator, site,
+                o.clamp_temperature ? calib::OutsideRange::kClamp : calib::OutsideRange::kRefuse);
+  if (totals.clamped > 1) {
+    std::cerr << "magcal: warning: " << totals.clamped
+              << " rows were outside the thermal model's range and clamped to its edge\n";
+  }
   out.flush();
   if (!out) throw Exit(ExitCode::kBadInput, "cannot write the output");
   if (o.summary) PrintSummary(set, totals, site);
@@ -251,6 +308,11 @@ Action AddApplyCommand(CLI::App& app, const GlobalOptions& global) {
                   "Site field as total nT, inclination deg, declination deg, for roll");
   o->site.AddTo(*cmd, /*required=*/false);
   AddYawZeroOption(*cmd, o->yaw_zero);
+  cmd->add_option("--temperature-column", o->temperature_column,
+                  "Input column of the sensor temperature (°C), for a thermal parameter set");
+  cmd->add_flag("--clamp-temperature", o->clamp_temperature,
+                "Outside a thermal set's range use its nearest edge (with a warning) instead "
+                "of refusing the row");
   cmd->add_flag("--summary", o->summary,
                 "Print |B|-F and, with roll_deg, the roll error (rms, max) on stderr");
   return [o, &global]() { return Run(*o, global); };

@@ -9,6 +9,10 @@ magcal_add_test(clients_library_test SOURCES library_test.cc
 magcal_add_test(clients_cli_errors_test SOURCES cli_errors_test.cc
   LIBS magcal_test_support magcal::wire)
 
+# Thermal parameter sets: Compensator::Apply(v, temperature_C) and magcal apply --temperature-column.
+magcal_add_test(clients_thermal_apply_test SOURCES thermal_apply_test.cc
+  LIBS magcal_test_support magcal::clients magcal::wire)
+
 if(TARGET magcal-server)
   magcal_add_test(clients_e2e_test SOURCES e2e_test.cc
     LIBS magcal_test_support magcal::clients magcal::wire)

@@ -1,7 +1,8 @@
 // POST /v1/sensors/{serial}/thermal-models against the real binary (docs/spec/api.md §10,
 // docs/spec/model.md §18): plateau calibrations of a simulated thermal sensor are stored,
-// the model across them is answered with its verdict, and every unusable request is 4xx
-// naming what is wrong.
+// the model across them is answered with its verdict (a dry run, or a model that fails) or
+// stored as the sensor's thermal parameter set and served as its current set, and every
+// unusable request is 4xx naming what is wrong.
 
 #include <gtest/gtest.h>
 
@@ -12,6 +13,7 @@
 #include "magcal/sim/simulator.h"
 #include "magcal/testing/server_process.h"
 #include "magcal/wire/calibration_request.h"
+#include "magcal/wire/resources.h"
 
 namespace magcal::testing {
 namespace {
@@ -61,6 +63,11 @@ class ThermalModels : public ::testing::Test {
     EXPECT_TRUE(res && res->status == 201) << (res ? res->body.substr(0, 400) : "no answer");
     return res && res->status == 201 ? json::parse(res->body)["id"].get<std::string>() : "";
   }
+  static std::string CurrentBody(const std::string& serial) {
+    auto res = server_->Client()->Get("/v1/sensors/" + serial + "/parameters");
+    EXPECT_TRUE(res && res->status == 200) << (res ? res->body : "no answer");
+    return res ? res->body : "";
+  }
   static httplib::Result Fit(const std::string& serial, const json& body) {
     return server_->Client()->Post("/v1/sensors/" + serial + "/thermal-models", body.dump(),
                                    "application/json");
@@ -78,7 +85,8 @@ ServerProcess* ThermalModels::server_ = nullptr;
 std::vector<std::string>* ThermalModels::ids_ = nullptr;
 
 TEST_F(ThermalModels, FivePlateausGiveAnAcceptedQuadraticModelWithItsVerdict) {
-  auto res = Fit("SN-THERM-1", {{"calibrations", *ids_}, {"t0_C", 20}});
+  const std::string before = CurrentBody("SN-THERM-1");
+  auto res = Fit("SN-THERM-1", {{"calibrations", *ids_}, {"t0_C", 20}, {"dry_run", true}});
   ASSERT_TRUE(res);
   ASSERT_EQ(res->status, 200) << res->body;
   const json m = json::parse(res->body);
@@ -99,6 +107,76 @@ TEST_F(ThermalModels, FivePlateausGiveAnAcceptedQuadraticModelWithItsVerdict) {
   ASSERT_EQ(low->status, 200) << low->body;
   EXPECT_FALSE(json::parse(low->body)["passed"].get<bool>());
   EXPECT_NE(low->body.find("the order is too low"), std::string::npos) << low->body;
+  // Neither the dry run nor the failed model changed the current set.
+  EXPECT_EQ(CurrentBody("SN-THERM-1"), before);
+}
+
+TEST_F(ThermalModels, APassingModelIsStoredAsTheCurrentThermalParameterSet) {
+  const wire::ParameterSet before = wire::ParseParameterSet(CurrentBody("SN-THERM-1"));
+  EXPECT_FALSE(before.temperature);
+  auto res = Fit("SN-THERM-1", {{"calibrations", *ids_}, {"t0_C", 20}});
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 201) << res->body;
+  const std::int64_t v = before.version + 1;
+  EXPECT_EQ(res->get_header_value("Location"),
+            "/v1/sensors/SN-THERM-1/parameters?version=" + std::to_string(v));
+  const json answer = json::parse(res->body);
+  EXPECT_TRUE(answer["passed"].get<bool>());
+  EXPECT_EQ(answer["version"], v);
+  EXPECT_EQ(answer["calibrations"], json(*ids_));
+  // The current set is the thermal one: M and c at T₀, the block, a digest that covers it.
+  const std::string body = CurrentBody("SN-THERM-1");
+  const wire::ParameterSet set = wire::ParseParameterSet(body);
+  EXPECT_EQ(set.version, v);
+  EXPECT_EQ(set.calibration_id, answer["id"].get<std::string>());
+  EXPECT_TRUE(wire::VerifyParameterDigest(set));
+  ASSERT_TRUE(set.temperature);
+  EXPECT_EQ(set.temperature->t0_C, 20.0);
+  EXPECT_EQ(set.temperature->order, 2);
+  EXPECT_EQ(set.temperature->min_C, answer["temperature"]["range_C"][0].get<double>());
+  for (int i = 0; i < 9; ++i) {
+    EXPECT_EQ(set.matrix(i / 3, i % 3),
+              set.temperature->coefficients[static_cast<std::size_t>(i)][0]);
+  }
+  EXPECT_EQ(set.offset(2), set.temperature->coefficients[11][0]);
+  EXPECT_EQ(json::parse(body)["temperature"], answer["parameter_set"]["temperature"]);
+  wire::ParameterSet flat = set;
+  flat.temperature.reset();
+  EXPECT_NE(wire::ParameterDigest(flat), set.digest);
+  // ETag, 304, the pinned version, the bulk listing.
+  auto client = server_->Client();
+  auto head = client->Get("/v1/sensors/SN-THERM-1/parameters");
+  ASSERT_TRUE(head);
+  EXPECT_EQ(head->get_header_value("ETag"), wire::ParameterETag(set));
+  auto again = client->Get("/v1/sensors/SN-THERM-1/parameters",
+                           {{"If-None-Match", wire::ParameterETag(set)}});
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->status, 304);
+  auto pinned = client->Get("/v1/sensors/SN-THERM-1/parameters?version=" + std::to_string(v));
+  ASSERT_TRUE(pinned);
+  EXPECT_EQ(pinned->body, body);
+  auto old =
+      client->Get("/v1/sensors/SN-THERM-1/parameters?version=" + std::to_string(before.version));
+  ASSERT_TRUE(old);
+  EXPECT_EQ(wire::ParseParameterSet(old->body), before);
+  auto bulk = client->Get("/v1/parameters?page_size=1000");
+  ASSERT_TRUE(bulk);
+  bool listed = false;
+  const json listing = json::parse(bulk->body);
+  for (const auto& item : listing["items"]) {
+    if (item["serial"] != "SN-THERM-1") continue;
+    listed = true;
+    EXPECT_EQ(wire::ParameterSetFromJson(item), set);
+  }
+  EXPECT_TRUE(listed) << bulk->body;
+  // A plain calibration after it becomes current; the thermal version stays pinned.
+  Submit("SN-THERM-1", std::nullopt, 20.0, 91);
+  const wire::ParameterSet after = wire::ParseParameterSet(CurrentBody("SN-THERM-1"));
+  EXPECT_EQ(after.version, v + 1);
+  EXPECT_FALSE(after.temperature);
+  auto still = client->Get("/v1/sensors/SN-THERM-1/parameters?version=" + std::to_string(v));
+  ASSERT_TRUE(still);
+  EXPECT_EQ(still->body, body);
 }
 
 TEST_F(ThermalModels, UnusablePlateausAre422NamingTheCalibration) {
@@ -121,7 +199,8 @@ TEST_F(ThermalModels, UnusablePlateausAre422NamingTheCalibration) {
                 422, "closer than the minimum separation of 5.0 °C");
   ExpectRefused(Fit("SN-THERM-1", {{"calibrations", {id[0], id[2], near20, id[4]}},
                                    {"t0_C", 20},
-                                   {"min_plateau_separation_C", 1}}),
+                                   {"min_plateau_separation_C", 1},
+                                   {"dry_run", true}}),
                 200, "\"passed\"");
   ExpectRefused(Fit("SN-THERM-1", {{"calibrations", {id[0], id[2], "0123abcd"}}, {"t0_C", 20}}),
                 422, "Calibration 0123abcd does not exist");

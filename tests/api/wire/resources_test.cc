@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include "magcal/wire/validation.h"
 
 namespace magcal::wire {
@@ -53,6 +55,86 @@ TEST(ParameterSet, RoundTripsThroughJsonExactlyAndStillVerifies) {
   const ParameterSet back = ParseParameterSet(Dump(ToJson(s)));
   EXPECT_EQ(back, s);
   EXPECT_TRUE(VerifyParameterDigest(back));
+}
+
+ThermalBlock SampleBlock() {
+  ThermalBlock b;
+  b.t0_C = 20.0;
+  b.min_C = -40.5;
+  b.max_C = 70.25;
+  b.order = 1;
+  for (int i = 0; i < 12; ++i) {
+    b.coefficients.push_back({0.5 * i, 1e-7 * (i - 6)});
+    b.std.push_back({1e-9, 2e-10});
+  }
+  return b;
+}
+
+TEST(ParameterSet, ThermalCanonicalJsonHoldsTheTemperatureBlockBetweenSerialAndUnit) {
+  ParameterSet s;
+  s.serial = "S1";
+  s.version = 2;
+  s.unit = "V";
+  s.matrix = Matrix3::Identity() * 0.5;
+  s.offset = Vector3(1.0, -0.000125, 1e-5);
+  const std::string flat = CanonicalParameterJson(s);
+  s.temperature = SampleBlock();
+  s.temperature->coefficients.assign(12, {0.0, 0.0});
+  s.temperature->std.assign(12, {0.0, 0.0});
+  const std::string zeros =
+      "[[0.0,0.0],[0.0,0.0],[0.0,0.0],[0.0,0.0],[0.0,0.0],[0.0,0.0],"
+      "[0.0,0.0],[0.0,0.0],[0.0,0.0],[0.0,0.0],[0.0,0.0],[0.0,0.0]]";
+  EXPECT_EQ(
+      CanonicalParameterJson(s),
+      R"({"matrix":[[0.5,0.0,0.0],[0.0,0.5,0.0],[0.0,0.0,0.5]],"offset":[1.0,-0.000125,1e-05],)"
+      R"("serial":"S1","temperature":{"coefficients":)" +
+          zeros + R"(,"order":1,"range_C":[-40.5,70.25],"std":)" + zeros +
+          R"(,"t0_C":20.0},"unit":"V","version":2})");
+  EXPECT_NE(CanonicalParameterJson(s), flat);
+}
+
+TEST(ParameterSet, ThermalSetDigestCoversTheBlockAndRoundTrips) {
+  const ParameterSet plain = Sample();
+  const ParameterSet s =
+      MakeParameterSet(plain.serial, plain.version, plain.calibration_id, plain.created_at,
+                       plain.unit, plain.matrix, plain.offset, SampleBlock());
+  EXPECT_NE(s.digest, plain.digest);
+  EXPECT_TRUE(VerifyParameterDigest(s));
+  ParameterSet tampered = s;
+  tampered.temperature->coefficients[4][1] = std::nextafter(1e-7 * -2, 1.0);
+  EXPECT_FALSE(VerifyParameterDigest(tampered));
+  tampered = s;
+  tampered.temperature->max_C = 70.0;
+  EXPECT_FALSE(VerifyParameterDigest(tampered));
+  const ParameterSet back = ParseParameterSet(Dump(ToJson(s)));
+  EXPECT_EQ(back, s);
+  EXPECT_TRUE(VerifyParameterDigest(back));
+  // A set without a block renders without the member and keeps its old digest.
+  EXPECT_FALSE(ToJson(plain).contains("temperature"));
+  EXPECT_EQ(plain.digest,
+            MakeParameterSet(plain.serial, plain.version, plain.calibration_id, plain.created_at,
+                             plain.unit, plain.matrix, plain.offset, std::nullopt)
+                .digest);
+}
+
+TEST(ParameterSet, MalformedTemperatureBlocksAreRefusedNamingThePointer) {
+  const auto refused = [](const std::function<void(nlohmann::json&)>& change,
+                          const std::string& pointer) {
+    nlohmann::json doc = ToJson(MakeParameterSet("S", 1, "id", "t", "V", Matrix3::Identity(),
+                                                 Vector3::Zero(), SampleBlock()));
+    change(doc["temperature"]);
+    try {
+      (void)ParameterSetFromJson(doc);
+      ADD_FAILURE() << "accepted " << doc["temperature"].dump();
+    } catch (const ValidationError& e) {
+      EXPECT_EQ(e.errors().at(0).pointer, pointer) << e.what();
+    }
+  };
+  refused([](nlohmann::json& t) { t["order"] = 3; }, "/temperature/order");
+  refused([](nlohmann::json& t) { t["range_C"] = {30, 10}; }, "/temperature/range_C");
+  refused([](nlohmann::json& t) { t["coefficients"][3] = {1.0}; }, "/temperature/coefficients/3");
+  refused([](nlohmann::json& t) { t["std"].erase(0); }, "/temperature/std");
+  refused([](nlohmann::json& t) { t.erase("t0_C"); }, "/temperature/t0_C");
 }
 
 TEST(ParameterSet, SingularMatrixIsRefused) {
