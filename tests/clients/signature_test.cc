@@ -2,20 +2,24 @@
 // file made by `magcal-server keygen`, the real `magcal` tool and the client library. Every
 // way a set reaches a production station — served, cached, exported to a file, synced in
 // bulk — is refused when one byte changed, when an unlisted key signed it, or when it carries
-// another set's signature; a rotation keeps the sets signed before it verifiable.
+// another set's signature; a rotation keeps the sets signed before it verifiable. A thermal
+// set's signature covers its temperature block.
 
 #include "magcal/wire/signature.h"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <thread>
 
 #include "magcal/client/client.h"
 #include "magcal/common/ed25519.h"
+#include "magcal/sim/simulator.h"
 #include "magcal/testing/magcal_cli.h"
 #include "magcal/testing/server_process.h"
+#include "magcal/wire/calibration_request.h"
 #include "magcal/wire/resources.h"
 
 namespace magcal::testing {
@@ -366,6 +370,68 @@ TEST(SignatureFormat, Rfc8032VectorAndStrictParsing) {
   for (const char* bad : {"YQ=", "Y===", "YQ==YQ==", "Y Q==", "=YQ=", ""}) {
     EXPECT_FALSE(Base64Decode(bad)) << bad;
   }
+}
+
+/// A plateau run of a simulated thermal sensor at `chamber_C`, as CSV with temperature_C.
+std::string PlateauCsv(double chamber_C, double start_C, std::uint64_t seed) {
+  sim::SimulationOptions o = sim::SimulationOptions::ScenarioA();
+  o.samples_per_turn = 36;
+  o.turns = 1;
+  o.seed = seed;
+  sim::ThermalRun run;
+  run.profile.gain_tempco_ppm_per_C = {-3000.0, 1200.0, 400.0};
+  run.profile.gain_quadratic_ppm_per_C2 = {3.0, -2.0, 1.0};
+  run.profile.offset_tempco_nT_per_C = {50.0, -20.0, 10.0};
+  run.chamber_C = chamber_C;
+  run.start_C = start_C;
+  o.thermal = run;
+  return wire::RenderSamplesCsv(sim::SimulateProtocol(sim::ErrorProfile{}, o).table);
+}
+
+TEST_F(Signatures, AThermalSetIsSignedWithItsTemperatureBlockAndAppliedAtItsTemperature) {
+  nlohmann::json ids = nlohmann::json::array();
+  double previous = 20.0;
+  std::uint64_t seed = 40;
+  for (const double t : {-40.0, -10.0, 20.0, 50.0, 70.0}) {
+    const auto res = server_->Client()->Post(
+        "/v1/sensors/SN-SIG-T/calibrations?latitude_deg=30.67&longitude_deg=104.06&altitude_m=500&"
+        "date=2020-01-01&model=igrf13&yaw_zero=geographic_north&method=robust",
+        PlateauCsv(t, previous, ++seed), "text/csv");
+    ASSERT_TRUE(res && res->status == 201) << (res ? res->body : "no answer");
+    ids.push_back(nlohmann::json::parse(res->body)["id"]);
+    previous = t;
+  }
+  const auto fit = server_->Client()->Post(
+      "/v1/sensors/SN-SIG-T/thermal-models",
+      nlohmann::json{{"calibrations", ids}, {"t0_C", 20}}.dump(), "application/json");
+  ASSERT_TRUE(fit);
+  ASSERT_EQ(fit->status, 201) << fit->body;
+  RunResult r = Magcal({"params", "SN-SIG-T", "-o", dir_ / "t.json"}, Env());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("signature by key k1"), std::string::npos) << r.err;
+  const std::string file = ReadFile(dir_ / "t.json");
+  EXPECT_NE(file.find("\"temperature\""), std::string::npos) << file;
+  // Applied at each row's temperature once verified.
+  WriteFile(dir_ / "rows.csv", "vx,vy,vz,temperature_C\n2.5,2.5,2.5,35\n2.5,2.5,2.5,-20\n");
+  r = Magcal({"apply", "--params", dir_ / "t.json", "-i", dir_ / "rows.csv", "--temperature-column",
+              "temperature_C"},
+             Env());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 3) << r.out;
+  // A changed coefficient with a digest made to match: the signature still refuses it.
+  nlohmann::json doc = nlohmann::json::parse(file);
+  const std::string signature = doc["signature"].get<std::string>();
+  doc.erase("signature");
+  wire::ParameterSet set = wire::ParameterSetFromJson(doc);
+  ASSERT_TRUE(set.temperature);
+  set.temperature->coefficients[9][1] *= 1.5;
+  set.digest = wire::ParameterDigest(set);
+  nlohmann::json tampered = wire::ToJson(set);
+  tampered["signature"] = signature;
+  WriteFile(dir_ / "tampered.json", tampered.dump());
+  r = Apply("tampered.json", Env());
+  EXPECT_EQ(r.exit_code, kUntrusted) << r.err;
+  ExpectOneErrorLine(r, "fails its signature");
 }
 
 }  // namespace
