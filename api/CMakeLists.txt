@@ -33,6 +33,7 @@ add_library(magcal_api
   src/station_submit.cc
   src/station_handlers.cc
   src/thermal_handlers.cc
+  src/thermal_calibrations.cc
   src/figures.cc
   src/figures_handler.cc
   src/certificate.cc

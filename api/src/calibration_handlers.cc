@@ -7,6 +7,7 @@
 #include <system_error>
 
 #include "body.h"
+#include "calibration_submit.h"
 #include "call.h"
 #include "magcal/api/problem.h"
 #include "magcal/common/digest.h"
@@ -202,6 +203,60 @@ void Replay(Call& call, const store::IdempotencyRecord& record, const std::strin
 
 }  // namespace
 
+SolvedSubmission SolveSubmission(Call& call, const std::string& serial,
+                                 wire::CalibrationRequest request, bool from_query) {
+  Services& s = call.services;
+  SolvedSubmission out;
+  const std::string station_id = BoundStation(call, request.station_id);
+  out.unit = request.output_unit;
+  const Site site = request.site;
+  if (!from_query) {
+    out.run = service::RunCalibration(*s.field_model, JobFrom(std::move(request)));
+  } else {
+    // CSV: site and reference come from query parameters; name them as such.
+    out.run = WithQueryErrors([&] {
+      return service::RunCalibration(*s.field_model, JobFrom(std::move(request)), "", "");
+    });
+  }
+  call.state.Step("solve");
+  s.metrics->ObserveSolve(std::string(ToString(out.run.outcome.method_used)),
+                          out.run.solve_seconds);
+  store::NewCalibration& c = out.calibration;
+  c.serial = serial;
+  c.status = out.run.outcome.quality.passed ? store::CalibrationStatus::kAccepted
+                                            : store::CalibrationStatus::kRejected;
+  c.station_id = station_id;
+  c.method = out.run.outcome.method_used;
+  c.site = site;
+  c.reference = out.run.reference;  // its ReferenceFieldUsed part
+  c.parameters = {out.unit, out.run.outcome.model};
+  c.quality_passed = out.run.outcome.quality.passed;
+  out.station = JudgeStation(call, out.run, c);
+  return out;
+}
+
+store::CalibrationRenderer RendererOf(const SolvedSubmission& solved) {
+  return [&solved](const store::NewCalibration& nc, const store::Assigned& a) {
+    const service::CalibrationRun& run = solved.run;
+    store::RenderedCalibration out;
+    out.document = wire::Dump(wire::ToJson(Resource(nc, a, run, solved.unit, solved.station.doc)));
+    if (a.version) {
+      out.parameter_digest = wire::ParameterDigest(
+          wire::MakeParameterSet(nc.serial, *a.version, a.id, store::FormatTimestamp(a.created_at),
+                                 solved.unit, run.outcome.model.matrix, run.outcome.model.offset));
+    }
+    return out;
+  };
+}
+
+void RecordStored(Call& call, SolvedSubmission& solved, const store::CalibrationRecord& stored) {
+  const store::NewCalibration& c = solved.calibration;
+  RecordStation(call, solved.station, c, stored);
+  call.services.metrics->ObserveCalibration(std::string(ToString(c.method)),
+                                            c.status == store::CalibrationStatus::kAccepted);
+  WarmFigures(stored, std::move(solved.run.table));
+}
+
 void HandleSubmitCalibration(Call& call) {
   Services& s = call.services;
   const std::string serial = ValidSerial(call, 0);
@@ -227,33 +282,8 @@ void HandleSubmitCalibration(Call& call) {
                                          ? wire::ParseCalibrationJson(body)
                                          : wire::ParseCalibrationCsv(body, QueryOf(call.req));
   call.state.Step("parse");
-  const std::string station_id = BoundStation(call, request.station_id);
-  const std::string unit = request.output_unit;
-  const Site site = request.site;
-  service::CalibrationRun run;
-  if (media == kJson) {
-    run = service::RunCalibration(*s.field_model, JobFrom(std::move(request)));
-  } else {
-    // CSV: site and reference come from query parameters; name them as such.
-    run = WithQueryErrors([&] {
-      return service::RunCalibration(*s.field_model, JobFrom(std::move(request)), "", "");
-    });
-  }
-  call.state.Step("solve");
-  const std::string method(ToString(run.outcome.method_used));
-  s.metrics->ObserveSolve(method, run.solve_seconds);
-
-  store::NewCalibration c;
-  c.serial = serial;
-  c.status = run.outcome.quality.passed ? store::CalibrationStatus::kAccepted
-                                        : store::CalibrationStatus::kRejected;
-  c.station_id = station_id;
-  c.method = run.outcome.method_used;
-  c.site = site;
-  c.reference = run.reference;  // its ReferenceFieldUsed part
-  c.parameters = {unit, run.outcome.model};
-  c.quality_passed = run.outcome.quality.passed;
-  StationVerdict station = JudgeStation(call, run, c);
+  SolvedSubmission solved = SolveSubmission(call, serial, std::move(request), media == kCsv);
+  store::NewCalibration& c = solved.calibration;
   Prepared prepared = Joined(ahead, head, body, key.has_value());  // before the body moves
   c.encoded = std::move(prepared.encoded);
   const std::string& fingerprint = prepared.fingerprint;
@@ -261,25 +291,14 @@ void HandleSubmitCalibration(Call& call) {
   call.state.Step("prepare_wait");
   std::optional<store::NewIdempotency> idem;
   if (key) idem = store::NewIdempotency{serial, *key, fingerprint, 201};
-  const auto render = [&](const store::NewCalibration& nc, const store::Assigned& a) {
-    store::RenderedCalibration out;
-    out.document = wire::Dump(wire::ToJson(Resource(nc, a, run, unit, station.doc)));
-    if (a.version) {
-      out.parameter_digest = wire::ParameterDigest(
-          wire::MakeParameterSet(nc.serial, *a.version, a.id, store::FormatTimestamp(a.created_at),
-                                 unit, run.outcome.model.matrix, run.outcome.model.offset));
-    }
-    return out;
-  };
+  const store::CalibrationRenderer render = RendererOf(solved);
   const store::AddCalibrationResult result =
       TimedStore(s, "add_calibration", [&] { return s.store->AddCalibration(c, render, idem); });
   if (result.replayed && result.idempotency) {
     return Replay(call, *result.idempotency, fingerprint);  // a concurrent twin won the race
   }
   call.state.Step("store");
-  RecordStation(call, station, c, result.calibration);
-  s.metrics->ObserveCalibration(method, c.status == store::CalibrationStatus::kAccepted);
-  WarmFigures(result.calibration, std::move(run.table));
+  RecordStored(call, solved, result.calibration);
   SendStoredAnswer(call, 201, result.calibration.id, result.calibration.document);
 }
 

@@ -165,7 +165,8 @@ void HandleAddCheckStandard(Call& call);
 void HandleAddStationAction(Call& call);
 void HandleRebaselineStation(Call& call);
 void HandleCompareStations(Call& call);
-void HandleFitThermalModel(Call& call);  // thermal_handlers.cc
-void HandleStationPage(Call& call);      // page_handlers.cc
+void HandleFitThermalModel(Call& call);            // thermal_handlers.cc
+void HandleSubmitThermalCalibrations(Call& call);  // thermal_calibrations.cc
+void HandleStationPage(Call& call);                // page_handlers.cc
 
 }  // namespace magcal::api::detail

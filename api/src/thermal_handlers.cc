@@ -15,6 +15,7 @@
 #include "magcal/store/store.h"
 #include "magcal/wire/resources.h"
 #include "magcal/wire/validation.h"
+#include "thermal_route.h"
 
 namespace magcal::api::detail {
 namespace {
@@ -24,9 +25,8 @@ constexpr std::size_t kMaxPlateaus = 50;
 /// Plateau `k` of the body: a stored, accepted calibration of `serial` with temperatures and
 /// a covariance; every other case is reported at /calibrations/k and yields none.
 std::optional<PlateauCalibration> Plateau(Services& s, const std::string& serial,
-                                          const std::string& id, std::size_t k,
+                                          const std::string& id, const std::string& at,
                                           wire::ErrorCollector& errors, std::string& unit) {
-  const std::string at = "/calibrations/" + std::to_string(k);
   const auto record =
       TimedStore(s, "find_calibration", [&] { return s.store->FindCalibration(id); });
   const char* why = nullptr;
@@ -71,8 +71,9 @@ std::optional<PlateauCalibration> Plateau(Services& s, const std::string& serial
   return p;
 }
 
-/// The body's options (docs/spec/api.md §10), each bad member reported at its pointer.
-ThermalFitOptions OptionsOf(const nlohmann::json& doc, wire::ErrorCollector& errors) {
+}  // namespace
+
+ThermalFitOptions ThermalOptionsOf(const nlohmann::json& doc, wire::ErrorCollector& errors) {
   ThermalFitOptions o;
   auto number = [&](const char* name, double& out) {
     if (!doc.contains(name)) return false;
@@ -107,6 +108,8 @@ ThermalFitOptions OptionsOf(const nlohmann::json& doc, wire::ErrorCollector& err
     errors.Unusable("", "The options are not usable: " + why + ".");
   return o;
 }
+
+namespace {
 
 /// The parameter set's `temperature` block of a model (docs/spec/api.md §4.3).
 wire::ThermalBlock BlockOf(const calib::ThermalModel& m) {
@@ -168,12 +171,12 @@ nlohmann::json FitJson(const std::string& serial, const ThermalFit& f) {
 
 /// Stores a passing fit as the sensor's next parameter-set version and answers 201 with it.
 void StoreThermalSet(Call& call, const std::string& serial, const ThermalFit& fit,
-                     const std::string& unit, std::vector<std::string> ids) {
+                     const std::string& unit, const std::vector<std::string>& ids) {
   store::NewThermalSet set;
   set.serial = serial;
   set.parameters.unit = unit;
   set.parameters.model = FromParameterVector(fit.model.coefficients.col(0));
-  set.plateau_ids = std::move(ids);
+  set.plateau_ids = ids;
   set.request = call.req.body;
   const wire::ThermalBlock block = BlockOf(fit.model);
   const auto render = [&](const store::NewThermalSet& t, const store::Assigned& a) {
@@ -199,6 +202,27 @@ void StoreThermalSet(Call& call, const std::string& serial, const ThermalFit& fi
 
 }  // namespace
 
+void FitAcross(Call& call, const std::string& serial, const std::vector<std::string>& ids,
+               const ThermalFitOptions& options, bool dry_run, const std::string& at) {
+  wire::ErrorCollector errors;
+  std::vector<PlateauCalibration> plateaus;
+  std::string unit;
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    if (auto p = Plateau(call.services, serial, ids[k], at + "/" + std::to_string(k), errors, unit))
+      plateaus.push_back(std::move(*p));
+  }
+  errors.ThrowIfAny();
+  // Fewer than 3 plateaus, plateaus too close, a covariance unusable: 422 naming them.
+  const ThermalFit fit = FitThermalModel(plateaus, options);
+  if (dry_run || !fit.passed) {
+    nlohmann::json answer = FitJson(serial, fit);
+    if (at != "/calibrations") answer["calibrations"] = ids;
+    SendJson(call.res, 200, wire::Dump(answer));
+    return;
+  }
+  StoreThermalSet(call, serial, fit, unit, ids);
+}
+
 void HandleFitThermalModel(Call& call) {
   const std::string serial = call.PathParam(0);
   wire::ValidateSerial(serial);
@@ -208,7 +232,7 @@ void HandleFitThermalModel(Call& call) {
   RefuseUnknown(
       doc, {"calibrations", "t0_C", "order", "sensor_class", "min_plateau_separation_C", "dry_run"},
       errors);
-  const ThermalFitOptions options = OptionsOf(doc, errors);
+  const ThermalFitOptions options = ThermalOptionsOf(doc, errors);
   bool dry_run = false;
   if (doc.contains("dry_run")) {
     if (doc["dry_run"].is_boolean())
@@ -222,26 +246,16 @@ void HandleFitThermalModel(Call& call) {
                                           std::to_string(kMaxPlateaus) + " calibration ids.");
   }
   errors.ThrowIfAny();
-  std::vector<PlateauCalibration> plateaus;
   std::vector<std::string> names;
-  std::string unit;
   for (std::size_t k = 0; k < ids->size(); ++k) {
     if (!(*ids)[k].is_string()) {
       errors.Malformed("/calibrations/" + std::to_string(k), "A calibration id must be a string.");
       continue;
     }
     names.push_back((*ids)[k].get<std::string>());
-    if (auto p = Plateau(call.services, serial, names.back(), k, errors, unit))
-      plateaus.push_back(std::move(*p));
   }
   errors.ThrowIfAny();
-  // Fewer than 3 plateaus, plateaus too close, a covariance unusable: 422 naming them.
-  const ThermalFit fit = FitThermalModel(plateaus, options);
-  if (dry_run || !fit.passed) {
-    SendJson(call.res, 200, wire::Dump(FitJson(serial, fit)));
-    return;
-  }
-  StoreThermalSet(call, serial, fit, unit, std::move(names));
+  FitAcross(call, serial, names, options, dry_run, "/calibrations");
 }
 
 }  // namespace magcal::api::detail

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "calibration_bodies.h"
 #include "magcal/sim/simulator.h"
 #include "magcal/testing/server_process.h"
 #include "magcal/wire/calibration_request.h"
@@ -204,6 +205,90 @@ TEST_F(ThermalModels, UnusablePlateausAre422NamingTheCalibration) {
                 200, "\"passed\"");
   ExpectRefused(Fit("SN-THERM-1", {{"calibrations", {id[0], id[2], "0123abcd"}}, {"t0_C", 20}}),
                 422, "Calibration 0123abcd does not exist");
+}
+
+/// The JSON body (docs/spec/api.md §3.1) of one plateau run of the thermal sensor.
+std::string PlateauBody(double chamber_C, double start_C, std::uint64_t seed) {
+  sim::SimulationOptions o = sim::SimulationOptions::ScenarioA();
+  o.samples_per_turn = 36;
+  o.turns = 1;
+  o.seed = seed;
+  sim::ThermalRun run;
+  run.profile.gain_tempco_ppm_per_C = {-3000.0, 1200.0, 400.0};
+  run.profile.gain_quadratic_ppm_per_C2 = {3.0, -2.0, 1.0};
+  run.profile.offset_tempco_nT_per_C = {50.0, -20.0, 10.0};
+  run.chamber_C = chamber_C;
+  run.start_C = start_C;
+  o.thermal = run;
+  return CalibrationBody(sim::SimulateProtocol(sim::ErrorProfile{}, o));
+}
+
+TEST_F(ThermalModels, OnePostWithEveryPlateauEndsInTheSameModelAsTheTwoStepRoute) {
+  std::vector<std::string> bodies;
+  double previous = 20.0;
+  std::uint64_t seed = 60;
+  for (const double t : {-40.0, -10.0, 20.0, 50.0, 70.0}) {
+    bodies.push_back(PlateauBody(t, previous, ++seed));
+    previous = t;
+  }
+  auto client = server_->Client();
+  // Two steps: each plateau a calibration, then the model across them.
+  json ids = json::array();
+  for (const std::string& body : bodies) {
+    auto res = client->Post("/v1/sensors/SN-THERM-A/calibrations", body, "application/json");
+    ASSERT_TRUE(res && res->status == 201) << (res ? res->body : "no answer");
+    ids.push_back(json::parse(res->body)["id"]);
+  }
+  auto two = Fit("SN-THERM-A", {{"calibrations", ids}, {"t0_C", 20}});
+  ASSERT_TRUE(two);
+  ASSERT_EQ(two->status, 201) << two->body;
+  // One step: the same plateaus in one body.
+  json plateaus = json::array();
+  for (const std::string& body : bodies) plateaus.push_back(json::parse(body));
+  auto one = client->Post("/v1/sensors/SN-THERM-B/thermal-calibrations",
+                          json{{"plateaus", plateaus}, {"t0_C", 20}}.dump(), "application/json");
+  ASSERT_TRUE(one);
+  ASSERT_EQ(one->status, 201) << one->body.substr(0, 600);
+  EXPECT_EQ(one->get_header_value("Location"), "/v1/sensors/SN-THERM-B/parameters?version=6");
+  const json a = json::parse(two->body);
+  const json b = json::parse(one->body);
+  EXPECT_EQ(b["temperature"], a["temperature"]);
+  EXPECT_EQ(b["tempcos"], a["tempcos"]);
+  EXPECT_EQ(b["parameter_set"]["matrix"], a["parameter_set"]["matrix"]);
+  EXPECT_EQ(b["parameter_set"]["offset"], a["parameter_set"]["offset"]);
+  ASSERT_EQ(b["calibrations"].size(), 5U);
+  // Each plateau is a stored calibration of its own, its samples kept.
+  for (const auto& id : b["calibrations"]) {
+    auto c = client->Get("/v1/calibrations/" + id.get<std::string>());
+    ASSERT_TRUE(c && c->status == 200);
+    EXPECT_EQ(json::parse(c->body)["serial"], "SN-THERM-B");
+    auto samples = client->Get("/v1/calibrations/" + id.get<std::string>() + "/samples");
+    ASSERT_TRUE(samples && samples->status == 200);
+  }
+  EXPECT_EQ(wire::ParseParameterSet(CurrentBody("SN-THERM-B")).temperature,
+            wire::ParseParameterSet(CurrentBody("SN-THERM-A")).temperature);
+}
+
+TEST_F(ThermalModels, AOnePostBodyWithABadPlateauStoresNothingAndNamesIt) {
+  json plateaus = json::array();
+  for (const double t : {-10.0, 20.0, 50.0}) plateaus.push_back(json::parse(PlateauBody(t, 20, 7)));
+  json bad = plateaus;
+  bad[1]["samples"]["rows"][3][4] = "x";
+  ExpectRefused(
+      server_->Client()->Post("/v1/sensors/SN-THERM-C/thermal-calibrations",
+                              json{{"plateaus", bad}, {"t0_C", 20}}.dump(), "application/json"),
+      400, "/plateaus/1/samples/rows/3/4");
+  ExpectRefused(
+      server_->Client()->Post("/v1/sensors/SN-THERM-C/thermal-calibrations",
+                              json{{"plateaus", {plateaus[0], plateaus[1]}}, {"t0_C", 20}}.dump(),
+                              "application/json"),
+      422, "at least 3 plateaus");
+  ExpectRefused(server_->Client()->Post("/v1/sensors/SN-THERM-C/thermal-calibrations",
+                                        json{{"plateaus", plateaus}}.dump(), "application/json"),
+                400, "/t0_C");
+  auto none = server_->Client()->Get("/v1/sensors/SN-THERM-C/calibrations");
+  ASSERT_TRUE(none);
+  EXPECT_EQ(none->status, 404) << none->body;
 }
 
 TEST_F(ThermalModels, MalformedRequestsAre400NamingTheMember) {
