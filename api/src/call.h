@@ -167,6 +167,7 @@ void HandleRebaselineStation(Call& call);
 void HandleCompareStations(Call& call);
 void HandleFitThermalModel(Call& call);            // thermal_handlers.cc
 void HandleSubmitThermalCalibrations(Call& call);  // thermal_calibrations.cc
+void HandleGetThermalModel(Call& call);            // thermal_handlers.cc
 void HandleStationPage(Call& call);                // page_handlers.cc
 
 }  // namespace magcal::api::detail

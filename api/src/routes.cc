@@ -17,6 +17,7 @@ const std::vector<Route>& RouteTable() {
       {"POST", "/v1/sensors/{serial}/thermal-models", Permission::kSubmit, HandleFitThermalModel},
       {"POST", "/v1/sensors/{serial}/thermal-calibrations", Permission::kSubmit,
        HandleSubmitThermalCalibrations},
+      {"GET", "/v1/thermal-models/{id}", Permission::kRead, HandleGetThermalModel},
       {"GET", "/v1/calibrations/{id}", Permission::kRead, HandleGetCalibration},
       {"GET", "/v1/calibrations/{id}/samples", Permission::kRead, HandleGetCalibrationSamples},
       {"GET", "/v1/calibrations/{id}/figures", Permission::kRead, HandleGetCalibrationFigures},

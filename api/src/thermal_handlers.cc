@@ -258,4 +258,14 @@ void HandleFitThermalModel(Call& call) {
   FitAcross(call, serial, names, options, dry_run, "/calibrations");
 }
 
+void HandleGetThermalModel(Call& call) {
+  Services& s = call.services;
+  const std::string id = call.PathParam(0);
+  const auto found = TimedStore(s, "find_thermal_set", [&] { return s.store->FindThermalSet(id); });
+  if (!found) throw Error(ErrorKind::kNotFound, "There is no thermal model with id '" + id + "'.");
+  call.state.serial = found->serial;
+  SendJson(call.res, 200, found->document);
+  call.res.set_header("Cache-Control", "private, max-age=31536000, immutable");
+}
+
 }  // namespace magcal::api::detail

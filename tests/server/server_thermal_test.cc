@@ -170,6 +170,14 @@ TEST_F(ThermalModels, APassingModelIsStoredAsTheCurrentThermalParameterSet) {
     EXPECT_EQ(wire::ParameterSetFromJson(item), set);
   }
   EXPECT_TRUE(listed) << bulk->body;
+  // The stored model: the 201 answer, by the set's id.
+  auto model = client->Get("/v1/thermal-models/" + set.calibration_id);
+  ASSERT_TRUE(model);
+  EXPECT_EQ(model->status, 200);
+  EXPECT_EQ(model->body, res->body);
+  auto unknown = client->Get("/v1/thermal-models/0123456789abcdef0123456789abcdef");
+  ASSERT_TRUE(unknown);
+  EXPECT_EQ(unknown->status, 404);
   // A plain calibration after it becomes current; the thermal version stays pinned.
   Submit("SN-THERM-1", std::nullopt, 20.0, 91);
   const wire::ParameterSet after = wire::ParseParameterSet(CurrentBody("SN-THERM-1"));
