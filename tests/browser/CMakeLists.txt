@@ -33,3 +33,12 @@ if(NOT MAGCAL_SANITIZE)
   set_tests_properties(${MAGCAL_TEST_PREFIX}magcal_station_browser_test PROPERTIES
     ENVIRONMENT "${magcal_browser_env}" TIMEOUT 300 RESOURCE_LOCK chromium COST 60)
 endif()
+# The sensor page of a thermal parameter set (docs/spec/api.md §10): each derived parameter
+# against temperature, plateau estimates with U bars and the fitted curve. Plain build only,
+# like the station page's.
+if(NOT MAGCAL_SANITIZE)
+  add_test(NAME ${MAGCAL_TEST_PREFIX}magcal_thermal_browser_test
+    COMMAND ${MAGCAL_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/thermal_browser_test.mjs)
+  set_tests_properties(${MAGCAL_TEST_PREFIX}magcal_thermal_browser_test PROPERTIES
+    ENVIRONMENT "${magcal_browser_env}" TIMEOUT 300 RESOURCE_LOCK chromium COST 30)
+endif()
