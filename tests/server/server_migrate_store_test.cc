@@ -291,6 +291,32 @@ TEST_F(MigrateStore, AFailureHalfwayLeavesTheTargetEmpty) {
   EXPECT_EQ(calibration->status, 404) << "a calibration was left in the target";
 }
 
+// migrate-store does not copy thermal parameter sets yet: a source holding one is refused
+// before the target is touched, rather than copied without the sensor's current version.
+TEST_F(MigrateStore, ASourceWithAThermalSetIsRefusedAndTheTargetKeepsNothing) {
+  ASSERT_NO_FATAL_FAILURE(StoreOnSqlite());
+  sqlite3* handle = nullptr;
+  ASSERT_EQ(sqlite3_open(db_.c_str(), &handle), SQLITE_OK);
+  const int rc = sqlite3_exec(
+      handle,
+      "INSERT INTO thermal_sets (id, serial, version, created_us, unit, m11, m12, m13, m21, m22, "
+      "m23, m31, m32, m33, c1, c2, c3, parameter_digest, temperature, document, request) SELECT "
+      "'t' || id, serial, version + 100, created_us + 1, unit, m11, m12, m13, m21, m22, m23, m31, "
+      "m32, m33, c1, c2, c3, parameter_digest, '{}', '{}', '{}' FROM calibrations WHERE version "
+      "IS NOT NULL ORDER BY seq DESC LIMIT 1",
+      nullptr, nullptr, nullptr);
+  sqlite3_close(handle);
+  ASSERT_EQ(rc, SQLITE_OK);
+  const RunResult m = Migrate();
+  EXPECT_NE(m.exit_code, 0);
+  EXPECT_NE(m.err.find("1 thermal parameter sets, which migrate-store does not copy yet"),
+            std::string::npos)
+      << m.err;
+  const RunResult keys = RunServerCommand({"keys", "list", "--db", target_});
+  EXPECT_EQ(keys.exit_code, 0) << keys.err;
+  EXPECT_EQ(keys.out, "") << "keys were left in the target";
+}
+
 TEST_F(MigrateStore, ASourceThatIsNoDatabaseFailsClearly) {
   const std::filesystem::path& dir = dir_.path();
   const std::string& target = target_;

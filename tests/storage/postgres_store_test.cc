@@ -151,6 +151,36 @@ TEST_F(PostgresStoreTest, RefusesADatabaseWithANewerSchema) {
   }
 }
 
+TEST_F(PostgresStoreTest, ThermalSetsCannotBeChangedAndKeepOneVersionSequenceEvenWithSql) {
+  auto store = OpenOn(conninfo_);
+  const auto a = store->AddCalibration(MakeCalibration("T", true, 1), Render, std::nullopt);
+  store::NewThermalSet n;
+  n.serial = "T";
+  n.parameters = MakeCalibration("T", true, 9).parameters;
+  n.plateau_ids = {a.calibration.id};
+  n.request = "{}";
+  const auto t = store->AddThermalSet(n, [](const store::NewThermalSet&, const store::Assigned& x) {
+    return store::RenderedThermalSet{"{\"id\":\"" + x.id + "\"}", "{}", "sha256:t"};
+  });
+  ASSERT_EQ(t.version, 2);
+  for (const char* sql : {"UPDATE thermal_sets SET m11 = 0", "DELETE FROM thermal_sets",
+                          "TRUNCATE thermal_sets CASCADE", "DELETE FROM thermal_set_plateaus",
+                          "UPDATE thermal_set_plateaus SET position = 7"}) {
+    EXPECT_EQ(RawExec(conninfo_, sql).sqlstate, "23001") << sql;
+  }
+  // Version 1 is the calibration's: a thermal set that claims it is refused (23505).
+  EXPECT_EQ(RawExec(conninfo_,
+                    "INSERT INTO thermal_sets (id, serial, version, created_us, unit, m11, m12, "
+                    "m13, m21, m22, m23, m31, m32, m33, c1, c2, c3, parameter_digest, "
+                    "temperature, document, request) SELECT 'x', serial, 1, created_us, unit, "
+                    "m11, m12, m13, m21, m22, m23, m31, m32, m33, c1, c2, c3, parameter_digest, "
+                    "temperature, document, request FROM thermal_sets")
+                .sqlstate,
+            "23505");
+  EXPECT_EQ(store->FindThermalSet(t.id)->plateau_ids, std::vector<std::string>{a.calibration.id});
+  EXPECT_EQ(store->FindCurrentParameters("T")->calibration_id, t.id);
+}
+
 TEST_F(PostgresStoreTest, StoredRowsCannotBeChangedOrDeletedEvenWithSql) {
   auto store = OpenOn(conninfo_);
   const auto a = store->AddCalibration(MakeCalibration("I", true, 1), Render, std::nullopt);

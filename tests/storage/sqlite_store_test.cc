@@ -99,6 +99,43 @@ TEST_P(SqliteStoreTest, StoredRowsCannotBeChangedOrDeletedEvenWithSql) {
   EXPECT_EQ(store_->FindCalibration(a.id)->parameters.model.matrix(0, 0), 1.0);
 }
 
+/// A thermal set on plateau `plateau` (its document and block are opaque to the store).
+store::NewThermalSet ThermalOn(const std::string& serial, const std::string& plateau) {
+  store::NewThermalSet t;
+  t.serial = serial;
+  t.parameters = MakeCalibration(serial, true, 9).parameters;
+  t.plateau_ids = {plateau};
+  t.request = "{}";
+  return t;
+}
+store::RenderedThermalSet OpaqueThermal(const store::NewThermalSet&, const store::Assigned& a) {
+  return {"{\"id\":\"" + a.id + "\"}", "{}", "sha256:t"};
+}
+
+TEST_P(SqliteStoreTest, ThermalSetsCannotBeChangedAndKeepOneVersionSequenceEvenWithSql) {
+  if (!OnFile()) GTEST_SKIP() << "needs a second connection to the same database";
+  const auto a = Add("T", true, 1).calibration;
+  const auto t = store_->AddThermalSet(ThermalOn("T", a.id), OpaqueThermal);
+  ASSERT_EQ(t.version, 2);
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+  sqlite3_busy_timeout(db, 5000);
+  for (const char* sql :
+       {"UPDATE thermal_sets SET m11 = 0", "DELETE FROM thermal_sets",
+        "UPDATE thermal_set_plateaus SET position = 7", "DELETE FROM thermal_set_plateaus",
+        // version 1 is the calibration's: a second holder is refused
+        "INSERT INTO thermal_sets (id, serial, version, created_us, unit, m11, "
+        "m12, m13, m21, m22, m23, m31, m32, m33, c1, c2, c3, parameter_digest, "
+        "temperature, document, request) SELECT 'x', serial, 1, created_us, "
+        "unit, m11, m12, m13, m21, m22, m23, m31, m32, m33, c1, c2, c3, "
+        "parameter_digest, temperature, document, request FROM thermal_sets"}) {
+    EXPECT_EQ(sqlite3_exec(db, sql, nullptr, nullptr, nullptr), SQLITE_CONSTRAINT) << sql;
+  }
+  sqlite3_close(db);
+  EXPECT_EQ(store_->FindThermalSet(t.id)->plateau_ids, std::vector<std::string>{a.id});
+  EXPECT_EQ(store_->FindCurrentParameters("T")->calibration_id, t.id);
+}
+
 // Raw rows edited by SQL on the file (the immutability trigger dropped first): a zlib row as
 // versions before schema 3 wrote it reads back byte-identical; a damaged zstd blob is
 // reported as damaged, never served.
