@@ -80,9 +80,9 @@ std::optional<store::IdempotencyRecord> LoadIdempotency(Connection& c, std::stri
   return rows::ReadIdempotency(pg::RowView{r, 0});
 }
 
-// Id, time and version of a new calibration, read under the write lock. created_at strictly
-// increases in commit order even if a clock steps back or replicas' clocks disagree.
-store::Assigned Assign(Connection& w, const store::NewCalibration& calibration) {
+}  // namespace
+
+store::Assigned AssignNext(Connection& w, std::string_view serial, bool versioned) {
   store::Assigned assigned;
   assigned.id = RandomHex(16);
   std::int64_t now_us = store::ToUnixMicros(store::Now());
@@ -90,13 +90,15 @@ store::Assigned Assign(Connection& w, const store::NewCalibration& calibration) 
     now_us = std::max(now_us, r.Int(0, 0) + 1);
   }
   assigned.created_at = store::FromUnixMicros(now_us);
-  if (calibration.status == store::CalibrationStatus::kAccepted) {
-    const Result r = w.Exec(kMaxVersion, Params().Text(calibration.serial),
-                            "reading the serial's latest version");
+  if (versioned) {
+    const Result r =
+        w.Exec(kMaxVersion, Params().Text(serial), "reading the serial's latest version");
     assigned.version = r.OptionalInt(0, 0).value_or(0) + 1;
   }
   return assigned;
 }
+
+namespace {
 
 // Inserts the calibration row; returns its seq.
 std::int64_t InsertCalibration(Connection& w, const store::NewCalibration& c,
@@ -110,10 +112,7 @@ std::int64_t InsertCalibration(Connection& w, const store::NewCalibration& c,
   p.Real(c.reference.total_nT).Real(c.reference.inclination_deg);
   p.Real(c.reference.declination_deg);
   p.Bool(c.quality_passed).Text(doc.parameter_digest).Text(doc.document).Text(c.parameters.unit);
-  for (int r = 0; r < 3; ++r) {
-    for (int k = 0; k < 3; ++k) p.Real(c.parameters.model.matrix(r, k));
-  }
-  for (int r = 0; r < 3; ++r) p.Real(c.parameters.model.offset(r));
+  rows::ForEachParameter(c.parameters.model, [&p](double v) { p.Real(v); });
   return w.Exec(kInsertCalibration, p, "storing a calibration").Int(0, 0);
 }
 
@@ -200,7 +199,8 @@ store::AddCalibrationResult PostgresStore::AddCalibration(
         return result;
       }
     }
-    const store::Assigned assigned = Assign(w, calibration);
+    const store::Assigned assigned = AssignNext(
+        w, calibration.serial, calibration.status == store::CalibrationStatus::kAccepted);
     store::RenderedCalibration rendered;
     if (render) rendered = render(calibration, assigned);
     InsertAll(w, calibration, assigned, rendered, raw, idempotency);

@@ -10,6 +10,11 @@
 
 namespace magcal::storage {
 
+/// Id, time and (when `versioned`) the next version of `serial`'s one sequence (calibrations
+/// and thermal sets), read under the write lock. created_at strictly increases in commit order
+/// even if a clock steps back or replicas' clocks disagree.
+store::Assigned AssignNext(pg::Connection& w, std::string_view serial, bool versioned);
+
 /// Advisory lock keys ("magcal" in ASCII, then a number), scoped to the database.
 inline constexpr std::int64_t kMigrationLockKey = 0x6d616763616c0001;
 inline constexpr std::int64_t kWriteLockKey = 0x6d616763616c0002;

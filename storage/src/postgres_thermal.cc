@@ -1,8 +1,6 @@
 // PostgresStore: thermal parameter sets (docs/spec/api.md §10), the queries of
 // sqlite_thermal.cc in PostgreSQL's dialect.
 
-#include <algorithm>
-
 #include "magcal/common/digest.h"
 #include "postgres_store_internal.h"
 #include "store_rows.h"
@@ -15,8 +13,6 @@ using pg::Connection;
 using pg::Params;
 using pg::Result;
 
-constexpr const char* kLastStoredTime = MAGCAL_LAST_CREATED;
-constexpr const char* kLatestVersion = MAGCAL_MAX_VERSION("$1");
 constexpr const char* kPlateauSeq =
     "SELECT seq FROM calibrations WHERE id = $1 AND serial = $2 AND status = 'accepted'";
 constexpr const char* kInsertThermal =
@@ -44,30 +40,13 @@ std::vector<std::int64_t> PlateauSeqs(Connection& w, const store::NewThermalSet&
   return seqs;
 }
 
-store::Assigned Assign(Connection& w, const store::NewThermalSet& set) {
-  store::Assigned a;
-  a.id = RandomHex(16);
-  std::int64_t now_us = store::ToUnixMicros(store::Now());
-  if (const Result r = w.Exec(kLastStoredTime, {}, "reading the last stored time"); r.Rows() > 0) {
-    now_us = std::max(now_us, r.Int(0, 0) + 1);
-  }
-  a.created_at = store::FromUnixMicros(now_us);
-  const Result r =
-      w.Exec(kLatestVersion, Params().Text(set.serial), "reading the serial's latest version");
-  a.version = r.OptionalInt(0, 0).value_or(0) + 1;
-  return a;
-}
-
 std::int64_t InsertThermal(Connection& w, const store::NewThermalSet& t, const store::Assigned& a,
                            const store::RenderedThermalSet& r) {
   Params p;
   p.Text(a.id).Text(t.serial).Int(*a.version).Int(store::ToUnixMicros(a.created_at));
   p.Text(r.parameter_digest).Text(r.temperature).Text(r.document).Text(t.request);
   p.Text(t.parameters.unit);
-  for (int row = 0; row < 3; ++row) {
-    for (int k = 0; k < 3; ++k) p.Real(t.parameters.model.matrix(row, k));
-  }
-  for (int row = 0; row < 3; ++row) p.Real(t.parameters.model.offset(row));
+  rows::ForEachParameter(t.parameters.model, [&p](double v) { p.Real(v); });
   return w.Exec(kInsertThermal, p, "storing a thermal set").Int(0, 0);
 }
 
@@ -78,7 +57,7 @@ store::ThermalSetRecord PostgresStore::AddThermalSet(const store::NewThermalSet&
   ValidateThermalSet(set);
   return Write<store::ThermalSetRecord>([&](Connection& w) {
     const std::vector<std::int64_t> plateaus = PlateauSeqs(w, set);
-    const store::Assigned assigned = Assign(w, set);
+    const store::Assigned assigned = AssignNext(w, set.serial, true);
     store::RenderedThermalSet rendered;
     if (render) rendered = render(set, assigned);
     const std::int64_t seq = InsertThermal(w, set, assigned, rendered);

@@ -108,10 +108,8 @@ void InsertCalibrationRow(Connection& w, const store::NewCalibration& c,
       .BindText(20, rendered.parameter_digest)
       .BindText(21, rendered.document)
       .BindText(22, c.parameters.unit);
-  for (int r = 0; r < 3; ++r) {
-    for (int k = 0; k < 3; ++k) st.Bind(23 + 3 * r + k, c.parameters.model.matrix(r, k));
-  }
-  for (int r = 0; r < 3; ++r) st.Bind(32 + r, c.parameters.model.offset(r));
+  int column = 23;
+  rows::ForEachParameter(c.parameters.model, [&](double v) { st.Bind(column++, v); });
   st.Run();
 }
 
@@ -146,6 +144,24 @@ void InsertStationRunRow(Connection& w, std::int64_t seq, const store::NewCalibr
 }
 
 }  // namespace
+
+store::Assigned AssignNext(Connection& w, std::string_view serial, bool versioned) {
+  store::Assigned assigned;
+  assigned.id = RandomHex(16);
+  std::int64_t now_us = store::ToUnixMicros(store::Now());
+  {
+    Statement st = w.Prepare(kLastCreated);
+    if (st.Step()) now_us = std::max(now_us, st.Int(0) + 1);
+  }
+  assigned.created_at = store::FromUnixMicros(now_us);
+  if (versioned) {
+    Statement st = w.Prepare(kMaxVersion);
+    st.BindText(1, serial);
+    st.Step();
+    assigned.version = (st.IsNull(0) ? 0 : st.Int(0)) + 1;
+  }
+  return assigned;
+}
 
 std::optional<store::EncodedSamples> SqliteStore::EncodeSamples(
     std::string_view bytes, std::string_view content_encoding,
@@ -183,23 +199,8 @@ store::AddCalibrationResult SqliteStore::AddCalibration(
     }
   }
 
-  // Assign id, time and version. created_at strictly increases in commit order even if the
-  // system clock steps back, so `updated_since` polling never misses a later commit.
-  store::Assigned assigned;
-  assigned.id = RandomHex(16);
-  std::int64_t now_us = store::ToUnixMicros(store::Now());
-  {
-    Statement st = w.Prepare(kLastCreated);
-    if (st.Step()) now_us = std::max(now_us, st.Int(0) + 1);
-  }
-  assigned.created_at = store::FromUnixMicros(now_us);
-  if (accepted) {
-    Statement st = w.Prepare(kMaxVersion);
-    st.BindText(1, calibration.serial);
-    st.Step();
-    assigned.version = (st.IsNull(0) ? 0 : st.Int(0)) + 1;
-  }
-
+  const store::Assigned assigned = AssignNext(w, calibration.serial, accepted);
+  const std::int64_t now_us = store::ToUnixMicros(assigned.created_at);
   store::RenderedCalibration rendered;
   if (render) rendered = render(calibration, assigned);
 

@@ -12,6 +12,7 @@
 #include <string_view>
 #include <unordered_map>
 
+#include "magcal/store/records.h"
 #include "magcal/store/storage_error.h"
 
 namespace magcal::storage {
@@ -126,5 +127,11 @@ class Transaction {
   Connection& connection_;
   bool done_ = false;
 };
+
+/// Id, time and (when `versioned`) the next version of `serial`'s one sequence (calibrations
+/// and thermal sets), read on the writer inside its transaction (sqlite_calibrations.cc).
+/// created_at strictly increases in commit order even if the system clock steps back, so
+/// `updated_since` polling never misses a later commit.
+store::Assigned AssignNext(Connection& w, std::string_view serial, bool versioned);
 
 }  // namespace magcal::storage

@@ -1,8 +1,6 @@
 // SqliteStore: thermal parameter sets (docs/spec/api.md §10). A thermal set takes the next
 // version of its serial's one sequence and becomes its current set, in one transaction.
 
-#include <algorithm>
-
 #include "magcal/common/digest.h"
 #include "magcal/storage/sqlite_store.h"
 #include "reader_lease.h"
@@ -14,8 +12,6 @@
 namespace magcal::storage {
 namespace {
 
-constexpr const char* kLastStoredTime = MAGCAL_LAST_CREATED;
-constexpr const char* kLatestVersion = MAGCAL_MAX_VERSION("?1");
 constexpr const char* kPlateauSeq =
     "SELECT seq FROM calibrations WHERE id = ?1 AND serial = ?2 AND status = 'accepted'";
 constexpr const char* kInsertThermal =
@@ -56,10 +52,8 @@ std::int64_t InsertThermalRow(Connection& w, const store::NewThermalSet& t,
       .BindText(7, r.document)
       .BindText(8, t.request)
       .BindText(9, t.parameters.unit);
-  for (int row = 0; row < 3; ++row) {
-    for (int k = 0; k < 3; ++k) st.Bind(10 + 3 * row + k, t.parameters.model.matrix(row, k));
-  }
-  for (int row = 0; row < 3; ++row) st.Bind(19 + row, t.parameters.model.offset(row));
+  int column = 10;
+  rows::ForEachParameter(t.parameters.model, [&](double v) { st.Bind(column++, v); });
   st.Run();
   return sqlite3_last_insert_rowid(w.handle());
 }
@@ -73,20 +67,8 @@ store::ThermalSetRecord SqliteStore::AddThermalSet(const store::NewThermalSet& s
   Connection& w = *writer_;
   Transaction tx(w, Transaction::Mode::kImmediate);
   const std::vector<std::int64_t> plateaus = PlateauSeqs(w, set);
-  store::Assigned assigned;
-  assigned.id = RandomHex(16);
-  std::int64_t now_us = store::ToUnixMicros(store::Now());
-  {
-    Statement st = w.Prepare(kLastStoredTime);
-    if (st.Step()) now_us = std::max(now_us, st.Int(0) + 1);
-  }
-  assigned.created_at = store::FromUnixMicros(now_us);
-  {
-    Statement st = w.Prepare(kLatestVersion);
-    st.BindText(1, set.serial);
-    st.Step();
-    assigned.version = (st.IsNull(0) ? 0 : st.Int(0)) + 1;
-  }
+  const store::Assigned assigned = AssignNext(w, set.serial, true);
+  const std::int64_t now_us = store::ToUnixMicros(assigned.created_at);
   store::RenderedThermalSet rendered;
   if (render) rendered = render(set, assigned);
   const std::int64_t seq = InsertThermalRow(w, set, assigned, rendered);

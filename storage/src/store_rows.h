@@ -83,6 +83,15 @@ namespace magcal::storage::rows {
 /// The columns of MAGCAL_CALIBRATION_COLUMNS.
 inline constexpr int kCalibrationColumnCount = 34;
 
+/// Calls `f` with M row by row, then c: the order of the parameter columns.
+template <typename F>
+void ForEachParameter(const SensorModel& model, F&& f) {
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) f(model.matrix(r, k));
+  }
+  for (int r = 0; r < 3; ++r) f(model.offset(r));
+}
+
 template <typename Row>
 store::ParameterSet ReadParameters(const Row& row, int col) {
   store::ParameterSet p;

@@ -18,7 +18,7 @@ if(TARGET magcal-server)
     LIBS magcal_test_support magcal::clients magcal::wire)
   # Signed parameter sets (docs/spec/api.md §6.4): served, cached, exported, synced, rotated.
   magcal_add_test(clients_signature_test SOURCES signature_test.cc
-    LIBS magcal_test_support magcal::clients magcal::wire magcal::sim nlohmann_json::nlohmann_json)
+    LIBS magcal_test_support magcal::clients magcal::wire nlohmann_json::nlohmann_json)
 endif()
 
 # `magcal --version`: the release version and the revision, one line, nothing else.

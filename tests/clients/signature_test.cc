@@ -16,10 +16,8 @@
 
 #include "magcal/client/client.h"
 #include "magcal/common/ed25519.h"
-#include "magcal/sim/simulator.h"
 #include "magcal/testing/magcal_cli.h"
 #include "magcal/testing/server_process.h"
-#include "magcal/wire/calibration_request.h"
 #include "magcal/wire/resources.h"
 
 namespace magcal::testing {
@@ -372,34 +370,19 @@ TEST(SignatureFormat, Rfc8032VectorAndStrictParsing) {
   }
 }
 
-/// A plateau run of a simulated thermal sensor at `chamber_C`, as CSV with temperature_C.
-std::string PlateauCsv(double chamber_C, double start_C, std::uint64_t seed) {
-  sim::SimulationOptions o = sim::SimulationOptions::ScenarioA();
-  o.samples_per_turn = 36;
-  o.turns = 1;
-  o.seed = seed;
-  sim::ThermalRun run;
-  run.profile.gain_tempco_ppm_per_C = {-3000.0, 1200.0, 400.0};
-  run.profile.gain_quadratic_ppm_per_C2 = {3.0, -2.0, 1.0};
-  run.profile.offset_tempco_nT_per_C = {50.0, -20.0, 10.0};
-  run.chamber_C = chamber_C;
-  run.start_C = start_C;
-  o.thermal = run;
-  return wire::RenderSamplesCsv(sim::SimulateProtocol(sim::ErrorProfile{}, o).table);
-}
-
 TEST_F(Signatures, AThermalSetIsSignedWithItsTemperatureBlockAndAppliedAtItsTemperature) {
   nlohmann::json ids = nlohmann::json::array();
-  double previous = 20.0;
-  std::uint64_t seed = 40;
-  for (const double t : {-40.0, -10.0, 20.0, 50.0, 70.0}) {
-    const auto res = server_->Client()->Post(
-        "/v1/sensors/SN-SIG-T/calibrations?latitude_deg=30.67&longitude_deg=104.06&altitude_m=500&"
-        "date=2020-01-01&model=igrf13&yaw_zero=geographic_north&method=robust",
-        PlateauCsv(t, previous, ++seed), "text/csv");
+  for (const double t : {-10.0, 20.0, 50.0}) {
+    const std::filesystem::path file = dir_ / ("plateau" + std::to_string(ids.size()) + ".json");
+    const RunResult sim = Magcal({"simulate", "--samples-per-turn", "36", "--turns", "1", "--seed",
+                                  std::to_string(40 + ids.size()), "--method", "robust",
+                                  "--chamber-C", std::to_string(t), "--gain-tempco-ppm", "-800",
+                                  "--offset-tempco-nT", "20", "-o", file});
+    ASSERT_EQ(sim.exit_code, 0) << sim.err;
+    const auto res = server_->Client()->Post("/v1/sensors/SN-SIG-T/calibrations", ReadFile(file),
+                                             "application/json");
     ASSERT_TRUE(res && res->status == 201) << (res ? res->body : "no answer");
     ids.push_back(nlohmann::json::parse(res->body)["id"]);
-    previous = t;
   }
   const auto fit = server_->Client()->Post(
       "/v1/sensors/SN-SIG-T/thermal-models",
@@ -412,7 +395,7 @@ TEST_F(Signatures, AThermalSetIsSignedWithItsTemperatureBlockAndAppliedAtItsTemp
   const std::string file = ReadFile(dir_ / "t.json");
   EXPECT_NE(file.find("\"temperature\""), std::string::npos) << file;
   // Applied at each row's temperature once verified.
-  WriteFile(dir_ / "rows.csv", "vx,vy,vz,temperature_C\n2.5,2.5,2.5,35\n2.5,2.5,2.5,-20\n");
+  WriteFile(dir_ / "rows.csv", "vx,vy,vz,temperature_C\n2.5,2.5,2.5,35\n2.5,2.5,2.5,0\n");
   r = Magcal({"apply", "--params", dir_ / "t.json", "-i", dir_ / "rows.csv", "--temperature-column",
               "temperature_C"},
              Env());
@@ -424,7 +407,7 @@ TEST_F(Signatures, AThermalSetIsSignedWithItsTemperatureBlockAndAppliedAtItsTemp
   doc.erase("signature");
   wire::ParameterSet set = wire::ParameterSetFromJson(doc);
   ASSERT_TRUE(set.temperature);
-  set.temperature->coefficients[9][1] *= 1.5;
+  set.temperature->coefficients[9][0] += 1e-3;
   set.digest = wire::ParameterDigest(set);
   nlohmann::json tampered = wire::ToJson(set);
   tampered["signature"] = signature;

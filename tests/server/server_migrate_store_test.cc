@@ -161,6 +161,15 @@ class MigrateStore : public ::testing::Test {
   [[nodiscard]] RunResult Migrate() const {
     return RunServerCommand({"migrate-store", "--from", db_, "--to", target_});
   }
+  /// One SQL script on the source file, by a connection of the test's own (the store's
+  /// triggers still apply unless it drops them).
+  int ExecOnSource(const char* sql) const {
+    sqlite3* handle = nullptr;
+    if (sqlite3_open(db_.c_str(), &handle) != SQLITE_OK) return SQLITE_CANTOPEN;
+    const int rc = sqlite3_exec(handle, sql, nullptr, nullptr, nullptr);
+    sqlite3_close(handle);
+    return rc;
+  }
 
   std::string target_, db_, admin_, station_, reader_;
   TempDir dir_{"magcal-migrate"};
@@ -264,14 +273,9 @@ TEST_F(MigrateStore, ASecondMigrationIntoTheNowNonEmptyTargetFailsAndChangesNoth
 // means) fails after the others were inserted, and the target keeps none of them.
 TEST_F(MigrateStore, AFailureHalfwayLeavesTheTargetEmpty) {
   ASSERT_NO_FATAL_FAILURE(StoreOnSqlite());
-  sqlite3* handle = nullptr;
-  ASSERT_EQ(sqlite3_open(db_.c_str(), &handle), SQLITE_OK);
-  const int rc = sqlite3_exec(handle,
-                              "DROP TRIGGER raw_samples_are_never_deleted; DELETE FROM raw_samples "
-                              "WHERE calibration_seq = (SELECT max(seq) FROM calibrations)",
-                              nullptr, nullptr, nullptr);
-  sqlite3_close(handle);
-  ASSERT_EQ(rc, SQLITE_OK);
+  ASSERT_EQ(ExecOnSource("DROP TRIGGER raw_samples_are_never_deleted; DELETE FROM raw_samples "
+                         "WHERE calibration_seq = (SELECT max(seq) FROM calibrations)"),
+            SQLITE_OK);
   const RunResult m = Migrate();
   EXPECT_NE(m.exit_code, 0);
   EXPECT_NE(m.err.find("has no raw samples for calibration " + ids_.back()), std::string::npos)
@@ -295,18 +299,14 @@ TEST_F(MigrateStore, AFailureHalfwayLeavesTheTargetEmpty) {
 // before the target is touched, rather than copied without the sensor's current version.
 TEST_F(MigrateStore, ASourceWithAThermalSetIsRefusedAndTheTargetKeepsNothing) {
   ASSERT_NO_FATAL_FAILURE(StoreOnSqlite());
-  sqlite3* handle = nullptr;
-  ASSERT_EQ(sqlite3_open(db_.c_str(), &handle), SQLITE_OK);
-  const int rc = sqlite3_exec(
-      handle,
-      "INSERT INTO thermal_sets (id, serial, version, created_us, unit, m11, m12, m13, m21, m22, "
-      "m23, m31, m32, m33, c1, c2, c3, parameter_digest, temperature, document, request) SELECT "
-      "'t' || id, serial, version + 100, created_us + 1, unit, m11, m12, m13, m21, m22, m23, m31, "
-      "m32, m33, c1, c2, c3, parameter_digest, '{}', '{}', '{}' FROM calibrations WHERE version "
-      "IS NOT NULL ORDER BY seq DESC LIMIT 1",
-      nullptr, nullptr, nullptr);
-  sqlite3_close(handle);
-  ASSERT_EQ(rc, SQLITE_OK);
+  ASSERT_EQ(
+      ExecOnSource(
+          "INSERT INTO thermal_sets (id, serial, version, created_us, unit, m11, m12, m13, m21, "
+          "m22, m23, m31, m32, m33, c1, c2, c3, parameter_digest, temperature, document, request) "
+          "SELECT 't' || id, serial, version + 100, created_us + 1, unit, m11, m12, m13, m21, m22, "
+          "m23, m31, m32, m33, c1, c2, c3, parameter_digest, '{}', '{}', '{}' FROM calibrations "
+          "WHERE version IS NOT NULL ORDER BY seq DESC LIMIT 1"),
+      SQLITE_OK);
   const RunResult m = Migrate();
   EXPECT_NE(m.exit_code, 0);
   EXPECT_NE(m.err.find("1 thermal parameter sets, which migrate-store does not copy yet"),

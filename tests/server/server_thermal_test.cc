@@ -25,6 +25,26 @@ const char* kQuery =
     "?latitude_deg=30.67&longitude_deg=104.06&altitude_m=500&date=2020-01-01&model=igrf13&"
     "yaw_zero=geographic_north&method=robust";
 
+/// A reduced run of the thermal sensor: a plateau at `chamber_C` after `start_C`, or a plain
+/// run without one.
+sim::SimulationOptions PlateauOptions(std::optional<double> chamber_C, double start_C,
+                                      std::uint64_t seed) {
+  sim::SimulationOptions o = sim::SimulationOptions::ScenarioA();
+  o.samples_per_turn = 36;
+  o.turns = 1;
+  o.seed = seed;
+  if (chamber_C) {
+    sim::ThermalRun run;
+    run.profile.gain_tempco_ppm_per_C = {-3000.0, 1200.0, 400.0};
+    run.profile.gain_quadratic_ppm_per_C2 = {3.0, -2.0, 1.0};
+    run.profile.offset_tempco_nT_per_C = {50.0, -20.0, 10.0};
+    run.chamber_C = *chamber_C;
+    run.start_C = start_C;
+    o.thermal = run;
+  }
+  return o;
+}
+
 class ThermalModels : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -44,19 +64,7 @@ class ThermalModels : public ::testing::Test {
   /// One plateau run of the sensor posted as CSV; its calibration id ("" on failure).
   static std::string Submit(const std::string& serial, std::optional<double> chamber_C,
                             double start_C, std::uint64_t seed, const std::string& extra = "") {
-    sim::SimulationOptions o = sim::SimulationOptions::ScenarioA();
-    o.samples_per_turn = 36;
-    o.turns = 1;
-    o.seed = seed;
-    if (chamber_C) {
-      sim::ThermalRun run;
-      run.profile.gain_tempco_ppm_per_C = {-3000.0, 1200.0, 400.0};
-      run.profile.gain_quadratic_ppm_per_C2 = {3.0, -2.0, 1.0};
-      run.profile.offset_tempco_nT_per_C = {50.0, -20.0, 10.0};
-      run.chamber_C = *chamber_C;
-      run.start_C = start_C;
-      o.thermal = run;
-    }
+    const sim::SimulationOptions o = PlateauOptions(chamber_C, start_C, seed);
     const std::string csv =
         wire::RenderSamplesCsv(sim::SimulateProtocol(sim::ErrorProfile{}, o).table);
     auto res = server_->Client()->Post("/v1/sensors/" + serial + "/calibrations" + kQuery + extra,
@@ -217,18 +225,8 @@ TEST_F(ThermalModels, UnusablePlateausAre422NamingTheCalibration) {
 
 /// The JSON body (docs/spec/api.md §3.1) of one plateau run of the thermal sensor.
 std::string PlateauBody(double chamber_C, double start_C, std::uint64_t seed) {
-  sim::SimulationOptions o = sim::SimulationOptions::ScenarioA();
-  o.samples_per_turn = 36;
-  o.turns = 1;
-  o.seed = seed;
-  sim::ThermalRun run;
-  run.profile.gain_tempco_ppm_per_C = {-3000.0, 1200.0, 400.0};
-  run.profile.gain_quadratic_ppm_per_C2 = {3.0, -2.0, 1.0};
-  run.profile.offset_tempco_nT_per_C = {50.0, -20.0, 10.0};
-  run.chamber_C = chamber_C;
-  run.start_C = start_C;
-  o.thermal = run;
-  return CalibrationBody(sim::SimulateProtocol(sim::ErrorProfile{}, o));
+  return CalibrationBody(
+      sim::SimulateProtocol(sim::ErrorProfile{}, PlateauOptions(chamber_C, start_C, seed)));
 }
 
 TEST_F(ThermalModels, OnePostWithEveryPlateauEndsInTheSameModelAsTheTwoStepRoute) {

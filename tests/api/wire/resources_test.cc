@@ -22,13 +22,19 @@ TEST(ParameterSet, CompensationMatrixIsTheInverse) {
   EXPECT_TRUE((s.compensation_matrix * s.matrix).isApprox(Matrix3::Identity(), 1e-12));
 }
 
-TEST(ParameterSet, CanonicalJsonIsExactlyTheDocumentedForm) {
+/// The set of the documented canonical form (no digest needed).
+ParameterSet CanonicalSample() {
   ParameterSet s;
   s.serial = "S1";
   s.version = 2;
   s.unit = "V";
   s.matrix = Matrix3::Identity() * 0.5;
   s.offset = Vector3(1.0, -0.000125, 1e-5);
+  return s;
+}
+
+TEST(ParameterSet, CanonicalJsonIsExactlyTheDocumentedForm) {
+  const ParameterSet s = CanonicalSample();
   EXPECT_EQ(
       CanonicalParameterJson(s),
       R"({"matrix":[[0.5,0.0,0.0],[0.0,0.5,0.0],[0.0,0.0,0.5]],"offset":[1.0,-0.000125,1e-05],)"
@@ -71,12 +77,7 @@ ThermalBlock SampleBlock() {
 }
 
 TEST(ParameterSet, ThermalCanonicalJsonHoldsTheTemperatureBlockBetweenSerialAndUnit) {
-  ParameterSet s;
-  s.serial = "S1";
-  s.version = 2;
-  s.unit = "V";
-  s.matrix = Matrix3::Identity() * 0.5;
-  s.offset = Vector3(1.0, -0.000125, 1e-5);
+  ParameterSet s = CanonicalSample();
   const std::string flat = CanonicalParameterJson(s);
   s.temperature = SampleBlock();
   s.temperature->coefficients.assign(12, {0.0, 0.0});
