@@ -136,6 +136,40 @@ void BM_ReadCurrentParameters(benchmark::State& state) {
 }
 BENCHMARK(BM_ReadCurrentParameters);
 
+// The same read when every sensor's current set is a thermal one (docs/spec/api.md §10): the
+// thermal_sets row named by the sensor's current version instead of its calibration.
+void BM_ReadCurrentThermalParameters(benchmark::State& state) {
+  TempDb db;
+  auto s = SqliteStore::Open({db.path(), 2, 10000});
+  constexpr int kSensors = 200;
+  std::vector<std::string> serials;
+  for (int i = 0; i < kSensors; ++i) {
+    serials.push_back("SN-" + std::to_string(i));
+    store::NewThermalSet t;
+    t.serial = serials.back();
+    for (int v = 0; v < 3; ++v) {
+      const auto added =
+          s->AddCalibration(Calibration(t.serial, "segment,vx\n0,2.5\n"), Render, std::nullopt);
+      t.plateau_ids.push_back(added.calibration.id);
+      t.parameters = added.calibration.parameters;
+    }
+    t.request = "{}";
+    s->AddThermalSet(t, [](const store::NewThermalSet&, const store::Assigned& a) {
+      return store::RenderedThermalSet{"{}", "{\"t0_C\":20}", "sha256:" + a.id};
+    });
+  }
+  std::size_t i = 0;
+  for (auto _ : state) {
+    auto p = s->FindCurrentParameters(serials[i++ % serials.size()]);
+    if (!p || p->version != 4 || p->temperature.empty()) {
+      state.SkipWithError("wrong current parameter set");
+    }
+    benchmark::DoNotOptimize(p);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_ReadCurrentThermalParameters);
+
 // ---------------------------------------------------------------- the raw-sample codec
 
 // The body magcal-http-make-body writes with 2 repetitions (paper_protocol_body.h): kJson
