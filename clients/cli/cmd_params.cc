@@ -39,6 +39,7 @@ ExitCode Run(const ParamsOptions& o, const GlobalOptions& global) {
   }
   std::string text;
   if (o.format == "csv") {
+    RefuseThermalInCsv(result.set);
     text = ParametersCsvHeader() + ParametersCsvRow(result.set);
   } else if (o.format == "c-header") {
     text = ParametersCHeader(result.set);

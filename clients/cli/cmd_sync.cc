@@ -56,6 +56,12 @@ ExitCode Run(const SyncOptions& o, const GlobalOptions& global) {
     WriteOutput(base.string() + ".json", wire::SignedFileText(item.document, item.signature));
     if (o.c_headers) WriteOutput(base.string() + ".h", ParametersCHeader(set));
     index += ParametersCsvRow(set);
+    if (set.temperature) {
+      Warn(serial +
+           " is a thermal parameter set: its index.csv row holds M and c at T0 "
+           "only; apply " +
+           serial + ".json at the sensor's temperature");
+    }
   }
   WriteOutput((std::filesystem::path(o.dir) / "index.csv").string(), index);
   Note(global, "synced " + std::to_string(sets.size()) + " parameter sets updated since " +

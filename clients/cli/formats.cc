@@ -23,7 +23,40 @@ std::string CMatrix(const Eigen::Matrix3d& m) {
   return out + "}";
 }
 
+/// A thermal set's block as C definitions (docs/spec/api.md §4.3); "" for any other set.
+std::string CThermal(const wire::ParameterSet& set) {
+  if (!set.temperature) return "";
+  const wire::ThermalBlock& t = *set.temperature;
+  const std::string width = std::to_string(t.order + 1);
+  std::string out =
+      "/* A thermal set: parameter i (m11 m12 m13 m21 m22 m23 m31 m32 m33 c1 c2 c3) at the sensor\n"
+      " * temperature T is sum over k of MAGCAL_THERMAL_COEFFICIENTS[i][k] * (T - MAGCAL_T0_C)^k,\n"
+      " * valid over [MAGCAL_TEMPERATURE_MIN_C, MAGCAL_TEMPERATURE_MAX_C] only (do not\n"
+      " * extrapolate); MAGCAL_MATRIX and MAGCAL_OFFSET are its value at T0. */\n";
+  out += "#define MAGCAL_THERMAL 1\n";
+  out += "#define MAGCAL_T0_C " + FormatShortest(t.t0_C) + "\n";
+  out += "#define MAGCAL_TEMPERATURE_MIN_C " + FormatShortest(t.min_C) + "\n";
+  out += "#define MAGCAL_TEMPERATURE_MAX_C " + FormatShortest(t.max_C) + "\n";
+  out += "#define MAGCAL_THERMAL_ORDER " + std::to_string(t.order) + "\n";
+  out += "static const double MAGCAL_THERMAL_COEFFICIENTS[12][" + width + "] = {";
+  for (std::size_t i = 0; i < t.coefficients.size(); ++i) {
+    out += i == 0 ? "{" : ",\n    {";
+    for (std::size_t k = 0; k < t.coefficients[i].size(); ++k) {
+      out += (k == 0 ? "" : ", ") + FormatShortest(t.coefficients[i][k]);
+    }
+    out += "}";
+  }
+  return out + "};\n\n";
+}
+
 }  // namespace
+
+void RefuseThermalInCsv(const wire::ParameterSet& set) {
+  if (!set.temperature) return;
+  BadInput(set.serial + " version " + std::to_string(set.version) +
+           " is a thermal parameter set: a CSV row carries M and c only, not their temperature "
+           "coefficients; use --format json (magcal apply --temperature-column) or c-header");
+}
 
 std::string ParametersCsvHeader() {
   return "serial,version,calibration_id,created_at,unit,m11,m12,m13,m21,m22,m23,m31,m32,m33,c1,"
@@ -67,6 +100,7 @@ std::string ParametersCHeader(const wire::ParameterSet& set) {
       "/* nT per output unit: the inverse of MAGCAL_MATRIX */\n"
       "static const double MAGCAL_COMPENSATION_MATRIX[3][3] = " +
       CMatrix(set.compensation_matrix) + ";\n\n";
+  out += CThermal(set);
   out += "#endif /* " + guard + " */\n";
   return out;
 }

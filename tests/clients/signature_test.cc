@@ -401,6 +401,19 @@ TEST_F(Signatures, AThermalSetIsSignedWithItsTemperatureBlockAndAppliedAtItsTemp
              Env());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 3) << r.out;
+  // A C header carries the block; a CSV row cannot, so it is refused.
+  r = Magcal({"params", "SN-SIG-T", "--format", "c-header"}, Env());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("#define MAGCAL_THERMAL 1\n#define MAGCAL_T0_C 20\n"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("static const double MAGCAL_THERMAL_COEFFICIENTS[12]["), std::string::npos)
+      << r.out;
+  r = Magcal({"params", "SN-SIG-A", "--format", "c-header"}, Env());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out.find("MAGCAL_THERMAL"), std::string::npos) << r.out;
+  r = Magcal({"--quiet", "params", "SN-SIG-T", "--format", "csv"}, Env());
+  EXPECT_EQ(r.exit_code, 2);
+  ExpectOneErrorLine(r, "is a thermal parameter set: a CSV row carries M and c only");
   // A changed coefficient with a digest made to match: the signature still refuses it.
   nlohmann::json doc = nlohmann::json::parse(file);
   const std::string signature = doc["signature"].get<std::string>();
