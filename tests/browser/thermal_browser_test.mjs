@@ -1,4 +1,4 @@
-// The sensor page of a sensor whose current parameter set is a thermal one (docs/spec/api.md
+// The sensor page (and a plateau's report page) of a sensor whose current parameter set is a thermal one (docs/spec/api.md
 // §4.3, §10; model.md §18) in a real browser: Debian's chromium, headless, driven by
 // playwright-core (api/web/node_modules), against the real magcal-server. Three chamber
 // plateaus of `magcal simulate --chamber-C` are posted in one body to
@@ -78,6 +78,18 @@ try {
     const slope = (gain[0].data[1].y - gain[0].data[0].y) / (gain[0].data[1].x - gain[0].data[0].x);
     assert.ok(Math.abs(nearest.y - slope * (nearest.x - 20) - t0) <= 1e-3 * t0, `curve at T0 ${nearest.y} vs ${t0}`);
     await page.screenshot({ path: path.join(OUT, 'sensor-thermal.png'), fullPage: true });
+    await page.close();
+  });
+  await check('report page of a plateau: its parameters against temperature among the other plateaus', async () => {
+    const page = await run.open(base, '/calibrations/' + model.calibrations[1]);
+    assert.match(await page.textContent('#thermal-note'), new RegExp(`plateau 2 of 3 of the thermal model that issued version ${set.version}`));
+    const charts = await run.chartData(page);
+    for (const id of ['thermal-gain', 'thermal-hard_iron', 'thermal-nonorth', 'thermal-misalign']) {
+      assert.ok(charts[id], id);
+      assert.equal(charts[id].length, 9, id);
+      assert.deepEqual(charts[id][1].data.map((p) => p.x), cals.map((c) => c.temperature.mean_C), id);
+    }
+    await page.screenshot({ path: path.join(OUT, 'report-thermal.png'), fullPage: true });
     await page.close();
   });
   await check('no request left 127.0.0.1', async () => assert.deepEqual(run.outside, []));

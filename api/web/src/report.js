@@ -205,9 +205,29 @@
   window.addEventListener('afterprint', () => resolution(false));
   performance.mark('magcal-charts');
   window.magcalReport = { calibration: cal, figures: fig, loadedMs: performance.now() - t0, layoutMs, chartMs };
+  // A plateau of the thermal model that issued the sensor's current set (docs/spec/api.md §10):
+  // its parameters against temperature, this plateau among the others. Not in a saved file.
+  if (!embedded && cal.temperature && cal.status === 'accepted') {
+    try { await thermalSection(); } catch (e) { main.append(el('p', { class: 'muted' }, 'Thermal model not shown: ' + e.message)); }
+  }
   ready(main);
 
   // ---------------------------------------------------------------- helpers
+  async function thermalSection() {
+    const set = await api('/v1/sensors/' + encodeURIComponent(cal.serial) + '/parameters');
+    if (!set.temperature) return;
+    const model = await api('/v1/thermal-models/' + encodeURIComponent(set.calibration_id));
+    const k = model.calibrations.indexOf(cal.id);
+    if (k < 0) return;
+    const plateaus = await Promise.all(model.calibrations.map((p) => (p === cal.id ? cal : api('/v1/calibrations/' + encodeURIComponent(p)))));
+    const box = el('div', { class: 'charts', id: 'thermal' });
+    main.append(el('h2', {}, 'Parameters against temperature'),
+      el('p', { class: 'muted', id: 'thermal-note' }, `This calibration (mean ${fmt(cal.temperature.mean_C, 4)} °C) is plateau ${k + 1} of ` +
+        `${plateaus.length} of the thermal model that issued version ${set.version}, the sensor's current parameter set: ` +
+        'each point is a plateau with its expanded uncertainty U (k = 2); the line is the fitted model over its range.'), box);
+    Magcal.thermalCharts(box, set, plateaus.filter((c) => c.temperature));
+  }
+
   function modelName(source) {
     const names = { igrf14: 'IGRF-14 (International Geomagnetic Reference Field, 14th generation, IAGA 2024)',
       igrf13: 'IGRF-13 (13th generation, IAGA 2019)', wmm2025: 'WMM2025 (World Magnetic Model 2025, NOAA NCEI / BGS)',

@@ -5,41 +5,6 @@
 // the plateau calibrations' estimates with their U bars and the fitted model's curve.
 'use strict';
 
-/** θ(T) of a thermal block as M and c (docs/spec/model.md §18.6a). */
-function thermalModelAt(t, T) {
-  const theta = t.coefficients.map((row) => row.reduce((sum, a, k) => sum + a * Math.pow(T - t.t0_C, k), 0));
-  return { M: [theta.slice(0, 3), theta.slice(3, 6), theta.slice(6, 9)], c: theta.slice(9, 12) };
-}
-
-/** The charts of each derived parameter against temperature, into `box`. */
-function thermalCharts(box, params, plateaus, groups, colors) {
-  const { el, derive, fmt } = Magcal;
-  const t = params.temperature, unit = params.unit;
-  const steps = 40, grid = [];
-  for (let i = 0; i <= steps; i++) grid.push(t.range_C[0] + (t.range_C[1] - t.range_C[0]) * i / steps);
-  const curve = grid.map((T) => { const m = thermalModelAt(t, T); return derive(m.M, m.c, null, unit); });
-  const points = plateaus.map((c) => ({ T: c.temperature.mean_C,
-    d: derive(c.parameters.matrix, c.parameters.offset, c.quality.parameter_std, unit) }));
-  for (const [title, prefix] of groups) {
-    const canvas = el('canvas', { id: 'thermal-' + prefix.replace(/_$/, '') });
-    box.append(el('figure', {}, el('div', { class: 'chart' }, canvas), el('figcaption', {}, title + ' against temperature')));
-    const keys = curve[0].filter((d) => d.key.startsWith(prefix)).map((d) => d.key);
-    const datasets = [];
-    keys.forEach((key, i) => {
-      const name = key.slice(prefix.length), at = (d) => d.find((q) => q.key === key);
-      datasets.push({ type: 'line', label: name + ' fit', borderColor: colors[i], pointRadius: 0,
-        data: grid.map((T, g) => ({ x: T, y: at(curve[g]).value })) });
-      datasets.push({ type: 'line', label: name, showLine: false, borderColor: colors[i], backgroundColor: colors[i],
-        data: points.map((p) => ({ x: p.T, y: at(p.d).value })) });
-      datasets.push({ type: 'bar', label: name + ' ± U', backgroundColor: colors[i] + '66', barThickness: 4,
-        data: points.map((p) => { const q = at(p.d); return { x: p.T, y: q.U === null ? [q.value, q.value] : [q.value - q.U, q.value + q.U] }; }) });
-    });
-    new Chart(canvas, { data: { datasets }, options: { animation: false, maintainAspectRatio: false,
-      scales: { x: { type: 'linear', title: { display: true, text: 'temperature °C' } }, y: { title: { display: true, text: title } } },
-      plugins: { tooltip: { callbacks: { label: (ctx) => ctx.dataset.label + ': ' + (Array.isArray(ctx.raw.y) ? ctx.raw.y.map((v) => fmt(v, 6)).join(' … ') : fmt(ctx.raw.y, 6)) } } } } });
-  }
-}
-
 (async () => {
   const { api, el, table, num, badge, fail, ready, fmt } = Magcal;
   const main = document.getElementById('main');
@@ -111,7 +76,7 @@ function thermalCharts(box, params, plateaus, groups, colors) {
         el('p', { class: 'muted' }, `The thermal model of version ${current.version}: each point is one of its ${plateaus.length} plateau ` +
           'calibrations at its mean temperature, with its expanded uncertainty U (k = 2); the line is the fitted model over its range.'),
         box);
-      thermalCharts(box, current, plateaus, groups, colors);
+      Magcal.thermalCharts(box, current, plateaus);
     }
     ready(main);
   } catch (e) { fail(main, e); }
