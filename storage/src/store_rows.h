@@ -62,12 +62,15 @@
 #define MAGCAL_THERMAL_PLATEAUS_SELECT                                                        \
   "SELECT k.id FROM thermal_set_plateaus p JOIN calibrations k ON k.seq = p.calibration_seq " \
   "WHERE p.thermal_seq = "
-// A sensor's summary: its row, its calibration count and its newest calibration (the largest
-// seq of its serial, from the calibrations_by_serial index); ReadSensorSummary. A WHERE follows.
-#define MAGCAL_SENSOR_SUMMARY                                                        \
-  "SELECT s.serial, s.first_seen_us, s.current_version, s.updated_us, "              \
-  "(SELECT count(*) FROM calibrations c WHERE c.serial = s.serial), "                \
-  "l.id, l.status, l.created_us FROM sensors s LEFT JOIN calibrations l ON l.seq = " \
+// A sensor's summary: its row, its calibration count, its newest calibration (the largest
+// seq of its serial, from the calibrations_by_serial index) and its thermal set count;
+// ReadSensorSummary. A WHERE follows.
+#define MAGCAL_SENSOR_SUMMARY                                           \
+  "SELECT s.serial, s.first_seen_us, s.current_version, s.updated_us, " \
+  "(SELECT count(*) FROM calibrations c WHERE c.serial = s.serial), "   \
+  "l.id, l.status, l.created_us, "                                      \
+  "(SELECT count(*) FROM thermal_sets t WHERE t.serial = s.serial) "    \
+  "FROM sensors s LEFT JOIN calibrations l ON l.seq = "                 \
   "(SELECT max(c.seq) FROM calibrations c WHERE c.serial = s.serial) "
 // An idempotency record with its calibration's id (ReadIdempotency). A WHERE follows.
 #define MAGCAL_IDEMPOTENCY_SELECT                                                             \
@@ -160,7 +163,8 @@ store::SensorSummary ReadSensorSummary(const Row& row) {
   s.serial = row.Text(0);
   s.first_seen = store::FromUnixMicros(row.Int(1));
   s.current_version = row.OptionalInt(2);
-  s.accepted_count = s.current_version.value_or(0);
+  // Versions are one sequence across accepted calibrations and thermal sets.
+  s.accepted_count = s.current_version.value_or(0) - row.Int(8);
   if (const auto updated = row.OptionalInt(3); updated && s.current_version) {
     s.current_created_at = store::FromUnixMicros(*updated);
   }

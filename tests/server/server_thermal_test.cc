@@ -273,6 +273,20 @@ TEST_F(ThermalModels, OnePostWithEveryPlateauEndsInTheSameModelAsTheTwoStepRoute
   }
   EXPECT_EQ(wire::ParseParameterSet(CurrentBody("SN-THERM-B")).temperature,
             wire::ParseParameterSet(CurrentBody("SN-THERM-A")).temperature);
+  // The sensor list counts calibrations, not the thermal set that took version 6.
+  auto sensors = client->Get("/v1/sensors?page_size=1000");
+  ASSERT_TRUE(sensors && sensors->status == 200);
+  const json list = json::parse(sensors->body);
+  bool listed = false;
+  for (const auto& item : list["items"]) {
+    if (item["serial"] != "SN-THERM-B") continue;
+    listed = true;
+    EXPECT_EQ(item["current_version"], 6);
+    EXPECT_EQ(item["calibration_count"], 5);
+    EXPECT_EQ(item["accepted_count"], 5);
+    EXPECT_EQ(item["rejected_count"], 0);
+  }
+  EXPECT_TRUE(listed) << sensors->body;
 }
 
 TEST_F(ThermalModels, AOnePostBodyWithABadPlateauStoresNothingAndNamesIt) {

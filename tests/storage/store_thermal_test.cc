@@ -57,6 +57,9 @@ TEST_P(StoreTest, ThermalSetTakesTheNextVersionAndBecomesCurrent) {
   const auto sensor = store_->FindSensor("A");
   ASSERT_TRUE(sensor);
   EXPECT_EQ(sensor->current_version, 4);
+  EXPECT_EQ(sensor->calibration_count, 4);  // a thermal set is no calibration
+  EXPECT_EQ(sensor->accepted_count, 3);
+  EXPECT_EQ(store_->ListSensors({"", 10}).items.at(0).accepted_count, 3);
   // A calibration after it takes version 5 and is current again; version 4 stays.
   const auto next = Add("A", true, 5).calibration;
   EXPECT_EQ(next.version, 5);

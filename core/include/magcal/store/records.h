@@ -232,8 +232,9 @@ struct SensorSummary {
   Timestamp first_seen;                         ///< created_at of its first calibration
   std::int64_t calibration_count = 0;           ///< accepted and rejected
   std::optional<std::int64_t> current_version;  ///< none while no calibration was accepted
-  /// Accepted calibrations; equals current_version (versions are 1, 2, 3… with no gaps)
-  /// or 0. Rejected ones are calibration_count − accepted_count.
+  /// Accepted calibrations: current_version (versions are 1, 2, 3… with no gaps) less the
+  /// thermal sets, which take versions of the same sequence, or 0. Rejected ones are
+  /// calibration_count − accepted_count.
   std::int64_t accepted_count = 0;
   /// When the current parameter set was stored; none while no calibration was accepted.
   std::optional<Timestamp> current_created_at;
