@@ -306,6 +306,11 @@ TEST_F(ThermalModels, AOnePostBodyWithABadPlateauStoresNothingAndNamesIt) {
   ExpectRefused(server_->Client()->Post("/v1/sensors/SN-THERM-C/thermal-calibrations",
                                         json{{"plateaus", plateaus}}.dump(), "application/json"),
                 400, "/t0_C");
+  // Over 16 MiB: 413 before it is parsed.
+  const std::string huge = "{\"t0_C\": 20, \"plateaus\": [" + std::string(17u << 20, ' ') + "]}";
+  ExpectRefused(server_->Client()->Post("/v1/sensors/SN-THERM-C/thermal-calibrations", huge,
+                                        "application/json"),
+                413, "at most 16 MiB");
   auto none = server_->Client()->Get("/v1/sensors/SN-THERM-C/calibrations");
   ASSERT_TRUE(none);
   EXPECT_EQ(none->status, 404) << none->body;
