@@ -1,6 +1,8 @@
 // POST /v1/sensors/{serial}/thermal-models (docs/spec/api.md §10): a thermal model of the
 // sensor fitted across stored plateau calibrations (docs/spec/model.md §18), answered with
-// its verdict. It is computed, not stored: the parameter set stays the sensor's current one.
+// its verdict. A model that passes is stored as a thermal parameter set, the sensor's next
+// version and its current set (201); one that fails, or any with "dry_run": true, is only
+// answered (200) and the current set stays as it was.
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -10,8 +12,10 @@
 #include "call.h"
 #include "magcal/common/error.h"
 #include "magcal/estimate/thermal_fit.h"
+#include "magcal/store/store.h"
 #include "magcal/wire/resources.h"
 #include "magcal/wire/validation.h"
+#include "thermal_route.h"
 
 namespace magcal::api::detail {
 namespace {
@@ -21,9 +25,8 @@ constexpr std::size_t kMaxPlateaus = 50;
 /// Plateau `k` of the body: a stored, accepted calibration of `serial` with temperatures and
 /// a covariance; every other case is reported at /calibrations/k and yields none.
 std::optional<PlateauCalibration> Plateau(Services& s, const std::string& serial,
-                                          const std::string& id, std::size_t k,
-                                          wire::ErrorCollector& errors) {
-  const std::string at = "/calibrations/" + std::to_string(k);
+                                          const std::string& id, const std::string& at,
+                                          wire::ErrorCollector& errors, std::string& unit) {
   const auto record =
       TimedStore(s, "find_calibration", [&] { return s.store->FindCalibration(id); });
   const char* why = nullptr;
@@ -49,6 +52,12 @@ std::optional<PlateauCalibration> Plateau(Services& s, const std::string& serial
                             serial + " takes its own accepted plateau calibrations.");
     return std::nullopt;
   }
+  if (!unit.empty() && r.parameters.unit != unit) {
+    errors.Unusable(at, "Calibration " + id + " is in " + r.parameters.unit + ", plateau 0 in " +
+                            unit + "; a thermal model takes plateaus of one output unit.");
+    return std::nullopt;
+  }
+  unit = r.parameters.unit;
   PlateauCalibration p;
   p.id = id;
   p.temperature_C = r.temperature->mean_C;
@@ -62,8 +71,9 @@ std::optional<PlateauCalibration> Plateau(Services& s, const std::string& serial
   return p;
 }
 
-/// The body's options (docs/spec/api.md §10), each bad member reported at its pointer.
-ThermalFitOptions OptionsOf(const nlohmann::json& doc, wire::ErrorCollector& errors) {
+}  // namespace
+
+ThermalFitOptions ThermalOptionsOf(const nlohmann::json& doc, wire::ErrorCollector& errors) {
   ThermalFitOptions o;
   auto number = [&](const char* name, double& out) {
     if (!doc.contains(name)) return false;
@@ -99,17 +109,33 @@ ThermalFitOptions OptionsOf(const nlohmann::json& doc, wire::ErrorCollector& err
   return o;
 }
 
-nlohmann::json Columns(const Eigen::Matrix<double, 12, Eigen::Dynamic>& m) {
-  nlohmann::json rows = nlohmann::json::array();
+namespace {
+
+/// The parameter set's `temperature` block of a model (docs/spec/api.md §4.3).
+wire::ThermalBlock BlockOf(const calib::ThermalModel& m) {
+  wire::ThermalBlock b;
+  b.t0_C = m.t0_C;
+  b.min_C = m.min_C;
+  b.max_C = m.max_C;
+  b.order = m.order;
+  b.coefficients.resize(12);
+  b.std.resize(12);
   for (int i = 0; i < 12; ++i) {
-    nlohmann::json row = nlohmann::json::array();
-    for (Eigen::Index k = 0; k < m.cols(); ++k) row.push_back(m(i, k));
-    rows.push_back(std::move(row));
+    for (Eigen::Index k = 0; k < m.coefficients.cols(); ++k) {
+      b.coefficients[static_cast<std::size_t>(i)].push_back(m.coefficients(i, k));
+      b.std[static_cast<std::size_t>(i)].push_back(m.std(i, k));
+    }
   }
-  return rows;
+  return b;
 }
 
 nlohmann::json Vec3(const Eigen::Vector3d& v) { return {v(0), v(1), v(2)}; }
+
+nlohmann::json BlockJson(const calib::ThermalModel& m, const std::string& order_reason) {
+  nlohmann::json out = wire::ToJson(BlockOf(m));
+  out["order_reason"] = order_reason;
+  return out;
+}
 
 nlohmann::json FitJson(const std::string& serial, const ThermalFit& f) {
   nlohmann::json gates = nlohmann::json::array();
@@ -133,13 +159,7 @@ nlohmann::json FitJson(const std::string& serial, const ThermalFit& f) {
   const calib::ThermalModel& m = f.model;
   return {{"serial", serial},
           {"passed", f.passed},
-          {"temperature",
-           {{"t0_C", m.t0_C},
-            {"range_C", {m.min_C, m.max_C}},
-            {"order", m.order},
-            {"order_reason", f.order_reason},
-            {"coefficients", Columns(m.coefficients)},
-            {"std", Columns(m.std)}}},
+          {"temperature", BlockJson(m, f.order_reason)},
           {"tempcos",
            {{"gain_ppm_per_C", Vec3(f.gain_tempco_ppm_per_C)},
             {"offset_nT_per_C", Vec3(f.offset_tempco_nT_per_C)}}},
@@ -149,7 +169,59 @@ nlohmann::json FitJson(const std::string& serial, const ThermalFit& f) {
           {"reasons", f.reasons}};
 }
 
+/// Stores a passing fit as the sensor's next parameter-set version and answers 201 with it.
+void StoreThermalSet(Call& call, const std::string& serial, const ThermalFit& fit,
+                     const std::string& unit, const std::vector<std::string>& ids) {
+  store::NewThermalSet set;
+  set.serial = serial;
+  set.parameters.unit = unit;
+  set.parameters.model = FromParameterVector(fit.model.coefficients.col(0));
+  set.plateau_ids = ids;
+  set.request = call.req.body;
+  const wire::ThermalBlock block = BlockOf(fit.model);
+  const auto render = [&](const store::NewThermalSet& t, const store::Assigned& a) {
+    const wire::ParameterSet p =
+        wire::MakeParameterSet(serial, *a.version, a.id, store::FormatTimestamp(a.created_at), unit,
+                               t.parameters.model.matrix, t.parameters.model.offset, block);
+    nlohmann::json answer = FitJson(serial, fit);
+    answer["id"] = a.id;
+    answer["version"] = *a.version;
+    answer["created_at"] = p.created_at;
+    answer["status"] = "accepted";
+    answer["calibrations"] = t.plateau_ids;
+    answer["parameter_set"] = wire::ToJson(p);
+    return store::RenderedThermalSet{wire::Dump(answer), wire::Dump(wire::ToJson(block)), p.digest};
+  };
+  Services& s = call.services;
+  const store::ThermalSetRecord stored =
+      TimedStore(s, "add_thermal_set", [&] { return s.store->AddThermalSet(set, render); });
+  call.res.set_header("Location", "/v1/sensors/" + serial +
+                                      "/parameters?version=" + std::to_string(stored.version));
+  SendJson(call.res, 201, stored.document);
+}
+
 }  // namespace
+
+void FitAcross(Call& call, const std::string& serial, const std::vector<std::string>& ids,
+               const ThermalFitOptions& options, bool dry_run, const std::string& at) {
+  wire::ErrorCollector errors;
+  std::vector<PlateauCalibration> plateaus;
+  std::string unit;
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    if (auto p = Plateau(call.services, serial, ids[k], at + "/" + std::to_string(k), errors, unit))
+      plateaus.push_back(std::move(*p));
+  }
+  errors.ThrowIfAny();
+  // Fewer than 3 plateaus, plateaus too close, a covariance unusable: 422 naming them.
+  const ThermalFit fit = FitThermalModel(plateaus, options);
+  if (dry_run || !fit.passed) {
+    nlohmann::json answer = FitJson(serial, fit);
+    if (at != "/calibrations") answer["calibrations"] = ids;
+    SendJson(call.res, 200, wire::Dump(answer));
+    return;
+  }
+  StoreThermalSet(call, serial, fit, unit, ids);
+}
 
 void HandleFitThermalModel(Call& call) {
   const std::string serial = call.PathParam(0);
@@ -157,28 +229,43 @@ void HandleFitThermalModel(Call& call) {
   call.state.serial = serial;
   const nlohmann::json doc = JsonBody(call, "{\"calibrations\": [\"<id>\", …], \"t0_C\": 20}");
   wire::ErrorCollector errors;
-  RefuseUnknown(doc, {"calibrations", "t0_C", "order", "sensor_class", "min_plateau_separation_C"},
-                errors);
-  const ThermalFitOptions options = OptionsOf(doc, errors);
+  RefuseUnknown(
+      doc, {"calibrations", "t0_C", "order", "sensor_class", "min_plateau_separation_C", "dry_run"},
+      errors);
+  const ThermalFitOptions options = ThermalOptionsOf(doc, errors);
+  bool dry_run = false;
+  if (doc.contains("dry_run")) {
+    if (doc["dry_run"].is_boolean())
+      dry_run = doc["dry_run"].get<bool>();
+    else
+      errors.Malformed("/dry_run", "dry_run must be true or false.");
+  }
   const nlohmann::json* ids = doc.contains("calibrations") ? &doc["calibrations"] : nullptr;
   if (ids == nullptr || !ids->is_array() || ids->size() > kMaxPlateaus) {
     errors.Malformed("/calibrations", "calibrations must be an array of at most " +
                                           std::to_string(kMaxPlateaus) + " calibration ids.");
   }
   errors.ThrowIfAny();
-  std::vector<PlateauCalibration> plateaus;
+  std::vector<std::string> names;
   for (std::size_t k = 0; k < ids->size(); ++k) {
     if (!(*ids)[k].is_string()) {
       errors.Malformed("/calibrations/" + std::to_string(k), "A calibration id must be a string.");
       continue;
     }
-    if (auto p = Plateau(call.services, serial, (*ids)[k].get<std::string>(), k, errors))
-      plateaus.push_back(std::move(*p));
+    names.push_back((*ids)[k].get<std::string>());
   }
   errors.ThrowIfAny();
-  // Fewer than 3 plateaus, plateaus too close, a covariance unusable: 422 naming them.
-  const ThermalFit fit = FitThermalModel(plateaus, options);
-  SendJson(call.res, 200, wire::Dump(FitJson(serial, fit)));
+  FitAcross(call, serial, names, options, dry_run, "/calibrations");
+}
+
+void HandleGetThermalModel(Call& call) {
+  Services& s = call.services;
+  const std::string id = call.PathParam(0);
+  const auto found = TimedStore(s, "find_thermal_set", [&] { return s.store->FindThermalSet(id); });
+  if (!found) throw Error(ErrorKind::kNotFound, "There is no thermal model with id '" + id + "'.");
+  call.state.serial = found->serial;
+  SendJson(call.res, 200, found->document);
+  call.res.set_header("Cache-Control", "private, max-age=31536000, immutable");
 }
 
 }  // namespace magcal::api::detail

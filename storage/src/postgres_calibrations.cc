@@ -27,15 +27,9 @@ constexpr const char* kListCalibrations =
     "SELECT " MAGCAL_CALIBRATION_COLUMNS
     ", c.seq FROM calibrations c "
     "WHERE c.serial = $1 AND c.seq < $2 ORDER BY c.seq DESC LIMIT $3";
-constexpr const char* kSelectCurrent =
-    "SELECT " MAGCAL_PARAMETER_SET_COLUMNS
-    " FROM sensors s JOIN calibrations c ON c.seq = s.current_seq WHERE s.serial = $1";
-constexpr const char* kSelectVersion =
-    "SELECT " MAGCAL_PARAMETER_SET_COLUMNS
-    " FROM calibrations c WHERE c.serial = $1 AND c.version = $2";
-constexpr const char* kListCurrent =
-    "SELECT " MAGCAL_PARAMETER_SET_COLUMNS
-    " FROM sensors s JOIN calibrations c ON c.seq = s.current_seq "
+constexpr const char* kSelectCurrent = MAGCAL_CURRENT_SET_SELECT "WHERE s.serial = $1";
+constexpr const char* kSelectVersion = MAGCAL_VERSION_SELECT("$1", "$2");
+constexpr const char* kListCurrent = MAGCAL_CURRENT_SET_SELECT
     "WHERE s.current_version IS NOT NULL AND s.updated_us >= $1 "
     "AND (s.updated_us, s.serial) > ($2, $3) ORDER BY s.updated_us, s.serial LIMIT $4";
 constexpr const char* kSelectSensor = MAGCAL_SENSOR_SUMMARY "WHERE s.serial = $1";
@@ -47,9 +41,8 @@ constexpr const char* kSelectRaw =
 constexpr const char* kSelectIdempotency =
     MAGCAL_IDEMPOTENCY_SELECT "WHERE i.scope = $1 AND i.key = $2";
 
-constexpr const char* kLastCreated =
-    "SELECT created_us FROM calibrations ORDER BY seq DESC LIMIT 1";
-constexpr const char* kMaxVersion = "SELECT max(version) FROM calibrations WHERE serial = $1";
+constexpr const char* kLastCreated = MAGCAL_LAST_CREATED;
+constexpr const char* kMaxVersion = MAGCAL_MAX_VERSION("$1");
 constexpr const char* kInsertSensor =
     "INSERT INTO sensors (serial, first_seen_us) VALUES ($1, $2) ON CONFLICT (serial) DO NOTHING";
 constexpr const char* kInsertCalibration =
@@ -92,9 +85,9 @@ std::optional<store::IdempotencyRecord> LoadIdempotency(Connection& c, std::stri
   return rows::ReadIdempotency(pg::RowView{r, 0});
 }
 
-// Id, time and version of a new calibration, read under the write lock. created_at strictly
-// increases in commit order even if a clock steps back or replicas' clocks disagree.
-store::Assigned Assign(Connection& w, const store::NewCalibration& calibration) {
+}  // namespace
+
+store::Assigned AssignNext(Connection& w, std::string_view serial, bool versioned) {
   store::Assigned assigned;
   assigned.id = RandomHex(16);
   std::int64_t now_us = store::ToUnixMicros(store::Now());
@@ -102,13 +95,15 @@ store::Assigned Assign(Connection& w, const store::NewCalibration& calibration) 
     now_us = std::max(now_us, r.Int(0, 0) + 1);
   }
   assigned.created_at = store::FromUnixMicros(now_us);
-  if (calibration.status == store::CalibrationStatus::kAccepted) {
-    const Result r = w.Exec(kMaxVersion, Params().Text(calibration.serial),
-                            "reading the serial's latest version");
+  if (versioned) {
+    const Result r =
+        w.Exec(kMaxVersion, Params().Text(serial), "reading the serial's latest version");
     assigned.version = r.OptionalInt(0, 0).value_or(0) + 1;
   }
   return assigned;
 }
+
+namespace {
 
 // Inserts the calibration row; returns its seq.
 std::int64_t InsertCalibration(Connection& w, const store::NewCalibration& c,
@@ -122,10 +117,7 @@ std::int64_t InsertCalibration(Connection& w, const store::NewCalibration& c,
   p.Real(c.reference.total_nT).Real(c.reference.inclination_deg);
   p.Real(c.reference.declination_deg);
   p.Bool(c.quality_passed).Text(doc.parameter_digest).Text(doc.document).Text(c.parameters.unit);
-  for (int r = 0; r < 3; ++r) {
-    for (int k = 0; k < 3; ++k) p.Real(c.parameters.model.matrix(r, k));
-  }
-  for (int r = 0; r < 3; ++r) p.Real(c.parameters.model.offset(r));
+  rows::ForEachParameter(c.parameters.model, [&p](double v) { p.Real(v); });
   return w.Exec(kInsertCalibration, p, "storing a calibration").Int(0, 0);
 }
 
@@ -223,7 +215,8 @@ store::AddCalibrationResult PostgresStore::AddCalibration(
         return result;
       }
     }
-    const store::Assigned assigned = Assign(w, calibration);
+    const store::Assigned assigned = AssignNext(
+        w, calibration.serial, calibration.status == store::CalibrationStatus::kAccepted);
     store::RenderedCalibration rendered;
     if (render) rendered = render(calibration, assigned);
     InsertAll(w, calibration, assigned, rendered, raw, idempotency);

@@ -159,6 +159,8 @@ void AddCell(Params& p, CellType type, const PlainCell& cell) {
     p.OptionalInt(std::nullopt);  // NULL; only kOptionalInt columns hold one
   } else if (const auto* text = std::get_if<std::string>(&cell)) {
     p.Text(*text);
+  } else if (const auto* real = std::get_if<double>(&cell)) {
+    p.Real(*real);
   } else if (type == CellType::kBool) {
     p.Bool(std::get<std::int64_t>(cell) != 0);
   } else {
@@ -193,6 +195,9 @@ std::optional<PlainRow> PostgresDumpTarget::FindRow(const PlainTable& table, con
     switch (table.columns[i].type) {
       case CellType::kText:
         out[i] = r.Text(0, col);
+        break;
+      case CellType::kReal:
+        out[i] = r.Real(0, col);
         break;
       case CellType::kBool:
         out[i] = std::int64_t{r.Bool(0, col) ? 1 : 0};

@@ -27,15 +27,9 @@ constexpr const char* kListCalibrations =
     "SELECT " MAGCAL_CALIBRATION_COLUMNS
     ", c.seq FROM calibrations c "
     "WHERE c.serial = ?1 AND c.seq < ?2 ORDER BY c.seq DESC LIMIT ?3";
-constexpr const char* kSelectCurrent =
-    "SELECT " MAGCAL_PARAMETER_SET_COLUMNS
-    " FROM sensors s JOIN calibrations c ON c.seq = s.current_seq WHERE s.serial = ?1";
-constexpr const char* kSelectVersion =
-    "SELECT " MAGCAL_PARAMETER_SET_COLUMNS
-    " FROM calibrations c WHERE c.serial = ?1 AND c.version = ?2";
-constexpr const char* kListCurrent =
-    "SELECT " MAGCAL_PARAMETER_SET_COLUMNS
-    " FROM sensors s JOIN calibrations c ON c.seq = s.current_seq "
+constexpr const char* kSelectCurrent = MAGCAL_CURRENT_SET_SELECT "WHERE s.serial = ?1";
+constexpr const char* kSelectVersion = MAGCAL_VERSION_SELECT("?1", "?2");
+constexpr const char* kListCurrent = MAGCAL_CURRENT_SET_SELECT
     "WHERE s.current_version IS NOT NULL AND s.updated_us >= ?1 "
     "AND (s.updated_us, s.serial) > (?2, ?3) ORDER BY s.updated_us, s.serial LIMIT ?4";
 constexpr const char* kSelectSensor = MAGCAL_SENSOR_SUMMARY "WHERE s.serial = ?1";
@@ -47,9 +41,8 @@ constexpr const char* kSelectRaw =
 constexpr const char* kSelectIdempotency =
     MAGCAL_IDEMPOTENCY_SELECT "WHERE i.scope = ?1 AND i.key = ?2";
 
-constexpr const char* kLastCreated =
-    "SELECT created_us FROM calibrations ORDER BY seq DESC LIMIT 1";
-constexpr const char* kMaxVersion = "SELECT max(version) FROM calibrations WHERE serial = ?1";
+constexpr const char* kLastCreated = MAGCAL_LAST_CREATED;
+constexpr const char* kMaxVersion = MAGCAL_MAX_VERSION("?1");
 constexpr const char* kInsertSensor =
     "INSERT INTO sensors (serial, first_seen_us) VALUES (?1, ?2) ON CONFLICT (serial) DO NOTHING";
 constexpr const char* kInsertCalibration =
@@ -120,10 +113,8 @@ void InsertCalibrationRow(Connection& w, const store::NewCalibration& c,
       .BindText(20, rendered.parameter_digest)
       .BindText(21, rendered.document)
       .BindText(22, c.parameters.unit);
-  for (int r = 0; r < 3; ++r) {
-    for (int k = 0; k < 3; ++k) st.Bind(23 + 3 * r + k, c.parameters.model.matrix(r, k));
-  }
-  for (int r = 0; r < 3; ++r) st.Bind(32 + r, c.parameters.model.offset(r));
+  int column = 23;
+  rows::ForEachParameter(c.parameters.model, [&](double v) { st.Bind(column++, v); });
   st.Run();
 }
 
@@ -168,6 +159,24 @@ void InsertStationRunRow(Connection& w, std::int64_t seq, const store::NewCalibr
 
 }  // namespace
 
+store::Assigned AssignNext(Connection& w, std::string_view serial, bool versioned) {
+  store::Assigned assigned;
+  assigned.id = RandomHex(16);
+  std::int64_t now_us = store::ToUnixMicros(store::Now());
+  {
+    Statement st = w.Prepare(kLastCreated);
+    if (st.Step()) now_us = std::max(now_us, st.Int(0) + 1);
+  }
+  assigned.created_at = store::FromUnixMicros(now_us);
+  if (versioned) {
+    Statement st = w.Prepare(kMaxVersion);
+    st.BindText(1, serial);
+    st.Step();
+    assigned.version = (st.IsNull(0) ? 0 : st.Int(0)) + 1;
+  }
+  return assigned;
+}
+
 std::optional<store::EncodedSamples> SqliteStore::EncodeSamples(
     std::string_view bytes, std::string_view content_encoding,
     const std::optional<std::string>& sha256_hex) const {
@@ -204,23 +213,8 @@ store::AddCalibrationResult SqliteStore::AddCalibration(
     }
   }
 
-  // Assign id, time and version. created_at strictly increases in commit order even if the
-  // system clock steps back, so `updated_since` polling never misses a later commit.
-  store::Assigned assigned;
-  assigned.id = RandomHex(16);
-  std::int64_t now_us = store::ToUnixMicros(store::Now());
-  {
-    Statement st = w.Prepare(kLastCreated);
-    if (st.Step()) now_us = std::max(now_us, st.Int(0) + 1);
-  }
-  assigned.created_at = store::FromUnixMicros(now_us);
-  if (accepted) {
-    Statement st = w.Prepare(kMaxVersion);
-    st.BindText(1, calibration.serial);
-    st.Step();
-    assigned.version = (st.IsNull(0) ? 0 : st.Int(0)) + 1;
-  }
-
+  const store::Assigned assigned = AssignNext(w, calibration.serial, accepted);
+  const std::int64_t now_us = store::ToUnixMicros(assigned.created_at);
   store::RenderedCalibration rendered;
   if (render) rendered = render(calibration, assigned);
 

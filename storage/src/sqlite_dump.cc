@@ -105,6 +105,8 @@ void SqliteDumpSource::ForEachRow(const PlainTable& table,
         row[i] = std::monostate{};
       } else if (table.columns[i].type == CellType::kText) {
         row[i] = st.Text(col);
+      } else if (table.columns[i].type == CellType::kReal) {
+        row[i] = st.Real(col);
       } else {
         row[i] = st.Int(col);
       }

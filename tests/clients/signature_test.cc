@@ -2,13 +2,15 @@
 // file made by `magcal-server keygen`, the real `magcal` tool and the client library. Every
 // way a set reaches a production station — served, cached, exported to a file, synced in
 // bulk — is refused when one byte changed, when an unlisted key signed it, or when it carries
-// another set's signature; a rotation keeps the sets signed before it verifiable.
+// another set's signature; a rotation keeps the sets signed before it verifiable. A thermal
+// set's signature covers its temperature block.
 
 #include "magcal/wire/signature.h"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -366,6 +368,66 @@ TEST(SignatureFormat, Rfc8032VectorAndStrictParsing) {
   for (const char* bad : {"YQ=", "Y===", "YQ==YQ==", "Y Q==", "=YQ=", ""}) {
     EXPECT_FALSE(Base64Decode(bad)) << bad;
   }
+}
+
+TEST_F(Signatures, AThermalSetIsSignedWithItsTemperatureBlockAndAppliedAtItsTemperature) {
+  nlohmann::json ids = nlohmann::json::array();
+  for (const double t : {-10.0, 20.0, 50.0}) {
+    const std::filesystem::path file = dir_ / ("plateau" + std::to_string(ids.size()) + ".json");
+    const RunResult sim = Magcal({"simulate", "--samples-per-turn", "36", "--turns", "1", "--seed",
+                                  std::to_string(40 + ids.size()), "--method", "robust",
+                                  "--chamber-C", std::to_string(t), "--gain-tempco-ppm", "-800",
+                                  "--offset-tempco-nT", "20", "-o", file});
+    ASSERT_EQ(sim.exit_code, 0) << sim.err;
+    const auto res = server_->Client()->Post("/v1/sensors/SN-SIG-T/calibrations", ReadFile(file),
+                                             "application/json");
+    ASSERT_TRUE(res && res->status == 201) << (res ? res->body : "no answer");
+    ids.push_back(nlohmann::json::parse(res->body)["id"]);
+  }
+  const auto fit = server_->Client()->Post(
+      "/v1/sensors/SN-SIG-T/thermal-models",
+      nlohmann::json{{"calibrations", ids}, {"t0_C", 20}}.dump(), "application/json");
+  ASSERT_TRUE(fit);
+  ASSERT_EQ(fit->status, 201) << fit->body;
+  RunResult r = Magcal({"params", "SN-SIG-T", "-o", dir_ / "t.json"}, Env());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("signature by key k1"), std::string::npos) << r.err;
+  const std::string file = ReadFile(dir_ / "t.json");
+  EXPECT_NE(file.find("\"temperature\""), std::string::npos) << file;
+  // Applied at each row's temperature once verified.
+  WriteFile(dir_ / "rows.csv", "vx,vy,vz,temperature_C\n2.5,2.5,2.5,35\n2.5,2.5,2.5,0\n");
+  r = Magcal({"apply", "--params", dir_ / "t.json", "-i", dir_ / "rows.csv", "--temperature-column",
+              "temperature_C"},
+             Env());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 3) << r.out;
+  // A C header carries the block; a CSV row cannot, so it is refused.
+  r = Magcal({"params", "SN-SIG-T", "--format", "c-header"}, Env());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("#define MAGCAL_THERMAL 1\n#define MAGCAL_T0_C 20\n"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("static const double MAGCAL_THERMAL_COEFFICIENTS[12]["), std::string::npos)
+      << r.out;
+  r = Magcal({"params", "SN-SIG-A", "--format", "c-header"}, Env());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out.find("MAGCAL_THERMAL"), std::string::npos) << r.out;
+  r = Magcal({"--quiet", "params", "SN-SIG-T", "--format", "csv"}, Env());
+  EXPECT_EQ(r.exit_code, 2);
+  ExpectOneErrorLine(r, "is a thermal parameter set: a CSV row carries M and c only");
+  // A changed coefficient with a digest made to match: the signature still refuses it.
+  nlohmann::json doc = nlohmann::json::parse(file);
+  const std::string signature = doc["signature"].get<std::string>();
+  doc.erase("signature");
+  wire::ParameterSet set = wire::ParameterSetFromJson(doc);
+  ASSERT_TRUE(set.temperature);
+  set.temperature->coefficients[9][0] += 1e-3;
+  set.digest = wire::ParameterDigest(set);
+  nlohmann::json tampered = wire::ToJson(set);
+  tampered["signature"] = signature;
+  WriteFile(dir_ / "tampered.json", tampered.dump());
+  r = Apply("tampered.json", Env());
+  EXPECT_EQ(r.exit_code, kUntrusted) << r.err;
+  ExpectOneErrorLine(r, "fails its signature");
 }
 
 }  // namespace

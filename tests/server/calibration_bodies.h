@@ -4,6 +4,7 @@
 // POSTs. Deterministic in the seed.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "magcal/sim/simulator.h"
@@ -17,6 +18,27 @@ inline sim::Simulation ReducedRun(std::uint64_t seed) {
   o.turns = 1;
   o.seed = seed;
   return sim::SimulateProtocol(sim::ErrorProfile{}, o);
+}
+
+/// A reduced run of a thermal sensor (gain tempcos up to −3000 ppm/°C, offset tempcos up to
+/// 50 nT/°C, a quadratic term): a chamber plateau at `chamber_C` after `start_C`, or a plain
+/// run without one.
+inline sim::SimulationOptions ThermalPlateauOptions(std::optional<double> chamber_C, double start_C,
+                                                    std::uint64_t seed) {
+  sim::SimulationOptions o = sim::SimulationOptions::ScenarioA();
+  o.samples_per_turn = 36;
+  o.turns = 1;
+  o.seed = seed;
+  if (chamber_C) {
+    sim::ThermalRun run;
+    run.profile.gain_tempco_ppm_per_C = {-3000.0, 1200.0, 400.0};
+    run.profile.gain_quadratic_ppm_per_C2 = {3.0, -2.0, 1.0};
+    run.profile.offset_tempco_nT_per_C = {50.0, -20.0, 10.0};
+    run.chamber_C = *chamber_C;
+    run.start_C = start_C;
+    o.thermal = run;
+  }
+  return o;
 }
 
 inline std::string CalibrationBody(const sim::Simulation& s, const std::string& method = "robust") {

@@ -22,7 +22,9 @@
 #include "calibration_bodies.h"
 #include "legacy_zlib.h"
 #include "magcal/common/digest.h"
+#include "magcal/sim/simulator.h"
 #include "magcal/testing/server_process.h"
+#include "magcal/wire/calibration_request.h"
 #include "postgres_test_server.h"
 
 namespace magcal::testing {
@@ -182,6 +184,15 @@ class MigrateStore : public ::testing::Test {
   [[nodiscard]] RunResult Migrate() const {
     return RunServerCommand({"migrate-store", "--from", db_, "--to", target_});
   }
+  /// One SQL script on the source file, by a connection of the test's own (the store's
+  /// triggers still apply unless it drops them).
+  int ExecOnSource(const char* sql) const {
+    sqlite3* handle = nullptr;
+    if (sqlite3_open(db_.c_str(), &handle) != SQLITE_OK) return SQLITE_CANTOPEN;
+    const int rc = sqlite3_exec(handle, sql, nullptr, nullptr, nullptr);
+    sqlite3_close(handle);
+    return rc;
+  }
 
   std::string target_, db_, admin_, station_, reader_;
   TempDir dir_{"magcal-migrate"};
@@ -298,14 +309,9 @@ TEST_F(MigrateStore, ASecondMigrationIntoTheNowNonEmptyTargetFailsAndChangesNoth
 // means) fails after the others were inserted, and the target keeps none of them.
 TEST_F(MigrateStore, AFailureHalfwayLeavesTheTargetEmpty) {
   ASSERT_NO_FATAL_FAILURE(StoreOnSqlite());
-  sqlite3* handle = nullptr;
-  ASSERT_EQ(sqlite3_open(db_.c_str(), &handle), SQLITE_OK);
-  const int rc = sqlite3_exec(handle,
-                              "DROP TRIGGER raw_samples_are_never_deleted; DELETE FROM raw_samples "
-                              "WHERE calibration_seq = (SELECT max(seq) FROM calibrations)",
-                              nullptr, nullptr, nullptr);
-  sqlite3_close(handle);
-  ASSERT_EQ(rc, SQLITE_OK);
+  ASSERT_EQ(ExecOnSource("DROP TRIGGER raw_samples_are_never_deleted; DELETE FROM raw_samples "
+                         "WHERE calibration_seq = (SELECT max(seq) FROM calibrations)"),
+            SQLITE_OK);
   const RunResult m = Migrate();
   EXPECT_NE(m.exit_code, 0);
   EXPECT_NE(m.err.find("has no raw samples for calibration " + ids_.back()), std::string::npos)
@@ -323,6 +329,65 @@ TEST_F(MigrateStore, AFailureHalfwayLeavesTheTargetEmpty) {
   auto calibration = postgres.Client()->Get(("/v1/calibrations/" + ids_.front()).c_str());
   ASSERT_TRUE(calibration);
   EXPECT_EQ(calibration->status, 404) << "a calibration was left in the target";
+}
+
+// A thermal parameter set (docs/spec/api.md §10) moves with its plateaus: the sensor's current
+// set, its pinned versions, the bulk listing and the stored model answer the same on PostgreSQL,
+// and the next calibration takes the version after the thermal set's.
+TEST_F(MigrateStore, AThermalSetMovesWithItsPlateausAndStaysTheCurrentSet) {
+  const std::string query =
+      "?latitude_deg=30.67&longitude_deg=104.06&altitude_m=500&date=2020-01-01&model=igrf13&"
+      "yaw_zero=geographic_north&method=robust";
+  std::vector<std::string> plateaus;
+  std::map<std::string, std::string> before;
+  std::string model_id;
+  {
+    ServerProcess::Options o;
+    o.directory = dir_.path();
+    ServerProcess sqlite(o);  // no keys: open on loopback
+    double previous = 20.0;
+    std::uint64_t seed = 60;
+    for (const double t : {-40.0, -10.0, 20.0, 50.0, 70.0}) {
+      const std::string csv = wire::RenderSamplesCsv(
+          sim::SimulateProtocol(sim::ErrorProfile{}, ThermalPlateauOptions(t, previous, ++seed))
+              .table);
+      auto res =
+          sqlite.Client()->Post("/v1/sensors/SN-MIG-T/calibrations" + query, csv, "text/csv");
+      ASSERT_TRUE(res);
+      ASSERT_EQ(res->status, 201) << res->body.substr(0, 400);
+      plateaus.push_back(json::parse(res->body)["id"].get<std::string>());
+      previous = t;
+    }
+    auto fit = sqlite.Client()->Post("/v1/sensors/SN-MIG-T/thermal-models",
+                                     json{{"calibrations", plateaus}, {"t0_C", 20}}.dump(),
+                                     "application/json");
+    ASSERT_TRUE(fit);
+    ASSERT_EQ(fit->status, 201) << fit->body.substr(0, 400);
+    model_id = json::parse(fit->body)["id"].get<std::string>();
+    const std::vector<std::string> paths = {
+        "/v1/sensors/SN-MIG-T/parameters", "/v1/sensors/SN-MIG-T/parameters?version=6",
+        "/v1/sensors/SN-MIG-T", "/v1/parameters?page_size=10", "/v1/thermal-models/" + model_id};
+    for (const std::string& path : paths) {
+      before[path] = Fetch(sqlite, path, {});
+    }
+    ASSERT_NE(before["/v1/sensors/SN-MIG-T/parameters"].find("\"temperature\""), std::string::npos);
+  }
+  const RunResult m = Migrate();
+  ASSERT_EQ(m.exit_code, 0) << m.err;
+  EXPECT_NE(m.out.find("1 thermal sets, 5 thermal set plateaus"), std::string::npos) << m.out;
+  ServerProcess::Options o;
+  o.db = target_;
+  ServerProcess postgres(o);
+  for (const auto& [path, answer] : before) {
+    EXPECT_EQ(Fetch(postgres, path, {}), answer) << path << " differs after the migration";
+  }
+  const std::string csv = wire::RenderSamplesCsv(
+      sim::SimulateProtocol(sim::ErrorProfile{}, ThermalPlateauOptions(std::nullopt, 20.0, 70))
+          .table);
+  auto next = postgres.Client()->Post("/v1/sensors/SN-MIG-T/calibrations" + query, csv, "text/csv");
+  ASSERT_TRUE(next);
+  ASSERT_EQ(next->status, 201) << next->body.substr(0, 400);
+  EXPECT_EQ(json::parse(next->body)["version"], 7);
 }
 
 TEST_F(MigrateStore, ASourceThatIsNoDatabaseFailsClearly) {

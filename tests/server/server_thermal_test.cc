@@ -1,7 +1,8 @@
 // POST /v1/sensors/{serial}/thermal-models against the real binary (docs/spec/api.md §10,
 // docs/spec/model.md §18): plateau calibrations of a simulated thermal sensor are stored,
-// the model across them is answered with its verdict, and every unusable request is 4xx
-// naming what is wrong.
+// the model across them is answered with its verdict (a dry run, or a model that fails) or
+// stored as the sensor's thermal parameter set and served as its current set, and every
+// unusable request is 4xx naming what is wrong.
 
 #include <gtest/gtest.h>
 
@@ -9,9 +10,11 @@
 #include <string>
 #include <vector>
 
+#include "calibration_bodies.h"
 #include "magcal/sim/simulator.h"
 #include "magcal/testing/server_process.h"
 #include "magcal/wire/calibration_request.h"
+#include "magcal/wire/resources.h"
 
 namespace magcal::testing {
 namespace {
@@ -41,25 +44,18 @@ class ThermalModels : public ::testing::Test {
   /// One plateau run of the sensor posted as CSV; its calibration id ("" on failure).
   static std::string Submit(const std::string& serial, std::optional<double> chamber_C,
                             double start_C, std::uint64_t seed, const std::string& extra = "") {
-    sim::SimulationOptions o = sim::SimulationOptions::ScenarioA();
-    o.samples_per_turn = 36;
-    o.turns = 1;
-    o.seed = seed;
-    if (chamber_C) {
-      sim::ThermalRun run;
-      run.profile.gain_tempco_ppm_per_C = {-3000.0, 1200.0, 400.0};
-      run.profile.gain_quadratic_ppm_per_C2 = {3.0, -2.0, 1.0};
-      run.profile.offset_tempco_nT_per_C = {50.0, -20.0, 10.0};
-      run.chamber_C = *chamber_C;
-      run.start_C = start_C;
-      o.thermal = run;
-    }
+    const sim::SimulationOptions o = ThermalPlateauOptions(chamber_C, start_C, seed);
     const std::string csv =
         wire::RenderSamplesCsv(sim::SimulateProtocol(sim::ErrorProfile{}, o).table);
     auto res = server_->Client()->Post("/v1/sensors/" + serial + "/calibrations" + kQuery + extra,
                                        csv, "text/csv");
     EXPECT_TRUE(res && res->status == 201) << (res ? res->body.substr(0, 400) : "no answer");
     return res && res->status == 201 ? json::parse(res->body)["id"].get<std::string>() : "";
+  }
+  static std::string CurrentBody(const std::string& serial) {
+    auto res = server_->Client()->Get("/v1/sensors/" + serial + "/parameters");
+    EXPECT_TRUE(res && res->status == 200) << (res ? res->body : "no answer");
+    return res ? res->body : "";
   }
   static httplib::Result Fit(const std::string& serial, const json& body) {
     return server_->Client()->Post("/v1/sensors/" + serial + "/thermal-models", body.dump(),
@@ -78,7 +74,8 @@ ServerProcess* ThermalModels::server_ = nullptr;
 std::vector<std::string>* ThermalModels::ids_ = nullptr;
 
 TEST_F(ThermalModels, FivePlateausGiveAnAcceptedQuadraticModelWithItsVerdict) {
-  auto res = Fit("SN-THERM-1", {{"calibrations", *ids_}, {"t0_C", 20}});
+  const std::string before = CurrentBody("SN-THERM-1");
+  auto res = Fit("SN-THERM-1", {{"calibrations", *ids_}, {"t0_C", 20}, {"dry_run", true}});
   ASSERT_TRUE(res);
   ASSERT_EQ(res->status, 200) << res->body;
   const json m = json::parse(res->body);
@@ -99,6 +96,84 @@ TEST_F(ThermalModels, FivePlateausGiveAnAcceptedQuadraticModelWithItsVerdict) {
   ASSERT_EQ(low->status, 200) << low->body;
   EXPECT_FALSE(json::parse(low->body)["passed"].get<bool>());
   EXPECT_NE(low->body.find("the order is too low"), std::string::npos) << low->body;
+  // Neither the dry run nor the failed model changed the current set.
+  EXPECT_EQ(CurrentBody("SN-THERM-1"), before);
+}
+
+TEST_F(ThermalModels, APassingModelIsStoredAsTheCurrentThermalParameterSet) {
+  const wire::ParameterSet before = wire::ParseParameterSet(CurrentBody("SN-THERM-1"));
+  EXPECT_FALSE(before.temperature);
+  auto res = Fit("SN-THERM-1", {{"calibrations", *ids_}, {"t0_C", 20}});
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 201) << res->body;
+  const std::int64_t v = before.version + 1;
+  EXPECT_EQ(res->get_header_value("Location"),
+            "/v1/sensors/SN-THERM-1/parameters?version=" + std::to_string(v));
+  const json answer = json::parse(res->body);
+  EXPECT_TRUE(answer["passed"].get<bool>());
+  EXPECT_EQ(answer["version"], v);
+  EXPECT_EQ(answer["calibrations"], json(*ids_));
+  // The current set is the thermal one: M and c at T₀, the block, a digest that covers it.
+  const std::string body = CurrentBody("SN-THERM-1");
+  const wire::ParameterSet set = wire::ParseParameterSet(body);
+  EXPECT_EQ(set.version, v);
+  EXPECT_EQ(set.calibration_id, answer["id"].get<std::string>());
+  EXPECT_TRUE(wire::VerifyParameterDigest(set));
+  ASSERT_TRUE(set.temperature);
+  EXPECT_EQ(set.temperature->t0_C, 20.0);
+  EXPECT_EQ(set.temperature->order, 2);
+  EXPECT_EQ(set.temperature->min_C, answer["temperature"]["range_C"][0].get<double>());
+  for (int i = 0; i < 9; ++i) {
+    EXPECT_EQ(set.matrix(i / 3, i % 3),
+              set.temperature->coefficients[static_cast<std::size_t>(i)][0]);
+  }
+  EXPECT_EQ(set.offset(2), set.temperature->coefficients[11][0]);
+  EXPECT_EQ(json::parse(body)["temperature"], answer["parameter_set"]["temperature"]);
+  wire::ParameterSet flat = set;
+  flat.temperature.reset();
+  EXPECT_NE(wire::ParameterDigest(flat), set.digest);
+  // ETag, 304, the pinned version, the bulk listing.
+  auto client = server_->Client();
+  auto head = client->Get("/v1/sensors/SN-THERM-1/parameters");
+  ASSERT_TRUE(head);
+  EXPECT_EQ(head->get_header_value("ETag"), wire::ParameterETag(set));
+  auto again = client->Get("/v1/sensors/SN-THERM-1/parameters",
+                           {{"If-None-Match", wire::ParameterETag(set)}});
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->status, 304);
+  auto pinned = client->Get("/v1/sensors/SN-THERM-1/parameters?version=" + std::to_string(v));
+  ASSERT_TRUE(pinned);
+  EXPECT_EQ(pinned->body, body);
+  auto old =
+      client->Get("/v1/sensors/SN-THERM-1/parameters?version=" + std::to_string(before.version));
+  ASSERT_TRUE(old);
+  EXPECT_EQ(wire::ParseParameterSet(old->body), before);
+  auto bulk = client->Get("/v1/parameters?page_size=1000");
+  ASSERT_TRUE(bulk);
+  bool listed = false;
+  const json listing = json::parse(bulk->body);
+  for (const auto& item : listing["items"]) {
+    if (item["serial"] != "SN-THERM-1") continue;
+    listed = true;
+    EXPECT_EQ(wire::ParameterSetFromJson(item), set);
+  }
+  EXPECT_TRUE(listed) << bulk->body;
+  // The stored model: the 201 answer, by the set's id.
+  auto model = client->Get("/v1/thermal-models/" + set.calibration_id);
+  ASSERT_TRUE(model);
+  EXPECT_EQ(model->status, 200);
+  EXPECT_EQ(model->body, res->body);
+  auto unknown = client->Get("/v1/thermal-models/0123456789abcdef0123456789abcdef");
+  ASSERT_TRUE(unknown);
+  EXPECT_EQ(unknown->status, 404);
+  // A plain calibration after it becomes current; the thermal version stays pinned.
+  Submit("SN-THERM-1", std::nullopt, 20.0, 91);
+  const wire::ParameterSet after = wire::ParseParameterSet(CurrentBody("SN-THERM-1"));
+  EXPECT_EQ(after.version, v + 1);
+  EXPECT_FALSE(after.temperature);
+  auto still = client->Get("/v1/sensors/SN-THERM-1/parameters?version=" + std::to_string(v));
+  ASSERT_TRUE(still);
+  EXPECT_EQ(still->body, body);
 }
 
 TEST_F(ThermalModels, UnusablePlateausAre422NamingTheCalibration) {
@@ -121,10 +196,104 @@ TEST_F(ThermalModels, UnusablePlateausAre422NamingTheCalibration) {
                 422, "closer than the minimum separation of 5.0 °C");
   ExpectRefused(Fit("SN-THERM-1", {{"calibrations", {id[0], id[2], near20, id[4]}},
                                    {"t0_C", 20},
-                                   {"min_plateau_separation_C", 1}}),
+                                   {"min_plateau_separation_C", 1},
+                                   {"dry_run", true}}),
                 200, "\"passed\"");
   ExpectRefused(Fit("SN-THERM-1", {{"calibrations", {id[0], id[2], "0123abcd"}}, {"t0_C", 20}}),
                 422, "Calibration 0123abcd does not exist");
+}
+
+/// The JSON body (docs/spec/api.md §3.1) of one plateau run of the thermal sensor.
+std::string PlateauBody(double chamber_C, double start_C, std::uint64_t seed) {
+  return CalibrationBody(
+      sim::SimulateProtocol(sim::ErrorProfile{}, ThermalPlateauOptions(chamber_C, start_C, seed)));
+}
+
+TEST_F(ThermalModels, OnePostWithEveryPlateauEndsInTheSameModelAsTheTwoStepRoute) {
+  std::vector<std::string> bodies;
+  double previous = 20.0;
+  std::uint64_t seed = 60;
+  for (const double t : {-40.0, -10.0, 20.0, 50.0, 70.0}) {
+    bodies.push_back(PlateauBody(t, previous, ++seed));
+    previous = t;
+  }
+  auto client = server_->Client();
+  // Two steps: each plateau a calibration, then the model across them.
+  json ids = json::array();
+  for (const std::string& body : bodies) {
+    auto res = client->Post("/v1/sensors/SN-THERM-A/calibrations", body, "application/json");
+    ASSERT_TRUE(res && res->status == 201) << (res ? res->body : "no answer");
+    ids.push_back(json::parse(res->body)["id"]);
+  }
+  auto two = Fit("SN-THERM-A", {{"calibrations", ids}, {"t0_C", 20}});
+  ASSERT_TRUE(two);
+  ASSERT_EQ(two->status, 201) << two->body;
+  // One step: the same plateaus in one body.
+  json plateaus = json::array();
+  for (const std::string& body : bodies) plateaus.push_back(json::parse(body));
+  auto one = client->Post("/v1/sensors/SN-THERM-B/thermal-calibrations",
+                          json{{"plateaus", plateaus}, {"t0_C", 20}}.dump(), "application/json");
+  ASSERT_TRUE(one);
+  ASSERT_EQ(one->status, 201) << one->body.substr(0, 600);
+  EXPECT_EQ(one->get_header_value("Location"), "/v1/sensors/SN-THERM-B/parameters?version=6");
+  const json a = json::parse(two->body);
+  const json b = json::parse(one->body);
+  EXPECT_EQ(b["temperature"], a["temperature"]);
+  EXPECT_EQ(b["tempcos"], a["tempcos"]);
+  EXPECT_EQ(b["parameter_set"]["matrix"], a["parameter_set"]["matrix"]);
+  EXPECT_EQ(b["parameter_set"]["offset"], a["parameter_set"]["offset"]);
+  ASSERT_EQ(b["calibrations"].size(), 5U);
+  // Each plateau is a stored calibration of its own, its samples kept.
+  for (const auto& id : b["calibrations"]) {
+    auto c = client->Get("/v1/calibrations/" + id.get<std::string>());
+    ASSERT_TRUE(c && c->status == 200);
+    EXPECT_EQ(json::parse(c->body)["serial"], "SN-THERM-B");
+    auto samples = client->Get("/v1/calibrations/" + id.get<std::string>() + "/samples");
+    ASSERT_TRUE(samples && samples->status == 200);
+  }
+  EXPECT_EQ(wire::ParseParameterSet(CurrentBody("SN-THERM-B")).temperature,
+            wire::ParseParameterSet(CurrentBody("SN-THERM-A")).temperature);
+  // The sensor list counts calibrations, not the thermal set that took version 6.
+  auto sensors = client->Get("/v1/sensors?page_size=1000");
+  ASSERT_TRUE(sensors && sensors->status == 200);
+  const json list = json::parse(sensors->body);
+  bool listed = false;
+  for (const auto& item : list["items"]) {
+    if (item["serial"] != "SN-THERM-B") continue;
+    listed = true;
+    EXPECT_EQ(item["current_version"], 6);
+    EXPECT_EQ(item["calibration_count"], 5);
+    EXPECT_EQ(item["accepted_count"], 5);
+    EXPECT_EQ(item["rejected_count"], 0);
+  }
+  EXPECT_TRUE(listed) << sensors->body;
+}
+
+TEST_F(ThermalModels, AOnePostBodyWithABadPlateauStoresNothingAndNamesIt) {
+  json plateaus = json::array();
+  for (const double t : {-10.0, 20.0, 50.0}) plateaus.push_back(json::parse(PlateauBody(t, 20, 7)));
+  json bad = plateaus;
+  bad[1]["samples"]["rows"][3][4] = "x";
+  ExpectRefused(
+      server_->Client()->Post("/v1/sensors/SN-THERM-C/thermal-calibrations",
+                              json{{"plateaus", bad}, {"t0_C", 20}}.dump(), "application/json"),
+      400, "/plateaus/1/samples/rows/3/4");
+  ExpectRefused(
+      server_->Client()->Post("/v1/sensors/SN-THERM-C/thermal-calibrations",
+                              json{{"plateaus", {plateaus[0], plateaus[1]}}, {"t0_C", 20}}.dump(),
+                              "application/json"),
+      422, "at least 3 plateaus");
+  ExpectRefused(server_->Client()->Post("/v1/sensors/SN-THERM-C/thermal-calibrations",
+                                        json{{"plateaus", plateaus}}.dump(), "application/json"),
+                400, "/t0_C");
+  // Over 16 MiB: 413 before it is parsed.
+  const std::string huge = "{\"t0_C\": 20, \"plateaus\": [" + std::string(17u << 20, ' ') + "]}";
+  ExpectRefused(server_->Client()->Post("/v1/sensors/SN-THERM-C/thermal-calibrations", huge,
+                                        "application/json"),
+                413, "at most 16 MiB");
+  auto none = server_->Client()->Get("/v1/sensors/SN-THERM-C/calibrations");
+  ASSERT_TRUE(none);
+  EXPECT_EQ(none->status, 404) << none->body;
 }
 
 TEST_F(ThermalModels, MalformedRequestsAre400NamingTheMember) {

@@ -1,6 +1,8 @@
 // GET /sensors/{serial}: every calibration of one sensor (newest first) with its
 // verdict and figures, and the drift of its derived parameters across the accepted
-// versions with expanded-uncertainty bars (k = 2).
+// versions with expanded-uncertainty bars (k = 2). When the current parameter set is a
+// thermal one (docs/spec/api.md §4.3, §10), each derived parameter against temperature:
+// the plateau calibrations' estimates with their U bars and the fitted model's curve.
 'use strict';
 
 (async () => {
@@ -27,11 +29,14 @@
         num(roll ? roll.before.rms : null), num(roll ? roll.after.rms : null),
         q.passed ? '' : (q.reasons || []).join(' ')];
     });
-    const current = accepted.length ? accepted[accepted.length - 1] : null;
+    // The current set may be a thermal one, newer than every accepted calibration.
+    const current = accepted.length ? await api('/v1/sensors/' + encodeURIComponent(serial) + '/parameters') : null;
+    const thermal = current && current.temperature ? current.temperature : null;
     main.replaceChildren(
       el('h1', {}, 'Sensor ', el('span', { class: 'mono' }, serial)),
-      el('p', {}, current ? `Current parameter set: version ${current.version} (${current.created_at}), ` : 'No accepted parameter set. ',
-        `${items.length} calibration(s), ${accepted.length} accepted.`),
+      el('p', { id: 'current' }, current ? `Current parameter set: version ${current.version} (${current.created_at})` +
+        (thermal ? `, thermal: T₀ ${fmt(thermal.t0_C, 4)} °C, valid over ${fmt(thermal.range_C[0], 4)} … ${fmt(thermal.range_C[1], 4)} °C, order ${thermal.order}; ` : ', ')
+        : 'No accepted parameter set. ', `${items.length} calibration(s), ${accepted.length} accepted.`),
       el('h2', {}, 'History'),
       table(['Created', 'Verdict', 'Version', 'Method', '|B|−F rms before nT', 'after nT',
         'Roll rms before °', 'after °', 'Why rejected'], rows, { id: 'history' }),
@@ -61,6 +66,17 @@
         scales: { x: { type: 'linear', title: { display: true, text: 'version' }, ticks: { stepSize: 1, precision: 0 } },
           y: { title: { display: true, text: title } } },
         plugins: { tooltip: { callbacks: { label: (ctx) => ctx.dataset.label + ': ' + (Array.isArray(ctx.raw.y) ? ctx.raw.y.map((v) => fmt(v, 6)).join(' … ') : fmt(ctx.raw.y, 6)) } } } } });
+    }
+    if (thermal) {
+      const model = await api('/v1/thermal-models/' + encodeURIComponent(current.calibration_id));
+      const byId = new Map(items.map((c) => [c.id, c]));
+      const plateaus = model.calibrations.map((id) => byId.get(id)).filter((c) => c && c.temperature);
+      const box = el('div', { class: 'charts', id: 'thermal' });
+      main.append(el('h2', {}, 'Parameters against temperature'),
+        el('p', { class: 'muted' }, `The thermal model of version ${current.version}: each point is one of its ${plateaus.length} plateau ` +
+          'calibrations at its mean temperature, with its expanded uncertainty U (k = 2); the line is the fitted model over its range.'),
+        box);
+      Magcal.thermalCharts(box, current, plateaus);
     }
     ready(main);
   } catch (e) { fail(main, e); }

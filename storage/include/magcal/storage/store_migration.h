@@ -4,7 +4,7 @@
 // sequence numbers, versions, stored times and documents; raw samples as stored; sensors and
 // their current parameter sets; idempotency records; API keys with their salted hashes,
 // revocation times and stations; the stations' check standards, runs (with their series
-// ordinals) and events. Clients see the same resources, ETags and page tokens afterwards, the same
+// ordinals) and events; thermal parameter sets with their plateau lists. Clients see the same resources, ETags and page tokens afterwards, the same
 // tokens authenticate, and an idempotent retry gets its first answer.
 //
 //  - The source is read in one SQLite read transaction (one snapshot); it is never written.
@@ -35,8 +35,8 @@ struct StoreMigrationSummary {
   std::int64_t idempotency_records = 0;
   std::int64_t api_keys = 0;
   std::int64_t revoked_api_keys = 0;
-  /// Rows of each table copied as it is (check standards, station runs, station events), by
-  /// table name, in the order copied.
+  /// Rows of each table copied as it is (storage/src/plain_tables.h: the station tables, the
+  /// thermal sets), by table name, in the order copied.
   std::vector<std::pair<std::string, std::int64_t>> plain_rows;
 };
 
