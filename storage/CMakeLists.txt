@@ -7,11 +7,13 @@ set(MAGCAL_MIGRATIONS
   migrations/0001_initial.sql
   migrations/0002_api_keys.sql
   migrations/0003_zstd_codec.sql
-  migrations/0004_stations.sql)
+  migrations/0004_stations.sql
+  migrations/0005_products.sql)
 set(MAGCAL_POSTGRES_MIGRATIONS
   migrations/postgresql/0001_initial.sql
   migrations/postgresql/0002_zstd_codec.sql
-  migrations/postgresql/0003_stations.sql)
+  migrations/postgresql/0003_stations.sql
+  migrations/postgresql/0004_products.sql)
 
 # Writes ${output} from src/migrations_embedded.cc.in: the migrations of `list` as the
 # functions ${list_function}() and ${latest_function}() (declared in migrations.h).
@@ -49,12 +51,14 @@ add_library(magcal_storage
   src/sqlite_calibrations.cc
   src/sqlite_api_keys.cc
   src/sqlite_stations.cc
+  src/sqlite_products.cc
   src/postgres_connection.cc
   src/postgres_pool.cc
   src/postgres_store.cc
   src/postgres_calibrations.cc
   src/postgres_api_keys.cc
   src/postgres_stations.cc
+  src/postgres_products.cc
   src/raw_codec.cc
   src/sqlite_dump.cc
   src/postgres_dump.cc

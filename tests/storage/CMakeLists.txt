@@ -1,6 +1,7 @@
 # tests of storage
 magcal_add_test(storage_test
-  SOURCES sqlite_store_test.cc store_behaviour_test.cc store_stations_test.cc migration_test.cc
+  SOURCES sqlite_store_test.cc store_behaviour_test.cc store_stations_test.cc
+          store_products_test.cc migration_test.cc
           timestamp_test.cc
           raw_codec_test.cc
   LIBS magcal::storage magcal_test_support SQLite::SQLite3 ZLIB::ZLIB)
@@ -23,6 +24,6 @@ target_link_libraries(magcal_postgres_test_server
   PRIVATE magcal::options magcal::core PkgConfig::LIBPQ)
 magcal_add_test(storage_postgres_test
   SOURCES postgres_store_test.cc postgres_replica_test.cc store_behaviour_test.cc
-          store_stations_test.cc
+          store_stations_test.cc store_products_test.cc
   LIBS magcal::storage magcal_postgres_test_server PkgConfig::LIBPQ Threads::Threads ZLIB::ZLIB
   COST 20)

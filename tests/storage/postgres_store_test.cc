@@ -160,6 +160,14 @@ TEST_F(PostgresStoreTest, StoredRowsCannotBeChangedOrDeletedEvenWithSql) {
   EXPECT_EQ(RawExec(conninfo_, "UPDATE raw_samples SET data = ''").sqlstate, "23001");
   EXPECT_EQ(RawExec(conninfo_, "DELETE FROM raw_samples").sqlstate, "23001");
   EXPECT_EQ(RawExec(conninfo_, "TRUNCATE calibrations CASCADE").sqlstate, "23001");
+  // Installations and acceptance checks (postgresql/0004_products.sql) are append-only too.
+  store->AddInstallation(MakeInstallation(a.calibration, true, 2), nullptr);
+  store->AddCheck({store::CheckSubject::kSensor, "I", 1, true, "", {"text/csv", "", "x"}}, nullptr);
+  for (const char* sql :
+       {"UPDATE installations SET host = ''", "DELETE FROM installations", "TRUNCATE installations",
+        "UPDATE acceptance_checks SET passed = false", "DELETE FROM acceptance_checks"}) {
+    EXPECT_EQ(RawExec(conninfo_, sql).sqlstate, "23001") << sql;
+  }
   EXPECT_EQ(store->FindCalibration(a.calibration.id)->parameters.model.matrix(0, 0), 1.0);
   // The API key secret appears nowhere in the key table.
   const auto key = store->CreateApiKey(store::Role::kReader, "x");

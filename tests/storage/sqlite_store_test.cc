@@ -82,6 +82,15 @@ TEST_P(SqliteStoreTest, StoredRowsCannotBeChangedOrDeletedEvenWithSql) {
             SQLITE_CONSTRAINT);
   EXPECT_EQ(sqlite3_exec(db, "DELETE FROM raw_samples", nullptr, nullptr, nullptr),
             SQLITE_CONSTRAINT);
+  // Installations and acceptance checks (0005_products.sql) are append-only too.
+  store_->AddInstallation(testing::MakeInstallation(a, true, 2), nullptr);
+  store_->AddCheck({store::CheckSubject::kSensor, "I", 1, true, "", {"text/csv", "", "x"}},
+                   nullptr);
+  for (const char* sql :
+       {"UPDATE installations SET host = ''", "DELETE FROM installations",
+        "UPDATE acceptance_checks SET passed = 0", "DELETE FROM acceptance_checks"}) {
+    EXPECT_EQ(sqlite3_exec(db, sql, nullptr, nullptr, nullptr), SQLITE_CONSTRAINT) << sql;
+  }
   // The API key secret appears nowhere in the file's key table.
   const auto key = store_->CreateApiKey(store::Role::kReader, "x");
   const std::string secret = key.token.substr(17);

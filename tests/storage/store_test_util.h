@@ -61,4 +61,23 @@ inline store::RenderedCalibration Render(const store::NewCalibration& c, const s
   return r;
 }
 
+/// An installation of product "P-<seed % 2>" on `factory`, every field derived from `seed`.
+inline store::NewInstallation MakeInstallation(const store::CalibrationRecord& factory,
+                                               bool accepted, int seed) {
+  store::NewInstallation i;
+  i.product_serial = "P-" + std::to_string(seed % 2);
+  i.sensor_serial = factory.serial;
+  i.factory_calibration_id = factory.id;
+  i.factory_version = factory.version.value_or(1);
+  i.status = accepted ? store::CalibrationStatus::kAccepted : store::CalibrationStatus::kRejected;
+  i.station_id = "line2-table1";
+  i.soft_iron(0, 1) = 0.01 + 1e-17 * seed;
+  i.hard_iron_nT = Eigen::Vector3d(120.5 * seed, -33.25, 1.0 / 3.0);
+  i.effective.unit = "V";
+  i.effective.model.matrix = factory.parameters.model.matrix * i.soft_iron;
+  i.effective.model.offset = factory.parameters.model.offset + Eigen::Vector3d::Constant(seed);
+  i.samples = {"text/csv", "", SampleCsv(seed, 500)};
+  return i;
+}
+
 }  // namespace magcal::storage::testing

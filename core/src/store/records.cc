@@ -1,5 +1,7 @@
 #include "magcal/store/records.h"
 
+#include "magcal/store/product_records.h"
+
 namespace magcal::store {
 
 std::string_view WireName(CalibrationStatus status) {
@@ -51,6 +53,10 @@ std::string_view WireName(StationEventKind kind) {
       return "status";
   }
   return "action";
+}
+
+std::string_view WireName(CheckSubject subject) {
+  return subject == CheckSubject::kProduct ? "product" : "sensor";
 }
 
 }  // namespace magcal::store

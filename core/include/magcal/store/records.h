@@ -60,6 +60,12 @@ struct Assigned {
   Timestamp created_at;  ///< commit order: strictly increasing across the whole store
 };
 
+/// What the API renders once the store has assigned id, version and time.
+struct RenderedCalibration {
+  std::string document;  ///< the full calibration resource (docs/spec/api.md), opaque to the store
+  std::string parameter_digest;  ///< "sha256:…" of the canonical parameter JSON ("" if rejected)
+};
+
 /// docs/spec/model.md §16.1: which chart family a calibration's monitored values feed.
 enum class StationRunKind { kCheckStandard, kProduction };
 /// "check_standard" / "production".

@@ -15,16 +15,11 @@
 #include <string_view>
 #include <vector>
 
+#include "magcal/store/product_records.h"
 #include "magcal/store/records.h"
 #include "magcal/store/storage_error.h"
 
 namespace magcal::store {
-
-/// What the API renders once the store has assigned id, version and time.
-struct RenderedCalibration {
-  std::string document;  ///< the full calibration resource (docs/spec/api.md), opaque to the store
-  std::string parameter_digest;  ///< "sha256:…" of the canonical parameter JSON ("" if rejected)
-};
 
 /// Called inside the write transaction with the assigned id, version and time.
 /// It must be quick, must not call back into the store (it would deadlock), and
@@ -173,6 +168,41 @@ class Store {
 
   /// Every station, by id, at most 1000.
   virtual std::vector<StationSummary> ListStations() = 0;
+
+  // ---- products (docs/spec/api.md §11) -------------------------------------------------
+
+  /// Writes one installation with its raw samples in ONE transaction. The store assigns
+  /// the id, the time and, for an accepted one, the next version of its product serial
+  /// (1, 2, 3…, no gaps), then calls `render` for the document and digest. Throws
+  /// kInvalidArgument for a malformed serial or non-finite numbers, kConflict when
+  /// `factory_calibration_id` names no stored calibration.
+  virtual InstallationRecord AddInstallation(const NewInstallation& installation,
+                                             const InstallationRenderer& render) = 0;
+
+  /// A product's installation of this version, or (nullopt) its current one: the newest
+  /// accepted installation.
+  virtual std::optional<InstallationRecord> FindInstallation(
+      std::string_view product_serial, std::optional<std::int64_t> version) = 0;
+
+  /// A product's installations (accepted and rejected), newest first, at most `limit`
+  /// (1 … kMaxProductListing).
+  virtual std::vector<InstallationRecord> ListInstallations(std::string_view product_serial,
+                                                            int limit) = 0;
+
+  /// The raw samples of an installation, byte-identical to what was received.
+  virtual std::optional<RawSamples> FindInstallationSamples(std::string_view installation_id) = 0;
+
+  /// Appends an acceptance check with its raw poses (the store assigns id and time and calls
+  /// `render` for the document).
+  virtual CheckRecord AddCheck(const NewCheck& check, const CheckRenderer& render) = 0;
+
+  /// The checks of a sensor's or a product's set, newest first, at most `limit`
+  /// (1 … kMaxProductListing).
+  virtual std::vector<CheckRecord> ListChecks(CheckSubject subject, std::string_view serial,
+                                              int limit) = 0;
+
+  /// The raw poses of a check, byte-identical to what was received.
+  virtual std::optional<RawSamples> FindCheckSamples(std::string_view check_id) = 0;
 
   // ---- operations ----------------------------------------------------------------------
 

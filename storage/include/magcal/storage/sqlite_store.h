@@ -79,6 +79,19 @@ class SqliteStore final : public store::Store {
   std::int64_t CountStationRuns(const store::StationRunQuery& query) override;
   std::optional<store::StationSummary> FindStation(std::string_view station_id) override;
   std::vector<store::StationSummary> ListStations() override;
+  store::InstallationRecord AddInstallation(const store::NewInstallation& installation,
+                                            const store::InstallationRenderer& render) override;
+  std::optional<store::InstallationRecord> FindInstallation(
+      std::string_view product_serial, std::optional<std::int64_t> version) override;
+  std::vector<store::InstallationRecord> ListInstallations(std::string_view product_serial,
+                                                           int limit) override;
+  std::optional<store::RawSamples> FindInstallationSamples(
+      std::string_view installation_id) override;
+  store::CheckRecord AddCheck(const store::NewCheck& check,
+                              const store::CheckRenderer& render) override;
+  std::vector<store::CheckRecord> ListChecks(store::CheckSubject subject, std::string_view serial,
+                                             int limit) override;
+  std::optional<store::RawSamples> FindCheckSamples(std::string_view check_id) override;
   store::ApiKeyImportResult ImportApiKeys(const std::vector<store::ApiKeyToImport>& keys) override;
   std::optional<store::ApiKeyInfo> Authenticate(std::string_view token) override;
   bool RevokeApiKey(std::string_view key_id) override;
