@@ -37,6 +37,10 @@ add_library(magcal_api
   src/figures_handler.cc
   src/certificate.cc
   src/certificate_handler.cc
+  src/product_support.cc
+  src/installation_handlers.cc
+  src/product_parameters.cc
+  src/check_handlers.cc
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cc)
 add_library(magcal::api ALIAS magcal_api)
 set_source_files_properties(src/figures.cc PROPERTIES

@@ -167,5 +167,16 @@ void HandleRebaselineStation(Call& call);
 void HandleCompareStations(Call& call);
 void HandleFitThermalModel(Call& call);  // thermal_handlers.cc
 void HandleStationPage(Call& call);      // page_handlers.cc
+// Products (docs/spec/api.md §11).
+void HandleSubmitInstallation(Call& call);  // installation_handlers.cc
+void HandleListInstallations(Call& call);
+void HandleGetInstallation(Call& call);
+void HandleGetInstallationSamples(Call& call);
+void HandleGetProductParameters(Call& call);  // product_parameters.cc
+void HandleSubmitSensorCheck(Call& call);     // check_handlers.cc
+void HandleSubmitProductCheck(Call& call);
+void HandleListSensorChecks(Call& call);
+void HandleListProductChecks(Call& call);
+void HandleGetCheckSamples(Call& call);
 
 }  // namespace magcal::api::detail

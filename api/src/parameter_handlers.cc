@@ -13,6 +13,7 @@
 #include "magcal/wire/resources.h"
 #include "magcal/wire/signature.h"
 #include "magcal/wire/validation.h"
+#include "product_support.h"
 #include "query.h"
 
 namespace magcal::api::detail {
@@ -30,28 +31,6 @@ wire::ParameterSet Render(const store::ParameterSetVersion& v) {
                                           " does not match the recomputed " + set.digest);
   }
   return set;
-}
-
-/// The Magcal-Signature value of a served document, empty when the server signs nothing.
-std::string SignatureOf(const Services& s, std::string_view document) {
-  return s.signing_keys == nullptr ? std::string()
-                                   : wire::FormatSignature(s.signing_keys->Sign(document));
-}
-
-/// RFC 9110 §13.1.2: If-None-Match matches with the weak comparison; "*" matches any.
-/// Views only: the path of every 304 allocates nothing here.
-bool NoneMatchHits(std::string_view header, std::string_view etag) {
-  while (!header.empty()) {
-    const std::size_t comma = header.find(',');
-    std::string_view tag = header.substr(0, comma);
-    header = comma == std::string_view::npos ? std::string_view() : header.substr(comma + 1);
-    while (!tag.empty() && (tag.front() == ' ' || tag.front() == '\t')) tag.remove_prefix(1);
-    while (!tag.empty() && (tag.back() == ' ' || tag.back() == '\t')) tag.remove_suffix(1);
-    if (tag == "*") return true;
-    if (tag.substr(0, 2) == "W/") tag.remove_prefix(2);
-    if (tag == etag) return true;
-  }
-  return false;
 }
 
 /// The parameter set from the store, rendered, and remembered (read_cache.h).
@@ -84,6 +63,28 @@ std::shared_ptr<const RenderedParameters> LoadParameters(Services& s, const std:
 }
 
 }  // namespace
+
+/// The Magcal-Signature value of a served document, empty when the server signs nothing.
+std::string SignatureOf(const Services& s, std::string_view document) {
+  return s.signing_keys == nullptr ? std::string()
+                                   : wire::FormatSignature(s.signing_keys->Sign(document));
+}
+
+/// RFC 9110 §13.1.2: If-None-Match matches with the weak comparison; "*" matches any.
+/// Views only: the path of every 304 allocates nothing here.
+bool NoneMatchHits(std::string_view header, std::string_view etag) {
+  while (!header.empty()) {
+    const std::size_t comma = header.find(',');
+    std::string_view tag = header.substr(0, comma);
+    header = comma == std::string_view::npos ? std::string_view() : header.substr(comma + 1);
+    while (!tag.empty() && (tag.front() == ' ' || tag.front() == '\t')) tag.remove_prefix(1);
+    while (!tag.empty() && (tag.back() == ' ' || tag.back() == '\t')) tag.remove_suffix(1);
+    if (tag == "*") return true;
+    if (tag.substr(0, 2) == "W/") tag.remove_prefix(2);
+    if (tag == etag) return true;
+  }
+  return false;
+}
 
 store::PageRequest PageRequestOf(const httplib::Request& req) {
   store::PageRequest page;

@@ -40,6 +40,22 @@ const std::vector<Route>& RouteTable() {
        HandleAddCheckStandard},
       {"POST", "/v1/stations/{id}/actions", Permission::kManageKeys, HandleAddStationAction},
       {"POST", "/v1/stations/{id}/rebaseline", Permission::kManageKeys, HandleRebaselineStation},
+      // Products: installations, effective sets and acceptance checks (docs/spec/api.md §11).
+      {"POST", "/v1/products/{product_serial}/installations", Permission::kSubmit,
+       HandleSubmitInstallation},
+      {"GET", "/v1/products/{product_serial}/installations", Permission::kRead,
+       HandleListInstallations},
+      {"GET", "/v1/products/{product_serial}/installations/{version}", Permission::kRead,
+       HandleGetInstallation},
+      {"GET", "/v1/installations/{id}/samples", Permission::kRead, HandleGetInstallationSamples},
+      {"GET", "/v1/products/{product_serial}/parameters", Permission::kRead,
+       HandleGetProductParameters},
+      {"POST", "/v1/sensors/{serial}/checks", Permission::kSubmit, HandleSubmitSensorCheck},
+      {"GET", "/v1/sensors/{serial}/checks", Permission::kRead, HandleListSensorChecks},
+      {"POST", "/v1/products/{product_serial}/checks", Permission::kSubmit,
+       HandleSubmitProductCheck},
+      {"GET", "/v1/products/{product_serial}/checks", Permission::kRead, HandleListProductChecks},
+      {"GET", "/v1/checks/{id}/samples", Permission::kRead, HandleGetCheckSamples},
   };
   return routes;
 }

@@ -86,3 +86,8 @@ magcal_add_test(magcal_server_metrics_test
 magcal_add_test(magcal_server_stations_test
   SOURCES server_stations_test.cc
   LIBS magcal_test_support magcal::wire magcal::core nlohmann_json::nlohmann_json)
+
+# Products: installations, effective sets with their lineage, acceptance checks (docs/spec/api.md §11).
+magcal_add_test(magcal_server_products_test
+  SOURCES server_products_test.cc
+  LIBS magcal_test_support magcal::wire magcal::core nlohmann_json::nlohmann_json)

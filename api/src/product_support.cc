@@ -1,0 +1,167 @@
+// Shared parts of the product routes (product_support.h).
+
+#include "product_support.h"
+
+#include <cmath>
+#include <limits>
+
+#include "body.h"
+#include "magcal/api/problem.h"
+#include "magcal/common/error.h"
+#include "magcal/geomag/site_inputs.h"
+#include "query.h"
+
+namespace magcal::api::detail {
+namespace {
+
+constexpr const char* kSamplesJson = "application/json";
+constexpr const char* kSamplesCsv = "text/csv";
+
+service::ReferenceSpec SpecOf(const wire::ReferenceSpec& r) {
+  service::ReferenceSpec spec;
+  if (r.model) {
+    spec.model = ParseGeomagModelName(*r.model);
+  } else {
+    spec.model.reset();
+  }
+  spec.total_nT = r.total_nT;
+  spec.inclination_deg = r.inclination_deg;
+  spec.declination_deg = r.declination_deg;
+  return spec;
+}
+
+}  // namespace
+
+SamplesSubmission ReadSamplesSubmission(Call& call) {
+  SamplesSubmission out;
+  out.media = MediaType(call.req);
+  if (out.media != kSamplesJson && out.media != kSamplesCsv) {
+    throw HttpError(HttpFailure::kUnsupportedMediaType,
+                    "Content-Type must be application/json or text/csv, got '" +
+                        call.req.get_header_value("Content-Type") + "'.");
+  }
+  out.body = ReadBody(call);
+  call.state.Step("receive");
+  if (out.media == kSamplesJson) {
+    out.request = wire::ParseCalibrationJson(out.body);
+  } else {
+    wire::QueryParams q;
+    for (const auto& [k, v] : call.req.params) q.emplace(k, v);
+    out.request = wire::ParseCalibrationCsv(out.body, q);
+  }
+  call.state.Step("parse");
+  const auto resolve = [&](const std::string& site, const std::string& reference) {
+    return service::ResolveReference(*call.services.field_model, out.request.site,
+                                     SpecOf(out.request.reference), out.request.yaw_zero, site,
+                                     reference);
+  };
+  out.reference = out.media == kSamplesJson ? resolve("/site", "/reference")
+                                            : WithQueryErrors([&] { return resolve("", ""); });
+  return out;
+}
+
+std::optional<double> NumberParameter(const httplib::Request& req, std::string_view name,
+                                      double min, std::string_view unit) {
+  const auto text = Parameter(req, name);
+  if (!text) return std::nullopt;
+  return WithQueryErrors([&] {
+    const double v = ParseNumberParameter(name, *text, unit);
+    if (!std::isfinite(v) || v < min) {
+      throw Error(ErrorKind::kUnprocessable,
+                  "Query parameter '" + std::string(name) +
+                      "' must be a finite number of at least " + std::to_string(min) + ", got '" +
+                      *text + "'.",
+                  "/" + std::string(name));
+    }
+    return v;
+  });
+}
+
+std::optional<std::int64_t> VersionParameter(const httplib::Request& req, std::string_view name) {
+  const auto text = Parameter(req, name);
+  if (!text) return std::nullopt;
+  return WithQueryErrors([&] {
+    return static_cast<std::int64_t>(
+        ParseIntegerParameter(name, *text, 1, std::numeric_limits<std::int64_t>::max()));
+  });
+}
+
+int LimitParameter(const httplib::Request& req) {
+  const auto text = Parameter(req, "limit");
+  if (!text) return 50;
+  return WithQueryErrors(
+      [&] { return static_cast<int>(ParseIntegerParameter("limit", *text, 1, 1000)); });
+}
+
+nlohmann::json MatrixJson(const Eigen::Matrix3d& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int r = 0; r < 3; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2)});
+  return rows;
+}
+
+nlohmann::json VectorJson(const Eigen::Vector3d& v) { return {v(0), v(1), v(2)}; }
+
+nlohmann::json CovarianceJson(const ParameterCovariance& c) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int r = 0; r < 12; ++r) {
+    nlohmann::json row = nlohmann::json::array();
+    for (int k = 0; k < 12; ++k) row.push_back(c(r, k));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+std::optional<ParameterCovariance> CovarianceFromJson(const nlohmann::json& doc) {
+  if (!doc.is_array() || doc.size() != 12) return std::nullopt;
+  ParameterCovariance c;
+  for (int r = 0; r < 12; ++r) {
+    const nlohmann::json& row = doc[static_cast<std::size_t>(r)];
+    if (!row.is_array() || row.size() != 12) return std::nullopt;
+    for (int k = 0; k < 12; ++k) {
+      const nlohmann::json& x = row[static_cast<std::size_t>(k)];
+      if (!x.is_number()) return std::nullopt;
+      c(r, k) = x.get<double>();
+    }
+  }
+  return c;
+}
+
+nlohmann::json GatesJson(const std::vector<Gate>& gates) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const Gate& g : gates) {
+    out.push_back({{"name", g.name},
+                   {"passed", g.passed},
+                   {"judged", g.judged},
+                   {"value", g.value},
+                   {"limit", g.limit},
+                   {"reason", g.reason}});
+  }
+  return out;
+}
+
+nlohmann::json SiteJson(const Site& site, const ReferenceFieldUsed& f) {
+  return {{"site",
+           {{"latitude_deg", site.latitude_deg},
+            {"longitude_deg", site.longitude_deg},
+            {"altitude_m", site.altitude_m},
+            {"date", site.date}}},
+          {"reference_field",
+           {{"source", f.source},
+            {"north_nT", f.north_nT},
+            {"east_nT", f.east_nT},
+            {"down_nT", f.down_nT},
+            {"total_nT", f.total_nT},
+            {"inclination_deg", f.inclination_deg},
+            {"declination_deg", f.declination_deg}}}};
+}
+
+std::string ItemsBody(const std::vector<std::string>& documents) {
+  std::string body = "{\"items\":[";
+  for (std::size_t i = 0; i < documents.size(); ++i) {
+    if (i > 0) body += ',';
+    body += documents[i];
+  }
+  return body + "]}";
+}
+
+}  // namespace magcal::api::detail

@@ -1,0 +1,57 @@
+#pragma once
+// What the product routes share (docs/spec/api.md §11): the body of an installation or a
+// check, in the formats of a calibration's (JSON or CSV, gzip, the same caps); its site
+// field; the JSON of matrices, covariances and gates in the documents they store.
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "call.h"
+#include "magcal/model/sensor_model.h"
+#include "magcal/service/calibration_workflow.h"
+#include "magcal/store/store.h"
+#include "magcal/wire/calibration_request.h"
+
+namespace magcal::api::detail {
+
+/// A body of samples as a calibration's, with its raw bytes for the store.
+struct SamplesSubmission {
+  wire::CalibrationRequest request;
+  std::string media;  ///< "application/json" or "text/csv"
+  std::string body;   ///< as received (inflated)
+  service::ResolvedReference reference;
+};
+
+/// Reads and parses the body (415 for another media type), resolves the site field (errors
+/// of a CSV body's site named as its query parameters).
+SamplesSubmission ReadSamplesSubmission(Call& call);
+
+/// An optional number query parameter (400 naming it for text, 422 when not finite or
+/// below `min`).
+std::optional<double> NumberParameter(const httplib::Request& req, std::string_view name,
+                                      double min, std::string_view unit);
+/// An optional integer query parameter ≥ 1.
+std::optional<std::int64_t> VersionParameter(const httplib::Request& req, std::string_view name);
+/// `?limit=` of a listing (1 … store::kMaxProductListing, default 50).
+int LimitParameter(const httplib::Request& req);
+
+nlohmann::json MatrixJson(const Eigen::Matrix3d& m);
+nlohmann::json VectorJson(const Eigen::Vector3d& v);
+nlohmann::json CovarianceJson(const ParameterCovariance& c);
+nlohmann::json GatesJson(const std::vector<Gate>& gates);
+nlohmann::json SiteJson(const Site& site, const ReferenceFieldUsed& field);
+/// The inverse of CovarianceJson; nullopt when `doc` is not a 12×12 array of numbers.
+std::optional<ParameterCovariance> CovarianceFromJson(const nlohmann::json& doc);
+
+/// The Magcal-Signature value of a served document ("" when the server signs nothing).
+std::string SignatureOf(const Services& s, std::string_view document);
+/// RFC 9110 §13.1.2 If-None-Match against a strong ETag (weak comparison; "*" matches).
+bool NoneMatchHits(std::string_view header, std::string_view etag);
+
+/// Splices stored documents into {"items":[…]}.
+std::string ItemsBody(const std::vector<std::string>& documents);
+
+}  // namespace magcal::api::detail
