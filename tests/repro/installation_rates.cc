@@ -84,10 +84,8 @@ InstallationOutcome Install(const Unit& unit, PoseRunOptions o) {
   in.factory = unit.factory;
   in.table = magcal::sim::SimulatePoses(unit.installed, o);
   in.reference = o.true_field;
-  // The family itself adds up to ~9 300 nT (5 000 nT of h and 5 % of F in S); the
-  // gate's default 5 000 nT would name most of them, which is its job. The figures here are
-  // about the fit, so the limit is raised for them (the gate: installation_test.cc).
-  in.limits.max_installation_effect_nT = 20000.0;
+  // The gate's default 5 000 nT judges |h| and ‖S − I‖₂·F each (model.md §17.5): the issue's
+  // family (|h| ≤ 5 000 nT, S within 5 % of I) passes it.
   return magcal::FitInstallation(in);
 }
 

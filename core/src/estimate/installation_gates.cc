@@ -122,18 +122,26 @@ Gate FieldMagnitudeGate(const GateContext& c, const InstallationEstimate& e) {
                             "the sensor is not the one the factory set belongs to."));
 }
 
+// The hard iron |h| and the soft-iron field ‖P − I‖₂·F (P = (S Sᵀ)^½, S's stretch: a turn of
+// the sensor in its mount adds no field) are judged each on its own against the limit
+// (docs/spec/model.md §17.5): they have different causes and remedies, and a sum would fail an
+// acceptable hard iron at a site of larger F.
 Gate EffectGate(const GateContext& c, const InstallationEstimate& e) {
-  const Eigen::Matrix3d soft = c.out.field_nT * (e.soft_iron - Eigen::Matrix3d::Identity());
+  const Eigen::Matrix3d soft =
+      c.out.field_nT * (LeftPolarFactor(e.soft_iron) - Eigen::Matrix3d::Identity());
   const double soft_nT = Eigen::JacobiSVD<Eigen::Matrix3d>(soft).singularValues()(0);
-  const double value = soft_nT + e.hard_iron_nT.norm();
+  const double hard_nT = e.hard_iron_nT.norm();
+  const double value = std::max(soft_nT, hard_nT);
   const double limit = c.in.limits.max_installation_effect_nT;
   const bool ok = value <= limit;
+  std::string over;
+  if (hard_nT > limit) over = "its hard iron";
+  if (soft_nT > limit) over += std::string(over.empty() ? "" : " and ") + "its soft iron";
   return Make(Name(G::kInstallationEffect), ok, value, limit,
-              "The host adds up to " + Fix(value, 0) + " nT at the sensor (hard iron " +
-                  Fix(e.hard_iron_nT.norm(), 0) + " nT, soft iron up to " + Fix(soft_nT, 0) +
-                  " nT at this site's F)" +
+              "The host adds a hard iron of " + Fix(hard_nT, 0) +
+                  " nT and a soft-iron field of up to " + Fix(soft_nT, 0) + " nT at this site's F" +
                   (ok ? "."
-                      : "; limit " + Fix(limit, 0) +
+                      : "; " + over + " is over the limit of " + Fix(limit, 0) +
                             " nT: move the sensor away from the steel or currents that "
                             "cause it, or raise the limit if the design accepts it."));
 }

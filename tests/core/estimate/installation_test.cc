@@ -29,7 +29,6 @@ InstallationInput Input(const FactorySet& factory, const SensorModel& installed,
   in.factory = factory;
   in.table = sim::SimulatePoses(installed, o);
   in.reference = o.true_field;
-  in.limits.max_installation_effect_nT = 20000.0;  // these hosts are drawn up to 5 000 nT
   return in;
 }
 
@@ -231,7 +230,9 @@ TEST(Installation, AHostAddingMoreThanTheLimitIsNamed) {
   in.limits = {};
   const InstallationOutcome out = FitInstallation(in);
   ASSERT_EQ(out.quality.reasons.size(), 1u);
-  EXPECT_NE(out.quality.reasons[0].find("The host adds up to 52"), std::string::npos);
+  EXPECT_NE(out.quality.reasons[0].find("its hard iron is over the limit of 5000 nT"),
+            std::string::npos)
+      << out.quality.reasons[0];
   const Gate* effect = FindGate(out.quality, "installation_effect");
   ASSERT_NE(effect, nullptr);
   EXPECT_NEAR(effect->value, 5200.0, 30.0);
