@@ -27,7 +27,8 @@ add_executable(magcal
   cli/cmd_simulate.cc
   cli/cmd_submit.cc
   cli/cmd_sync.cc
-  cli/cmd_report.cc)
+  cli/cmd_report.cc
+  cli/cmd_check.cc)
 target_link_libraries(magcal PRIVATE magcal::clients magcal::sim magcal::geomag magcal::version CLI11::CLI11
                                      magcal::options)
 # --as-needed: the CLI uses core's simulator and field model but no estimator, so it

@@ -63,6 +63,7 @@ Action AddParamsCommand(CLI::App& app, const GlobalOptions& global);
 Action AddApplyCommand(CLI::App& app, const GlobalOptions& global);
 Action AddSyncCommand(CLI::App& app, const GlobalOptions& global);
 Action AddReportCommand(CLI::App& app, const GlobalOptions& global);
+Action AddCheckCommand(CLI::App& app, const GlobalOptions& global);
 
 /// The whole contents of a file ("-" = stdin); BadInput naming it when unreadable.
 std::string ReadInput(const std::string& path);

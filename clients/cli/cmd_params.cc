@@ -1,6 +1,6 @@
-// magcal params SERIAL: a production station's download of the current (or a
-// pinned) parameter set, digest-verified, from the server or, when the server
-// is unreachable, from the on-disk cache (and it says so on stderr).
+// magcal params SERIAL [--product]: a production station's download of the current (or a
+// pinned) parameter set of a sensor, or a product's effective set, digest-verified, from the
+// server or, when the server is unreachable, from the on-disk cache (and it says so on stderr).
 
 #include <memory>
 
@@ -16,12 +16,22 @@ struct ParamsOptions {
   std::optional<long long> version;
   std::string format = "json";
   std::string output = "-";
+  bool product = false;
 };
 
 ExitCode Run(const ParamsOptions& o, const GlobalOptions& global) {
-  const client::ParametersResult result = global.MakeClient().Parameters(o.serial, o.version);
-  const std::string what = "parameter set of " + result.set.serial + " version " +
-                           std::to_string(result.set.version) + " (" + result.set.digest + ")";
+  const client::ParametersResult result = global.MakeClient().Parameters(
+      o.serial, o.version, o.product ? client::SetOwner::kProduct : client::SetOwner::kSensor);
+  const std::string what =
+      std::string(o.product ? "effective set of product " : "parameter set of ") +
+      result.set.serial + " version " + std::to_string(result.set.version) + " (" +
+      result.set.digest + ")";
+  if (result.factory_moved_on) {
+    // Always said: the set is still good, but a new installation is due.
+    Warn("the factory set of the sensor in product " + result.set.serial +
+         " has moved on to version " + std::to_string(*result.factory_moved_on) +
+         "; this effective set is unchanged and stays so until a new installation is stored");
+  }
   switch (result.source) {
     case client::ParameterSource::kServer:
       Note(global, what + ": from the server, digest verified" +
@@ -58,7 +68,10 @@ Action AddParamsCommand(CLI::App& app, const GlobalOptions& global) {
       "params",
       "Download the current (or a pinned) parameter set of a sensor, digest-verified; answers "
       "from the on-disk cache when the server is unreachable");
-  cmd->add_option("SERIAL", o->serial, "Sensor serial number")->required();
+  cmd->add_option("SERIAL", o->serial, "Sensor serial number (a product's with --product)")
+      ->required();
+  cmd->add_flag("--product", o->product,
+                "SERIAL is a product's: its effective set (installation on a factory set)");
   cmd->add_option("--version", o->version, "Pin this version instead of the current one")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--format", o->format,

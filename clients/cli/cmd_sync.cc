@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <vector>
 
 #include "cli.h"
 #include "formats.h"
@@ -19,9 +20,48 @@ struct SyncOptions {
   std::string since;
   std::string dir;
   bool c_headers = false;
+  std::vector<std::string> products;
 };
 
+/// --product P…: each product's current effective set through the client's cache (verified,
+/// offline from the cache), into DIR/<product>.json as 'magcal params --product' writes it.
+ExitCode SyncProducts(const SyncOptions& o, const GlobalOptions& global) {
+  const client::Client client = global.MakeClient();
+  std::vector<client::ParametersResult> sets;
+  for (const std::string& p : o.products)
+    sets.push_back(client.Parameters(p, std::nullopt, client::SetOwner::kProduct));
+  std::string index = ParametersCsvHeader();
+  int offline = 0;
+  for (const client::ParametersResult& r : sets) {
+    const std::filesystem::path base = std::filesystem::path(o.dir) / r.set.serial;
+    WriteOutput(base.string() + ".json", wire::SignedFileText(r.body, r.signature));
+    if (o.c_headers) WriteOutput(base.string() + ".h", ParametersCHeader(r.set));
+    index += ParametersCsvRow(r.set);
+    if (r.source == client::ParameterSource::kCache) ++offline;
+    if (r.factory_moved_on) {
+      Warn("product " + r.set.serial + ": the factory set of its sensor has moved on to version " +
+           std::to_string(*r.factory_moved_on) + "; a new installation is due");
+    }
+  }
+  WriteOutput((std::filesystem::path(o.dir) / "index.csv").string(), index);
+  if (offline > 0) {
+    Warn("OFFLINE: " + std::to_string(offline) + " of " + std::to_string(sets.size()) +
+         " effective sets answered from the cache");
+  }
+  Note(global, "synced " + std::to_string(sets.size()) +
+                   " product effective sets (every digest verified) into " + o.dir);
+  return ExitCode::kOk;
+}
+
 ExitCode Run(const SyncOptions& o, const GlobalOptions& global) {
+  if (!o.products.empty()) {
+    if (!o.since.empty()) BadInput("--since and --product do not go together");
+    std::error_code ec;
+    std::filesystem::create_directories(o.dir, ec);
+    if (ec) BadInput("cannot create " + o.dir + ": " + ec.message());
+    return SyncProducts(o, global);
+  }
+  if (o.since.empty()) BadInput("--since (or --product) is required");
   if (!wire::IsIsoDateOrTimestamp(o.since)) {
     BadInput("--since \"" + o.since +
              "\" is not a date (YYYY-MM-DD) or UTC timestamp "
@@ -76,8 +116,9 @@ Action AddSyncCommand(CLI::App& app, const GlobalOptions& global) {
       "Download every current parameter set updated since a time into a directory "
       "(<serial>.json, index.csv) for a production line");
   cmd->add_option("--since", o->since,
-                  "Date or UTC timestamp, e.g. 2026-12-01 or 2026-12-13T08:00:00Z")
-      ->required();
+                  "Date or UTC timestamp, e.g. 2026-12-01 or 2026-12-13T08:00:00Z");
+  cmd->add_option("--product", o->products,
+                  "Instead of --since: these products' current effective sets (repeatable)");
   cmd->add_option("DIR", o->dir, "Target directory (created if missing)")->required();
   cmd->add_flag("--c-headers", o->c_headers, "Also write <serial>.h C headers");
   return [o, &global]() { return Run(*o, global); };

@@ -118,6 +118,7 @@ int main(int argc, char** argv) {
   add(cli::AddApplyCommand);
   add(cli::AddSyncCommand);
   add(cli::AddReportCommand);
+  add(cli::AddCheckCommand);
   for (CLI::App* sub : app.get_subcommands({})) sub->footer(kExitCodes);
 
   try {

@@ -59,6 +59,8 @@ std::optional<CachedAnswer> ParameterCache::Load(const std::string& serial,
   answer.fetched_at = doc.value("fetched_at", std::string());
   if (doc.contains("signature") && !doc["signature"].is_string()) return std::nullopt;
   answer.signature = doc.value("signature", std::string());
+  if (doc.contains("factory_moved_on") && doc["factory_moved_on"].is_number_integer())
+    answer.factory_moved_on = doc["factory_moved_on"].get<long long>();
   return answer;
 }
 
@@ -75,6 +77,7 @@ void ParameterCache::Store(const std::string& serial, std::optional<long long> v
   nlohmann::json doc = {
       {"etag", answer.etag}, {"fetched_at", answer.fetched_at}, {"body", answer.body}};
   if (!answer.signature.empty()) doc["signature"] = answer.signature;
+  if (answer.factory_moved_on) doc["factory_moved_on"] = *answer.factory_moved_on;
   const std::filesystem::path tmp =
       path.parent_path() / (path.filename().string() + ".tmp-" + RandomHex(6));
   {

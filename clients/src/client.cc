@@ -1,5 +1,7 @@
 #include "magcal/client/client.h"
 
+#include <cstdlib>
+
 #include "http_transport.h"
 #include "magcal/common/digest.h"
 #include "magcal/common/number_format.h"
@@ -126,22 +128,22 @@ wire::FieldAnswer Client::Field(const FieldRequest& request) const {
                      [](const std::string& body) { return wire::ParseFieldAnswer(body); });
 }
 
-SubmitResult Client::Submit(const std::string& serial, const Submission& submission) const {
-  CheckSerial(serial);
-  SubmitResult result;
-  result.idempotency_key =
-      submission.idempotency_key.empty() ? RandomHex(16) : submission.idempotency_key;
+namespace {
 
+/// A POST of a body of samples (JSON, or CSV with its query), gzip unless turned off, with
+/// `extra` appended to the query.
+HttpRequest PostOf(const std::string& path, const Submission& submission,
+                   const wire::QueryParams& extra) {
   HttpRequest request;
   request.method = "POST";
-  request.path = "/v1/sensors/" + serial + "/calibrations";
+  wire::QueryParams query = extra;
   if (submission.format == Submission::Format::kCsv) {
-    request.path += QueryString(submission.query);
+    query.insert(submission.query.begin(), submission.query.end());
     request.content_type = "text/csv";
   } else {
     request.content_type = "application/json";
   }
-  request.headers.emplace("Idempotency-Key", result.idempotency_key);
+  request.path = path + QueryString(query);
   request.headers.emplace("Accept", "application/json");
   if (submission.gzip) {
     request.body = wire::GzipCompress(submission.body);
@@ -149,8 +151,45 @@ SubmitResult Client::Submit(const std::string& serial, const Submission& submiss
   } else {
     request.body = submission.body;
   }
-  request.safe_to_repeat = true;  // the Idempotency-Key makes a repeat harmless
   request.progress = submission.progress;
+  request.safe_to_repeat = false;  // a repeat would store a second record
+  return request;
+}
+
+}  // namespace
+
+CheckResult Client::SubmitCheck(SetOwner owner, const std::string& serial,
+                                const Submission& submission,
+                                const wire::QueryParams& query) const {
+  CheckSerial(serial);
+  const std::string path =
+      std::string(owner == SetOwner::kProduct ? "/v1/products/" : "/v1/sensors/") + serial +
+      "/checks";
+  // Not repeated on a lost answer: a repeat would store a second check.
+  const HttpResponse response = http_->Send(PostOf(path, submission, query));
+  if (response.status != 201) throw ErrorFromResponse(response, "POST " + path);
+  CheckResult result;
+  result.body = response.body;
+  const nlohmann::json doc = nlohmann::json::parse(response.body, nullptr, false);
+  if (!doc.is_object() || !doc.contains("passed") || !doc["passed"].is_boolean()) {
+    throw ClientError(FailureKind::kServerError,
+                      "the answer of POST " + path + " is not a check (no boolean 'passed')");
+  }
+  result.passed = doc["passed"].get<bool>();
+  for (const auto& r : doc.value("reasons", nlohmann::json::array()))
+    if (r.is_string()) result.reasons.push_back(r.get<std::string>());
+  return result;
+}
+
+SubmitResult Client::Submit(const std::string& serial, const Submission& submission) const {
+  CheckSerial(serial);
+  SubmitResult result;
+  result.idempotency_key =
+      submission.idempotency_key.empty() ? RandomHex(16) : submission.idempotency_key;
+
+  HttpRequest request = PostOf("/v1/sensors/" + serial + "/calibrations", submission, {});
+  request.headers.emplace("Idempotency-Key", result.idempotency_key);
+  request.safe_to_repeat = true;  // the Idempotency-Key makes a repeat harmless
 
   const HttpResponse response = http_->Send(request);
   if (response.status != 200 && response.status != 201) {
@@ -176,13 +215,12 @@ struct CacheLookup {
   std::optional<ClientError> refused;
 };
 CacheLookup VerifiedEntry(const ParameterCache& cache, const TrustPolicy& trust,
-                          const std::string& serial, std::optional<long long> version,
-                          const std::string& what) {
+                          const std::string& key, const std::string& serial,
+                          std::optional<long long> version, const std::string& what) {
   CacheLookup lookup;
-  lookup.entry = cache.Load(serial, version);
+  lookup.entry = cache.Load(key, version);
   if (lookup.entry) {
-    const std::string where =
-        "the cached " + what + " in " + cache.PathFor(serial, version).string();
+    const std::string where = "the cached " + what + " in " + cache.PathFor(key, version).string();
     try {
       const wire::ParameterSet set =
           VerifiedSet(trust, lookup.entry->body, lookup.entry->signature, where);
@@ -200,10 +238,18 @@ CacheLookup VerifiedEntry(const ParameterCache& cache, const TrustPolicy& trust,
   return lookup;
 }
 
+/// Magcal-Factory-Moved-On of a product's answer (docs/spec/api.md §11.3), if sent.
+std::optional<long long> MovedOnHeader(const HttpResponse& response) {
+  const std::string header = response.Header("Magcal-Factory-Moved-On");
+  if (header.empty()) return std::nullopt;
+  return std::atoll(header.c_str());
+}
+
 /// A 200 parameter answer: verified (digest, signature, the set asked for), then cached.
 ParametersResult FreshParameters(const TrustPolicy& trust, const HttpResponse& response,
-                                 const std::string& serial, std::optional<long long> version,
-                                 const std::string& what, const ParameterCache* cache) {
+                                 const std::string& key, const std::string& serial,
+                                 std::optional<long long> version, const std::string& what,
+                                 const ParameterCache* cache) {
   ParametersResult result;
   result.signature = response.Header(wire::kSignatureHeader);
   result.set = VerifiedSet(trust, response.body, result.signature, "the server's " + what,
@@ -219,33 +265,57 @@ ParametersResult FreshParameters(const TrustPolicy& trust, const HttpResponse& r
   result.source = ParameterSource::kServer;
   result.fetched_at = UtcNowIso();
   if (cache != nullptr) {
-    const CachedAnswer entry{result.body, result.etag, result.fetched_at, result.signature};
-    cache->Store(serial, version, entry);
+    result.factory_moved_on = MovedOnHeader(response);
+    const CachedAnswer entry{result.body, result.etag, result.fetched_at, result.signature,
+                             result.factory_moved_on};
+    cache->Store(key, version, entry);
     // The current set is also that version, for a later pinned request.
-    if (!version) cache->Store(serial, result.set.version, entry);
+    if (!version) cache->Store(key, result.set.version, entry);
   }
   return result;
+}
+
+/// What the offline answer says of its product's factory set: the last header the server sent
+/// (kept in the cache entry), else the cached body's lineage. Nothing for a sensor's set.
+std::optional<long long> CachedMovedOn(const CachedAnswer& cached) {
+  if (cached.factory_moved_on) return cached.factory_moved_on;
+  const nlohmann::json doc = nlohmann::json::parse(cached.body, nullptr, false);
+  const auto l = doc.is_object() ? doc.find("lineage") : doc.end();
+  if (doc.is_object() && l != doc.end() && l->is_object() && l->value("factory_moved_on", false) &&
+      l->contains("factory_current_version") && (*l)["factory_current_version"].is_number()) {
+    return (*l)["factory_current_version"].get<long long>();
+  }
+  return std::nullopt;
 }
 
 }  // namespace
 
 ParametersResult Client::Parameters(const std::string& serial,
                                     std::optional<long long> version) const {
+  return Parameters(serial, version, SetOwner::kSensor);
+}
+
+ParametersResult Client::Parameters(const std::string& serial, std::optional<long long> version,
+                                    SetOwner owner) const {
   CheckSerial(serial);
+  const bool product = owner == SetOwner::kProduct;
   const std::string what =
-      "parameter set of " + serial + (version ? " version " + std::to_string(*version) : "");
+      std::string(product ? "effective set of product " : "parameter set of ") + serial +
+      (version ? " version " + std::to_string(*version) : "");
+  // A product's entries live apart: '@' is in no serial (docs/spec/api.md §1.4).
+  const std::string key = product ? "product@" + serial : serial;
   std::optional<ParameterCache> cache;
   std::optional<CachedAnswer> cached;
   std::optional<ClientError> cache_refused;
   if (!options().cache_dir.empty()) {
     cache.emplace(options().cache_dir, options().server_url);
-    CacheLookup lookup = VerifiedEntry(*cache, *trust_, serial, version, what);
+    CacheLookup lookup = VerifiedEntry(*cache, *trust_, key, serial, version, what);
     cached = std::move(lookup.entry);
     cache_refused = std::move(lookup.refused);
   }
 
   HttpRequest request;
-  request.path = "/v1/sensors/" + serial + "/parameters" +
+  request.path = std::string(product ? "/v1/products/" : "/v1/sensors/") + serial + "/parameters" +
                  (version ? "?version=" + std::to_string(*version) : "");
   if (cached && !cached->etag.empty()) request.headers.emplace("If-None-Match", cached->etag);
 
@@ -259,6 +329,7 @@ ParametersResult Client::Parameters(const std::string& serial,
     result.source = source;
     result.fetched_at = cached->fetched_at;
     result.offline_reason = std::move(reason);
+    result.factory_moved_on = CachedMovedOn(*cached);
     return result;
   };
 
@@ -283,7 +354,8 @@ ParametersResult Client::Parameters(const std::string& serial,
   }
   if (response.status == 304 && cached) {
     cached->fetched_at = UtcNowIso();
-    cache->Store(serial, version, *cached);
+    cached->factory_moved_on = MovedOnHeader(response);
+    cache->Store(key, version, *cached);
     return from_cache(ParameterSource::kRevalidated, {});
   }
   if ((response.status == 502 || response.status == 503 || response.status == 504) && cached) {
@@ -292,7 +364,7 @@ ParametersResult Client::Parameters(const std::string& serial,
         "server " + options().server_url + " answered HTTP " + std::to_string(response.status));
   }
   if (response.status != 200) throw ErrorFromResponse(response, "GET " + request.path);
-  return FreshParameters(*trust_, response, serial, version, what, cache ? &*cache : nullptr);
+  return FreshParameters(*trust_, response, key, serial, version, what, cache ? &*cache : nullptr);
 }
 
 SignedParameterPage Client::SignedParametersSince(const std::string& since,

@@ -15,6 +15,10 @@ if(TARGET magcal-server)
   # Signed parameter sets (docs/spec/api.md §6.4): served, cached, exported, synced, rotated.
   magcal_add_test(clients_signature_test SOURCES signature_test.cc
     LIBS magcal_test_support magcal::clients magcal::wire nlohmann_json::nlohmann_json)
+  # Products (docs/spec/api.md §11): params/apply/sync --product and check, against the server.
+  magcal_add_test(clients_products_e2e_test SOURCES products_e2e_test.cc
+    LIBS magcal_test_support magcal::clients magcal::wire magcal::sim nlohmann_json::nlohmann_json)
+  target_include_directories(clients_products_e2e_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/server)
 endif()
 
 # `magcal --version`: the release version and the revision, one line, nothing else.

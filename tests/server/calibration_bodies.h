@@ -4,8 +4,10 @@
 // POSTs. Deterministic in the seed.
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 
+#include "magcal/sim/host.h"
 #include "magcal/sim/simulator.h"
 #include "magcal/wire/calibration_request.h"
 
@@ -54,5 +56,31 @@ inline std::string StationBody(std::uint64_t seed, bool steel,
   if (at != std::string::npos) body.replace(at, from.size(), "\"station_id\":\"" + station + "\"");
   return body;
 }
+
+/// The host every product of these tests is built in: 800 nT of hard iron, 2 % of soft iron.
+inline sim::Host TestHost() {
+  sim::Host h;
+  h.soft_iron << 1.02, 0.01, -0.005, 0.01, 0.985, 0.004, -0.005, 0.004, 1.01;
+  h.hard_iron_nT = {600.0, -450.0, 250.0};
+  return h;
+}
+
+/// A body of poses of `installed` at the test site (as the reduced factory run's).
+inline std::string PosesBody(const SensorModel& installed, sim::PoseRunOptions o,
+                             const nlohmann::json& gates = nlohmann::json::object()) {
+  wire::CalibrationRequest r;
+  r.station_id = "line2-table1";
+  r.site = {30.67, 104.06, 500.0, "2020-01-01"};
+  r.reference.model = "igrf13";
+  r.yaw_zero = wire::YawZero::kGeographicNorth;
+  r.method = Method::kAuto;
+  r.output_unit = std::string("V");
+  r.table = sim::SimulatePoses(installed, o);
+  nlohmann::json body = nlohmann::json::parse(wire::RenderCalibrationJson(r));
+  if (!gates.empty()) body["gates"] = gates;
+  return body.dump();
+}
+
+inline SensorModel Installed() { return TestHost().Installed(sim::ErrorProfile{}.Truth()); }
 
 }  // namespace magcal::testing

@@ -10,7 +10,6 @@
 #include <string>
 
 #include "calibration_bodies.h"
-#include "magcal/sim/host.h"
 #include "magcal/sim/simulator.h"
 #include "magcal/testing/server_process.h"
 #include "magcal/wire/calibration_request.h"
@@ -19,32 +18,6 @@ namespace magcal::testing {
 namespace {
 
 using nlohmann::json;
-
-/// The host every product of these tests is built in: 800 nT of hard iron, 2 % of soft iron.
-sim::Host TestHost() {
-  sim::Host h;
-  h.soft_iron << 1.02, 0.01, -0.005, 0.01, 0.985, 0.004, -0.005, 0.004, 1.01;
-  h.hard_iron_nT = {600.0, -450.0, 250.0};
-  return h;
-}
-
-/// A body of poses of `installed` at the test site (as the reduced factory run's).
-std::string PosesBody(const SensorModel& installed, sim::PoseRunOptions o,
-                      const json& gates = json::object()) {
-  wire::CalibrationRequest r;
-  r.station_id = "line2-table1";
-  r.site = {30.67, 104.06, 500.0, "2020-01-01"};
-  r.reference.model = "igrf13";
-  r.yaw_zero = wire::YawZero::kGeographicNorth;
-  r.method = Method::kAuto;
-  r.output_unit = std::string("V");
-  r.table = sim::SimulatePoses(installed, o);
-  json body = json::parse(wire::RenderCalibrationJson(r));
-  if (!gates.empty()) body["gates"] = gates;
-  return body.dump();
-}
-
-SensorModel Installed() { return TestHost().Installed(sim::ErrorProfile{}.Truth()); }
 
 class Products : public ::testing::Test {
  protected:

@@ -7,10 +7,10 @@
 //   <root>/<server id>/<serial>/v<N>.json
 //
 // each holding {"etag": "...", "fetched_at": "<UTC>", "body": "<answer text>",
-// "signature": "<Magcal-Signature>"} where body is the parameter answer exactly as the
-// server sent it (so its digest and signature can be verified again on every use). Files are
-// replaced atomically (write to a temporary file, then rename), so a crash never leaves half a
-// file.
+// "signature": "<Magcal-Signature>", "factory_moved_on": N (a product's, when it did)} where body
+// is the parameter answer exactly as the server sent it (so its digest and signature can be
+// verified again on every use). Files are replaced atomically (write to a temporary file, then
+// rename), so a crash never leaves half a file.
 
 #include <filesystem>
 #include <optional>
@@ -24,6 +24,9 @@ struct CachedAnswer {
   std::string etag;        ///< its strong ETag, quotes included
   std::string fetched_at;  ///< UTC timestamp when the server last confirmed it (200 or 304)
   std::string signature;   ///< its Magcal-Signature header; empty when it came unsigned
+  /// A product's set: the factory version the server last said it has moved on to
+  /// (Magcal-Factory-Moved-On, docs/spec/api.md §11.3); none when it has not.
+  std::optional<long long> factory_moved_on = std::nullopt;
 };
 
 class ParameterCache {

@@ -115,6 +115,20 @@ struct ParametersResult {
   std::string fetched_at;
   /// kCache only: why the server was not used (the transport failure).
   std::string offline_reason;
+  /// A product's effective set (docs/spec/api.md §11.3) whose sensor's factory set has moved
+  /// on since it was built: the sensor's newer factory version (header Magcal-Factory-Moved-On,
+  /// on a 304 too; offline, the cached answer's lineage). The set itself is unchanged.
+  std::optional<long long> factory_moved_on;
+};
+
+/// Whose set: a sensor's, or a product's effective set (a product serial is its own namespace).
+enum class SetOwner { kSensor, kProduct };
+
+/// The answer of an acceptance check (docs/spec/api.md §11.4), stored "as found".
+struct CheckResult {
+  bool passed = false;
+  std::vector<std::string> reasons;  ///< one sentence per failed figure
+  std::string body;                  ///< the stored check as received (JSON)
 };
 
 /// One set of a bulk page with the document its signature covers (docs/spec/api.md §6.4).
@@ -160,6 +174,17 @@ class Client {
   /// refusal is thrown, naming the cache file.
   [[nodiscard]] ParametersResult Parameters(const std::string& serial,
                                             std::optional<long long> version = {}) const;
+  /// The same for a sensor's set or a product's effective set (GET
+  /// /v1/products/{serial}/parameters), cached apart from the sensors' and verified the same way.
+  [[nodiscard]] ParametersResult Parameters(const std::string& serial,
+                                            std::optional<long long> version, SetOwner owner) const;
+
+  /// Runs an acceptance check of a sensor's or a product's set (POST …/checks): `submission`
+  /// is the poses' body (JSON or CSV with its query), `query` what the check adds (version,
+  /// fixture_*_std_*). A failed check is a result (passed == false), not an exception.
+  [[nodiscard]] CheckResult SubmitCheck(SetOwner owner, const std::string& serial,
+                                        const Submission& submission,
+                                        const wire::QueryParams& query) const;
 
   /// One page of GET /v1/parameters?updated_since=T: the current parameter
   /// sets changed at or after `since` (UTC timestamp or date). Every set is
