@@ -167,6 +167,7 @@ void HandleRebaselineStation(Call& call);
 void HandleCompareStations(Call& call);
 void HandleFitThermalModel(Call& call);  // thermal_handlers.cc
 void HandleStationPage(Call& call);      // page_handlers.cc
+void HandleProductPage(Call& call);      // page_handlers.cc
 // Products (docs/spec/api.md §11).
 void HandleSubmitInstallation(Call& call);  // installation_handlers.cc
 void HandleListInstallations(Call& call);

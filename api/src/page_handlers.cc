@@ -61,6 +61,13 @@ void HandleReportPage(Call& call) { SendAsset(call, "report.html", "no-cache"); 
 
 void HandleStationPage(Call& call) { SendAsset(call, "station.html", "no-cache"); }
 
+void HandleProductPage(Call& call) {
+  const std::string serial = call.PathParam(0);
+  wire::ValidateSerial(serial);
+  call.state.serial = serial;
+  SendAsset(call, "product.html", "no-cache");
+}
+
 void HandleAsset(Call& call) {
   const std::string name = call.PathParam(0);
   if (name.size() > 5 && name.compare(name.size() - 5, 5, ".html") == 0) {

@@ -28,6 +28,7 @@ const std::vector<Route>& RouteTable() {
       {"GET", "/sensors/{serial}", Permission::kPublic, HandleSensorPage},
       {"GET", "/calibrations/{id}", Permission::kPublic, HandleReportPage},
       {"GET", "/stations/{id}", Permission::kPublic, HandleStationPage},
+      {"GET", "/products/{product_serial}", Permission::kPublic, HandleProductPage},
       {"GET", "/assets/{name}", Permission::kPublic, HandleAsset},
       {"GET", "/v1/keys", Permission::kManageKeys, HandleListKeys},
       {"POST", "/v1/keys", Permission::kManageKeys, HandleCreateKey},

@@ -32,4 +32,9 @@ if(NOT MAGCAL_SANITIZE)
     COMMAND ${MAGCAL_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/station_browser_test.mjs)
   set_tests_properties(${MAGCAL_TEST_PREFIX}magcal_station_browser_test PROPERTIES
     ENVIRONMENT "${magcal_browser_env}" TIMEOUT 300 RESOURCE_LOCK chromium COST 60)
+  # The product page and the acceptance checks on the sensor page (docs/spec/api.md §11).
+  add_test(NAME ${MAGCAL_TEST_PREFIX}magcal_product_browser_test
+    COMMAND ${MAGCAL_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/product_browser_test.mjs)
+  set_tests_properties(${MAGCAL_TEST_PREFIX}magcal_product_browser_test PROPERTIES
+    ENVIRONMENT "${magcal_browser_env}" TIMEOUT 300 RESOURCE_LOCK chromium COST 60)
 endif()

@@ -77,6 +77,11 @@ TEST_F(Products, AKnownAttitudeInstallationRecoversTheHostAndServesTheEffectiveS
   EXPECT_EQ(set["matrix"], inst["parameters"]["matrix"]);
   auto pinned = server_->Client()->Get("/v1/products/PR-1/installations/1");
   EXPECT_EQ(Expect(pinned, 200)["id"], inst["id"]);
+  // The product page is a shell (its script reads the API), served like the station page.
+  auto page = server_->Client()->Get("/products/PR-1");
+  ASSERT_TRUE(page);
+  EXPECT_EQ(page->status, 200);
+  EXPECT_NE(page->body.find("/assets/product.js"), std::string::npos);
 }
 
 TEST_F(Products, AnAttitudeFreeInstallationKeepsTheFactoryMisalignment) {

@@ -18,11 +18,12 @@ const Magcal = (() => {
     }
   }
 
-  async function api(path) {
+  /** GET `path` as JSON; `cache` is fetch's (e.g. 'no-store' where a 304 would keep a stale body). */
+  async function api(path, cache) {
     const headers = { Accept: 'application/json' };
     const key = sessionStorage.getItem(KEY);
     if (key) headers.Authorization = 'Bearer ' + key;
-    const res = await fetch(path, { headers });
+    const res = await fetch(path, { headers, cache: cache || 'default' });
     const text = await res.text();
     let body = null;
     try { body = text ? JSON.parse(text) : null; } catch (e) { body = null; }

@@ -1,6 +1,6 @@
 // GET /sensors/{serial}: every calibration of one sensor (newest first) with its
 // verdict and figures, and the drift of its derived parameters across the accepted
-// versions with expanded-uncertainty bars (k = 2).
+// versions with expanded-uncertainty bars (k = 2), and its acceptance checks (checks.js).
 'use strict';
 
 (async () => {
@@ -18,6 +18,7 @@
       token = r.next_page_token || '';
       if (!token) break;
     }
+    const checks = (await api('/v1/sensors/' + encodeURIComponent(serial) + '/checks?limit=1000')).items;
     const accepted = items.filter((c) => c.status === 'accepted').sort((a, b) => a.version - b.version);
     const rows = items.map((c) => {
       const q = c.quality, roll = q.roll_error_deg;
@@ -38,7 +39,8 @@
       el('h2', {}, 'Parameter drift across versions'),
       el('p', { class: 'muted' }, 'Each point is one accepted version; the bar is its expanded uncertainty U (k = 2) ' +
         'propagated from the parameter standard deviations.'),
-      el('div', { class: 'charts', id: 'drift' }));
+      el('div', { class: 'charts', id: 'drift' }),
+      ...MagcalChecks(checks, 'checks'));
     const groups = [['Axis gains', 'gain_'], ['Hard-iron offsets (nT)', 'hard_iron_'],
       ['Non-orthogonality (arcmin)', 'nonorth_'], ['Misalignment (arcmin)', 'misalign_']];
     const derived = accepted.map((c) => Magcal.derive(c.parameters.matrix, c.parameters.offset,
