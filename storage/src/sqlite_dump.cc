@@ -23,6 +23,9 @@ constexpr const char* kSelectIdempotency =
 constexpr const char* kSelectApiKeys =
     "SELECT " MAGCAL_DUMP_API_KEY_COLUMNS " FROM api_keys ORDER BY created_us, id";
 
+constexpr const char* kCountProductRows =
+    "SELECT (SELECT count(*) FROM installations), (SELECT count(*) FROM acceptance_checks)";
+
 [[noreturn]] void NotASource(const std::string& path, const std::string& why) {
   throw Error(ErrorKind::kInvalidArgument,
               "the source '" + path + "' is not a magcal SQLite database at schema version " +
@@ -92,6 +95,12 @@ void SqliteDumpSource::ForEachIdempotency(const std::function<void(const Idempot
 void SqliteDumpSource::ForEachApiKey(const std::function<void(const ApiKeyRow&)>& visit) {
   Statement st = connection_->Prepare(kSelectApiKeys);
   while (st.Step()) visit(ReadApiKeyRow(StatementRow{st}));
+}
+
+std::array<std::int64_t, 2> SqliteDumpSource::CountProductRows() {
+  Statement st = connection_->Prepare(kCountProductRows);
+  if (!st.Step()) return {0, 0};
+  return {st.Int(0), st.Int(1)};
 }
 
 }  // namespace magcal::storage::dump

@@ -155,6 +155,9 @@ class SqliteDumpSource {
   void ForEachCalibration(const std::function<void(const CalibrationRow&, const RawRow&)>& visit);
   void ForEachIdempotency(const std::function<void(const IdempotencyRow&)>& visit);
   void ForEachApiKey(const std::function<void(const ApiKeyRow&)>& visit);
+  /// How many installations and acceptance checks (0005_products.sql) the source holds: they
+  /// are not copied yet, so a source with any is refused.
+  std::array<std::int64_t, 2> CountProductRows();
 
  private:
   std::string path_;

@@ -122,6 +122,13 @@ StoreMigrationSummary MigrateSqliteToPostgres(const std::string& sqlite_path,
   if (!target.IsValid(&why)) throw Error(ErrorKind::kInvalidArgument, why);
   const std::string where = RedactPostgresConninfo(target.conninfo);
   dump::SqliteDumpSource source(sqlite_path);  // refuses a source that is not one first
+  if (const auto n = source.CountProductRows(); n[0] > 0 || n[1] > 0) {
+    throw Error(ErrorKind::kConflict,
+                "the source holds " + std::to_string(n[0]) + " installations and " +
+                    std::to_string(n[1]) +
+                    " acceptance checks (docs/spec/api.md §11), which migrate-store does not "
+                    "copy yet; nothing was changed");
+  }
   // Brings the target to this binary's schema (or refuses a newer one), as a replica would.
   PostgresStore::Open(target).reset();
 

@@ -260,6 +260,37 @@ TEST_F(MigrateStore, ASecondMigrationIntoTheNowNonEmptyTargetFailsAndChangesNoth
   EXPECT_EQ(Record(postgres, admin_, ids_, accepted_), migrated);
 }
 
+// Products are not copied yet: a source holding an installation is refused, nothing written.
+TEST_F(MigrateStore, ASourceWithProductsIsRefusedAndTheTargetStaysEmpty) {
+  ASSERT_NO_FATAL_FAILURE(StoreOnSqlite());
+  std::string sensor;
+  for (const auto& [serial, n] : accepted_)
+    if (n > 0) sensor = serial;
+  ASSERT_FALSE(sensor.empty());
+  {
+    ServerProcess::Options o;
+    o.db = db_;
+    ServerProcess sqlite(o);
+    auto res =
+        sqlite.Client()->Post("/v1/products/PR-M/installations?sensor_serial=" + sensor,
+                              Auth(station_), PosesBody(Installed(), {}), "application/json");
+    ASSERT_TRUE(res);
+    ASSERT_EQ(res->status, 201) << res->body;
+    ASSERT_EQ(sqlite.Terminate(), 0);
+  }
+  const RunResult r = Migrate();
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("the source holds 1 installations and 0 acceptance checks"),
+            std::string::npos)
+      << r.err;
+  ServerProcess::Options o;
+  o.db = target_;
+  ServerProcess postgres(o);
+  auto listed = postgres.Client()->Get("/v1/sensors", Auth(admin_));
+  ASSERT_TRUE(listed);
+  EXPECT_EQ(json::parse(listed->body)["items"].size(), 0U) << listed->body;
+}
+
 // All or nothing: a source whose last calibration lost its raw samples (edited by other
 // means) fails after the others were inserted, and the target keeps none of them.
 TEST_F(MigrateStore, AFailureHalfwayLeavesTheTargetEmpty) {
