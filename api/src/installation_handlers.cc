@@ -147,6 +147,16 @@ std::string InstallationDocument(const store::NewInstallation& n, const store::A
   return wire::Dump(doc);
 }
 
+bool SurveyedOnly(const httplib::Request& req) {
+  const auto v = Parameter(req, "field_magnitude");
+  if (!v || *v == "site") return false;
+  if (*v == "surveyed") return true;
+  throw wire::ValidationError(
+      {{"", "Query parameter 'field_magnitude' must be site or surveyed, got '" + *v + "'.",
+        "field_magnitude", true}},
+      0);
+}
+
 std::string ValidProduct(Call& call) {
   std::string serial = call.PathParam(0);
   wire::ValidateSerial(serial);
@@ -182,6 +192,9 @@ void HandleSubmitInstallation(Call& call) {
   in.table = std::move(sub.request.table);
   in.reference = sub.reference.field;
   if (sub.reference.total_from_scalar) in.total_nT = sub.reference.total_nT;
+  // ?field_magnitude=surveyed: |B| only from a surveyed F, never the site model's (indoors,
+  // near steel); attitude-free without one, nothing can be fitted (the field_magnitude gate).
+  if (SurveyedOnly(call.req) && !in.table.attitudes_known) in.reference.reset();
   in.limits = InstallationLimitsOf(sub.request.gate_overrides, sub.media == "text/csv");
   const InstallationOutcome o = FitInstallation(in);
   call.state.Step("solve");

@@ -169,9 +169,20 @@ TEST_F(Products, BadFactoryReferencesAreNamedAndBlindSamplesAreStoredRejectedWit
     coverage_named |= g["name"] == "coverage" && !g["passed"].get<bool>();
   EXPECT_TRUE(coverage_named) << blind["quality"].dump();
   EXPECT_NE(blind["quality"]["reasons"].dump().find("of the sphere is covered"), std::string::npos);
+  // Attitude-free with no field magnitude (the site model refused, no surveyed F): rejected by
+  // the field_magnitude gate, nothing fitted.
+  o.sphere_fraction = 1.0;
+  const json no_f =
+      Install("PR-4", "sensor_serial=SN-P-4&field_magnitude=surveyed", PosesBody(Installed(), o));
+  EXPECT_EQ(no_f["status"], "rejected");
+  EXPECT_TRUE(no_f["host"].is_null());
+  ASSERT_FALSE(no_f["quality"]["gates"].empty());
+  EXPECT_EQ(no_f["quality"]["gates"][0]["name"], "field_magnitude");
+  EXPECT_FALSE(no_f["quality"]["gates"][0]["passed"].get<bool>()) << no_f["quality"].dump();
+  Install("PR-4", "sensor_serial=SN-P-4&field_magnitude=maybe", PosesBody(Installed(), o), 400);
   const json list = Expect(server_->Client()->Get("/v1/products/PR-4/installations"), 200);
-  ASSERT_EQ(list["items"].size(), 1U);
-  EXPECT_EQ(list["items"][0]["id"], blind["id"]);
+  ASSERT_EQ(list["items"].size(), 2U);
+  EXPECT_EQ(list["items"][1]["id"], blind["id"]);
   EXPECT_EQ(Expect(server_->Client()->Get("/v1/products/PR-4/parameters"), 404)["status"], 404);
 }
 
