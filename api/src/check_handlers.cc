@@ -85,22 +85,8 @@ CheckLimits CheckLimitsOf(const std::map<std::string, double>& overrides, bool c
       {"roll_error", &l.max_roll_error_deg},
       {"en", &l.max_en},
       {"coverage_factor", &l.coverage_factor}};
-  wire::ErrorCollector errors;
-  for (const auto& [name, limit] : overrides) {
-    const auto it = members.find(name);
-    if (it == members.end()) {
-      const std::string why = "A check has no limit '" + name +
-                              "'; its limits are field_error, dip_error, heading_error, "
-                              "roll_error, en and coverage_factor.";
-      csv ? errors.Parameter("gate." + name, why, false)
-          : errors.Unusable("/gates/" + wire::EscapePointerToken(name), why);
-      continue;
-    }
-    *it->second = limit;
-  }
-  std::string why;
-  if (errors.empty() && !l.IsValid(&why)) errors.Unusable(csv ? "" : "/gates", why);
-  errors.ThrowIfAny();
+  ApplyNamedLimits(overrides, members, csv, "A check has no limit",
+                   [&l](std::string* why) { return l.IsValid(why); });
   return l;
 }
 

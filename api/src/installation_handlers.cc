@@ -74,24 +74,8 @@ InstallationLimits InstallationLimitsOf(const std::map<std::string, double>& ove
       {"residual_rms", &l.max_residual_ratio},
       {"parameter_std", &l.max_relative_parameter_std},
       {"installation_effect", &l.max_installation_effect_nT}};
-  wire::ErrorCollector errors;
-  const auto place = [csv](const std::string& name) {
-    return csv ? "gate." + name : "/gates/" + wire::EscapePointerToken(name);
-  };
-  for (const auto& [name, limit] : overrides) {
-    const auto it = members.find(name);
-    if (it == members.end()) {
-      const std::string why = "An installation has no gate '" + name +
-                              "'; its gates are field_magnitude, coverage, conditioning, "
-                              "residual_rms, parameter_std and installation_effect.";
-      csv ? errors.Parameter(place(name), why, false) : errors.Unusable(place(name), why);
-      continue;
-    }
-    *it->second = limit;
-  }
-  std::string why;
-  if (errors.empty() && !l.IsValid(&why)) errors.Unusable(csv ? "" : "/gates", why);
-  errors.ThrowIfAny();
+  ApplyNamedLimits(overrides, members, csv, "An installation has no gate",
+                   [&l](std::string* why) { return l.IsValid(why); });
   return l;
 }
 

@@ -117,17 +117,22 @@ void HandleGetParameters(Call& call) {
   std::shared_ptr<const RenderedParameters> answer =
       version ? s.cache->FindVersion(serial, *version) : s.cache->FindCurrent(serial);
   if (!answer) answer = LoadParameters(s, serial, version);
-  call.res.set_header("ETag", answer->etag);
+  AnswerParameters(call, answer->etag, answer->signature, version.has_value(), answer->body);
+}
+
+void AnswerParameters(Call& call, const std::string& etag, const std::string& signature,
+                      bool pinned, const std::string& body) {
+  call.res.set_header("ETag", etag);
   // On the 304 too: it names the key of the representation the client holds.
-  if (!answer->signature.empty()) call.res.set_header(wire::kSignatureHeader, answer->signature);
+  if (!signature.empty()) call.res.set_header(wire::kSignatureHeader, signature);
   // A pinned version never changes; the current one may at any time, so revalidate.
   call.res.set_header("Cache-Control",
-                      version ? "private, max-age=31536000, immutable" : "private, no-cache");
-  if (NoneMatchHits(call.req.get_header_value("If-None-Match"), answer->etag)) {
+                      pinned ? "private, max-age=31536000, immutable" : "private, no-cache");
+  if (NoneMatchHits(call.req.get_header_value("If-None-Match"), etag)) {
     call.res.status = 304;
     return;
   }
-  SendJson(call.res, 200, answer->body);
+  SendJson(call.res, 200, body);
 }
 
 void HandleBulkParameters(Call& call) {

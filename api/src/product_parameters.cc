@@ -75,19 +75,9 @@ void HandleGetProductParameters(Call& call) {
   nlohmann::json doc = wire::ToJson(set);
   doc["lineage"] = Lineage(s, *found, moved_to);
   const std::string body = wire::Dump(doc);
-  const std::string etag = wire::ParameterETag(set);
-  call.res.set_header("ETag", etag);
   // On the 304 too: a client holding the set learns that the factory set moved on.
   if (moved_to) call.res.set_header("Magcal-Factory-Moved-On", std::to_string(*moved_to));
-  const std::string signature = SignatureOf(s, body);
-  if (!signature.empty()) call.res.set_header(wire::kSignatureHeader, signature);
-  call.res.set_header("Cache-Control",
-                      version ? "private, max-age=31536000, immutable" : "private, no-cache");
-  if (NoneMatchHits(call.req.get_header_value("If-None-Match"), etag)) {
-    call.res.status = 304;
-    return;
-  }
-  SendJson(call.res, 200, body);
+  AnswerParameters(call, wire::ParameterETag(set), SignatureOf(s, body), version.has_value(), body);
 }
 
 }  // namespace magcal::api::detail

@@ -93,22 +93,28 @@ int LimitParameter(const httplib::Request& req) {
       [&] { return static_cast<int>(ParseIntegerParameter("limit", *text, 1, 1000)); });
 }
 
-nlohmann::json MatrixJson(const Eigen::Matrix3d& m) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (int r = 0; r < 3; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2)});
-  return rows;
-}
-
-nlohmann::json VectorJson(const Eigen::Vector3d& v) { return {v(0), v(1), v(2)}; }
-
-nlohmann::json CovarianceJson(const ParameterCovariance& c) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (int r = 0; r < 12; ++r) {
-    nlohmann::json row = nlohmann::json::array();
-    for (int k = 0; k < 12; ++k) row.push_back(c(r, k));
-    rows.push_back(std::move(row));
+void ApplyNamedLimits(const std::map<std::string, double>& overrides,
+                      const std::map<std::string, double*, std::less<>>& members, bool csv,
+                      const std::string& unknown, const std::function<bool(std::string*)>& valid) {
+  std::string names;
+  for (const auto& [name, member] : members) names += (names.empty() ? "" : ", ") + name;
+  wire::ErrorCollector errors;
+  for (const auto& [name, limit] : overrides) {
+    const auto it = members.find(name);
+    if (it != members.end()) {
+      *it->second = limit;
+      continue;
+    }
+    const std::string why = unknown + " '" + name + "'; there are " + names + ".";
+    if (csv) {
+      errors.Parameter("gate." + name, why, false);
+    } else {
+      errors.Unusable("/gates/" + wire::EscapePointerToken(name), why);
+    }
   }
-  return rows;
+  std::string why;
+  if (errors.empty() && !valid(&why)) errors.Unusable(csv ? "" : "/gates", why);
+  errors.ThrowIfAny();
 }
 
 std::optional<ParameterCovariance> CovarianceFromJson(const nlohmann::json& doc) {
@@ -145,14 +151,7 @@ nlohmann::json SiteJson(const Site& site, const ReferenceFieldUsed& f) {
             {"longitude_deg", site.longitude_deg},
             {"altitude_m", site.altitude_m},
             {"date", site.date}}},
-          {"reference_field",
-           {{"source", f.source},
-            {"north_nT", f.north_nT},
-            {"east_nT", f.east_nT},
-            {"down_nT", f.down_nT},
-            {"total_nT", f.total_nT},
-            {"inclination_deg", f.inclination_deg},
-            {"declination_deg", f.declination_deg}}}};
+          {"reference_field", wire::ToJson(f)}};
 }
 
 std::string ItemsBody(const std::vector<std::string>& documents) {

@@ -4,6 +4,8 @@
 // field; the JSON of matrices, covariances and gates in the documents they store.
 
 #include <Eigen/Core>
+#include <functional>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -14,6 +16,7 @@
 #include "magcal/service/calibration_workflow.h"
 #include "magcal/store/store.h"
 #include "magcal/wire/calibration_request.h"
+#include "magcal/wire/resources.h"
 
 namespace magcal::api::detail {
 
@@ -38,11 +41,17 @@ std::optional<std::int64_t> VersionParameter(const httplib::Request& req, std::s
 /// `?limit=` of a listing (1 … store::kMaxProductListing, default 50).
 int LimitParameter(const httplib::Request& req);
 
-nlohmann::json MatrixJson(const Eigen::Matrix3d& m);
-nlohmann::json VectorJson(const Eigen::Vector3d& v);
-nlohmann::json CovarianceJson(const ParameterCovariance& c);
+using wire::CovarianceJson;
+using wire::MatrixJson;
+using wire::VectorJson;
 nlohmann::json GatesJson(const std::vector<Gate>& gates);
 nlohmann::json SiteJson(const Site& site, const ReferenceFieldUsed& field);
+/// `overrides` (a JSON body's "gates", a CSV body's gate.<name>=) written into `members`; an
+/// unknown name is 422 at /gates/<name> (the parameter gate.<name> for CSV), saying `unknown`
+/// and the names there are; then `valid` (the limits' IsValid) is asked.
+void ApplyNamedLimits(const std::map<std::string, double>& overrides,
+                      const std::map<std::string, double*, std::less<>>& members, bool csv,
+                      const std::string& unknown, const std::function<bool(std::string*)>& valid);
 /// The inverse of CovarianceJson; nullopt when `doc` is not a 12×12 array of numbers.
 std::optional<ParameterCovariance> CovarianceFromJson(const nlohmann::json& doc);
 
@@ -50,6 +59,11 @@ std::optional<ParameterCovariance> CovarianceFromJson(const nlohmann::json& doc)
 std::string SignatureOf(const Services& s, std::string_view document);
 /// RFC 9110 §13.1.2 If-None-Match against a strong ETag (weak comparison; "*" matches).
 bool NoneMatchHits(std::string_view header, std::string_view etag);
+
+/// The parameter answer of docs/spec/api.md §4.3: ETag, signature, Cache-Control (immutable
+/// when `pinned`), 304 when If-None-Match holds the ETag, else 200 with `body`.
+void AnswerParameters(Call& call, const std::string& etag, const std::string& signature,
+                      bool pinned, const std::string& body);
 
 /// Splices stored documents into {"items":[…]}.
 std::string ItemsBody(const std::vector<std::string>& documents);

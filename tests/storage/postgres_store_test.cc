@@ -196,7 +196,7 @@ TEST_F(PostgresStoreTest, UpgradesAVersionOneDatabaseKeepingItsZlibRowsReadable)
   auto store = OpenOn(conninfo_);
   EXPECT_EQ(store->SchemaVersion(), PostgresLatestSchemaVersion());
   EXPECT_EQ(RawExec(conninfo_, "SELECT max(name) FROM magcal_schema_version").value,
-            "0003_stations");  // the newest migration
+            std::string(PostgresMigrations().back().name));  // the newest migration
   const auto old = store->FindRawSamples("old-zlib-pg");
   ASSERT_TRUE(old);
   EXPECT_TRUE(old->bytes == old_body);

@@ -13,7 +13,6 @@
 #include "magcal/wire/validation.h"
 
 namespace magcal::wire {
-namespace {
 
 using nlohmann::json;
 
@@ -23,9 +22,6 @@ json MatrixJson(const Matrix3& m) {
   return rows;
 }
 json VectorJson(const Vector3& v) { return json::array({v(0), v(1), v(2)}); }
-json TemperatureJson(const TemperatureStats& t) {
-  return {{"min_C", t.min_C}, {"mean_C", t.mean_C}, {"max_C", t.max_C}, {"samples", t.samples}};
-}
 json CovarianceJson(const ParameterCovariance& c) {
   json rows = json::array();
   for (int r = 0; r < 12; ++r) {
@@ -34,6 +30,21 @@ json CovarianceJson(const ParameterCovariance& c) {
     rows.push_back(std::move(row));
   }
   return rows;
+}
+json ToJson(const ReferenceFieldDoc& f) {
+  return {{"source", f.source},
+          {"north_nT", f.north_nT},
+          {"east_nT", f.east_nT},
+          {"down_nT", f.down_nT},
+          {"total_nT", f.total_nT},
+          {"inclination_deg", f.inclination_deg},
+          {"declination_deg", f.declination_deg}};
+}
+
+namespace {
+
+json TemperatureJson(const TemperatureStats& t) {
+  return {{"min_C", t.min_C}, {"mean_C", t.mean_C}, {"max_C", t.max_C}, {"samples", t.samples}};
 }
 json FiguresJson(const ErrorFigures& f) {
   json out = {{"rms", f.rms}, {"max", f.max}};
@@ -174,21 +185,13 @@ nlohmann::json ToJson(const CalibrationResource& r) {
   }
   if (q.parameter_covariance)
     quality["parameter_covariance"] = CovarianceJson(*q.parameter_covariance);
-  const auto& f = r.reference_field;
   json out = {{"id", r.id},
               {"serial", r.serial},
               {"status", r.status},
               {"created_at", r.created_at},
               {"station_id", r.station_id},
               {"method", r.method},
-              {"reference_field",
-               {{"source", f.source},
-                {"north_nT", f.north_nT},
-                {"east_nT", f.east_nT},
-                {"down_nT", f.down_nT},
-                {"total_nT", f.total_nT},
-                {"inclination_deg", f.inclination_deg},
-                {"declination_deg", f.declination_deg}}},
+              {"reference_field", ToJson(r.reference_field)},
               {"parameters", parameters},
               {"quality", quality}};
   // A rejected calibration has no parameter-set version (docs/spec/api.md: it never becomes

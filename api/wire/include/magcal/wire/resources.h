@@ -259,6 +259,12 @@ nlohmann::json ToJson(const Problem& problem);
 nlohmann::json ToJson(const Page<CalibrationResource>& page);
 nlohmann::json ToJson(const Page<ParameterSet>& page);
 
+/// A 3×3 matrix as rows, a 3-vector, a 12×12 covariance as rows (the resources' forms).
+nlohmann::json MatrixJson(const Matrix3& m);
+nlohmann::json VectorJson(const Vector3& v);
+nlohmann::json CovarianceJson(const ParameterCovariance& c);
+/// `reference_field` as the calibration resource has it.
+nlohmann::json ToJson(const ReferenceFieldDoc& field);
 /// Serialised body (compact). Renders only finite numbers: a NaN or infinity
 /// in a value is a bug and throws magcal::Error(kInternal).
 std::string Dump(const nlohmann::json& document);
