@@ -16,6 +16,7 @@
 #include "magcal/testing/magcal_cli.h"
 #include "magcal/testing/server_process.h"
 #include "magcal/wire/resources.h"
+#include "server_fixture.h"
 
 namespace magcal::testing {
 namespace {
@@ -43,20 +44,7 @@ std::vector<std::string> Split(const std::string& line) {
   return cells;
 }
 
-class EndToEnd : public ::testing::Test {
- protected:
-  TempDir dir_;
-  std::unique_ptr<ServerProcess> server_;
-  void SetUp() override {
-    std::filesystem::create_directories(dir_.path() / "server");
-    ServerProcess::Options options;
-    options.directory = dir_.path() / "server";
-    server_ = std::make_unique<ServerProcess>(options);
-  }
-  std::map<std::string, std::string> Env() const {
-    return {{"MAGCAL_SERVER", server_->url()}, {"MAGCAL_CACHE_DIR", dir_ / "cache"}};
-  }
-};
+class EndToEnd : public WithServer {};
 
 TEST_F(EndToEnd, SimulateSubmitParamsApplyReproducesTheReportedErrors) {
   // simulate -> submit (JSON) -> params -> apply on the held-out statics.

@@ -15,23 +15,13 @@
 #include "magcal/testing/server_process.h"
 #include "magcal/wire/calibration_request.h"
 #include "magcal/wire/resources.h"
+#include "server_fixture.h"
 
 namespace magcal::testing {
 namespace {
 
-class ProductsEndToEnd : public ::testing::Test {
+class ProductsEndToEnd : public WithServer {
  protected:
-  TempDir dir_;
-  std::unique_ptr<ServerProcess> server_;
-  void SetUp() override {
-    std::filesystem::create_directories(dir_.path() / "server");
-    ServerProcess::Options options;
-    options.directory = dir_.path() / "server";
-    server_ = std::make_unique<ServerProcess>(options);
-  }
-  std::map<std::string, std::string> Env() const {
-    return {{"MAGCAL_SERVER", server_->url()}, {"MAGCAL_CACHE_DIR", dir_ / "cache"}};
-  }
   void Post(const std::string& path, const std::string& body) const {
     auto res = server_->Client()->Post(path, body, "application/json");
     ASSERT_TRUE(res);
