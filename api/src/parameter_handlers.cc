@@ -13,6 +13,7 @@
 #include "magcal/wire/resources.h"
 #include "magcal/wire/signature.h"
 #include "magcal/wire/validation.h"
+#include "product_support.h"
 #include "query.h"
 
 namespace magcal::api::detail {
@@ -42,28 +43,6 @@ wire::ParameterSet Render(const store::ParameterSetVersion& v) {
                                           " does not match the recomputed " + set.digest);
   }
   return set;
-}
-
-/// The Magcal-Signature value of a served document, empty when the server signs nothing.
-std::string SignatureOf(const Services& s, std::string_view document) {
-  return s.signing_keys == nullptr ? std::string()
-                                   : wire::FormatSignature(s.signing_keys->Sign(document));
-}
-
-/// RFC 9110 §13.1.2: If-None-Match matches with the weak comparison; "*" matches any.
-/// Views only: the path of every 304 allocates nothing here.
-bool NoneMatchHits(std::string_view header, std::string_view etag) {
-  while (!header.empty()) {
-    const std::size_t comma = header.find(',');
-    std::string_view tag = header.substr(0, comma);
-    header = comma == std::string_view::npos ? std::string_view() : header.substr(comma + 1);
-    while (!tag.empty() && (tag.front() == ' ' || tag.front() == '\t')) tag.remove_prefix(1);
-    while (!tag.empty() && (tag.back() == ' ' || tag.back() == '\t')) tag.remove_suffix(1);
-    if (tag == "*") return true;
-    if (tag.substr(0, 2) == "W/") tag.remove_prefix(2);
-    if (tag == etag) return true;
-  }
-  return false;
 }
 
 /// The parameter set from the store, rendered, and remembered (read_cache.h).
@@ -97,6 +76,28 @@ std::shared_ptr<const RenderedParameters> LoadParameters(Services& s, const std:
 
 }  // namespace
 
+/// The Magcal-Signature value of a served document, empty when the server signs nothing.
+std::string SignatureOf(const Services& s, std::string_view document) {
+  return s.signing_keys == nullptr ? std::string()
+                                   : wire::FormatSignature(s.signing_keys->Sign(document));
+}
+
+/// RFC 9110 §13.1.2: If-None-Match matches with the weak comparison; "*" matches any.
+/// Views only: the path of every 304 allocates nothing here.
+bool NoneMatchHits(std::string_view header, std::string_view etag) {
+  while (!header.empty()) {
+    const std::size_t comma = header.find(',');
+    std::string_view tag = header.substr(0, comma);
+    header = comma == std::string_view::npos ? std::string_view() : header.substr(comma + 1);
+    while (!tag.empty() && (tag.front() == ' ' || tag.front() == '\t')) tag.remove_prefix(1);
+    while (!tag.empty() && (tag.back() == ' ' || tag.back() == '\t')) tag.remove_suffix(1);
+    if (tag == "*") return true;
+    if (tag.substr(0, 2) == "W/") tag.remove_prefix(2);
+    if (tag == etag) return true;
+  }
+  return false;
+}
+
 store::PageRequest PageRequestOf(const httplib::Request& req) {
   store::PageRequest page;
   WithQueryErrors([&] {
@@ -128,17 +129,22 @@ void HandleGetParameters(Call& call) {
   std::shared_ptr<const RenderedParameters> answer =
       version ? s.cache->FindVersion(serial, *version) : s.cache->FindCurrent(serial);
   if (!answer) answer = LoadParameters(s, serial, version);
-  call.res.set_header("ETag", answer->etag);
+  AnswerParameters(call, answer->etag, answer->signature, version.has_value(), answer->body);
+}
+
+void AnswerParameters(Call& call, const std::string& etag, const std::string& signature,
+                      bool pinned, const std::string& body) {
+  call.res.set_header("ETag", etag);
   // On the 304 too: it names the key of the representation the client holds.
-  if (!answer->signature.empty()) call.res.set_header(wire::kSignatureHeader, answer->signature);
+  if (!signature.empty()) call.res.set_header(wire::kSignatureHeader, signature);
   // A pinned version never changes; the current one may at any time, so revalidate.
   call.res.set_header("Cache-Control",
-                      version ? "private, max-age=31536000, immutable" : "private, no-cache");
-  if (NoneMatchHits(call.req.get_header_value("If-None-Match"), answer->etag)) {
+                      pinned ? "private, max-age=31536000, immutable" : "private, no-cache");
+  if (NoneMatchHits(call.req.get_header_value("If-None-Match"), etag)) {
     call.res.status = 304;
     return;
   }
-  SendJson(call.res, 200, answer->body);
+  SendJson(call.res, 200, body);
 }
 
 void HandleBulkParameters(Call& call) {

@@ -2,6 +2,8 @@
 
 #include "plain_tables.h"
 
+#include <utility>
+
 namespace magcal::storage::dump {
 
 namespace {
@@ -28,11 +30,10 @@ std::vector<PlainTable> WithQueries(std::vector<PlainTable> tables) {
   return tables;
 }
 
-}  // namespace
-
-const std::vector<PlainTable>& PlainTables() {
+// 0004_stations.sql, 0005_station_run_ordinals.sql: a station's records.
+std::vector<PlainTable> StationTables() {
   using enum CellType;
-  static const std::vector<PlainTable> tables = WithQueries({
+  return {
       {"check_standards",
        {{"station_id", kText},
         {"serial", kText},
@@ -61,6 +62,13 @@ const std::vector<PlainTable>& PlainTables() {
         {"created_us", kInt}},
        1,
        true},
+  };
+}
+
+// 0006_thermal_sets.sql: thermal parameter sets and the plateaus each was fitted on.
+std::vector<PlainTable> ThermalTables() {
+  using enum CellType;
+  return {
       {"thermal_sets",
        {{"seq", kInt},
         {"id", kText},
@@ -89,7 +97,68 @@ const std::vector<PlainTable>& PlainTables() {
       {"thermal_set_plateaus",
        {{"thermal_seq", kInt}, {"position", kInt}, {"calibration_seq", kInt}},
        2},
-  });
+  };
+}
+
+// 0007_products.sql: installations and acceptance checks with their raw samples.
+std::vector<PlainTable> ProductTables() {
+  using enum CellType;
+  return {
+      {"installations",
+       {{"seq", kInt},
+        {"id", kText},
+        {"product_serial", kText},
+        {"version", kOptionalInt},
+        {"status", kText},
+        {"created_us", kInt},
+        {"sensor_serial", kText},
+        {"factory_calibration_id", kText},
+        {"factory_version", kInt},
+        {"station_id", kText},
+        {"host", kText},
+        {"unit", kText},
+        {"effective", kText},
+        {"parameter_digest", kText},
+        {"document", kText},
+        {"raw_content_type", kText},
+        {"raw_content_encoding", kText},
+        {"raw_codec", kText},
+        {"raw_size_bytes", kInt},
+        {"raw_sha256", kText},
+        {"raw_data", kBlob}},
+       1,
+       true},
+      {"acceptance_checks",
+       {{"seq", kInt},
+        {"id", kText},
+        {"subject", kText},
+        {"serial", kText},
+        {"set_version", kInt},
+        {"passed", kBool},
+        {"created_us", kInt},
+        {"station_id", kText},
+        {"document", kText},
+        {"raw_content_type", kText},
+        {"raw_content_encoding", kText},
+        {"raw_codec", kText},
+        {"raw_size_bytes", kInt},
+        {"raw_sha256", kText},
+        {"raw_data", kBlob}},
+       1,
+       true},
+  };
+}
+
+}  // namespace
+
+const std::vector<PlainTable>& PlainTables() {
+  static const std::vector<PlainTable> tables = [] {
+    std::vector<PlainTable> all;
+    for (auto part : {StationTables(), ThermalTables(), ProductTables()}) {
+      all.insert(all.end(), part.begin(), part.end());
+    }
+    return WithQueries(std::move(all));
+  }();
   return tables;
 }
 

@@ -12,7 +12,7 @@
 
 namespace magcal::storage::dump {
 
-enum class CellType { kInt, kOptionalInt, kReal, kText, kBool };
+enum class CellType { kInt, kOptionalInt, kReal, kText, kBlob, kBool };
 
 struct PlainColumn {
   const char* name;
@@ -32,13 +32,14 @@ struct PlainTable {
   std::string select_all{}, insert{}, select_by_key{}, count{}, continue_identity{};
 };
 
-/// A cell: an integer (a boolean as 0/1), a real, a text, or NULL.
+/// A cell: an integer (a boolean as 0/1), a real, a text or blob, or NULL.
 using PlainCell = std::variant<std::monostate, std::int64_t, double, std::string>;
 using PlainRow = std::vector<PlainCell>;
 
 /// check_standards, station_runs (with their series ordinals), station_events
 /// (storage/migrations/0004_stations.sql, 0005_station_run_ordinals.sql), thermal_sets and
-/// thermal_set_plateaus (0006_thermal_sets.sql).
+/// thermal_set_plateaus (0006_thermal_sets.sql), installations and acceptance_checks with
+/// their raw samples as stored (0007_products.sql).
 const std::vector<PlainTable>& PlainTables();
 
 /// "a, b, c" of `t`'s columns.

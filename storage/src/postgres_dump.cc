@@ -158,7 +158,11 @@ void AddCell(Params& p, CellType type, const PlainCell& cell) {
   if (std::holds_alternative<std::monostate>(cell)) {
     p.OptionalInt(std::nullopt);  // NULL; only kOptionalInt columns hold one
   } else if (const auto* text = std::get_if<std::string>(&cell)) {
-    p.Text(*text);
+    if (type == CellType::kBlob) {
+      p.Bytes(*text);
+    } else {
+      p.Text(*text);
+    }
   } else if (const auto* real = std::get_if<double>(&cell)) {
     p.Real(*real);
   } else if (type == CellType::kBool) {
@@ -194,6 +198,7 @@ std::optional<PlainRow> PostgresDumpTarget::FindRow(const PlainTable& table, con
     if (r.IsNull(0, col)) continue;
     switch (table.columns[i].type) {
       case CellType::kText:
+      case CellType::kBlob:
         out[i] = r.Text(0, col);
         break;
       case CellType::kReal:

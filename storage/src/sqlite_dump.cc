@@ -107,6 +107,8 @@ void SqliteDumpSource::ForEachRow(const PlainTable& table,
         row[i] = st.Text(col);
       } else if (table.columns[i].type == CellType::kReal) {
         row[i] = st.Real(col);
+      } else if (table.columns[i].type == CellType::kBlob) {
+        row[i] = std::string(st.Blob(col));
       } else {
         row[i] = st.Int(col);
       }

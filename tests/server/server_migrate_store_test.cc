@@ -305,6 +305,60 @@ TEST_F(MigrateStore, ASecondMigrationIntoTheNowNonEmptyTargetFailsAndChangesNoth
   EXPECT_EQ(Record(postgres, admin_, ids_, accepted_), migrated);
 }
 
+// Products move too (docs/spec/api.md §11): the product's effective set with its lineage, its
+// installations and their raw samples, and the acceptance checks of the product and of its
+// sensor answer the same on PostgreSQL, and the next installation takes the next version.
+TEST_F(MigrateStore, ProductsWithTheirInstallationsAndChecksAnswerTheSameAfterTheMigration) {
+  ASSERT_NO_FATAL_FAILURE(StoreOnSqlite());
+  std::string sensor;
+  for (const auto& [serial, n] : accepted_)
+    if (n > 0) sensor = serial;
+  ASSERT_FALSE(sensor.empty());
+  sim::PoseRunOptions poses;
+  poses.poses = 12;
+  poses.samples_per_pose = 5;
+  poses.seed = 8;
+  std::vector<std::string> paths = {"/v1/products/PR-M/parameters",
+                                    "/v1/products/PR-M/installations", "/v1/products/PR-M/checks",
+                                    "/v1/sensors/" + sensor + "/checks"};
+  std::map<std::string, std::string> before;
+  {
+    ServerProcess::Options o;
+    o.db = db_;
+    ServerProcess sqlite(o);
+    const auto post = [&](const std::string& path, const std::string& body) {
+      auto res = sqlite.Client()->Post(path, Auth(station_), body, "application/json");
+      EXPECT_TRUE(res && res->status == 201) << path << ": " << (res ? res->body : "no answer");
+      return res ? json::parse(res->body) : json();
+    };
+    const json inst =
+        post("/v1/products/PR-M/installations?sensor_serial=" + sensor, PosesBody(Installed(), {}));
+    const json check = post("/v1/products/PR-M/checks", PosesBody(Installed(), poses));
+    post("/v1/sensors/" + sensor + "/checks", PosesBody(Installed(), poses));
+    ASSERT_TRUE(inst.contains("id") && check.contains("samples")) << inst.dump();
+    paths.push_back("/v1/installations/" + inst["id"].get<std::string>() + "/samples");
+    paths.push_back(check["samples"].get<std::string>());
+    for (const std::string& path : paths) before[path] = Fetch(sqlite, path, Auth(admin_));
+    ASSERT_EQ(sqlite.Terminate(), 0);
+  }
+  const RunResult m = Migrate();
+  ASSERT_EQ(m.exit_code, 0) << m.err;
+  EXPECT_NE(m.out.find("1 installations, 2 acceptance checks"), std::string::npos) << m.out;
+  ServerProcess::Options o;
+  o.db = target_;
+  ServerProcess postgres(o);
+  for (const auto& [path, answer] : before) {
+    EXPECT_EQ(Fetch(postgres, path, Auth(admin_)), answer)
+        << path << " differs after the migration";
+  }
+  auto next =
+      postgres.Client()->Post("/v1/products/PR-M/installations?sensor_serial=" + sensor,
+                              Auth(station_), PosesBody(Installed(), {}), "application/json");
+  ASSERT_TRUE(next);
+  ASSERT_EQ(next->status, 201) << next->body;
+  EXPECT_EQ(json::parse(next->body)["version"], 2);
+}
+
 // All or nothing: a source whose last calibration lost its raw samples (edited by other
 // means) fails after the others were inserted, and the target keeps none of them.
 TEST_F(MigrateStore, AFailureHalfwayLeavesTheTargetEmpty) {
