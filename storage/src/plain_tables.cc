@@ -100,52 +100,54 @@ std::vector<PlainTable> ThermalTables() {
   };
 }
 
+// `columns` and the raw samples stored in the same row, as the body was received.
+std::vector<PlainColumn> WithRawSamples(std::vector<PlainColumn> columns) {
+  using enum CellType;
+  for (const PlainColumn& c :
+       {PlainColumn{"raw_content_type", kText}, PlainColumn{"raw_content_encoding", kText},
+        PlainColumn{"raw_codec", kText}, PlainColumn{"raw_size_bytes", kInt},
+        PlainColumn{"raw_sha256", kText}, PlainColumn{"raw_data", kBlob}}) {
+    columns.push_back(c);
+  }
+  return columns;
+}
+
 // 0007_products.sql: installations and acceptance checks with their raw samples.
 std::vector<PlainTable> ProductTables() {
   using enum CellType;
   return {
       {"installations",
-       {{"seq", kInt},
-        {"id", kText},
-        {"product_serial", kText},
-        {"version", kOptionalInt},
-        {"status", kText},
-        {"created_us", kInt},
-        {"sensor_serial", kText},
-        {"factory_calibration_id", kText},
-        {"factory_version", kInt},
-        {"station_id", kText},
-        {"host", kText},
-        {"unit", kText},
-        {"effective", kText},
-        {"parameter_digest", kText},
-        {"document", kText},
-        {"raw_content_type", kText},
-        {"raw_content_encoding", kText},
-        {"raw_codec", kText},
-        {"raw_size_bytes", kInt},
-        {"raw_sha256", kText},
-        {"raw_data", kBlob}},
-       1,
-       true},
+       WithRawSamples({
+           {"seq", kInt},
+           {"id", kText},
+           {"product_serial", kText},
+           {"version", kOptionalInt},
+           {"status", kText},
+           {"created_us", kInt},
+           {"sensor_serial", kText},
+           {"factory_calibration_id", kText},
+           {"factory_version", kInt},
+           {"station_id", kText},
+           {"host", kText},
+           {"unit", kText},
+           {"effective", kText},
+           {"parameter_digest", kText},
+           {"document", kText},
+       }),
+       1, true},
       {"acceptance_checks",
-       {{"seq", kInt},
-        {"id", kText},
-        {"subject", kText},
-        {"serial", kText},
-        {"set_version", kInt},
-        {"passed", kBool},
-        {"created_us", kInt},
-        {"station_id", kText},
-        {"document", kText},
-        {"raw_content_type", kText},
-        {"raw_content_encoding", kText},
-        {"raw_codec", kText},
-        {"raw_size_bytes", kInt},
-        {"raw_sha256", kText},
-        {"raw_data", kBlob}},
-       1,
-       true},
+       WithRawSamples({
+           {"seq", kInt},
+           {"id", kText},
+           {"subject", kText},
+           {"serial", kText},
+           {"set_version", kInt},
+           {"passed", kBool},
+           {"created_us", kInt},
+           {"station_id", kText},
+           {"document", kText},
+       }),
+       1, true},
   };
 }
 
