@@ -13,6 +13,7 @@
 #include "call.h"
 #include "magcal/api/problem.h"
 #include "magcal/common/error.h"
+#include "magcal/estimate/thermal_run.h"
 #include "magcal/wire/calibration_request.h"
 #include "magcal/wire/resources.h"
 #include "magcal/wire/validation.h"
@@ -61,6 +62,39 @@ Plateaus ParsePlateaus(const nlohmann::json& list) {
   return p;
 }
 
+/// `run`: one §3.1 body across every plateau, split by its segments' temperatures
+/// (SplitIntoPlateaus); each plateau is the run's request with that plateau's segments and
+/// rows, stored as the §3.1 JSON of that request.
+Plateaus SplitRun(const nlohmann::json& run, double min_separation_C) {
+  const auto at = [](const std::string& why) {
+    return wire::ValidationError({{"/run", why, "", false}}, 0);
+  };
+  wire::CalibrationRequest whole;
+  try {
+    whole = wire::ParseCalibrationJson(run.dump());
+  } catch (const wire::ValidationError& e) {
+    std::vector<wire::FieldError> errors = e.errors();
+    for (wire::FieldError& fe : errors) {
+      if (fe.parameter.empty()) fe.pointer = "/run" + fe.pointer;
+    }
+    throw wire::ValidationError(std::move(errors), e.omitted());
+  }
+  std::vector<SampleTable> tables;
+  try {
+    tables = SplitIntoPlateaus(whole.table, min_separation_C);
+  } catch (const Error& e) {
+    throw at(std::string("The run cannot be split into plateaus: ") + e.what() + ".");
+  }
+  Plateaus p;
+  for (SampleTable& t : tables) {
+    wire::CalibrationRequest one = whole;
+    one.table = std::move(t);
+    p.bodies.push_back(wire::RenderCalibrationJson(one));
+    p.requests.push_back(std::move(one));
+  }
+  return p;
+}
+
 }  // namespace
 
 void HandleSubmitThermalCalibrations(Call& call) {
@@ -88,20 +122,33 @@ void HandleSubmitThermalCalibrations(Call& call) {
                      "\"t0_C\": 20}.");
     errors.ThrowIfAny();
   }
-  RefuseUnknown(doc, {"plateaus", "t0_C", "order", "sensor_class", "min_plateau_separation_C"},
+  RefuseUnknown(doc,
+                {"plateaus", "run", "t0_C", "order", "sensor_class", "min_plateau_separation_C"},
                 errors);
   const ThermalFitOptions options = ThermalOptionsOf(doc, errors);
+  const bool one_run = doc.contains("run");
   const nlohmann::json* list = doc.contains("plateaus") ? &doc["plateaus"] : nullptr;
-  if (list == nullptr || !list->is_array() || list->size() > kMaxPlateaus) {
+  if (one_run == (list != nullptr)) {
+    errors.Malformed("/plateaus",
+                     "The body holds either plateaus (an array of calibration bodies) or run "
+                     "(one calibration body across every plateau), not both or neither.");
+  } else if (one_run && !doc["run"].is_object()) {
+    errors.Malformed("/run", "run must be one calibration body (docs/spec/api.md §3.1).");
+  } else if (!one_run && (!list->is_array() || list->size() > kMaxPlateaus)) {
     errors.Malformed("/plateaus", "plateaus must be an array of at most " +
                                       std::to_string(kMaxPlateaus) + " calibration bodies.");
-  } else if (list->size() < kMinPlateaus) {
-    errors.Unusable("/plateaus", "A thermal model needs at least " + std::to_string(kMinPlateaus) +
-                                     " plateaus; the body has " + std::to_string(list->size()) +
-                                     ".");
   }
   errors.ThrowIfAny();
-  Plateaus plateaus = ParsePlateaus(*list);
+  Plateaus plateaus =
+      one_run ? SplitRun(doc["run"], options.min_plateau_separation_C) : ParsePlateaus(*list);
+  const std::string where = one_run ? "/run" : "/plateaus";
+  if (const std::size_t n = plateaus.requests.size(); n < kMinPlateaus || n > kMaxPlateaus) {
+    errors.Unusable(where, "A thermal model needs at " +
+                               (n < kMinPlateaus ? "least " + std::to_string(kMinPlateaus)
+                                                 : "most " + std::to_string(kMaxPlateaus)) +
+                               " plateaus; the body has " + std::to_string(n) + ".");
+  }
+  errors.ThrowIfAny();
   call.state.Step("parse");
   std::vector<std::string> ids;
   for (std::size_t k = 0; k < plateaus.bodies.size(); ++k) {
@@ -116,7 +163,7 @@ void HandleSubmitThermalCalibrations(Call& call) {
     ids.push_back(stored.calibration.id);
   }
   call.state.Step("store");
-  FitAcross(call, serial, ids, options, false, "/plateaus");
+  FitAcross(call, serial, ids, options, false, where);
 }
 
 }  // namespace magcal::api::detail

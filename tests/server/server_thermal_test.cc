@@ -269,6 +269,78 @@ TEST_F(ThermalModels, OnePostWithEveryPlateauEndsInTheSameModelAsTheTwoStepRoute
   EXPECT_TRUE(listed) << sensors->body;
 }
 
+// One acquisition across every plateau (docs/spec/api.md §10, model.md §18.6b): the run's
+// segments are grouped by their median temperature into plateaus, each stored as a calibration,
+// and the model is the one the plateau bodies give.
+TEST_F(ThermalModels, OneRunAcrossEveryPlateauIsSplitByTemperatureIntoTheSameModel) {
+  std::vector<sim::Simulation> runs;
+  double previous = 20.0;
+  std::uint64_t seed = 80;
+  for (const double t : {-40.0, -10.0, 20.0, 50.0, 70.0}) {
+    runs.push_back(
+        sim::SimulateProtocol(sim::ErrorProfile{}, ThermalPlateauOptions(t, previous, ++seed)));
+    previous = t;
+  }
+  // The run: every plateau's segments renumbered after the previous ones, in time order.
+  sim::Simulation whole = runs.front();
+  whole.table = {};
+  json plateaus = json::array();
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    plateaus.push_back(json::parse(CalibrationBody(runs[k])));
+    const int shift = 1000 * static_cast<int>(k);
+    for (Segment seg : runs[k].table.segments) {
+      seg.id += shift;
+      whole.table.segments.push_back(seg);
+    }
+    for (Sample row : runs[k].table.rows) {
+      row.segment += shift;
+      whole.table.rows.push_back(row);
+    }
+    const auto& t = runs[k].table.temperature_C;
+    whole.table.temperature_C.insert(whole.table.temperature_C.end(), t.begin(), t.end());
+  }
+  const json run = json::parse(CalibrationBody(whole));
+  auto client = server_->Client();
+  auto split = client->Post("/v1/sensors/SN-THERM-D/thermal-calibrations",
+                            json{{"run", run}, {"t0_C", 20}}.dump(), "application/json");
+  ASSERT_TRUE(split);
+  ASSERT_EQ(split->status, 201) << split->body.substr(0, 600);
+  auto listed = client->Post("/v1/sensors/SN-THERM-E/thermal-calibrations",
+                             json{{"plateaus", plateaus}, {"t0_C", 20}}.dump(), "application/json");
+  ASSERT_TRUE(listed);
+  ASSERT_EQ(listed->status, 201) << listed->body.substr(0, 600);
+  const json a = json::parse(split->body);
+  const json b = json::parse(listed->body);
+  ASSERT_EQ(a["calibrations"].size(), 5U);
+  EXPECT_EQ(a["temperature"]["order"], b["temperature"]["order"]);
+  EXPECT_EQ(a["temperature"]["range_C"], b["temperature"]["range_C"]);
+  for (std::size_t i = 0; i < 12; ++i) {
+    for (std::size_t k = 0; k < a["temperature"]["coefficients"][i].size(); ++k) {
+      const double x = a["temperature"]["coefficients"][i][k];
+      const double y = b["temperature"]["coefficients"][i][k];
+      EXPECT_NEAR(x, y, 1e-9 * std::max(1.0, std::abs(y))) << "parameter " << i << " term " << k;
+    }
+  }
+  // Each plateau is a calibration of its own, coldest first, its samples that plateau's rows.
+  auto first = client->Get("/v1/calibrations/" + a["calibrations"][0].get<std::string>());
+  ASSERT_TRUE(first && first->status == 200);
+  EXPECT_LT(json::parse(first->body)["temperature"]["mean_C"].get<double>(), -30.0)
+      << first->body.substr(0, 400);
+  // A run without temperatures cannot be split; both members, or neither, are 400.
+  sim::Simulation plain = runs.front();
+  plain.table.temperature_C.clear();
+  ExpectRefused(
+      client->Post("/v1/sensors/SN-THERM-F/thermal-calibrations",
+                   json{{"run", json::parse(CalibrationBody(plain))}, {"t0_C", 20}}.dump(),
+                   "application/json"),
+      422, "the run carries no temperature_C column");
+  ExpectRefused(
+      client->Post("/v1/sensors/SN-THERM-F/thermal-calibrations",
+                   json{{"run", json::object()}, {"plateaus", json::array()}, {"t0_C", 20}}.dump(),
+                   "application/json"),
+      400, "either plateaus");
+}
+
 TEST_F(ThermalModels, AOnePostBodyWithABadPlateauStoresNothingAndNamesIt) {
   json plateaus = json::array();
   for (const double t : {-10.0, 20.0, 50.0}) plateaus.push_back(json::parse(PlateauBody(t, 20, 7)));

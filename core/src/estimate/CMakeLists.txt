@@ -33,5 +33,6 @@ magcal_core_area(magcal_estimate AREA estimate
     thermal_fit.cc
     thermal_gls.cc
     thermal_verdict.cc
+    thermal_run.cc
   AREAS magcal_calib magcal_estimate_options
   PRIVATE Ceres::ceres Threads::Threads)
