@@ -225,5 +225,46 @@ TEST_F(Products, ChecksAreStoredAsFoundAndAFailedOneSaysWhichFigureByHowMuch) {
   EXPECT_EQ(Expect(server_->Client()->Get("/v1/products/PR-6/checks"), 200)["items"].size(), 1U);
 }
 
+// A sensor whose current set is a thermal one (docs/spec/api.md §10): an installation or an
+// acceptance check on it is 409 naming the version and the way on (not a 500 for a set that
+// has no calibration of its own); pinned to a plain plateau calibration, both work.
+TEST_F(Products, AThermalCurrentSetIsNamedAndAPlainVersionCanBePinned) {
+  const std::string query =
+      "?latitude_deg=30.67&longitude_deg=104.06&altitude_m=500&date=2020-01-01&model=igrf13&"
+      "yaw_zero=geographic_north&method=robust";
+  json ids = json::array();
+  double previous = 20.0;
+  std::uint64_t seed = 40;
+  for (const double t : {-40.0, -10.0, 20.0, 50.0, 70.0}) {
+    const std::string csv = wire::RenderSamplesCsv(
+        sim::SimulateProtocol(sim::ErrorProfile{}, ThermalPlateauOptions(t, previous, ++seed))
+            .table);
+    ids.push_back(
+        Expect(server_->Client()->Post("/v1/sensors/SN-P-T/calibrations" + query, csv, "text/csv"),
+               201)["id"]);
+    previous = t;
+  }
+  const json model = Expect(
+      Post("/v1/sensors/SN-P-T/thermal-models", json{{"calibrations", ids}, {"t0_C", 20}}.dump()),
+      201);
+  ASSERT_EQ(model["version"], 6) << model.dump().substr(0, 400);
+  const json refused = Install("PR-T", "sensor_serial=SN-P-T", PosesBody(Installed(), {}), 409);
+  EXPECT_NE(refused["detail"].get<std::string>().find(
+                "Version 6 of sensor 'SN-P-T' is a thermal parameter set"),
+            std::string::npos)
+      << refused.dump();
+  EXPECT_NE(refused["detail"].get<std::string>().find("?factory_version=N"), std::string::npos);
+  sim::PoseRunOptions o;
+  o.poses = 12;
+  o.samples_per_pose = 5;
+  const json check = Expect(Post("/v1/sensors/SN-P-T/checks", PosesBody(Installed(), o)), 409);
+  EXPECT_NE(check["detail"].get<std::string>().find("?version=N"), std::string::npos)
+      << check.dump();
+  const json pinned =
+      Install("PR-T", "sensor_serial=SN-P-T&factory_version=3", PosesBody(Installed(), {}));
+  EXPECT_EQ(pinned["factory"]["version"], 3) << pinned.dump().substr(0, 400);
+  Expect(Post("/v1/sensors/SN-P-T/checks?version=3", PosesBody(Installed(), o)), 201);
+}
+
 }  // namespace
 }  // namespace magcal::testing
