@@ -33,7 +33,7 @@ class RequestSax {
         errors_(errors),
         max_rows_(MaxRowsFor(body_size, 10)),
         max_values_(std::min(kMaxJsonValues, 1000 + body_size / 18)),
-        max_cells_(std::min(kMaxBufferedCells, body_size / 3 + 64)) {}
+        max_cells_(std::min(kMaxBufferedCells, body_size / 4 + 64)) {}
 
   // ---- nlohmann SAX interface ----
   bool null() { return in_rows_ ? RowsScalar(0.0, false, "null") : Value(json(nullptr)); }

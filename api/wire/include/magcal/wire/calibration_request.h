@@ -128,7 +128,9 @@ inline constexpr std::size_t kMaxColumns = 32;
 inline constexpr std::size_t kMaxCsvLineBytes = 4096;
 /// JSON: nesting depth, values outside samples.rows (at most 1000 + one per 18 body
 /// bytes), bytes of a string or member name outside samples.rows, and cells buffered when
-/// rows come before columns (at most one per 3 body bytes).
+/// rows come before columns (at most one per 4 body bytes: a buffered cell takes 16 bytes,
+/// so the buffer stays within 4× the body and a worst-case body within 8× in all; a real
+/// row's numbers take 5 bytes or more each, "2.5313," 7).
 inline constexpr std::size_t kMaxJsonDepth = 32;
 inline constexpr std::size_t kMaxJsonValues = 100'000;
 inline constexpr std::size_t kMaxJsonStringBytes = 4096;
