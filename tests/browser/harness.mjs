@@ -76,6 +76,31 @@ export function harness(tag) {
     const ch = Chart.getChart(c);
     return [c.id, ch ? ch.data.datasets.map((d) => ({ label: d.label, data: d.data })) : null];
   })));
+  /** JSON calls on the service at `base`: `call` answers {status, body, text}; `json` expects
+   *  200 and `post` (a JSON body) 201, each naming the path and the answer when not. */
+  run.api = (base) => {
+    const call = async (p, method = 'GET', body) => {
+      const r = await fetch(base + p, body === undefined ? { method } : { method, body, headers: { 'Content-Type': 'application/json' } });
+      const text = await r.text();
+      return { status: r.status, body: text ? JSON.parse(text) : null, text };
+    };
+    const json = async (p) => { const r = await call(p); assert.equal(r.status, 200, `${p}: ${r.status} ${r.text}`); return r.body; };
+    const post = async (p, b) => { const r = await call(p, 'POST', JSON.stringify(b)); assert.equal(r.status, 201, `${p}: ${r.text}`); return r.body; };
+    return { call, json, post };
+  };
+  /** The whole test: `body`, then the check that no request left 127.0.0.1; a throw outside a
+   *  check fails the run as setup; `after` runs either way; then finish. */
+  run.main = async (body, after = () => {}) => {
+    try {
+      await body();
+      await run.check('no request left 127.0.0.1', async () => assert.deepEqual(run.outside, []));
+    } catch (e) {
+      run.failures++;
+      run.log('FAIL setup', e && e.stack || e);
+    }
+    after();
+    await run.finish();
+  };
   /** Closes and stops everything, prints the count and exits (1 if a check failed). */
   run.finish = async () => {
     clearTimeout(watchdog);

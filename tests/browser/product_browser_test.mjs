@@ -29,15 +29,9 @@ const run = harness('product-browser');
 const { tmp, log, check } = run;
 fs.mkdirSync(OUT, { recursive: true });
 
-try {
+await run.main(async () => {
   const { base } = await run.startServer(SERVER, []);
-  const call = async (p, method = 'GET', body) => {
-    const r = await fetch(base + p, body === undefined ? { method } : { method, body, headers: { 'Content-Type': 'application/json' } });
-    const text = await r.text();
-    return { status: r.status, body: text ? JSON.parse(text) : null, text };
-  };
-  const json = async (p) => { const r = await call(p); assert.equal(r.status, 200, `${p}: ${r.status} ${r.text}`); return r.body; };
-  const post = async (p, b) => { const r = await call(p, 'POST', JSON.stringify(b)); assert.equal(r.status, 201, `${p}: ${r.text}`); return r.body; };
+  const { json, post } = run.api(base);
 
   const NED = [33968.3, -1348.9, 37938.9];
   const simulate = (seed) => {
@@ -125,9 +119,4 @@ try {
     await page.screenshot({ path: path.join(OUT, 'product.png'), fullPage: true });
     await page.close();
   });
-  await check('no request left 127.0.0.1', async () => assert.deepEqual(run.outside, []));
-} catch (e) {
-  run.failures++;
-  log('FAIL setup', e && e.stack || e);
-}
-await run.finish();
+});

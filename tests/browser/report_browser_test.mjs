@@ -31,7 +31,7 @@ const run = harness('browser');
 const { tmp, log, check } = run;
 fs.mkdirSync(OUT, { recursive: true });
 
-try {
+await run.main(async () => {
   // ---- the server on a free loopback port, fresh database
   const { db, base } = await run.startServer(SERVER);
   let authHeader = {};
@@ -277,7 +277,6 @@ try {
     assert.ok((await page.textContent('#cal-id')).includes(fullCal.id));
     await page.close();
   });
-  await check('no request left 127.0.0.1', async () => assert.deepEqual(run.outside, []));
   assert.equal(reportLoads.length, 3, 'the full report never loaded');
   const median = [...reportLoads].sort((a, b) => a - b)[1];
   log(`full report interactive (navigation start -> every chart drawn): ${reportLoads.map((x) => x.toFixed(0)).join(', ')} ms, median ${median.toFixed(0)} ms`);
@@ -285,9 +284,4 @@ try {
   if (BUDGET !== null) {
     await check(`full report interactive in <= ${BUDGET} ms`, async () => assert.ok(median <= BUDGET, `${median.toFixed(0)} ms`));
   }
-} catch (e) {
-  run.failures++;
-  log('FAIL setup', e && e.stack || e);
-}
-log(`outputs in ${OUT}`);
-await run.finish();
+}, () => log(`outputs in ${OUT}`));

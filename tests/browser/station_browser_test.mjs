@@ -34,14 +34,9 @@ const run = harness('station-browser');
 const { tmp, log, check } = run;
 fs.mkdirSync(OUT, { recursive: true });
 
-try {
+await run.main(async () => {
   const { base } = await run.startServer(SERVER, ['--station-baseline-runs', String(K), '--station-policy', 'flag']);
-  const call = async (p, method = 'GET', body) => {
-    const r = await fetch(base + p, body === undefined ? { method } : { method, body, headers: { 'Content-Type': 'application/json' } });
-    const text = await r.text();
-    return { status: r.status, body: text ? JSON.parse(text) : null, text };
-  };
-  const json = async (p) => { const r = await call(p); assert.equal(r.status, 200, `${p}: ${r.status} ${r.text}`); return r.body; };
+  const { call, json } = run.api(base);
 
   // A reduced robust run against a measured reference (N, E, D), the turntable's yaw zero at
   // geographic north (so that the declination is observed); `steel`: the reference the body names
@@ -175,9 +170,4 @@ try {
     assert.match(text, /line-b\s*baseline/);
     await page.close();
   });
-  await check('no request left 127.0.0.1', async () => assert.deepEqual(run.outside, []));
-} catch (e) {
-  run.failures++;
-  log('FAIL setup', e && e.stack || e);
-}
-await run.finish();
+});

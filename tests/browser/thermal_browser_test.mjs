@@ -24,14 +24,9 @@ const run = harness('thermal-browser');
 const { tmp, log, check } = run;
 fs.mkdirSync(OUT, { recursive: true });
 
-try {
+await run.main(async () => {
   const { base } = await run.startServer(SERVER);
-  const json = async (p) => {
-    const r = await fetch(base + p);
-    const t = await r.text();
-    assert.equal(r.status, 200, `${p}: ${r.status} ${t}`);
-    return JSON.parse(t);
-  };
+  const { json } = run.api(base);
   const serial = 'SN-THERMAL-PAGE';
   const plateaus = [-10, 20, 50].map((chamber, k) => {
     const file = path.join(tmp, `plateau${k}.json`);
@@ -92,9 +87,4 @@ try {
     await page.screenshot({ path: path.join(OUT, 'report-thermal.png'), fullPage: true });
     await page.close();
   });
-  await check('no request left 127.0.0.1', async () => assert.deepEqual(run.outside, []));
-} catch (e) {
-  run.failures++;
-  log('FAIL setup', e && e.stack || e);
-}
-await run.finish();
+});
