@@ -38,11 +38,7 @@ SetUnderTest SensorSet(Services& s, const std::string& serial, std::optional<std
         v ? "Sensor '" + serial + "' has no parameter set version " + std::to_string(*v) + "."
           : "Sensor '" + serial + "' has no accepted parameter set to check.");
   }
-  RefuseThermalSet(*set, "an acceptance check", "version");
-  const auto record = TimedStore(s, "find_calibration",
-                                 [&] { return s.store->FindCalibration(set->calibration_id); });
-  if (!record) throw Error(ErrorKind::kInternal, "a parameter set without its calibration");
-  const wire::CalibrationResource r = wire::ParseCalibrationResource(record->document);
+  const wire::CalibrationResource r = CalibrationBehind(s, *set, "an acceptance check", "version");
   SetUnderTest out{set->version, set->calibration_id, set->digest, {}};
   out.input.set = set->parameters.model;
   if (r.quality.parameter_covariance) {

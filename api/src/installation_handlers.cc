@@ -50,11 +50,8 @@ Factory LoadFactory(Services& s, const std::string& sensor, std::optional<std::i
                     std::to_string(summary->calibration_count) +
                     " were all rejected): calibrate it at the factory first.");
   }
-  RefuseThermalSet(*set, "an installation", "factory_version");
-  const auto record = TimedStore(s, "find_calibration",
-                                 [&] { return s.store->FindCalibration(set->calibration_id); });
-  if (!record) throw Error(ErrorKind::kInternal, "a parameter set without its calibration");
-  const wire::CalibrationResource r = wire::ParseCalibrationResource(record->document);
+  const wire::CalibrationResource r =
+      CalibrationBehind(s, *set, "an installation", "factory_version");
   Factory f{std::move(*set), {}};
   f.core.model = f.set.parameters.model;
   if (r.quality.parameter_std) {

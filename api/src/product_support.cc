@@ -163,16 +163,21 @@ std::string ItemsBody(const std::vector<std::string>& documents) {
   return body + "]}";
 }
 
-void RefuseThermalSet(const store::ParameterSetVersion& set, std::string_view use,
-                      std::string_view pin_parameter) {
-  if (set.temperature.empty()) return;
-  throw Error(ErrorKind::kConflict,
-              "Version " + std::to_string(set.version) + " of sensor '" + set.serial +
-                  "' is a thermal parameter set (a model across a temperature range, "
-                  "docs/spec/api.md §10), and " +
-                  std::string(use) +
-                  " judges one temperature's set: name a plain factory version with ?" +
-                  std::string(pin_parameter) + "=N (one of its plateau calibrations, say).");
+wire::CalibrationResource CalibrationBehind(Services& s, const store::ParameterSetVersion& set,
+                                            std::string_view use, std::string_view pin_parameter) {
+  if (!set.temperature.empty()) {
+    throw Error(ErrorKind::kConflict,
+                "Version " + std::to_string(set.version) + " of sensor '" + set.serial +
+                    "' is a thermal parameter set (a model across a temperature range, "
+                    "docs/spec/api.md §10), and " +
+                    std::string(use) +
+                    " judges one temperature's set: name a plain factory version with ?" +
+                    std::string(pin_parameter) + "=N (one of its plateau calibrations, say).");
+  }
+  const auto record = TimedStore(s, "find_calibration",
+                                 [&] { return s.store->FindCalibration(set.calibration_id); });
+  if (!record) throw Error(ErrorKind::kInternal, "a parameter set without its calibration");
+  return wire::ParseCalibrationResource(record->document);
 }
 
 }  // namespace magcal::api::detail

@@ -41,11 +41,12 @@ std::optional<std::int64_t> VersionParameter(const httplib::Request& req, std::s
 /// `?limit=` of a listing (1 … store::kMaxProductListing, default 50).
 int LimitParameter(const httplib::Request& req);
 
-/// Refuses (409) a thermal parameter set as the factory set of `use` ("an installation", "an
-/// acceptance check"): both judge one temperature's set, and a thermal set is a model across a
-/// range (docs/spec/api.md §10); the sentence names the sensor, the version and the way on.
-void RefuseThermalSet(const store::ParameterSetVersion& set, std::string_view use,
-                      std::string_view pin_parameter);
+/// The stored calibration behind a sensor's parameter set, as `use` ("an installation", "an
+/// acceptance check") needs it for the set's uncertainty and noise. A thermal parameter set has
+/// none (a model across a range, docs/spec/api.md §10, while both judge one temperature's set):
+/// 409 naming the sensor, the version and the way on (`pin_parameter`=N).
+wire::CalibrationResource CalibrationBehind(Services& s, const store::ParameterSetVersion& set,
+                                            std::string_view use, std::string_view pin_parameter);
 
 using wire::CovarianceJson;
 using wire::MatrixJson;
