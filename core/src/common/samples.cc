@@ -42,6 +42,12 @@ const Segment* SampleTable::FindSegment(int id) const {
   return it == segments.end() ? nullptr : &*it;
 }
 
+std::unordered_map<int, std::size_t> SampleTable::SegmentPositions() const {
+  std::unordered_map<int, std::size_t> out;
+  for (std::size_t i = 0; i < segments.size(); ++i) out.emplace(segments[i].id, i);
+  return out;
+}
+
 std::optional<TemperatureStats> TemperatureOver(const SampleTable& table,
                                                 std::span<const std::size_t> rows) {
   if (table.temperature_C.size() != table.rows.size() || rows.empty()) return std::nullopt;

@@ -143,9 +143,8 @@ std::string NotTurning(const Segment& seg, const std::array<AngleCover, 3>& cove
 
 void CheckSweepsTurn(const SampleTable& table) {
   if (!table.attitudes_known) return;
-  std::unordered_map<int, std::size_t> index;
+  const std::unordered_map<int, std::size_t> index = table.SegmentPositions();
   std::vector<std::array<AngleCover, 3>> cover(table.segments.size());
-  for (std::size_t i = 0; i < table.segments.size(); ++i) index.emplace(table.segments[i].id, i);
   for (const Sample& s : table.rows) {
     const auto it = index.find(s.segment);
     if (it == index.end() || table.segments[it->second].kind == SegmentKind::kStatic) continue;

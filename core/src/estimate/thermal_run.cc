@@ -25,8 +25,7 @@ std::vector<SampleTable> SplitIntoPlateaus(const SampleTable& run, double min_se
                 "the run carries no temperature_C column: its segments cannot be grouped into "
                 "chamber plateaus (record the sensor's temperature on every row)");
   }
-  std::unordered_map<int, std::size_t> index;
-  for (std::size_t i = 0; i < run.segments.size(); ++i) index.emplace(run.segments[i].id, i);
+  const std::unordered_map<int, std::size_t> index = run.SegmentPositions();
   std::vector<std::vector<double>> temps(run.segments.size());
   for (std::size_t r = 0; r < run.rows.size(); ++r) {
     const auto it = index.find(run.rows[r].segment);

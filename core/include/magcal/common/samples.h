@@ -7,6 +7,7 @@
 #include <optional>
 #include <span>
 #include <string_view>
+#include <unordered_map>
 #include <vector>
 
 namespace magcal {
@@ -53,6 +54,8 @@ struct SampleTable {
 
   /// The segment with this id, or nullptr.
   [[nodiscard]] const Segment* FindSegment(int id) const;
+  /// Each segment's position in `segments`, by id (for a pass over many rows).
+  [[nodiscard]] std::unordered_map<int, std::size_t> SegmentPositions() const;
 };
 
 /// The temperatures a calibration saw over some of its rows, °C
